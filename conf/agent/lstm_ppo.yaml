@@ -1,0 +1,22 @@
+# LSTM-PPO (TorchRL LSTMModule actor and critic, ClipPPOLoss, GAE shifted over the LSTM critic).
+defaults: [schema, _self_]
+name: lstm_ppo
+recurrent: true
+lstm_hidden: 64
+mlp_hidden: [64, 64]
+total_frames: 1000000
+num_envs: 16
+rollout_len: 128
+seq_len: 16
+epochs: 10
+num_minibatches: 8
+lr: 3.0e-4
+anneal_lr: true
+gamma: 0.99
+lmbda: 0.95
+clip_epsilon: 0.2
+entropy_coeff: 0.0
+critic_coeff: 0.5
+max_grad_norm: 0.5
+checkpoint_interval: 100000
+collector: sync   # async = overlap collection and update on 2 cores (not bit-reproducible)

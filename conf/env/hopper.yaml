@@ -1,0 +1,9 @@
+defaults: [schema, _self_]
+name: hopper
+gym_id: Hopper-v5
+# obs = qpos[1:] (rootz, rooty, 3 joint angles) + qvel (6)
+joint_angle_dims: [2, 3, 4]
+torso_body: torso
+max_episode_steps: 1000
+tau_low: 0.2   # not calibrated: run `epistrap calibrate env=hopper ...`
+tau_high: 0.5

@@ -1,0 +1,3 @@
+# No preset: the groups' defaults.
+defaults: [schema, _self_]
+name: default

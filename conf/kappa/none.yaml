@@ -1,0 +1,3 @@
+# No kappa estimator during training.
+defaults: [schema, _self_]
+name: none

@@ -1,0 +1,26 @@
+# `epistrap train`: LSTM-PPO on a (stressed) MuJoCo env. Stressor is opt-in: `+stressor=NAME`.
+defaults:
+  - train_schema
+  - env: walker2d
+  - agent: lstm_ppo
+  - kappa: none
+  - regime: passive
+  - experiment: default
+  - _self_
+
+seed: 0
+resume: null
+progress: true
+logger:
+  backend: csv
+  project: epistrap
+  log_interval: 1
+
+hydra:
+  run:
+    dir: outputs/train/${env.name}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: multirun/train/${env.name}/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false

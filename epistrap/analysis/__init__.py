@@ -1,0 +1,102 @@
+"""`epistrap analyze SWEEP_DIR`: super-additivity (paper Sec. 1.2) and κ (Figure 2) of a sweep.
+
+Reads run files only (episodes.csv, trace.csv, summary.json of each evaluate job; see
+:mod:`epistrap.analysis.collect`) and never imports agents/train/evaluate/torch, so it starts
+fast. :func:`run_analyze` computes everything first, then writes each output atomically:
+
+- ``interaction_effects.csv``: one row per configuration (:data:`effects.EFFECT_COLUMNS`)
+- ``kappa_by_condition.csv``, ``kappa_by_configuration.csv``: post-onset κ + regime occupancy
+- ``failed_jobs.csv``: ``job, configuration_id, status, reason, overrides`` (header only
+  when none)
+- ``summary.md``, ``tables.tex``: headline numbers beside the paper's
+- ``figure2_replica.png``, ``synergy_heatmap.png``, ``kappa_by_condition.png``, ``loss_bars.png``
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional, Union
+
+from epistrap.analysis.outputs import (CSV_FILES, FIGURES, atomic_write_bytes, figure_paths,
+                                       load_analysis)
+from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
+
+__all__ = ["run_analyze", "load_analysis", "figure_paths", "CSV_FILES", "FIGURES"]
+
+
+def _check_args(sweep_dir: Path, out_dir: Path, n_boot: int) -> None:
+    if not sweep_dir.exists():
+        raise EpistrapError(f"sweep dir {sweep_dir} does not exist")
+    if not sweep_dir.is_dir():
+        raise EpistrapError(f"sweep dir {sweep_dir} is not a directory")
+    if out_dir.exists() and not out_dir.is_dir():
+        raise EpistrapError(f"output dir {out_dir} exists and is not a directory")
+    if isinstance(n_boot, bool) or not isinstance(n_boot, int) or n_boot < 1:
+        raise EpistrapError(f"n_boot must be a positive integer, got {n_boot!r}")
+
+
+def _figure2(sweep, effects, rep) -> bytes:
+    """Figure 2 replica of the representative case (else the most synergistic traced one)."""
+    from epistrap.analysis import plots
+
+    preferred = rep["configuration_ids"] if rep else []
+    fallback = list(effects.sort_values("synergy_frac", ascending=False)["configuration_id"])
+    pick = plots.pick_traced(sweep.trace, preferred, fallback)
+    if pick is None:
+        return plots.placeholder("Figure 2 replica", "no usable trace.csv in this sweep")
+    cid, episode = pick
+    m = sweep.meta.set_index("configuration_id").loc[cid]
+    e = effects.set_index("configuration_id").loc[cid]
+    which = "representative" if cid in preferred else "no mask:1 × action_delay:1 trace; showing"
+    title = (f"{which} {cid}: {e['env']}, {e['observation_stressor'] or 'none'} × "
+             f"{e['dynamics_stressor'] or 'none'}, seed {e['seed']}, episode {episode}")
+    return plots.figure2_replica(sweep.trace, cid, episode, float(m["onset"]),
+                                 float(m["tau_low"]), float(m["tau_high"]), title)
+
+
+def run_analyze(sweep_dir: Union[str, Path], out_dir: Optional[Union[str, Path]] = None,
+                n_boot: int = 2000, seed: int = 0) -> Path:
+    """Analyse the evaluate jobs under ``sweep_dir``; returns the output dir
+    (default ``SWEEP_DIR/analysis``). Raises :class:`EpistrapError` (one line) for a missing
+    dir, no job dirs, or no usable job; failed/missing jobs are reported, not fatal."""
+    from epistrap.analysis import kappa, plots, report
+    from epistrap.analysis.collect import collect_sweep
+    from epistrap.analysis.effects import headline, interaction_effects, representative
+
+    sweep_dir = Path(sweep_dir)
+    out = Path(out_dir) if out_dir is not None else sweep_dir / "analysis"
+    _check_args(sweep_dir, out, n_boot)
+    sweep = collect_sweep(sweep_dir, exclude=out)
+    if sweep.n_job_dirs == 0:
+        raise EpistrapError(f"no job dirs (subdirectories with .hydra/) under {sweep_dir}")
+    if sweep.episodes.empty:
+        first = sweep.failed.iloc[0] if len(sweep.failed) else None
+        why = f"; first: {first['job']}: {first['reason']}" if first is not None else ""
+        raise EpistrapError(f"no usable evaluate job under {sweep_dir} "
+                            f"({sweep.n_job_dirs} job dir(s), none usable{why})")
+
+    # compute everything, then write: an error above leaves the previous outputs untouched
+    effects = interaction_effects(sweep.episodes, n_boot=n_boot, seed=seed)
+    by_cond, by_cfg = kappa.kappa_tables(sweep.episodes, sweep.trace, n_boot=n_boot, seed=seed)
+    h = headline(effects)
+    rep = representative(effects, sweep.episodes, seed=seed)
+    rep_kappa = kappa.pooled_kappa(by_cfg, rep["configuration_ids"]) if rep else None
+    texts = {"summary.md": report.summary_markdown(sweep_dir, h, rep, effects, by_cond, rep_kappa,
+                                                   sweep.failed, sweep.n_job_dirs, sweep.notes,
+                                                   n_boot, seed),
+             "tables.tex": report.tables_tex(h, rep, by_cond, rep_kappa)}
+    figures = {"figure2_replica.png": _figure2(sweep, effects, rep),
+               "synergy_heatmap.png": plots.synergy_heatmap(effects),
+               "kappa_by_condition.png": plots.kappa_bars(by_cond),
+               "loss_bars.png": plots.loss_bars(effects)}
+    frames = {"interaction_effects": effects, "kappa_by_condition": by_cond,
+              "kappa_by_configuration": by_cfg, "failed_jobs": sweep.failed}
+
+    out.mkdir(parents=True, exist_ok=True)
+    for key, df in frames.items():
+        atomic_write_csv(df, out / CSV_FILES[key])
+    for name, text in texts.items():
+        atomic_write_text(out / name, text)
+    for name, data in figures.items():
+        atomic_write_bytes(out / name, data)
+    return out

@@ -1,0 +1,265 @@
+"""Find and validate the evaluate jobs of a sweep (DESIGN.md "File contracts").
+
+A job dir is any directory under the sweep dir (the sweep dir itself included) that holds a
+``.hydra/`` folder; the analysis output dir is skipped. A job is *usable* when its
+``summary.json`` says ``status: ok`` and its ``episodes.csv`` parses with the contract columns.
+Every other job is kept as a row of :attr:`Sweep.failed` with a one-line reason, never dropped.
+A configuration (paper Sec. 1.2: env, observation half, dynamics half, seed) is analysable only
+when at least one episode index has a return under all of C1..C4 (paired episodes).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Dict, List, Optional
+
+import numpy as np
+import pandas as pd
+
+CONDITIONS = ("C1", "C2", "C3", "C4")
+REGIMES = ("low", "transition", "high")
+EPISODE_COLUMNS = ("configuration_id", "env", "observation_stressor", "dynamics_stressor", "seed",
+                   "condition", "episode", "return", "length", "fell", "kappa_mean_post_onset")
+TRACE_COLUMNS = ("condition", "episode", "t", "vx", "reward", "sigma_theta", "sigma_s", "kappa",
+                 "regime")
+#: used when summary.json does not give them (paper: onset t > 50; Walker2d tau 0.2 / 0.5)
+DEFAULT_ONSET, DEFAULT_TAU_LOW, DEFAULT_TAU_HIGH = 50, 0.2, 0.5
+FAILED_COLUMNS = ["job", "configuration_id", "status", "reason", "overrides"]
+
+
+@dataclass
+class Sweep:
+    """Everything the analysis reads. ``episodes``/``trace`` hold usable configurations only."""
+
+    sweep_dir: Path
+    n_job_dirs: int
+    episodes: pd.DataFrame  # contract columns + job
+    trace: pd.DataFrame  # contract columns + job, configuration_id, onset
+    meta: pd.DataFrame  # one row per configuration: job, onset, tau_low, tau_high
+    failed: pd.DataFrame  # FAILED_COLUMNS
+    notes: List[str] = field(default_factory=list)
+
+
+def _natural_key(path: Path):
+    return [int(p) if p.isdigit() else p for p in re.split(r"(\d+)", path.as_posix())]
+
+
+def find_job_dirs(sweep_dir: Path, exclude: Optional[Path] = None) -> List[Path]:
+    """Directories holding ``.hydra/`` (naturally sorted: 0, 1, ..., 10); skips hidden dirs,
+    ``analysis/`` at the top and ``exclude`` (the output dir)."""
+    skip = {(sweep_dir / "analysis").resolve()}
+    if exclude is not None:
+        skip.add(Path(exclude).resolve())
+    jobs = []
+    for root, dirs, _ in os.walk(sweep_dir):
+        rootp = Path(root)
+        if (rootp / ".hydra").is_dir():
+            jobs.append(rootp)
+        dirs[:] = [d for d in dirs if not d.startswith(".") and (rootp / d).resolve() not in skip]
+    return sorted(jobs, key=_natural_key)
+
+
+def _one_line(text) -> str:
+    lines = [ln.strip() for ln in str(text).strip().splitlines() if ln.strip()]
+    line = lines[-1] if lines else ""  # a traceback's last line names the error
+    return line if len(line) <= 200 else line[:197] + "..."
+
+
+def _hydra_info(job: Path) -> tuple:
+    """(configuration_id or "", overrides "k=v k=v") from ``.hydra/``, to name a failed job
+    well enough to rerun it. Plain line parsing: a sketchy file only loses the hint."""
+    cid, overrides = "", []
+    try:
+        m = re.search(r"^configuration_id:\s*(.+?)\s*$", (job / ".hydra" / "config.yaml")
+                      .read_text(), re.MULTILINE)
+        if m and m.group(1).strip("'\"") not in ("null", "~", ""):
+            cid = m.group(1).strip("'\"")
+    except OSError:
+        pass
+    try:
+        for line in (job / ".hydra" / "overrides.yaml").read_text().splitlines():
+            if line.startswith("- "):
+                overrides.append(line[2:].strip().strip("'\""))
+    except OSError:
+        pass
+    return cid, " ".join(overrides)
+
+
+def _load_summary(job: Path) -> dict:
+    """summary.json as a dict; raises ValueError(reason) when it is absent or not JSON."""
+    path = job / "summary.json"
+    if not path.is_file():
+        raise ValueError("missing summary.json (job did not finish)")
+    try:
+        summary = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"summary.json unreadable: {_one_line(exc)}") from None
+    if not isinstance(summary, dict):
+        raise ValueError("summary.json is not a JSON object")
+    return summary
+
+
+def _check_status(summary: dict) -> None:
+    """Raise ValueError(reason) unless the job says ``status: ok``."""
+    status = str(summary.get("status", "")).strip().lower()
+    if status == "failed":
+        raise ValueError(f"status failed: {_one_line(summary.get('error', 'no error message'))}")
+    if status != "ok":
+        raise ValueError(f"summary.json status is {summary.get('status')!r}, not 'ok'")
+
+
+def _read_episodes(job: Path) -> pd.DataFrame:
+    """episodes.csv, validated and typed; raises ValueError(reason)."""
+    path = job / "episodes.csv"
+    if not path.is_file():
+        raise ValueError("missing episodes.csv")
+    try:
+        df = pd.read_csv(path, dtype={"configuration_id": str, "observation_stressor": str,
+                                      "dynamics_stressor": str, "env": str, "condition": str},
+                         keep_default_na=False, na_values=[""])
+    except Exception as exc:  # pandas raises many types for broken files
+        raise ValueError(f"episodes.csv unparsable: {_one_line(exc)}") from None
+    missing = [c for c in EPISODE_COLUMNS if c not in df.columns]
+    if missing:
+        raise ValueError(f"episodes.csv missing columns: {', '.join(missing)}")
+    if df.empty:
+        raise ValueError("episodes.csv has no rows")
+    for col in ("return", "episode", "seed", "kappa_mean_post_onset"):
+        num = pd.to_numeric(df[col], errors="coerce")
+        bad = int((num.isna() & df[col].notna()).sum())
+        if bad or (col != "kappa_mean_post_onset" and num.isna().any()):
+            raise ValueError(f"episodes.csv column {col!r} has {max(bad, 1)} non-numeric value(s)")
+        df[col] = num
+    df["episode"] = df["episode"].astype(int)
+    df["condition"] = df["condition"].str.strip().str.upper()
+    for col in ("configuration_id", "env", "observation_stressor", "dynamics_stressor"):
+        df[col] = df[col].fillna("").astype(str).str.strip()
+    if (df["configuration_id"] == "").any():
+        raise ValueError("episodes.csv has rows with an empty configuration_id")
+    dup = df.duplicated(["configuration_id", "condition", "episode"])
+    if dup.any():
+        raise ValueError(f"episodes.csv has {int(dup.sum())} duplicate "
+                         "(configuration_id, condition, episode) rows")
+    return df
+
+
+def _read_trace(job: Path, notes: List[str], rel: str) -> Optional[pd.DataFrame]:
+    """trace.csv or None (a missing/broken trace only loses regime occupancy and Figure 2)."""
+    path = job / "trace.csv"
+    if not path.is_file():
+        notes.append(f"{rel}: no trace.csv (no regime occupancy / Figure 2 for this job)")
+        return None
+    try:
+        tr = pd.read_csv(path, dtype={"condition": str, "regime": str,
+                                         "configuration_id": str})
+    except Exception as exc:
+        notes.append(f"{rel}: trace.csv unparsable ({_one_line(exc)}); ignored")
+        return None
+    missing = [c for c in TRACE_COLUMNS if c not in tr.columns]
+    if missing:
+        notes.append(f"{rel}: trace.csv missing columns {', '.join(missing)}; ignored")
+        return None
+    for col in ("episode", "t", "vx", "reward", "sigma_theta", "sigma_s", "kappa"):
+        tr[col] = pd.to_numeric(tr[col], errors="coerce")
+    tr["condition"] = tr["condition"].astype(str).str.strip().str.upper()
+    tr["regime"] = tr["regime"].astype(str).str.strip().str.lower()
+    return tr
+
+
+def _float(summary: dict, key: str, default: float) -> float:
+    try:
+        value = float(summary.get(key))
+        return value if np.isfinite(value) else default
+    except (TypeError, ValueError):
+        return default
+
+
+def collect_sweep(sweep_dir: Path, exclude: Optional[Path] = None,
+                  progress: Optional[bool] = None) -> Sweep:
+    """Read every job under ``sweep_dir``; see the module docstring for what counts as usable."""
+    sweep_dir = Path(sweep_dir)
+    jobs = find_job_dirs(sweep_dir, exclude)
+    failed: List[dict] = []
+    notes: List[str] = []
+    episodes, traces, meta = [], [], []
+    seen: Dict[str, str] = {}
+    iterator = jobs
+    if progress if progress is not None else len(jobs) > 20:
+        from tqdm import tqdm
+        iterator = tqdm(jobs, desc="reading jobs", unit="job", file=sys.stderr)
+    for job in iterator:
+        rel = job.relative_to(sweep_dir).as_posix() if job != sweep_dir else "."
+        summary: dict = {}
+        try:
+            summary = _load_summary(job)
+            _check_status(summary)
+            ep = _read_episodes(job)
+        except ValueError as exc:
+            status = "missing" if "summary.json (job did not finish)" in str(exc) else "failed"
+            cid, overrides = _hydra_info(job)
+            cid = str(summary.get("configuration_id") or cid)
+            failed.append(dict(job=rel, configuration_id=cid, status=status, reason=str(exc),
+                               overrides=overrides))
+            continue
+        keep = ep["condition"].isin(CONDITIONS)
+        if not keep.all():
+            other = sorted(set(ep.loc[~keep, "condition"]))
+            notes.append(f"{rel}: ignored rows of unknown condition(s) {', '.join(other)}")
+            ep = ep[keep]
+        usable = []
+        for cid, rows in ep.groupby("configuration_id", sort=False):
+            present = rows.groupby("episode")["condition"].nunique()
+            if cid in seen:
+                failed.append(dict(job=rel, configuration_id=cid, status="duplicate",
+                                   reason=f"configuration already read from {seen[cid]}; ignored",
+                                   overrides=_hydra_info(job)[1]))
+            elif not (present == len(CONDITIONS)).any():
+                conds = ",".join(sorted(set(rows["condition"]))) or "none"
+                failed.append(dict(job=rel, configuration_id=cid, status="failed",
+                                   reason=f"no episode has all of C1..C4 (conditions: {conds})",
+                                   overrides=_hydra_info(job)[1]))
+            else:
+                seen[cid] = rel
+                usable.append(cid)
+                meta.append(dict(configuration_id=cid, job=rel,
+                                 onset=_float(summary, "onset", DEFAULT_ONSET),
+                                 tau_low=_float(summary, "tau_low", DEFAULT_TAU_LOW),
+                                 tau_high=_float(summary, "tau_high", DEFAULT_TAU_HIGH)))
+        if not usable:
+            continue
+        episodes.append(ep[ep["configuration_id"].isin(usable)].assign(job=rel))
+        tr = _read_trace(job, notes, rel)
+        if tr is not None:
+            traces.append(_attribute_trace(tr, usable, rel, notes))
+    trace = pd.concat(traces, ignore_index=True) if traces else pd.DataFrame(
+        columns=[*TRACE_COLUMNS, "job", "configuration_id"])
+    meta_df = pd.DataFrame(meta, columns=["configuration_id", "job", "onset", "tau_low",
+                                          "tau_high"])
+    if len(trace):
+        onset = meta_df.set_index("configuration_id")["onset"]
+        trace["onset"] = trace["configuration_id"].map(onset)
+    else:
+        trace["onset"] = pd.Series(dtype=float)
+    return Sweep(sweep_dir=sweep_dir, n_job_dirs=len(jobs),
+                 episodes=pd.concat(episodes, ignore_index=True) if episodes else pd.DataFrame(),
+                 trace=trace, meta=meta_df, failed=pd.DataFrame(failed, columns=FAILED_COLUMNS),
+                 notes=notes)
+
+
+def _attribute_trace(tr: pd.DataFrame, usable: List[str], rel: str,
+                     notes: List[str]) -> pd.DataFrame:
+    """Give trace rows a configuration_id: their own column, else the job's only configuration."""
+    tr = tr.assign(job=rel)
+    if "configuration_id" in tr.columns:
+        tr["configuration_id"] = tr["configuration_id"].astype(str).str.strip()
+        return tr[tr["configuration_id"].isin(usable)]
+    if len(usable) > 1:
+        notes.append(f"{rel}: trace.csv has no configuration_id but the job holds "
+                     f"{len(usable)} configurations; trace ignored")
+        return tr.iloc[0:0].assign(configuration_id="")
+    return tr.assign(configuration_id=usable[0])

@@ -1,0 +1,67 @@
+"""The analysis output dir: file names, atomic binary writes and :func:`load_analysis`."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Dict
+
+import pandas as pd
+
+from epistrap.utils import EpistrapError
+
+CSV_FILES = {"interaction_effects": "interaction_effects.csv",
+             "kappa_by_condition": "kappa_by_condition.csv",
+             "kappa_by_configuration": "kappa_by_configuration.csv",
+             "failed_jobs": "failed_jobs.csv"}
+FIGURES = ("figure2_replica.png", "synergy_heatmap.png", "kappa_by_condition.png",
+           "loss_bars.png")
+TEXT_FILES = ("summary.md", "tables.tex")
+_STR = {"configuration_id": str, "env": str, "observation_stressor": str,
+        "dynamics_stressor": str, "class": str, "condition": str, "job": str, "status": str,
+        "reason": str, "overrides": str}
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> Path:
+    """Write bytes via a temp file in the same folder + rename (never half-written)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def load_analysis(out_dir) -> Dict[str, pd.DataFrame]:
+    """Read an ``epistrap analyze`` output dir: ``{"interaction_effects", "kappa_by_condition",
+    "kappa_by_configuration", "failed_jobs"}`` -> DataFrame (string columns kept as strings,
+    empty stressor halves as "")."""
+    out_dir = Path(out_dir)
+    if not (out_dir / CSV_FILES["interaction_effects"]).is_file():
+        raise EpistrapError(f"{out_dir} is not an epistrap analysis dir "
+                            "(no interaction_effects.csv); run `epistrap analyze SWEEP_DIR`")
+    tables = {}
+    for key, name in CSV_FILES.items():
+        path = out_dir / name
+        if not path.is_file():
+            raise EpistrapError(f"{path} is missing; rerun `epistrap analyze`")
+        df = pd.read_csv(path, dtype=_STR, keep_default_na=False, na_values=[""])
+        for col in set(_STR) & set(df.columns):
+            df[col] = df[col].fillna("")
+        if "has_delay" in df.columns:
+            df["has_delay"] = df["has_delay"].astype(str).str.lower().eq("true")
+        tables[key] = df
+    return tables
+
+
+def figure_paths(out_dir) -> Dict[str, Path]:
+    """The PNG figures of an analysis dir that exist, by file stem."""
+    out_dir = Path(out_dir)
+    return {Path(f).stem: out_dir / f for f in FIGURES if (out_dir / f).is_file()}

@@ -1,0 +1,187 @@
+"""summary.md and tables.tex: our sweep beside the paper's numbers (Sec. 1.2, Figure 2 caption).
+
+Tables are written by hand (Markdown pipes; booktabs LaTeX) so no templating package is needed.
+"""
+
+from __future__ import annotations
+
+from typing import List, Optional
+
+import numpy as np
+import pandas as pd
+
+from epistrap.analysis.effects import MEANINGFUL_FRAC, REPRESENTATIVE
+
+#: the paper's figures (Sec. 1.2 and the Figure 2 note)
+PAPER = dict(n_configurations=120, frac_meaningful=0.13, frac_marginal=0.12,
+             frac_meaningful_delay=0.23, frac_meaningful_non_delay=0.09, worst_frac=0.52,
+             rep_po=0.19, rep_dyn=0.27, rep_additive=0.46, rep_observed=0.77,
+             rep_p="< 1e-4", rep_units=413.19)
+
+
+def pct(x: float, digits: int = 0) -> str:
+    return "n/a" if x is None or not np.isfinite(x) else f"{100 * x:.{digits}f} %"
+
+
+def change(loss_frac: float) -> str:
+    """A loss share as the paper writes it: 0.19 -> "−19 %" (a gain prints "+…")."""
+    if loss_frac is None or not np.isfinite(loss_frac):
+        return "n/a"
+    return f"{'−' if loss_frac >= 0 else '+'}{abs(100 * loss_frac):.0f} %"
+
+
+def pval(p: float) -> str:
+    if p is None or not np.isfinite(p):
+        return "n/a"
+    return "< 1e-4" if p < 1e-4 else f"{p:.3g}"
+
+
+def num(x: float, digits: int = 2) -> str:
+    return "n/a" if x is None or not np.isfinite(x) else f"{x:.{digits}f}"
+
+
+def md_table(header: List[str], rows: List[List[str]]) -> str:
+    esc = [[str(c).replace("|", "\\|") for c in r] for r in [header] + rows]
+    lines = ["| " + " | ".join(esc[0]) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in esc[1:]])
+
+
+def _rep_line(rep: dict) -> str:
+    return (f"PO alone {change(rep['loss_frac_C2'])}, dynamics alone {change(rep['loss_frac_C3'])}"
+            f", additive {change(rep['additive_frac'])}, observed {change(rep['loss_frac_C4'])}")
+
+
+PAPER_REP_LINE = "PO alone −19 %, dynamics alone −27 %, additive −46 %, observed −77 %"
+
+
+def headline_rows(h: dict, rep: Optional[dict]) -> List[List[str]]:
+    """(metric, ours, paper) rows shared by summary.md and tables.tex."""
+    w = h["worst"]
+    worst = "n/a" if w is None else f"{pct(w['synergy_frac'])} ({num(w['synergy'])} units, " \
+                                     f"{w['configuration_id']})"
+    rows = [["configurations analysed", str(h["n_configurations"]), str(PAPER["n_configurations"])],
+            ["meaningful (S > 5 % of R_C1)", f"{pct(h['frac_meaningful'])} ({h['n_meaningful']})",
+             pct(PAPER["frac_meaningful"])],
+            ["marginal (0 < S ≤ 5 %)", f"{pct(h['frac_marginal'])} ({h['n_marginal']})",
+             pct(PAPER["frac_marginal"])],
+            ["meaningful among delay configurations",
+             f"{pct(h['frac_meaningful_delay'])} (of {h['n_delay']})",
+             pct(PAPER["frac_meaningful_delay"])],
+            ["meaningful among non-delay configurations",
+             f"{pct(h['frac_meaningful_non_delay'])} (of {h['n_non_delay']})",
+             pct(PAPER["frac_meaningful_non_delay"])],
+            ["worst synergy (share of baseline)", worst, pct(PAPER["worst_frac"])]]
+    if rep is not None:
+        rows += [["representative: losses", _rep_line(rep), PAPER_REP_LINE],
+                 ["representative: C4 interaction p (sign-flip / ANOVA)",
+                  f"{pval(rep['p_value'])} / {pval(rep['p_value_anova'])}", PAPER["rep_p"]],
+                 ["representative: synergy S (return units)",
+                  f"{num(rep['synergy'])} ({pct(rep['synergy_frac'])})",
+                  f"{PAPER['rep_units']:.2f}"]]
+    return rows
+
+
+def kappa_rows(by_cond: pd.DataFrame, rep_kappa: Optional[dict]) -> List[List[str]]:
+    rows = []
+    for _, r in by_cond.iterrows():
+        occ = " / ".join(pct(r[f"occupancy_{k}"]) for k in ("low", "transition", "high"))
+        rk = "n/a" if not rep_kappa else num(rep_kappa.get(r["condition"], np.nan), 3)
+        rows.append([r["condition"], f"{num(r['kappa_mean'], 3)} [{num(r['kappa_ci_low'], 3)}, "
+                     f"{num(r['kappa_ci_high'], 3)}]", str(int(r["n_episodes"])), occ, rk,
+                     num(r["paper_kappa_mean"], 3)])
+    return rows
+
+
+KAPPA_HEADER = ["condition", "κ mean [95 % CI] (all configurations)", "episodes",
+                "occupancy low / transition / high", "κ representative", "κ paper"]
+
+
+def summary_markdown(sweep_dir, h: dict, rep: Optional[dict], effects: pd.DataFrame,
+                     by_cond: pd.DataFrame, rep_kappa: Optional[dict], failed: pd.DataFrame,
+                     n_job_dirs: int, notes: List[str], n_boot: int, seed: int) -> str:
+    n_failed_jobs = failed["job"].nunique()
+    parts = [f"# epistrap analysis of `{sweep_dir}`", "",
+             f"Job dirs found: {n_job_dirs}; configurations analysed: {h['n_configurations']} "
+             f"(complete); failed/missing entries: {len(failed)} in {n_failed_jobs} job dir(s). "
+             f"Bootstrap resamples: {n_boot}; seed: {seed}.", "",
+             "## Super-additivity (paper Sec. 1.2)", "",
+             md_table(["metric", "this sweep", "paper"], headline_rows(h, rep)), ""]
+    obs, dyn = REPRESENTATIVE
+    if rep is None:
+        parts += [f"Representative configuration (`{obs}` × `{dyn}`) is not in this sweep.", ""]
+    else:
+        parts += [f"Representative configuration: `{obs}` × `{dyn}` on {rep['env']}, "
+                  f"averaged over seeds {rep['seeds']} ({rep['n_episodes']} paired episodes): "
+                  f"**{_rep_line(rep)}** (paper: {PAPER_REP_LINE}).", ""]
+    if h["n_r1_nonpositive"]:
+        parts += [f"{h['n_r1_nonpositive']} configuration(s) have R_C1 ≤ 0: their shares of "
+                  "baseline are undefined (NaN) and they are classed `none`.", ""]
+    top = effects.sort_values("synergy_frac", ascending=False, na_position="last").head(10)
+    top_rows = [[r["configuration_id"], r["observation_stressor"] or "none",
+                 r["dynamics_stressor"] or "none", str(r["seed"]), pct(r["loss_frac_C2"], 1),
+                 pct(r["loss_frac_C3"], 1), pct(r["additive_frac"], 1), pct(r["loss_frac_C4"], 1),
+                 num(r["synergy"]), f"[{num(r['ci_low'])}, {num(r['ci_high'])}]",
+                 pval(r["p_value"]), pval(r["p_value_anova"]), r["class"]]
+                for r in top.to_dict("records")]
+    parts += ["### Configurations by synergy (top 10; all in `interaction_effects.csv`)", "",
+              md_table(["configuration", "obs half", "dyn half", "seed", "L2", "L3", "additive",
+                        "observed L4", "S (units)", "S 95 % CI", "p sign-flip", "p ANOVA",
+                        "class"], top_rows), "",
+              "## κ by condition (paper Figure 2B)", "",
+              md_table(KAPPA_HEADER, kappa_rows(by_cond, rep_kappa)), "",
+              "Occupancy: share of traced steps with t ≥ onset in each regime (trace.csv).", "",
+              "## Failed / missing jobs", ""]
+    if failed.empty:
+        parts += ["None: every job dir produced a usable configuration.", ""]
+    else:
+        parts += [md_table(["job", "configuration", "status", "reason", "overrides"],
+                           [[r.job, r.configuration_id or "?", r.status, r.reason,
+                             f"`{r.overrides}`" if r.overrides else ""]
+                            for r in failed.itertuples(index=False)]), ""]
+    if notes:
+        parts += ["## Notes", ""] + [f"- {n}" for n in notes] + [""]
+    parts += ["## Definitions", "",
+              "R_k: mean return under Ck over paired episodes (same episode index in C1..C4). "
+              "L_k = R_C1 − R_k; additive prediction L2 + L3; synergy S = L4 − (L2 + L3) = mean "
+              f"of S_e = R2_e + R3_e − R1_e − R4_e. Meaningful: S > {100 * MEANINGFUL_FRAC:g} % of "
+              "R_C1; marginal: 0 < S ≤ 5 %; else none (and none when R_C1 ≤ 0). CI: BCa "
+              "bootstrap of mean S_e over episodes. p sign-flip: two-sided paired sign-flip "
+              "test of mean S_e ≠ 0 (exact for ≤ 16 episodes, else 10 000 Monte Carlo flips). "
+              "p ANOVA: interaction term of OLS return ~ C(po) * C(dyn).", ""]
+    return "\n".join(parts)
+
+
+def tex_escape(s) -> str:
+    """Plain text -> LaTeX text mode (specials escaped, κ ≤ − < > as math)."""
+    s = str(s).replace("\\", "\x00")
+    for a, b in (("&", r"\&"), ("%", r"\%"), ("$", r"\$"), ("#", r"\#"), ("_", r"\_"),
+                 ("{", r"\{"), ("}", r"\}"), ("~", r"\~{}"), ("^", r"\^{}")):
+        s = s.replace(a, b)
+    s = s.replace("\x00", r"\textbackslash{}")
+    for a, b in (("κ", r"$\kappa$"), ("≤", r"$\le$"), ("−", "$-$"), ("<", "$<$"),
+                 (">", "$>$"), ("×", r"$\times$")):
+        s = s.replace(a, b)
+    return s
+
+
+def _tex_table(caption: str, label: str, header: List[str], rows: List[List[str]],
+               align: str) -> str:
+    body = [" & ".join(tex_escape(c) for c in r) + r" \\" for r in rows]
+    return "\n".join([r"\begin{table}[htbp]", r"  \centering", r"  \small",
+                      f"  \\caption{{{caption}}}", f"  \\label{{{label}}}",
+                      f"  \\begin{{tabular}}{{{align}}}", r"    \toprule",
+                      "    " + " & ".join(tex_escape(c) for c in header) + r" \\",
+                      r"    \midrule"] + ["    " + b for b in body]
+                     + [r"    \bottomrule", r"  \end{tabular}", r"\end{table}", ""])
+
+
+def tables_tex(h: dict, rep: Optional[dict], by_cond: pd.DataFrame,
+               rep_kappa: Optional[dict]) -> str:
+    """Two booktabs tables (needs ``\\usepackage{booktabs}``)."""
+    t1 = _tex_table("Super-additive interaction effects: this sweep vs.\\ the paper "
+                    "(Sec.~1.2).", "tab:interaction-effects", ["Metric", "This sweep", "Paper"],
+                    headline_rows(h, rep), "p{4.6cm}p{5.4cm}p{4.4cm}")
+    t2 = _tex_table("Post-onset $\\kappa$ by condition with bootstrap 95\\,\\% CI and regime "
+                    "occupancy (Fig.~2B).", "tab:kappa-by-condition", KAPPA_HEADER,
+                    kappa_rows(by_cond, rep_kappa), "lp{3.6cm}rp{3.4cm}rr")
+    return "% generated by `epistrap analyze`; needs \\usepackage{booktabs}\n" + t1 + "\n" + t2

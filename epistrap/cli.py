@@ -1,0 +1,144 @@
+"""`epistrap` command line: train | evaluate | multirun | calibrate | analyze.
+
+Hydra commands (train, evaluate, calibrate, multirun) take Hydra overrides, e.g.
+``epistrap train +stressor=combined agent.total_frames=20000 hydra.run.dir=DIR``; their
+``--help`` is Hydra's, listing the config groups. The conf tree is found next to the package,
+so the commands work from any working directory. Bad input exits non-zero with one line
+``epistrap: error: ...``.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+import textwrap
+from pathlib import Path
+
+from epistrap.paths import conf_dir
+from epistrap.utils import EpistrapError
+
+COMMANDS = {
+    "train": "train (LSTM-)PPO on an env with an optional stressor (Hydra overrides)",
+    "evaluate": "evaluate a checkpoint under C1-C4 of a stressor with kappa traced (Hydra overrides)",
+    "multirun": "sweep evaluate over a grid of configurations (Hydra multirun; joblib or SLURM)",
+    "calibrate": "calibrate tau_low / tau_high from kappa under C1 and single stressors (paper App. B)",
+    "analyze": "interaction-effect tables, statistics and plots from a sweep dir",
+}
+
+USAGE = textwrap.dedent(
+    """\
+    usage: epistrap COMMAND [ARGS...]
+
+    epistrap: compound uncertainty (partial observability x dynamics shift) for RL agents.
+
+    commands:
+    {commands}
+
+    Run `epistrap COMMAND --help` for a command's options (Hydra commands list their config
+    groups). Examples:
+      epistrap train +stressor=combined agent.total_frames=20000 hydra.run.dir=outputs/demo
+      epistrap evaluate +stressor=combined
+      epistrap analyze multirun/evaluate/<date>
+    """
+)
+
+
+def _usage() -> str:
+    width = max(map(len, COMMANDS))
+    return USAGE.format(commands="\n".join(f"  {k:<{width}}  {v}" for k, v in COMMANDS.items()))
+
+
+def fail(msg: str, code: int = 2) -> "NoReturn":  # noqa: F821
+    print(f"epistrap: error: {msg}", file=sys.stderr)
+    raise SystemExit(code)
+
+
+_GROUP_OVERRIDE = re.compile(r"^(\+{0,2}|~)?([a-z_]+)=([^,\s]+)$")
+
+
+def check_group_overrides(overrides: list[str]) -> None:
+    """Fail in one line on ``+stressor=NOPE`` / ``env=NOPE`` before Hydra prints a page."""
+    root = conf_dir()
+    for ov in overrides:
+        m = _GROUP_OVERRIDE.match(ov)
+        if not m or not (root / m.group(2)).is_dir():
+            continue
+        group, value = m.group(2), m.group(3)
+        options = sorted(p.stem for p in (root / group).glob("*.yaml"))
+        if value not in options and value != "null":
+            fail(f"{group}={value!r}: unknown {group} (available: {', '.join(options)})")
+
+
+def _hydra(config_name: str, task, argv: list[str]) -> None:
+    import hydra
+    from hydra.core.hydra_config import HydraConfig
+
+    from epistrap.config import register_configs
+
+    register_configs()
+    if not any(a in ("--help", "-h", "--hydra-help", "--info", "-i", "--cfg", "-c") for a in argv):
+        check_group_overrides(argv)
+
+    @hydra.main(config_path=str(conf_dir()), config_name=config_name, version_base="1.3")
+    def _main(cfg):
+        try:
+            return task(cfg, Path(HydraConfig.get().runtime.output_dir))
+        except EpistrapError as e:
+            fail(str(e), e.exit_code)
+
+    sys.argv = [f"epistrap {config_name}", *argv]
+    _main()
+
+
+def _train(cfg, run_dir):
+    import warnings
+
+    warnings.filterwarnings("ignore")
+    from epistrap.train import train
+
+    summary = train(cfg, run_dir)
+    print(f"epistrap train: {summary['frames']} frames, {summary['fps_this_run']:.0f} frames/s -> {run_dir}")
+
+
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help", "help"):
+        print(_usage())
+        raise SystemExit(0 if argv else 2)
+    if argv[0] in ("-V", "--version"):
+        from epistrap import __version__
+
+        print(f"epistrap {__version__}")
+        return
+    cmd, rest = argv[0], argv[1:]
+    try:
+        if cmd == "train":
+            _hydra("train", _train, rest)
+        elif cmd == "evaluate":
+            from epistrap.commands import run_evaluate
+
+            _hydra("evaluate", run_evaluate, rest)
+        elif cmd == "calibrate":
+            from epistrap.commands import run_calibrate
+
+            _hydra("calibrate", run_calibrate, rest)
+        elif cmd == "multirun":
+            from epistrap.commands import multirun
+
+            multirun(rest)
+        elif cmd == "analyze":
+            from epistrap.commands import analyze
+
+            analyze(rest)
+        else:
+            fail(f"unknown command {cmd!r} (commands: {', '.join(COMMANDS)})")
+    except EpistrapError as e:
+        fail(str(e), e.exit_code)
+    except KeyboardInterrupt:
+        fail("interrupted", 130)
+
+
+if __name__ == "__main__":
+    main()

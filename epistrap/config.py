@@ -1,0 +1,244 @@
+"""Dataclass schemas for every Hydra config group, registered in Hydra's ConfigStore.
+
+Each YAML under ``conf/<group>/`` names its schema in its defaults list
+(``- /schema/<group>@_here_``... via ``_self_``), so a typo or a wrongly typed value fails at
+compose time with Hydra's own message. Value checks that a type cannot express (a negative
+delay, onset < 0, tau_low > tau_high) live in ``validate_*`` functions and raise
+:class:`~epistrap.utils.EpistrapError` with a one-line message naming the bad value.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, List, Optional
+
+from hydra.core.config_store import ConfigStore
+
+# --------------------------------------------------------------------------- env
+
+
+@dataclass
+class EnvConfig:
+    name: str = "walker2d"
+    #: gymnasium id of the nominal MuJoCo env
+    gym_id: str = "Walker2d-v5"
+    #: observation indices that are joint angles (what `masked` hides, paper Sec. 1.2)
+    joint_angle_dims: List[int] = field(default_factory=list)
+    #: body whose mass the `mass` stressor scales
+    torso_body: str = "torso"
+    #: max episode steps (gymnasium's TimeLimit)
+    max_episode_steps: int = 1000
+    #: regime thresholds calibrated for this env (paper App. B); regime=... may override
+    tau_low: float = 0.2
+    tau_high: float = 0.5
+    #: extra kwargs for gymnasium.make
+    make_kwargs: dict = field(default_factory=dict)
+
+
+# ---------------------------------------------------------------------- stressor
+
+
+@dataclass
+class PerturbationConfig:
+    """One perturbation of a stressor half. ``kind`` selects the wrapper; unused fields are ignored.
+
+    observation kinds: mask (dims -> 0), noise (Gaussian, std), drop (each dim -> 0 with prob),
+    stuck (dims hold their pre-onset value), obs_delay (observations arrive `steps` late).
+    dynamics kinds: action_delay (FIFO of `steps` actions), mass (body mass and inertia x scale),
+    friction (all geoms' sliding friction x scale), gear (actuator gear x scale), gravity (x scale).
+    """
+
+    kind: str = "mask"
+    #: observation indices (mask/noise/drop/stuck); empty = `n` first joint-angle dims or all dims
+    dims: List[int] = field(default_factory=list)
+    #: how many joint-angle dims to mask when `dims` is empty (mask/stuck)
+    n: int = 1
+    std: float = 0.1
+    prob: float = 0.1
+    steps: int = 1
+    scale: float = 1.0
+    #: body for `mass` (empty = env.torso_body); actuator indices for `gear` (empty = all)
+    body: str = ""
+    actuators: List[int] = field(default_factory=list)
+
+
+@dataclass
+class StressorConfig:
+    name: str = "none"
+    #: first step index t at which both halves are active (paper: perturbations at t > 50)
+    onset: int = 50
+    observation: List[PerturbationConfig] = field(default_factory=list)
+    dynamics: List[PerturbationConfig] = field(default_factory=list)
+    #: which condition `train` applies: C1 none, C2 observation, C3 dynamics, C4 both
+    condition: str = "C4"
+
+
+# ------------------------------------------------------------------------- kappa
+
+
+@dataclass
+class KappaConfig:
+    """Compound Uncertainty Coefficient estimator (paper Sec. 2.2, Eqs. MSE_ensemble..sigma_s)."""
+
+    #: none | ensemble (frozen, paper) | dual_ensemble (frozen + online, paper Sec. 5.1)
+    name: str = "none"
+    #: ensemble size M
+    members: int = 5
+    #: hidden width of each two-layer MLP member
+    hidden: int = 64
+    #: baseline (C1) transitions collected for pre-training, T_pre
+    t_pre: int = 300
+    #: z-score clip ceiling C
+    clip_c: float = 5.0
+    #: delay scaling coefficient c_tau
+    c_tau: float = 0.3
+    #: dims entering MSE_t: observed (masked dims excluded) | all (paper's literal formula)
+    mse_dims: str = "observed"
+    epochs: int = 300
+    lr: float = 1e-3
+    weight_decay: float = 1e-5
+    batch_size: int = 64
+    #: dual_ensemble only: online ensemble learning rate and gradient steps per update
+    online_lr: float = 1e-3
+    online_steps: int = 1
+    online_buffer: int = 2000
+    #: dual_ensemble only: probability that a transition enters member m's bootstrap (Bernoulli mask)
+    online_mask_prob: float = 0.5
+    seed: int = 0
+
+
+# ------------------------------------------------------------------------ regime
+
+
+@dataclass
+class RegimeConfig:
+    """Regime selector (paper Table 1): Low kappa < tau_low <= Transition <= tau_high < High."""
+
+    #: passive (regimes are logged, not acted on) | adaptive (alpha/delta schedules in use)
+    name: str = "passive"
+    #: null = take the env's calibrated thresholds
+    tau_low: Optional[float] = None
+    tau_high: Optional[float] = None
+    #: MaxInfoRL weight alpha(kappa): 0 in Low, alpha_max in High, linear in Transition
+    alpha_max: float = 1.0
+    #: safety budget delta(kappa): delta_max in Low, delta_min in High
+    delta_max: float = 1.0
+    delta_min: float = 0.1
+
+
+# ------------------------------------------------------------------------- agent
+
+
+@dataclass
+class AgentConfig:
+    """PPO hyper-parameters (CleanRL-style names; TorchRL 0.14 ClipPPOLoss/GAE underneath)."""
+
+    name: str = "lstm_ppo"
+    #: LSTM policy and critic (LSTMModule) or plain MLPs
+    recurrent: bool = True
+    lstm_hidden: int = 64
+    mlp_hidden: List[int] = field(default_factory=lambda: [64, 64])
+    #: total environment frames to train for
+    total_frames: int = 1_000_000
+    #: parallel envs in the vectorised env; frames per batch = num_envs * rollout_len
+    num_envs: int = 16
+    rollout_len: int = 128
+    #: PPO epochs over each batch and minibatches per epoch
+    #: training sequences are chunks of seq_len steps (LSTM state at a chunk start = the stored one)
+    seq_len: int = 16
+    epochs: int = 10
+    num_minibatches: int = 8
+    lr: float = 3e-4
+    anneal_lr: bool = True
+    gamma: float = 0.99
+    lmbda: float = 0.95
+    clip_epsilon: float = 0.2
+    entropy_coeff: float = 0.0
+    critic_coeff: float = 0.5
+    max_grad_norm: float = 0.5
+    #: running observation normaliser (VecNormV2) and reward scaling
+    normalize_obs: bool = True
+    scale_rewards: bool = True
+    #: initial log-std of the Gaussian policy
+    init_log_std: float = -0.5
+    #: checkpoint every N frames (0 = only at the end)
+    checkpoint_interval: int = 100_000
+    #: vectorised env kind: sync (all envs in one process) | async (one process per env)
+    vector: str = "sync"
+    #: sync: collect then update in one process (bit-reproducible) | async: a worker process
+    #: collects batch k+1 while the trainer updates on batch k (uses both cores; the data is one
+    #: policy version old, which PPO's importance ratio accounts for; not bit-reproducible)
+    collector: str = "sync"
+    device: str = "cpu"
+    #: torch intra-op threads (0 = torch default)
+    torch_threads: int = 1
+
+
+@dataclass
+class LoggerConfig:
+    #: csv | tensorboard | wandb | mlflow (TorchRL loggers)
+    backend: str = "csv"
+    project: str = "epistrap"
+    #: log a row every N collector batches
+    log_interval: int = 1
+
+
+@dataclass
+class ExperimentConfig:
+    name: str = "default"
+    notes: str = ""
+
+
+# --------------------------------------------------------------------------- top
+
+
+@dataclass
+class TrainConfig:
+    env: EnvConfig = field(default_factory=EnvConfig)
+    agent: AgentConfig = field(default_factory=AgentConfig)
+    kappa: KappaConfig = field(default_factory=KappaConfig)
+    regime: RegimeConfig = field(default_factory=RegimeConfig)
+    experiment: ExperimentConfig = field(default_factory=ExperimentConfig)
+    logger: LoggerConfig = field(default_factory=LoggerConfig)
+    #: absent (None) = C1 standard; `+stressor=NAME` adds it
+    stressor: Optional[StressorConfig] = None
+    seed: int = 0
+    #: path to a checkpoint.pt to continue from
+    resume: Optional[str] = None
+    #: show the tqdm progress bar
+    progress: bool = True
+
+
+@dataclass
+class EvaluateConfig:
+    env: EnvConfig = field(default_factory=EnvConfig)
+    kappa: KappaConfig = field(default_factory=lambda: KappaConfig(name="ensemble"))
+    regime: RegimeConfig = field(default_factory=RegimeConfig)
+    experiment: ExperimentConfig = field(default_factory=ExperimentConfig)
+    stressor: Optional[StressorConfig] = None
+    #: checkpoint.pt of a trained agent (default: the shipped reference agent)
+    checkpoint: Optional[str] = None
+    #: conditions to run, paired episode seeds across them
+    conditions: List[str] = field(default_factory=lambda: ["C1", "C2", "C3", "C4"])
+    episodes: int = 10
+    #: episodes per condition whose every step goes to trace.csv
+    trace_episodes: int = 1
+    seed: int = 0
+    #: greedy (mean) actions instead of sampling
+    deterministic: bool = True
+    progress: bool = True
+    configuration_id: Optional[str] = None
+    extra: Any = None
+
+
+def register_configs() -> None:
+    """Register every schema; YAMLs in conf/ extend them through their defaults lists."""
+    cs = ConfigStore.instance()
+    cs.store(name="train_schema", node=TrainConfig)
+    cs.store(name="evaluate_schema", node=EvaluateConfig)
+    cs.store(group="env", name="schema", node=EnvConfig)
+    cs.store(group="stressor", name="schema", node=StressorConfig)
+    cs.store(group="kappa", name="schema", node=KappaConfig)
+    cs.store(group="regime", name="schema", node=RegimeConfig)
+    cs.store(group="agent", name="schema", node=AgentConfig)
+    cs.store(group="experiment", name="schema", node=ExperimentConfig)

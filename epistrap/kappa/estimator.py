@@ -1,0 +1,263 @@
+"""The κ proxy of paper Sec. 2.2: κ = σ_θ + σ_s (Eq. kappa_approx), batched over N envs.
+
+Formula functions (pure, vectorised) and :class:`KappaEstimator`, which owns the frozen
+bootstrapped ensemble (``ensemble.py``) and the streaming features (``features.py``).
+
+MSE units and dims (documented choice). ``MSE_t`` (Eq. MSE_ensemble) is computed as
+``(1/M) Σ_m Σ_{j ∈ selected} ((f_m,j − Δo_j) / s_j)²`` with ``s_j`` the pre-training std of Δo_j,
+i.e. a sum over the selected dims in *normalised* target units, so that every dim weighs alike
+whatever its physical scale. ``mse_dims="all"`` selects every dim (the paper's literal formula;
+with an identity normaliser, s_j = 1, it is exactly Eq. MSE_ensemble). ``mse_dims="observed"``
+(default) drops the dims masked by an active observation stressor: their Δo is 0 by construction
+and PO is already counted by σ_s. To keep the z-score of Eq. sigma_theta unbiased when dims are
+dropped, μ0 and σ0 are those of the *same selection* over the pre-training buffer: we store the
+per-dim mean e̅ and covariance Σ of the per-transition per-dim errors, so μ0(sel) = 1ᵀ_sel e̅ and
+σ0(sel)² = 1ᵀ_sel Σ 1_sel, which equal the scalar μ0, σ0 when every dim is selected.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, Dict, Mapping, Sequence
+
+import numpy as np
+import torch
+
+from epistrap.config import KappaConfig
+from epistrap.kappa.ensemble import BatchedEnsemble
+from epistrap.kappa.features import FeatureHistory, buffer_features
+from epistrap.utils import EpistrapError
+
+KAPPA_NAMES = ("none", "ensemble", "dual_ensemble")
+MSE_DIMS = ("observed", "all")
+_EPS = 1e-12
+
+
+# ------------------------------------------------------------------------- formulas
+def sigma_theta(mse, mu0, sigma0, clip_c: float = 5.0):
+    """Eq. (sigma_theta): ``clip((MSE_t − μ0)/σ0, 0, C) / C`` ∈ [0, 1]. A non-positive σ0 (a
+    constant baseline error) gives 0 rather than a division by zero."""
+    mse, mu0, sigma0 = np.asarray(mse, float), np.asarray(mu0, float), np.asarray(sigma0, float)
+    safe = np.where(sigma0 > _EPS, sigma0, 1.0)
+    z = np.where(sigma0 > _EPS, (mse - mu0) / safe, 0.0)
+    return _scalar_or_array(np.clip(z, 0.0, clip_c) / clip_c)
+
+
+def sigma_s(po, delay_steps, c_tau: float = 0.3, active=True):
+    """Eq. (sigma_s): ``PO + Delay·(1 + PO)`` with ``Delay = clip(c_τ·τ, 0, 1)``; 0 where the
+    stressor is not active (before onset). PO = d_masked/d_total ∈ [0, 1], so σ_s ∈ [0, 3]."""
+    po, tau = np.asarray(po, float), np.asarray(delay_steps, float)
+    delay = np.clip(c_tau * tau, 0.0, 1.0)
+    return _scalar_or_array(np.where(np.asarray(active, bool), po + delay * (1.0 + po), 0.0))
+
+
+def kappa(sigma_theta_value, sigma_s_value):
+    """Eq. (kappa_approx): ``κ = σ_θ + σ_s`` ∈ [0, 4] (entropy-additive bound, App. A)."""
+    return _scalar_or_array(np.asarray(sigma_theta_value, float) + np.asarray(sigma_s_value, float))
+
+
+def _scalar_or_array(x: np.ndarray):
+    return float(x) if np.ndim(x) == 0 else x
+
+
+# ----------------------------------------------------------------------- validation
+def as_kappa_config(cfg: Any) -> KappaConfig:
+    """A KappaConfig from itself, a dict or an OmegaConf node (Hydra's composed ``cfg.kappa``)."""
+    if isinstance(cfg, KappaConfig):
+        return cfg
+    try:
+        from omegaconf import OmegaConf
+
+        if OmegaConf.is_config(cfg):
+            cfg = OmegaConf.to_container(cfg, resolve=True)
+    except ImportError:  # pragma: no cover - omegaconf is a dependency
+        pass
+    if not isinstance(cfg, Mapping):
+        raise EpistrapError(f"kappa config must be a mapping, got {type(cfg).__name__}")
+    known = {f.name for f in dataclasses.fields(KappaConfig)}
+    unknown = [k for k in cfg if k not in known and not str(k).startswith("_")]
+    if unknown:
+        raise EpistrapError(f"unknown kappa config key {unknown[0]!r}")
+    return KappaConfig(**{k: v for k, v in cfg.items() if k in known})
+
+
+def validate_kappa_config(cfg: Any) -> KappaConfig:
+    """Value checks a type cannot express; raises EpistrapError naming the bad value."""
+    cfg = as_kappa_config(cfg)
+    checks = [
+        (cfg.name in KAPPA_NAMES, f"kappa.name must be one of {'|'.join(KAPPA_NAMES)}, got {cfg.name!r}"),
+        (cfg.members >= 1, f"kappa.members (ensemble size M) must be >= 1, got {cfg.members}"),
+        (cfg.hidden >= 1, f"kappa.hidden must be >= 1, got {cfg.hidden}"),
+        (cfg.t_pre >= 3, f"kappa.t_pre must be >= 3 (acc_t needs two past steps), got {cfg.t_pre}"),
+        (cfg.clip_c > 0, f"kappa.clip_c (clip ceiling C) must be > 0, got {cfg.clip_c}"),
+        (cfg.c_tau >= 0, f"kappa.c_tau must be >= 0, got {cfg.c_tau}"),
+        (cfg.mse_dims in MSE_DIMS, f"kappa.mse_dims must be one of {'|'.join(MSE_DIMS)}, got {cfg.mse_dims!r}"),
+        (cfg.epochs >= 1, f"kappa.epochs must be >= 1, got {cfg.epochs}"),
+        (cfg.lr > 0, f"kappa.lr must be > 0, got {cfg.lr}"),
+        (cfg.batch_size >= 1, f"kappa.batch_size must be >= 1, got {cfg.batch_size}"),
+        (cfg.online_lr > 0, f"kappa.online_lr must be > 0, got {cfg.online_lr}"),
+        (cfg.online_steps >= 0, f"kappa.online_steps must be >= 0, got {cfg.online_steps}"),
+        (cfg.online_buffer >= 1, f"kappa.online_buffer must be >= 1, got {cfg.online_buffer}"),
+        (0 < cfg.online_mask_prob <= 1, f"kappa.online_mask_prob must be in (0, 1], got {cfg.online_mask_prob}"),
+    ]
+    for ok, msg in checks:
+        if not ok:
+            raise EpistrapError(msg)
+    return cfg
+
+
+# ------------------------------------------------------------------------ estimator
+class KappaEstimator:
+    """Frozen bootstrapped ensemble -> σ_θ; stressor description -> σ_s; κ = σ_θ + σ_s.
+
+    Usage: ``pretrain`` on C1 episodes, ``reset(n_envs)``, then ``step`` once per env step (and
+    ``reset_env(i)`` whenever env i starts a new episode).
+    """
+
+    kind = "ensemble"
+
+    def __init__(self, cfg: Any, obs_dim: int, act_dim: int):
+        self.cfg = validate_kappa_config(cfg)
+        self.obs_dim, self.act_dim = int(obs_dim), int(act_dim)
+        self.in_dim = 2 * self.obs_dim + self.act_dim
+        self.ensemble = BatchedEnsemble(self.in_dim, self.obs_dim, self.cfg.members, self.cfg.hidden, self.cfg.seed)
+        self.mu0: float | None = None
+        self.sigma0: float | None = None
+        self.err_mean = np.zeros(self.obs_dim)  # e̅: per-dim baseline error (module doc)
+        self.err_cov = np.zeros((self.obs_dim, self.obs_dim))  # Σ of per-dim errors
+        self.ale_var = np.ones(self.obs_dim)  # per-dim baseline residual variance (normalised)
+        self.history: FeatureHistory | None = None
+
+    @property
+    def pretrained(self) -> bool:
+        return self.mu0 is not None
+
+    # ----------------------------------------------------------------- pre-training
+    def pretrain(self, obs_episodes: Sequence[np.ndarray], act_episodes: Sequence[np.ndarray]) -> Dict[str, float]:
+        """Fit on the first ``t_pre`` baseline (C1) transitions, freeze, record μ0, σ0 (App. B
+        step 1). ``obs_episodes[i]`` is ``[T_i+1, obs_dim]``, ``act_episodes[i]`` ``[T_i, act_dim]``."""
+        c = self.cfg
+        x, y = buffer_features(obs_episodes, act_episodes, limit=c.t_pre)
+        if len(x) < c.t_pre:
+            raise EpistrapError(f"kappa pre-training needs t_pre={c.t_pre} baseline transitions, got {len(x)}")
+        if x.shape[1] != self.in_dim:
+            raise EpistrapError(f"kappa pre-training data has feature width {x.shape[1]}, expected {self.in_dim}")
+        losses = self.ensemble.fit(x, y, c.epochs, c.lr, c.weight_decay, c.batch_size, c.seed)
+        self.ensemble.freeze()
+        err, resid = self._per_dim_errors(x, y)
+        self.err_mean = err.mean(0)
+        self.err_cov = np.atleast_2d(np.cov(err, rowvar=False, bias=True))
+        self.ale_var = np.maximum(resid.var(0), 1e-8)
+        mse = err.sum(1)
+        self.mu0, self.sigma0 = float(mse.mean()), float(mse.std())
+        return {"mu0": self.mu0, "sigma0": self.sigma0, "n": int(len(x)), "final_loss": float(losses[-1])}
+
+    def _per_dim_errors(self, x, y):
+        """Per-transition per-dim member-mean squared error and ensemble-mean residual (normalised)."""
+        pred = self.ensemble.predict_normalised(x).double().numpy()  # [M, B, d]
+        yn = self.ensemble.normalise_targets(torch.as_tensor(y, dtype=torch.float32)).double().numpy()
+        return ((pred - yn) ** 2).mean(0), pred.mean(0) - yn
+
+    # ------------------------------------------------------------------- streaming
+    def reset(self, n_envs: int) -> None:
+        self.history = FeatureHistory(n_envs, self.obs_dim)
+
+    def reset_env(self, i: int) -> None:
+        self.history.reset_env(i)
+
+    def selection(self, n: int, active: np.ndarray, masked_dims: Sequence[int]) -> np.ndarray:
+        """``[N, d]`` bool: dims entering MSE_t (``observed`` drops masked dims where active)."""
+        sel = np.ones((n, self.obs_dim), dtype=bool)
+        bad = [j for j in masked_dims if not 0 <= int(j) < self.obs_dim]
+        if bad:
+            raise EpistrapError(f"masked dim {bad[0]} out of range for obs_dim={self.obs_dim}")
+        if self.cfg.mse_dims == "observed" and len(masked_dims):
+            sel[np.ix_(active, np.asarray(masked_dims, dtype=int))] = False
+        return sel
+
+    def step(self, obs, action, next_obs, active, masked_dims: Sequence[int] = (), delay_steps: int = 0,
+             po=None) -> Dict[str, np.ndarray]:
+        """One transition per env (arrays ``[N, ·]``) -> dict of ``[N]`` arrays ``sigma_theta,
+        sigma_s, kappa, mse``. ``active`` [N] marks envs past onset; ``masked_dims`` and
+        ``delay_steps`` describe the stressor in force there. PO = len(masked_dims)/obs_dim unless
+        ``po`` (scalar or [N]) overrides it (e.g. a drop probability)."""
+        if not self.pretrained:
+            raise EpistrapError("kappa estimator used before pretrain() or load_state_dict()")
+        obs = np.asarray(obs, dtype=np.float64).reshape(-1, self.obs_dim)
+        next_obs = np.asarray(next_obs, dtype=np.float64).reshape(-1, self.obs_dim)
+        n = obs.shape[0]
+        if self.history is None:
+            self.reset(n)
+        if self.history.n_envs != n:
+            raise EpistrapError(f"kappa estimator was reset for {self.history.n_envs} envs, got {n}")
+        active = np.broadcast_to(np.asarray(active, dtype=bool), (n,))
+        inputs = self.history.features(obs, np.asarray(action, dtype=np.float64).reshape(n, -1))
+        x = torch.as_tensor(inputs, dtype=torch.float32)
+        yn = self.ensemble.normalise_targets(torch.as_tensor(next_obs - obs, dtype=torch.float32))
+        sel = self.selection(n, active, masked_dims)
+        out = self._score(x, yn, sel, active, masked_dims, delay_steps, po)
+        self._after_step(x, yn, sel, active, out)
+        return out
+
+    def _score(self, x, yn, sel, active, masked_dims, delay_steps, po) -> Dict[str, np.ndarray]:
+        pred = self.ensemble.predict_normalised(x).double().numpy()
+        err = ((pred - yn.double().numpy()) ** 2).mean(0)  # [N, d], member mean
+        w = sel.astype(np.float64)
+        mse = (err * w).sum(1)
+        mu0 = w @ self.err_mean  # μ0, σ0 of the same selection (module doc)
+        sigma0 = np.sqrt(np.maximum(np.einsum("nd,de,ne->n", w, self.err_cov, w), 0.0))
+        s_theta = sigma_theta(mse, mu0, sigma0, self.cfg.clip_c)
+        if po is None:
+            po = len(masked_dims) / self.obs_dim
+        s_s = sigma_s(np.broadcast_to(np.asarray(po, float), active.shape), delay_steps, self.cfg.c_tau, active)
+        return {"sigma_theta": np.asarray(s_theta), "sigma_s": np.asarray(s_s),
+                "kappa": np.asarray(s_theta) + np.asarray(s_s), "mse": mse}
+
+    def _after_step(self, x, yn, sel, active, out) -> None:
+        """Hook for the dual ensemble's online update; the frozen estimator learns nothing."""
+
+    # ----------------------------------------------------------------- persistence
+    def state_dict(self) -> Dict[str, Any]:
+        """Everything needed to rebuild (tensors and plain Python only: loads with weights_only)."""
+        return {
+            "kind": self.kind, "version": 1, "config": dataclasses.asdict(self.cfg),
+            "obs_dim": self.obs_dim, "act_dim": self.act_dim,
+            "ensemble": {k: v.clone() for k, v in self.ensemble.state_dict().items()},
+            "mu0": self.mu0, "sigma0": self.sigma0,
+            "err_mean": torch.as_tensor(self.err_mean), "err_cov": torch.as_tensor(self.err_cov),
+            "ale_var": torch.as_tensor(self.ale_var),
+        }
+
+    def load_state_dict(self, sd: Mapping[str, Any]) -> None:
+        if sd.get("obs_dim") != self.obs_dim or sd.get("act_dim") != self.act_dim:
+            raise EpistrapError(f"kappa state is for obs_dim={sd.get('obs_dim')}, act_dim={sd.get('act_dim')}; "
+                                f"this estimator has {self.obs_dim}, {self.act_dim}")
+        self.ensemble.load_state_dict(sd["ensemble"])
+        self.ensemble.freeze()
+        self.mu0, self.sigma0 = sd["mu0"], sd["sigma0"]
+        self.err_mean = np.asarray(sd["err_mean"], dtype=np.float64)
+        self.err_cov = np.asarray(sd["err_cov"], dtype=np.float64)
+        self.ale_var = np.asarray(sd["ale_var"], dtype=np.float64)
+
+    @classmethod
+    def from_state_dict(cls, sd: Mapping[str, Any]) -> "KappaEstimator":
+        """Rebuild the right estimator class (ensemble or dual_ensemble) from ``state_dict()``."""
+        if cls is KappaEstimator and sd.get("kind") == "dual_ensemble":
+            from epistrap.kappa.dual import DualEnsembleEstimator
+
+            cls = DualEnsembleEstimator
+        est = cls(KappaConfig(**sd["config"]), sd["obs_dim"], sd["act_dim"])
+        est.load_state_dict(sd)
+        return est
+
+
+def make_estimator(cfg: Any, obs_dim: int, act_dim: int) -> KappaEstimator | None:
+    """``kappa.name`` -> estimator: none -> None, ensemble -> KappaEstimator, dual_ensemble -> dual."""
+    cfg = validate_kappa_config(cfg)
+    if cfg.name == "none":
+        return None
+    if cfg.name == "dual_ensemble":
+        from epistrap.kappa.dual import DualEnsembleEstimator
+
+        return DualEnsembleEstimator(cfg, obs_dim, act_dim)
+    return KappaEstimator(cfg, obs_dim, act_dim)

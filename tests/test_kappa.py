@@ -1,0 +1,241 @@
+"""κ estimator (paper Sec. 2.2): formulas, batched ensemble, bootstrap, freezing, MSE dims,
+persistence, validation. Small synthetic dynamics keep every test well under a second or two."""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from epistrap.config import KappaConfig
+from epistrap.kappa import (
+    BatchedEnsemble,
+    DualEnsembleEstimator,
+    FeatureHistory,
+    KappaEstimator,
+    buffer_features,
+    episode_features,
+    kappa,
+    make_estimator,
+    sigma_s,
+    sigma_theta,
+    validate_kappa_config,
+)
+from epistrap.utils import EpistrapError
+
+torch.set_num_threads(1)
+OBS, ACT = 4, 2
+SMALL = dict(members=3, hidden=16, t_pre=80, epochs=15, batch_size=32, seed=0)
+
+
+def episodes(n_eps=2, T=60, gain=1.0, seed=0):
+    rng = np.random.default_rng(seed)
+    W = np.random.default_rng(123).normal(0, 0.3, (ACT, OBS))
+    obs_eps, act_eps = [], []
+    for _ in range(n_eps):
+        o = np.zeros((T + 1, OBS))
+        a = rng.uniform(-1, 1, (T, ACT))
+        for t in range(T):
+            o[t + 1] = 0.9 * o[t] + gain * a[t] @ W + 0.01 * rng.normal(size=OBS)
+        obs_eps.append(o)
+        act_eps.append(a)
+    return obs_eps, act_eps
+
+
+def make(kind="ensemble", **over):
+    cfg = KappaConfig(name=kind, **{**SMALL, **over})
+    est = make_estimator(cfg, OBS, ACT)
+    est.pretrain(*episodes())
+    return est
+
+
+def run(est, n_steps=30, gain=2.0, masked=(1,), delay=1, onset=10, seed=5):
+    """Stream two envs through est; returns the stacked outputs."""
+    (o1, o2), (a1, a2) = episodes(2, n_steps, gain=gain, seed=seed)
+    est.reset(2)
+    outs = []
+    for t in range(n_steps):
+        obs, act, nxt = np.stack([o1[t], o2[t]]), np.stack([a1[t], a2[t]]), np.stack([o1[t + 1], o2[t + 1]])
+        outs.append(est.step(obs, act, nxt, active=np.array([t >= onset, t >= onset]), masked_dims=list(masked),
+                             delay_steps=delay))
+    return {k: np.stack([o[k] for o in outs]) for k in outs[0]}
+
+
+# ------------------------------------------------------------------------- formulas
+def test_sigma_theta_zscore_and_clip():
+    assert sigma_theta(1.0 + 2 * 0.5, 1.0, 0.5, 5.0) == pytest.approx(2 / 5)
+    assert sigma_theta(0.2, 1.0, 0.5, 5.0) == 0.0  # below the noise floor clips to 0
+    assert sigma_theta(100.0, 1.0, 0.5, 5.0) == 1.0  # z > C clips to C
+    np.testing.assert_allclose(sigma_theta(np.array([1.0, 1.5, 9.0]), 1.0, 0.5, 2.0), [0.0, 0.5, 1.0])
+
+
+def test_sigma_s_cross_term_walker_numbers():
+    po = 1 / 17  # 1 masked joint angle of Walker2d's 17 dims, 1-step delay (paper Sec. 2.2)
+    assert sigma_s(po, 1, 0.3, True) == pytest.approx(1 / 17 + 0.3 * (1 + 1 / 17))
+    assert sigma_s(po, 1, 0.3, True) == pytest.approx(0.376, abs=5e-4)  # C4
+    assert sigma_s(po, 0, 0.3, True) == pytest.approx(0.0588, abs=1e-4)  # C2
+    assert sigma_s(0.0, 1, 0.3, True) == pytest.approx(0.300)  # C3
+    assert sigma_s(0.5, 10, 0.3, True) == pytest.approx(0.5 + 1.0 * 1.5)  # delay clipped at 1
+    np.testing.assert_allclose(sigma_s(po, 1, 0.3, np.array([False, True])), [0.0, 0.37647], atol=1e-5)  # onset
+    assert kappa(0.2, 0.376) == pytest.approx(0.576)
+
+
+# ------------------------------------------------------------------------- ensemble
+def test_batched_ensemble_matches_per_member_loop():
+    ens = BatchedEnsemble(5, 3, members=4, hidden=8, seed=1)
+    with torch.no_grad():
+        ens.in_mean.copy_(torch.arange(5.0)); ens.in_std.fill_(2.0)
+        ens.out_mean.fill_(0.5); ens.out_std.copy_(torch.tensor([1.0, 3.0, 0.1]))
+    x = torch.randn(7, 5)
+    y = ens.predict(x)
+    assert y.shape == (4, 7, 3)
+    xn = (x - ens.in_mean) / ens.in_std
+    for m in range(4):  # reference: one plain MLP per member
+        h = torch.nn.functional.silu(xn @ ens.w1[m] + ens.b1[m, 0])
+        ref = (h @ ens.w2[m] + ens.b2[m, 0]) * ens.out_std + ens.out_mean
+        torch.testing.assert_close(y[m], ref, rtol=1e-5, atol=1e-6)
+
+
+def test_bootstrap_resamples_differ_and_make_members_differ():
+    x, y = episode_features(*[e[0] for e in episodes(1, 80)])
+    ens = BatchedEnsemble(x.shape[1], y.shape[1], members=3, hidden=8, seed=0)
+    with torch.no_grad():  # identical initial weights: any diversity after fit comes from the data
+        for p in ens.parameters():
+            p.copy_(p[:1].expand_as(p))
+    ens.fit(x, y, epochs=5, batch_size=16, seed=3)
+    idx = ens.bootstrap_indices
+    assert idx.shape == (3, len(x))
+    assert not torch.equal(idx[0], idx[1]) and not torch.equal(idx[1], idx[2])
+    assert 0.5 < len(torch.unique(idx[0])) / len(x) < 0.8  # ≈ 1 − 1/e of rows per resample
+    assert not torch.allclose(ens.w1[0], ens.w1[1]) and not torch.allclose(ens.w2[1], ens.w2[2])
+
+
+# ------------------------------------------------------------------------ estimator
+def test_mu0_sigma0_are_buffer_mse_stats_also_per_selection():
+    est = make()
+    x, y = buffer_features(*episodes(), limit=SMALL["t_pre"])
+    pred = est.ensemble.predict_normalised(x)
+    yn = est.ensemble.normalise_targets(torch.as_tensor(y, dtype=torch.float32))
+    err = ((pred - yn) ** 2).mean(0).double().numpy()  # [T_pre, d]
+    assert est.mu0 == pytest.approx(err.sum(1).mean(), rel=1e-5)
+    assert est.sigma0 == pytest.approx(err.sum(1).std(), rel=1e-4)
+    w = np.array([1.0, 0.0, 1.0, 1.0])  # dim 1 masked: the buffer stats of the same selection
+    assert w @ est.err_mean == pytest.approx((err @ w).mean(), rel=1e-5)
+    assert np.sqrt(w @ est.err_cov @ w) == pytest.approx((err @ w).std(), rel=1e-4)
+
+
+def test_frozen_weights_bit_identical_after_steps():
+    est = make()
+    before = {k: v.clone() for k, v in est.ensemble.state_dict().items()}
+    out = run(est, n_steps=40)
+    assert all(not p.requires_grad for p in est.ensemble.parameters())
+    for k, v in est.ensemble.state_dict().items():
+        assert torch.equal(v, before[k]), k
+    assert out["kappa"].shape == (40, 2)
+    np.testing.assert_allclose(out["kappa"], out["sigma_theta"] + out["sigma_s"])
+    assert np.all(out["sigma_s"][:10] == 0) and np.allclose(out["sigma_s"][10:], 1 / OBS + 0.3 * (1 + 1 / OBS))
+
+
+def test_dual_frozen_part_identical_online_part_learns():
+    est = make("dual_ensemble", online_steps=2, online_lr=1e-2)
+    frozen = {k: v.clone() for k, v in est.ensemble.state_dict().items()}
+    online = {k: v.clone() for k, v in est.online.state_dict().items()}
+    out = run(est, n_steps=40, gain=3.0)
+    for k, v in est.ensemble.state_dict().items():
+        assert torch.equal(v, frozen[k]), k
+    assert any(not torch.equal(v, online[k]) for k, v in est.online.state_dict().items())
+    assert est.buf_n == 2 * 30  # post-onset transitions of both envs
+    assert out["info_gain"].shape == (40, 2) and np.all(np.isfinite(out["info_gain"])) and np.all(out["info_gain"] >= 0)
+
+
+def test_mse_dims_observed_vs_all_differ_exactly_on_masked_dims():
+    obs_est = make(mse_dims="observed")
+    all_est = KappaEstimator.from_state_dict({**obs_est.state_dict(),
+                                              "config": {**dataclasses.asdict(obs_est.cfg), "mse_dims": "all"}})
+    masked = [1, 3]
+    a, b = run(obs_est, masked=masked), run(all_est, masked=masked)
+    np.testing.assert_array_equal(a["mse"][:10], b["mse"][:10])  # pre-onset nothing is masked
+    # reference: per-dim member-mean squared normalised error of the masked dims
+    (o1, o2), (a1, a2) = episodes(2, 30, gain=2.0, seed=5)
+    hist = FeatureHistory(2, OBS)
+    diffs = []
+    for t in range(30):
+        x = hist.features(np.stack([o1[t], o2[t]]), np.stack([a1[t], a2[t]]))
+        dy = torch.as_tensor(np.stack([o1[t + 1] - o1[t], o2[t + 1] - o2[t]]), dtype=torch.float32)
+        err = ((obs_est.ensemble.predict_normalised(x) - obs_est.ensemble.normalise_targets(dy)) ** 2).mean(0)
+        diffs.append(err[:, masked].sum(1).double().numpy())
+    np.testing.assert_allclose(b["mse"][10:] - a["mse"][10:], np.array(diffs)[10:], rtol=1e-5, atol=1e-6)
+
+
+def test_all_dims_with_identity_normaliser_is_paper_formula():
+    est = make(mse_dims="all")
+    with torch.no_grad():
+        est.ensemble.out_mean.zero_(); est.ensemble.out_std.fill_(1.0)
+    (o,), (a,) = episodes(1, 5, seed=9)
+    est.reset(1)
+    hist = FeatureHistory(1, OBS)
+    for t in range(5):
+        out = est.step(o[t][None], a[t][None], o[t + 1][None], active=True, masked_dims=[0])
+        f = est.ensemble.predict(hist.features(o[t][None], a[t][None]))  # [M, 1, d], raw units
+        ref = ((f[:, 0].double().numpy() - (o[t + 1] - o[t])) ** 2).sum(1).mean()  # Eq. MSE_ensemble
+        assert out["mse"][0] == pytest.approx(ref, rel=1e-5)
+
+
+@pytest.mark.parametrize("kind", ["ensemble", "dual_ensemble"])
+def test_state_dict_round_trip_gives_identical_kappa(tmp_path, kind):
+    est = make(kind)
+    path = tmp_path / "kappa.pt"
+    torch.save(est.state_dict(), path)
+    again = KappaEstimator.from_state_dict(torch.load(path, weights_only=True))
+    assert type(again) is type(est)
+    a, b = run(est), run(again)
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k])
+
+
+def test_streaming_features_match_episode_features():
+    (o,), (a,) = episodes(1, 12)
+    x, y = episode_features(o, a)
+    np.testing.assert_allclose(x[5, OBS:2 * OBS], o[5] - 2 * o[4] + o[3])  # Eq. acc
+    np.testing.assert_allclose(x[0, OBS:2 * OBS], 0.0)  # t = 0: missing history := o_0
+    np.testing.assert_allclose(y, o[1:] - o[:-1])
+    hist = FeatureHistory(1, OBS)
+    streamed = np.concatenate([hist.features(o[t][None], a[t][None]) for t in range(12)])
+    np.testing.assert_allclose(streamed, x)
+
+
+@pytest.mark.parametrize("field,value", [("members", 0), ("t_pre", 2), ("clip_c", 0.0), ("mse_dims", "bogus"),
+                                         ("clip_c", -1.0), ("name", "gp")])
+def test_validation_errors_name_the_bad_value(field, value):
+    cfg = KappaConfig(**{field: value})
+    with pytest.raises(EpistrapError, match=f"kappa.{field}.*{value}"):
+        validate_kappa_config(cfg)
+
+
+def test_pretrain_needs_t_pre_transitions_and_step_needs_pretrain():
+    est = KappaEstimator(KappaConfig(**{**SMALL, "t_pre": 500}), OBS, ACT)
+    with pytest.raises(EpistrapError, match="t_pre=500"):
+        est.pretrain(*episodes())
+    with pytest.raises(EpistrapError, match="pretrain"):
+        est.step(np.zeros(OBS), np.zeros(ACT), np.zeros(OBS), active=False)
+    assert make_estimator(KappaConfig(name="none"), OBS, ACT) is None
+    assert isinstance(make("dual_ensemble"), DualEnsembleEstimator)
+
+
+def test_module_boundaries():
+    root = Path(__file__).resolve().parents[1] / "epistrap"
+
+    def imports(folder):
+        for path in (root / folder).glob("*.py"):
+            for node in ast.walk(ast.parse(path.read_text())):
+                if isinstance(node, ast.ImportFrom) and node.module:
+                    yield path.name, node.module
+                elif isinstance(node, ast.Import):
+                    yield from ((path.name, a.name) for a in node.names)
+
+    assert not [i for i in imports("kappa") if i[1].startswith(("epistrap.agents", "torchrl"))]
+    assert not [i for i in imports("envs") if i[1].startswith("epistrap.kappa")]
