@@ -161,7 +161,9 @@ def report(df: pd.DataFrame, args, est: KappaEstimator, seconds: float, cmd: str
         f"{args.steps} steps, onset {args.onset}; pre-training μ0={est.mu0:.3f}, σ0={est.sigma0:.3f} on "
         f"T_pre={args.t_pre} stressor-free transitions)", "",
         "Post-onset means per configuration; PO := p_drop, delay := τ for σ_s; masked_dims = [] "
-        "(the toy's sensor loss is a stochastic drop, not a fixed mask).", "",
+        "(the toy's sensor loss is a stochastic drop, not a fixed mask). Policy: open-loop command pattern "
+        f"{PATTERN[::5]} x5 steps each. Exact filter: knows the model and the onset, and that θ = (η, τ) is "
+        "redrawn uniformly over {1, 0.75, 0.5} x {0..3} at onset; not the true shift or delay. I in nats.", "",
         "## Spearman rank correlation with exact post-onset I (over configurations)", "",
         "| proxy | ρ | p |", "|---|---|---|",
         f"| κ = σ_θ + σ_s | {rk:.3f} | {pk:.2g} |", f"| σ_θ alone | {rt:.3f} | {pt:.2g} |",

@@ -246,7 +246,7 @@ class KappaEstimator:
             from epistrap.kappa.dual import DualEnsembleEstimator
 
             cls = DualEnsembleEstimator
-        est = cls(KappaConfig(**sd["config"]), sd["obs_dim"], sd["act_dim"])
+        est = cls(as_kappa_config(sd["config"]), sd["obs_dim"], sd["act_dim"])
         est.load_state_dict(sd)
         return est
 

@@ -1,0 +1,159 @@
+"""LSTM-PPO training: smoke run files, resume, reproducibility, privileged isolation, bad input."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import warnings
+
+import pandas as pd
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+
+from epistrap.agents.checkpoint import load_checkpoint, save_checkpoint
+from epistrap.agents.lstm_ppo import build_agent
+from epistrap.agents.torchrl_env import make_train_env
+from epistrap.config import register_configs
+from epistrap.paths import conf_dir
+from epistrap.train import train
+from epistrap.utils import EpistrapError
+
+warnings.filterwarnings("ignore")
+register_configs()
+TINY = [
+    "agent.num_envs=2",
+    "agent.rollout_len=32",
+    "agent.seq_len=16",
+    "agent.num_minibatches=2",
+    "agent.epochs=2",
+    "agent.total_frames=128",
+    "agent.checkpoint_interval=64",
+    "progress=false",
+]
+
+
+def cfg_of(*overrides):
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        return compose(config_name="train", overrides=[*TINY, *overrides])
+
+
+def test_smoke_run_writes_checkpoint_log_and_summary(tmp_path):
+    summary = train(cfg_of("+stressor=combined"), tmp_path)
+    log = pd.read_csv(tmp_path / "train_log.csv")
+    assert {"frames", "episode_return_mean", "episode_length_mean", "fps"} <= set(log.columns)
+    assert log.frames.tolist() == [64, 128]
+    saved = json.loads((tmp_path / "summary.json").read_text())
+    assert saved["frames"] == 128 and saved["condition"] == "C4" == summary["condition"]
+    assert saved["observation_stressor"] == "mask:1" and saved["dynamics_stressor"] == "action_delay:1"
+    ckpt = load_checkpoint(tmp_path / "checkpoint.pt")
+    assert ckpt["frames"] == 128 and ckpt["obs_dim"] == 17
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_resume_continues_from_saved_frame_count(tmp_path):
+    first = tmp_path / "a"
+    train(cfg_of(), first)
+    second = tmp_path / "b"
+    train(cfg_of(f"resume={first / 'checkpoint.pt'}", "agent.total_frames=256"), second)
+    log = pd.read_csv(second / "train_log.csv")
+    assert log.frames.tolist() == [64, 128, 192, 256]
+    pd.testing.assert_frame_equal(log.iloc[:2], pd.read_csv(first / "train_log.csv"))
+    assert load_checkpoint(second / "checkpoint.pt")["frames"] == 256
+
+
+def test_same_seed_same_returns_and_losses(tmp_path):
+    cols = ["frames", "episode_return_mean", "episode_length_mean", "loss_objective", "loss_critic"]
+    logs = []
+    for i in range(2):
+        train(cfg_of("seed=7", "agent.collector=sync"), tmp_path / str(i))
+        logs.append(pd.read_csv(tmp_path / str(i) / "train_log.csv")[cols])
+    pd.testing.assert_frame_equal(logs[0], logs[1])
+    train(cfg_of("seed=8"), tmp_path / "other")
+    other = pd.read_csv(tmp_path / "other" / "train_log.csv")[cols]
+    assert not other.equals(logs[0])
+
+
+def test_policy_sees_only_observations_never_privileged():
+    cfg = cfg_of("+stressor=combined")
+    probe = make_train_env(cfg.env, cfg.stressor, cfg.agent)
+    agent = build_agent(cfg.agent, 17, probe.action_spec)
+    env = make_train_env(cfg.env, cfg.stressor, cfg.agent, lstms=agent["lstms"])
+    td = env.rollout(60, agent["policy"], break_when_any_done=False)
+    keys = {k if isinstance(k, str) else "/".join(k) for k in td.keys(True, True)}
+    assert not [k for k in keys if "privileged" in k or "velocity" in k or "qpos" in k]
+    external = {k for k in agent["policy"].in_keys if not k.startswith("recurrent_state")}
+    assert external == {"observation", "is_init"}
+    # the policy input is the masked observation: dim 2 reads 0 from onset (t >= 50)
+    assert torch.all(td["next", "observation"][:, 50:, 2] == 0)
+
+
+def test_checkpoint_write_is_atomic(tmp_path, monkeypatch):
+    path = tmp_path / "checkpoint.pt"
+    save_checkpoint(path, actor={}, critic={}, config={}, frames=1, obs_dim=17)
+
+    def boom(obj, f, *a, **k):
+        with open(f, "wb") as fh:
+            fh.write(b"partial")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(torch, "save", boom)
+    with pytest.raises(OSError):
+        save_checkpoint(path, actor={}, critic={}, config={}, frames=2, obs_dim=17)
+    assert load_checkpoint(path)["frames"] == 1
+    assert [p.name for p in tmp_path.iterdir()] == ["checkpoint.pt"]
+
+
+def test_bad_checkpoints(tmp_path):
+    with pytest.raises(EpistrapError, match="does not exist"):
+        load_checkpoint(tmp_path / "nope.pt")
+    bad = tmp_path / "corrupt.pt"
+    bad.write_bytes(b"\x00garbage")
+    with pytest.raises(EpistrapError, match="not a readable checkpoint"):
+        load_checkpoint(bad)
+    torch.save({"hello": 1}, tmp_path / "foreign.pt")
+    with pytest.raises(EpistrapError, match="not an epistrap checkpoint"):
+        load_checkpoint(tmp_path / "foreign.pt")
+
+
+def run_cli(*args, cwd):
+    env = dict(os.environ, PYTHONWARNINGS="ignore")
+    return subprocess.run([sys.executable, "-m", "epistrap.cli", *args], cwd=cwd, capture_output=True, text=True, env=env)
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["+stressor=wobbly"], "stressor='wobbly'"),
+        (["+stressor=delay", "stressor.dynamics.0.steps=-1"], "steps=-1"),
+        (["+stressor=masked", "stressor.observation.0.dims=[17]"], "contains 17"),
+        (["+stressor=combined", "stressor.onset=-5"], "onset=-5"),
+        (["resume=/nonexistent/checkpoint.pt"], "does not exist"),
+    ],
+)
+def test_cli_bad_input_one_line_nonzero_and_no_checkpoint(tmp_path, args, needle):
+    run_dir = tmp_path / "run"
+    r = run_cli("train", *TINY, f"hydra.run.dir={run_dir}", *args, cwd=tmp_path)
+    assert r.returncode != 0
+    lines = [ln for ln in r.stderr.strip().splitlines() if ln.strip()]
+    assert lines[-1].startswith("epistrap: error:") and needle in lines[-1], r.stderr
+    assert "Traceback" not in r.stderr
+    assert not (run_dir / "checkpoint.pt").exists()
+
+
+def test_cli_corrupt_resume_checkpoint(tmp_path):
+    bad = tmp_path / "checkpoint.pt"
+    bad.write_text("not a checkpoint")
+    r = run_cli("train", *TINY, f"hydra.run.dir={tmp_path / 'run'}", f"resume={bad}", cwd=tmp_path)
+    assert r.returncode != 0 and "not a readable checkpoint" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_cli_help_lists_commands_and_groups(tmp_path):
+    r = run_cli("--help", cwd=tmp_path)
+    assert r.returncode == 0
+    for cmd in ("train", "evaluate", "multirun", "calibrate", "analyze"):
+        assert cmd in r.stdout
+    r = run_cli("train", "--help", cwd=tmp_path)
+    assert r.returncode == 0 and "stressor:" in r.stdout and "combined" in r.stdout and "agent:" in r.stdout
