@@ -94,6 +94,8 @@ class KappaConfig:
     c_tau: float = 0.3
     #: dims entering MSE_t: observed (masked dims excluded) | all (paper's literal formula)
     mse_dims: str = "observed"
+    #: how mu0/sigma0 are measured on the buffer: oob (out-of-bag members, default) | in_bag (literal)
+    noise_floor: str = "oob"
     epochs: int = 300
     lr: float = 1e-3
     weight_decay: float = 1e-5

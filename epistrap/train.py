@@ -79,6 +79,7 @@ def train(cfg: DictConfig, run_dir: Path) -> dict:
     probe.close()
     actor, critic, policy, obs_norm = agent["actor"], agent["critic"], agent["policy"], agent["obs_norm"]
     action_dim = int(probe.action_spec.shape[-1])
+    action_bounds = (probe.action_spec.space.low.tolist(), probe.action_spec.space.high.tolist())
 
     adv_module = GAE(gamma=a.gamma, lmbda=a.lmbda, value_network=critic, shifted=True, average_gae=False)
     loss_module = ClipPPOLoss(
@@ -124,6 +125,8 @@ def train(cfg: DictConfig, run_dir: Path) -> dict:
             log_rows=log_rows,
             obs_dim=obs_dim,
             action_dim=action_dim,
+            action_low=action_bounds[0],
+            action_high=action_bounds[1],
             config=OmegaConf.to_container(cfg, resolve=True),
         )
 

@@ -116,7 +116,7 @@ def test_bootstrap_resamples_differ_and_make_members_differ():
 
 # ------------------------------------------------------------------------ estimator
 def test_mu0_sigma0_are_buffer_mse_stats_also_per_selection():
-    est = make()
+    est = make(noise_floor="in_bag")
     x, y = buffer_features(*episodes(), limit=SMALL["t_pre"])
     pred = est.ensemble.predict_normalised(x)
     yn = est.ensemble.normalise_targets(torch.as_tensor(y, dtype=torch.float32))
@@ -126,6 +126,23 @@ def test_mu0_sigma0_are_buffer_mse_stats_also_per_selection():
     w = np.array([1.0, 0.0, 1.0, 1.0])  # dim 1 masked: the buffer stats of the same selection
     assert w @ est.err_mean == pytest.approx((err @ w).mean(), rel=1e-5)
     assert np.sqrt(w @ est.err_cov @ w) == pytest.approx((err @ w).std(), rel=1e-4)
+
+
+def test_oob_noise_floor_uses_only_members_that_did_not_train_on_a_transition():
+    est = make()  # default noise_floor=oob
+    x, y = buffer_features(*episodes(), limit=SMALL["t_pre"])
+    pred = est.ensemble.predict_normalised(x).double().numpy()
+    yn = est.ensemble.normalise_targets(torch.as_tensor(y, dtype=torch.float32)).double().numpy()
+    idx = est.ensemble.bootstrap_indices.numpy()
+    rows = []
+    for i in range(len(x)):  # brute force, one transition at a time
+        members = [m for m in range(idx.shape[0]) if i not in set(idx[m])]
+        if members:
+            rows.append(np.mean([((pred[m, i] - yn[i]) ** 2).sum() for m in members]))
+    assert est.mu0 == pytest.approx(np.mean(rows), rel=1e-6)
+    assert est.sigma0 == pytest.approx(np.std(rows), rel=1e-6)
+    in_bag = make(noise_floor="in_bag")
+    assert est.mu0 > in_bag.mu0  # held-out error exceeds the training error
 
 
 def test_frozen_weights_bit_identical_after_steps():

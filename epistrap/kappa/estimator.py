@@ -13,6 +13,13 @@ and PO is already counted by σ_s. To keep the z-score of Eq. sigma_theta unbias
 dropped, μ0 and σ0 are those of the *same selection* over the pre-training buffer: we store the
 per-dim mean e̅ and covariance Σ of the per-transition per-dim errors, so μ0(sel) = 1ᵀ_sel e̅ and
 σ0(sel)² = 1ᵀ_sel Σ 1_sel, which equal the scalar μ0, σ0 when every dim is selected.
+
+Noise floor (documented choice, ``kappa.noise_floor``). The paper records μ0, σ0 "over the
+pre-training buffer". Scored with the members that trained on them (``in_bag``, the literal
+reading), those transitions look easier than any new nominal transition, so σ_θ is biased
+upward on fresh C1 data. ``oob`` (default) scores each buffer transition only with the members
+whose bootstrap resample left it out (out-of-bag, ~37 % of members each): the same buffer, an
+honest estimate of the nominal error, so that σ_θ ≈ 0 on nominal data as the paper intends.
 """
 
 from __future__ import annotations
@@ -30,6 +37,7 @@ from epistrap.utils import EpistrapError
 
 KAPPA_NAMES = ("none", "ensemble", "dual_ensemble")
 MSE_DIMS = ("observed", "all")
+NOISE_FLOORS = ("oob", "in_bag")
 _EPS = 1e-12
 
 
@@ -92,6 +100,7 @@ def validate_kappa_config(cfg: Any) -> KappaConfig:
         (cfg.clip_c > 0, f"kappa.clip_c (clip ceiling C) must be > 0, got {cfg.clip_c}"),
         (cfg.c_tau >= 0, f"kappa.c_tau must be >= 0, got {cfg.c_tau}"),
         (cfg.mse_dims in MSE_DIMS, f"kappa.mse_dims must be one of {'|'.join(MSE_DIMS)}, got {cfg.mse_dims!r}"),
+        (cfg.noise_floor in NOISE_FLOORS, f"kappa.noise_floor must be one of {'|'.join(NOISE_FLOORS)}, got {cfg.noise_floor!r}"),
         (cfg.epochs >= 1, f"kappa.epochs must be >= 1, got {cfg.epochs}"),
         (cfg.lr > 0, f"kappa.lr must be > 0, got {cfg.lr}"),
         (cfg.batch_size >= 1, f"kappa.batch_size must be >= 1, got {cfg.batch_size}"),
@@ -144,7 +153,7 @@ class KappaEstimator:
             raise EpistrapError(f"kappa pre-training data has feature width {x.shape[1]}, expected {self.in_dim}")
         losses = self.ensemble.fit(x, y, c.epochs, c.lr, c.weight_decay, c.batch_size, c.seed)
         self.ensemble.freeze()
-        err, resid = self._per_dim_errors(x, y)
+        err, resid = self._per_dim_errors(x, y, oob=c.noise_floor == "oob")
         self.err_mean = err.mean(0)
         self.err_cov = np.atleast_2d(np.cov(err, rowvar=False, bias=True))
         self.ale_var = np.maximum(resid.var(0), 1e-8)
@@ -152,11 +161,25 @@ class KappaEstimator:
         self.mu0, self.sigma0 = float(mse.mean()), float(mse.std())
         return {"mu0": self.mu0, "sigma0": self.sigma0, "n": int(len(x)), "final_loss": float(losses[-1])}
 
-    def _per_dim_errors(self, x, y):
-        """Per-transition per-dim member-mean squared error and ensemble-mean residual (normalised)."""
+    def _per_dim_errors(self, x, y, oob: bool = False):
+        """Per-transition per-dim member-mean squared error and ensemble-mean residual (normalised).
+        ``oob``: average only over members that did not train on the transition (rows with no
+        such member are dropped)."""
         pred = self.ensemble.predict_normalised(x).double().numpy()  # [M, B, d]
         yn = self.ensemble.normalise_targets(torch.as_tensor(y, dtype=torch.float32)).double().numpy()
-        return ((pred - yn) ** 2).mean(0), pred.mean(0) - yn
+        sq = (pred - yn) ** 2
+        if not oob or self.ensemble.bootstrap_indices is None:
+            return sq.mean(0), pred.mean(0) - yn
+        m, b = pred.shape[:2]
+        out_of_bag = np.ones((m, b), dtype=bool)
+        for k, idx in enumerate(self.ensemble.bootstrap_indices.numpy()):
+            out_of_bag[k, idx] = False
+        n_oob = out_of_bag.sum(0)
+        keep = n_oob > 0
+        w = out_of_bag[:, keep, None] / n_oob[keep, None]
+        err = (sq[:, keep] * w).sum(0)
+        resid = (pred[:, keep] * w).sum(0) - yn[keep]
+        return err, resid
 
     # ------------------------------------------------------------------- streaming
     def reset(self, n_envs: int) -> None:
@@ -165,22 +188,35 @@ class KappaEstimator:
     def reset_env(self, i: int) -> None:
         self.history.reset_env(i)
 
-    def selection(self, n: int, active: np.ndarray, masked_dims: Sequence[int]) -> np.ndarray:
-        """``[N, d]`` bool: dims entering MSE_t (``observed`` drops masked dims where active)."""
-        sel = np.ones((n, self.obs_dim), dtype=bool)
+    def masked_matrix(self, n: int, masked_dims) -> np.ndarray:
+        """``[N, d]`` bool of masked dims: from one list for all envs, or given per env."""
+        arr = np.asarray(masked_dims)
+        if arr.dtype == bool and arr.ndim == 2:
+            if arr.shape != (n, self.obs_dim):
+                raise EpistrapError(f"masked-dims matrix has shape {arr.shape}, expected {(n, self.obs_dim)}")
+            return arr
         bad = [j for j in masked_dims if not 0 <= int(j) < self.obs_dim]
         if bad:
             raise EpistrapError(f"masked dim {bad[0]} out of range for obs_dim={self.obs_dim}")
-        if self.cfg.mse_dims == "observed" and len(masked_dims):
-            sel[np.ix_(active, np.asarray(masked_dims, dtype=int))] = False
-        return sel
+        out = np.zeros((n, self.obs_dim), dtype=bool)
+        out[:, np.asarray(list(masked_dims), dtype=int)] = True
+        return out
+
+    def selection(self, n: int, active: np.ndarray, masked_dims) -> np.ndarray:
+        """``[N, d]`` bool: dims entering MSE_t (``observed`` drops masked dims where active)."""
+        masked = self.masked_matrix(n, masked_dims)
+        if self.cfg.mse_dims == "observed":
+            return ~(masked & active[:, None])
+        return np.ones((n, self.obs_dim), dtype=bool)
 
     def step(self, obs, action, next_obs, active, masked_dims: Sequence[int] = (), delay_steps: int = 0,
              po=None) -> Dict[str, np.ndarray]:
         """One transition per env (arrays ``[N, ·]``) -> dict of ``[N]`` arrays ``sigma_theta,
         sigma_s, kappa, mse``. ``active`` [N] marks envs past onset; ``masked_dims`` and
-        ``delay_steps`` describe the stressor in force there. PO = len(masked_dims)/obs_dim unless
-        ``po`` (scalar or [N]) overrides it (e.g. a drop probability)."""
+        ``delay_steps`` describe the stressor in force there: one list / int for all envs, or per
+        env (``masked_dims`` a bool ``[N, d]`` matrix, ``delay_steps`` an ``[N]`` array), so envs
+        of several conditions share one batched call. PO = (#masked dims)/obs_dim unless ``po``
+        (scalar or [N]) overrides it (e.g. a drop probability)."""
         if not self.pretrained:
             raise EpistrapError("kappa estimator used before pretrain() or load_state_dict()")
         obs = np.asarray(obs, dtype=np.float64).reshape(-1, self.obs_dim)
@@ -208,8 +244,9 @@ class KappaEstimator:
         sigma0 = np.sqrt(np.maximum(np.einsum("nd,de,ne->n", w, self.err_cov, w), 0.0))
         s_theta = sigma_theta(mse, mu0, sigma0, self.cfg.clip_c)
         if po is None:
-            po = len(masked_dims) / self.obs_dim
-        s_s = sigma_s(np.broadcast_to(np.asarray(po, float), active.shape), delay_steps, self.cfg.c_tau, active)
+            po = self.masked_matrix(len(active), masked_dims).sum(1) / self.obs_dim
+        s_s = sigma_s(np.broadcast_to(np.asarray(po, float), active.shape),
+                      np.broadcast_to(np.asarray(delay_steps, float), active.shape), self.cfg.c_tau, active)
         return {"sigma_theta": np.asarray(s_theta), "sigma_s": np.asarray(s_s),
                 "kappa": np.asarray(s_theta) + np.asarray(s_s), "mse": mse}
 

@@ -1,0 +1,7 @@
+# @package stressor
+# Dynamics half (theta): 1-step action delay (FIFO) from stressor.onset on.
+# Patches the chosen stressor's dynamics half (the list is replaced, not appended), e.g.
+#   epistrap evaluate +stressor=combined +observation=mask1 +dynamics=delay1
+# Canonical name in run files: action_delay:1
+dynamics:
+  - {kind: action_delay, steps: 1}

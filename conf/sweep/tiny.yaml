@@ -1,0 +1,20 @@
+# @package _global_
+# A 4-configuration smoke sweep (2 observation x 2 dynamics halves x 1 seed) for tests and demos:
+#   epistrap multirun sweep=tiny episodes=2 env.max_episode_steps=200
+defaults:
+  - override /hydra/launcher: joblib
+
+progress: false
+
+hydra:
+  sweep:
+    dir: multirun/evaluate/tiny/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  sweeper:
+    params:
+      +stressor: combined
+      +observation: mask1,mask2
+      +dynamics: delay1,mass1_5
+      seed: "0"
+  launcher:
+    n_jobs: -1

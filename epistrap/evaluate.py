@@ -1,0 +1,234 @@
+"""`epistrap evaluate`: a checkpoint under C1-C4 of one configuration, with kappa traced.
+
+1. Load the actor (observation normaliser inside) and check the env's observation size.
+2. kappa pre-training (paper Sec. 2.2, App. B step 1): roll out the agent on nominal C1 for
+   T_pre transitions, fit the bootstrapped ensemble, freeze it, record mu0 / sigma0.
+3. Run every condition x episode in one batch of envs; episode e resets with the same seed
+   under every condition (paired: identical initial states), so C1..C4 differ only by stressor.
+4. Per step: sigma_theta, sigma_s, kappa = sigma_theta + sigma_s, regime (Low/Transition/High).
+Only this module (the evaluator) reads ``info["privileged"]``: forward velocity and falls.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import torch
+from omegaconf import DictConfig, OmegaConf
+from tqdm.auto import tqdm
+
+from epistrap.agents.policy import PolicyRunner, load_actor
+from epistrap.envs import CONDITIONS, describe_half, make_env, stressor_summary, validate_stressor
+from epistrap.kappa import make_estimator
+from epistrap.kappa.estimator import KappaEstimator, validate_kappa_config
+from epistrap.paths import reference_checkpoint
+from epistrap.regime import REGIME_NAMES, resolve_thresholds, select_regime
+from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
+
+PRETRAIN_SEED_OFFSET = 1_000_003  # baseline episodes never share a seed with evaluation episodes
+
+
+def episode_seed(seed: int, episode: int) -> int:
+    return int(seed) * 10_007 + int(episode)
+
+
+def configuration_id(cfg) -> str:
+    st = cfg.stressor
+    obs = describe_half(st.observation, cfg.env) if st is not None else "none"
+    dyn = describe_half(st.dynamics, cfg.env) if st is not None else "none"
+    return cfg.configuration_id or f"{cfg.env.name}|{obs}|{dyn}|seed{cfg.seed}"
+
+
+def pretrain_kappa(kappa_cfg, env_cfg, runner_factory, obs_dim: int, act_dim: int, seed: int) -> KappaEstimator | None:
+    """Fit and freeze the ensemble on T_pre nominal transitions of the agent being evaluated."""
+    est = make_estimator(kappa_cfg, obs_dim, act_dim)
+    if est is None:
+        return None
+    t_pre = int(kappa_cfg.t_pre)
+    obs_eps, act_eps, n, k = [], [], 0, 0
+    while n < t_pre:
+        env, runner = make_env(env_cfg, None), runner_factory(1)
+        obs, _ = env.reset(seed=PRETRAIN_SEED_OFFSET + seed * 101 + k)
+        o, a = [obs], []
+        done = False
+        while not done and n + len(a) < t_pre:
+            act = runner.act(obs[None])[0]
+            obs, _, term, trunc, _ = env.step(act)
+            o.append(obs)
+            a.append(act)
+            done = term or trunc
+        obs_eps.append(np.array(o))
+        act_eps.append(np.array(a))
+        n += len(a)
+        k += 1
+    est.pretrain(obs_eps, act_eps)
+    return est
+
+
+def run_conditions(cfg, actor, agent_cfg, conditions, episodes: int, estimator, trace_episodes: int,
+                   tau_low: float, tau_high: float, progress: bool = True) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
+    """Roll out |conditions| x episodes envs in lockstep. Returns (episodes, trace, timing)."""
+    env_cfg, st = cfg.env, cfg.stressor
+    onset = int(st.onset) if st is not None else 0
+    jobs = [(c, e) for c in conditions for e in range(episodes)]
+    envs = [make_env(env_cfg, st, c) for c, _ in jobs]
+    n = len(envs)
+    obs_dim = envs[0].observation_space.shape[0]
+    info_of = [stressor_summary(st, env_cfg, obs_dim, c) for c, _ in jobs]
+    runner = PolicyRunner(actor, agent_cfg, n, deterministic=bool(cfg.deterministic))
+    est = None
+    if estimator is not None:  # one streaming copy for all envs; per-env stressor description
+        est = KappaEstimator.from_state_dict(estimator.state_dict())
+        est.reset(n)
+        masked = np.zeros((n, obs_dim), dtype=bool)
+        for i, info in enumerate(info_of):
+            masked[i, info["masked_dims"]] = True
+        delays = np.array([info["delay_steps"] for info in info_of])
+    obs = np.stack([env.reset(seed=episode_seed(cfg.seed, e))[0] for env, (_, e) in zip(envs, jobs)])
+    alive = np.ones(n, dtype=bool)
+    ret, length, fell = np.zeros(n), np.zeros(n, dtype=int), np.zeros(n, dtype=bool)
+    k_sum, k_cnt = np.zeros(n), np.zeros(n)
+    st_sum, ss_sum = np.zeros(n), np.zeros(n)
+    reg_cnt = np.zeros((n, 3))
+    vx_sum = np.zeros(n)
+    trace_rows: list[dict] = []
+    traced = np.array([e < trace_episodes for _, e in jobs])
+    max_t = int(env_cfg.max_episode_steps)
+    t_policy = t_env = t_kappa = 0.0
+    bar = tqdm(total=max_t, desc="evaluate", unit="step", disable=not progress, leave=False)
+    for t in range(max_t):
+        if not alive.any():
+            break
+        t0 = time.perf_counter()
+        act = runner.act(obs)
+        t1 = time.perf_counter()
+        next_obs, reward, vx = obs.copy(), np.zeros(n), np.zeros(n)
+        for i in np.flatnonzero(alive):
+            o, r, term, trunc, info = envs[i].step(act[i])
+            next_obs[i], reward[i], vx[i] = o, r, info["privileged"]["vx"]
+            ret[i] += r
+            length[i] += 1
+            if term or trunc:
+                alive[i] = False
+                fell[i] = bool(term)
+        t2 = time.perf_counter()
+        s_theta, s_s, kap = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
+        if est is not None:
+            out = est.step(obs, act, next_obs, np.full(n, t >= onset), masked_dims=masked, delay_steps=delays)
+            s_theta, s_s, kap = out["sigma_theta"], out["sigma_s"], out["kappa"]
+        t3 = time.perf_counter()
+        stepped = length > t  # envs that made step t
+        regime = select_regime(np.nan_to_num(kap), tau_low, tau_high)
+        post = stepped & (t >= onset)
+        k_sum[post] += kap[post]
+        st_sum[post] += s_theta[post]
+        ss_sum[post] += s_s[post]
+        k_cnt[post] += 1
+        vx_sum[stepped] += vx[stepped]
+        reg_cnt[post, regime[post]] += 1
+        for i in np.flatnonzero(stepped & traced):
+            c, e = jobs[i]
+            trace_rows.append({
+                "condition": c, "episode": e, "t": t, "vx": vx[i], "reward": reward[i],
+                "sigma_theta": s_theta[i], "sigma_s": s_s[i], "kappa": kap[i],
+                "regime": REGIME_NAMES[regime[i]] if est is not None else "", "onset_active": t >= onset,
+            })
+        obs = next_obs
+        t_policy, t_env, t_kappa = t_policy + t1 - t0, t_env + t2 - t1, t_kappa + t3 - t2
+        bar.update(1)
+    bar.close()
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rows = [{
+            "condition": c, "episode": e, "episode_seed": episode_seed(cfg.seed, e),
+            "return": ret[i], "length": int(length[i]), "fell": bool(fell[i]),
+            "kappa_mean_post_onset": k_sum[i] / k_cnt[i] if k_cnt[i] else np.nan,
+            "sigma_theta_mean_post_onset": st_sum[i] / k_cnt[i] if k_cnt[i] else np.nan,
+            "sigma_s_post_onset": ss_sum[i] / k_cnt[i] if k_cnt[i] else np.nan,
+            "vx_mean": vx_sum[i] / max(length[i], 1),
+            **{f"frac_{name}": reg_cnt[i, j] / k_cnt[i] if k_cnt[i] else np.nan for j, name in enumerate(REGIME_NAMES)},
+        } for i, (c, e) in enumerate(jobs)]
+    steps = int(length.sum())
+    timing = {"env_steps": steps, "policy_s": t_policy, "env_s": t_env, "kappa_s": t_kappa,
+              "steps_per_s": steps / max(t_policy + t_env + t_kappa, 1e-9),
+              "kappa_overhead_frac": t_kappa / max(t_policy + t_env, 1e-9)}
+    return pd.DataFrame(rows), pd.DataFrame(trace_rows), timing
+
+
+def evaluate(cfg: DictConfig, run_dir: Path) -> dict:
+    t_start = time.perf_counter()
+    torch.set_num_threads(1)  # tiny batched nets: threads only add overhead (and fight sweep jobs)
+    run_dir = Path(run_dir)
+    validate_stressor(cfg.stressor, cfg.env)
+    if cfg.kappa.name != "none":
+        validate_kappa_config(cfg.kappa)
+    tau_low, tau_high = resolve_thresholds(cfg.regime, cfg.env)
+    for c in cfg.conditions:
+        if c not in CONDITIONS:
+            raise EpistrapError(f"conditions contains {c!r}: expected a subset of {', '.join(CONDITIONS)}")
+    if int(cfg.episodes) < 1:
+        raise EpistrapError(f"episodes={cfg.episodes}: must be >= 1")
+    ckpt_path = Path(cfg.checkpoint).expanduser() if cfg.checkpoint else reference_checkpoint()
+    probe = make_env(cfg.env, None)
+    obs_dim, act_dim = probe.observation_space.shape[0], probe.action_space.shape[0]
+    actor, agent_cfg, ckpt = load_actor(ckpt_path, obs_dim, cfg.env.gym_id)
+
+    def runner_factory(n):
+        return PolicyRunner(actor, agent_cfg, n, deterministic=bool(cfg.deterministic))
+
+    estimator = pretrain_kappa(cfg.kappa, cfg.env, runner_factory, obs_dim, act_dim, int(cfg.seed))
+    eps, trace, timing = run_conditions(cfg, actor, agent_cfg, list(cfg.conditions), int(cfg.episodes), estimator,
+                                        int(cfg.trace_episodes), tau_low, tau_high, bool(cfg.progress))
+    cid = configuration_id(cfg)
+    st = cfg.stressor
+    meta = {
+        "configuration_id": cid,
+        "env": cfg.env.name,
+        "observation_stressor": describe_half(st.observation, cfg.env) if st is not None else "none",
+        "dynamics_stressor": describe_half(st.dynamics, cfg.env) if st is not None else "none",
+        "seed": int(cfg.seed),
+    }
+    eps = pd.concat([pd.DataFrame([meta] * len(eps)), eps], axis=1)
+    atomic_write_csv(eps, run_dir / "episodes.csv")
+    atomic_write_csv(trace, run_dir / "trace.csv")
+    per_cond = eps.groupby("condition").agg(R=("return", "mean"), kappa=("kappa_mean_post_onset", "mean"),
+                                            sigma_s=("sigma_s_post_onset", "mean"), fell=("fell", "mean"))
+    summary: dict[str, Any] = {
+        "status": "ok",
+        **meta,
+        "onset": int(st.onset) if st is not None else 0,
+        "tau_low": tau_low,
+        "tau_high": tau_high,
+        "checkpoint": str(ckpt_path),
+        "checkpoint_frames": int(ckpt["frames"]),
+        "episodes": int(cfg.episodes),
+        "kappa": cfg.kappa.name,
+        "mse_dims": cfg.kappa.mse_dims,
+        "mu0": float(estimator.mu0) if estimator is not None else None,
+        "sigma0": float(estimator.sigma0) if estimator is not None else None,
+        "R": {c: float(v) for c, v in per_cond.R.items()},
+        "kappa_mean_post_onset": {c: float(v) for c, v in per_cond.kappa.items()},
+        "sigma_s_post_onset": {c: float(v) for c, v in per_cond.sigma_s.items()},
+        "fell_frac": {c: float(v) for c, v in per_cond.fell.items()},
+        "timing": timing,
+        "wall_s": time.perf_counter() - t_start,
+    }
+    atomic_write_text(run_dir / "summary.json", json.dumps(summary, indent=2, default=float))
+    return summary
+
+
+def print_summary(summary: dict, run_dir: Path) -> None:
+    rows = [f"  {c}: return {summary['R'][c]:8.1f}   kappa(post-onset) {summary['kappa_mean_post_onset'].get(c, float('nan')):.3f}"
+            f"   sigma_s {summary['sigma_s_post_onset'].get(c, float('nan')):.4f}   fell {summary['fell_frac'][c]:.0%}"
+            for c in summary["R"]]
+    print(f"epistrap evaluate: {summary['configuration_id']}  ({summary['episodes']} paired episodes/condition)")
+    print("\n".join(rows))
+    print(f"  -> {run_dir}/episodes.csv, trace.csv, summary.json")
+
+
+def as_config(cfg: Any) -> DictConfig:
+    return cfg if isinstance(cfg, DictConfig) else OmegaConf.create(cfg)

@@ -1,0 +1,394 @@
+"""Sweep plumbing behind ``epistrap multirun`` and every evaluate job of a sweep.
+
+Planning (parent process, before Hydra starts): :func:`plan` turns ``epistrap multirun`` argv
+into the ``epistrap evaluate --multirun`` argv, resolves ``hydra.sweep.dir`` once (its
+``${now:}`` included, so a rerun can name the same dir) and counts the jobs exactly as Hydra's
+BasicSweeper will (the sweep's ``hydra.sweeper.params``, then the command line: a command-line
+key replaces the same key of the sweep, so ``+observation=mask1,mask2`` narrows that axis).
+
+Job side (each evaluate job): a job is *complete* when its ``summary.json`` says
+``status: ok``, its ``episodes.csv`` exists and the summary's ``overrides`` (the task overrides
+the job ran with, recorded by :func:`record_overrides`) equal the job's current ones; a rerun
+skips complete jobs. Hydra rewrites ``.hydra/overrides.yaml`` before the task starts, so the
+record of what *ran* lives in ``summary.json``.
+
+Reporting (parent, after Hydra returns): :func:`job_statuses` reads the job dirs that this
+sweep touched (Hydra rewrites each job's ``.hydra/`` at job start) and tells complete / skipped
+(summary older than the start of this sweep) / failed / missing.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import time
+import traceback
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Dict, List, Optional
+
+from epistrap.paths import conf_dir
+from epistrap.utils import EpistrapError, atomic_write_text
+
+TOTAL_ENV = "EPISTRAP_SWEEP_TOTAL"
+START_ENV = "EPISTRAP_SWEEP_START"
+DEFAULT_SWEEP = "paper"
+#: task overrides that do not change a job's results (ignored when deciding "complete")
+NEUTRAL_KEYS = {"progress"}
+_SAFE_VALUE = re.compile(r"^[\w./+@:-]+$")
+
+
+# ------------------------------------------------------------------------- job side
+
+
+def one_line(exc: BaseException | str, limit: int = 300) -> str:
+    """A one-line message: EpistrapError's own text, else ``Type: first line``."""
+    if isinstance(exc, BaseException):
+        text = str(exc).strip()
+        lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+        first = lines[0] if lines else ""
+        if not isinstance(exc, EpistrapError):
+            first = f"{type(exc).__name__}: {first}" if first else type(exc).__name__
+    else:
+        lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+        first = lines[0] if lines else ""
+    return first if len(first) <= limit else first[: limit - 3] + "..."
+
+
+def read_summary(run_dir: Path) -> Optional[dict]:
+    try:
+        data = json.loads((Path(run_dir) / "summary.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def _comparable(overrides) -> List[str]:
+    out = []
+    for ov in overrides or []:
+        key = str(ov).split("=", 1)[0].lstrip("+~")
+        if key not in NEUTRAL_KEYS:
+            out.append(str(ov))
+    return out
+
+
+def is_complete(run_dir: Path, overrides: List[str]) -> bool:
+    """summary.json ok + episodes.csv present + ran with these task overrides."""
+    summary = read_summary(run_dir)
+    if not summary or str(summary.get("status", "")).lower() != "ok":
+        return False
+    if not (Path(run_dir) / "episodes.csv").is_file():
+        return False
+    return _comparable(summary.get("overrides")) == _comparable(overrides)
+
+
+def _dump(summary: dict) -> str:
+    return json.dumps(summary, indent=2, default=float)
+
+
+def record_overrides(run_dir: Path, summary: dict, overrides: List[str]) -> dict:
+    """Add the job's task overrides to its (ok) summary.json, atomically."""
+    if summary.get("overrides") != list(overrides):
+        summary = {**summary, "overrides": list(overrides)}
+        atomic_write_text(Path(run_dir) / "summary.json", _dump(summary))
+    return summary
+
+
+def job_fields(cfg) -> Dict[str, Any]:
+    """What a failed summary.json can still say about its configuration (each field best effort)."""
+    from epistrap.envs import describe_half
+
+    out: Dict[str, Any] = {}
+
+    def put(key, fn):
+        try:
+            out[key] = fn()
+        except Exception:  # a broken config only loses this field
+            out[key] = None
+
+    def cid():
+        try:
+            from epistrap.evaluate import configuration_id
+        except Exception:  # evaluate itself may be what is broken
+            st = cfg.stressor
+            obs = describe_half(st.observation, cfg.env) if st is not None else "none"
+            dyn = describe_half(st.dynamics, cfg.env) if st is not None else "none"
+            return cfg.configuration_id or f"{cfg.env.name}|{obs}|{dyn}|seed{cfg.seed}"
+        return configuration_id(cfg)
+
+    put("configuration_id", cid)
+    put("env", lambda: str(cfg.env.name))
+    put("observation_stressor", lambda: describe_half(cfg.stressor.observation, cfg.env)
+        if cfg.stressor is not None else "none")
+    put("dynamics_stressor", lambda: describe_half(cfg.stressor.dynamics, cfg.env)
+        if cfg.stressor is not None else "none")
+    put("seed", lambda: int(cfg.seed))
+    put("onset", lambda: int(cfg.stressor.onset) if cfg.stressor is not None else 0)
+    put("checkpoint", lambda: None if cfg.checkpoint is None else str(cfg.checkpoint))
+    return out
+
+
+def write_failed(run_dir: Path, cfg, exc: BaseException, overrides: List[str]) -> dict:
+    """``summary.json`` with ``status: failed`` and a one-line error (atomic); the traceback of
+    an unexpected error goes to ``error.txt`` beside it."""
+    run_dir = Path(run_dir)
+    summary = {"status": "failed", "error": one_line(exc), **job_fields(cfg),
+               "overrides": list(overrides)}
+    if not isinstance(exc, EpistrapError):
+        tb = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
+        atomic_write_text(run_dir / "error.txt", tb)
+        summary["traceback"] = "error.txt"
+    atomic_write_text(run_dir / "summary.json", _dump(summary))
+    return summary
+
+
+def _is_job_dir(path: Path) -> bool:
+    return (path / ".hydra").is_dir()
+
+
+def find_job_dirs(sweep_dir: Path) -> List[Path]:
+    """Dirs holding ``.hydra/`` under ``sweep_dir`` (not hidden ones, not ``analysis/``)."""
+    sweep_dir = Path(sweep_dir)
+    jobs = []
+    for root, dirs, _ in os.walk(sweep_dir):
+        rootp = Path(root)
+        if rootp != sweep_dir and _is_job_dir(rootp):
+            jobs.append(rootp)
+        dirs[:] = [d for d in dirs if not d.startswith(".")
+                   and not (rootp == sweep_dir and d == "analysis")]
+    return sorted(jobs, key=lambda p: [int(t) if t.isdigit() else t
+                                       for t in re.split(r"(\d+)", p.as_posix())])
+
+
+def _started_at(job: Path) -> float:
+    try:
+        return (job / ".hydra" / "overrides.yaml").stat().st_mtime
+    except OSError:
+        return 0.0
+
+
+def count_done(sweep_dir: Path, since: Optional[float] = None) -> int:
+    """Job dirs with a summary.json (only those started at/after ``since`` when given)."""
+    n = 0
+    for job in find_job_dirs(sweep_dir):
+        if since is not None and _started_at(job) < since:
+            continue
+        n += (job / "summary.json").is_file()
+    return n
+
+
+def progress_line(sweep_dir: Path, cid: str, status: str) -> str:
+    total = os.environ.get(TOTAL_ENV) or "?"
+    since = os.environ.get(START_ENV)
+    try:
+        since_f = float(since) - 1.0 if since else None
+    except ValueError:
+        since_f = None
+    return f"[{count_done(sweep_dir, since_f)}/{total} done] {cid} {status}"
+
+
+# ------------------------------------------------------------------------ planning
+
+
+@dataclass
+class Plan:
+    """What ``epistrap multirun`` hands to Hydra."""
+
+    sweep: str
+    args: List[str]  # argv of `epistrap evaluate`, --multirun first
+    sweep_dir: str
+    total: Optional[int]  # None: a sweeper other than Hydra's basic one
+    axes: "OrderedDict[str, int]" = field(default_factory=OrderedDict)  # swept key -> #values
+    launcher: str = ""
+
+
+def sweep_options() -> List[str]:
+    return sorted(p.stem for p in (conf_dir() / "sweep").glob("*.yaml"))
+
+
+def _quote(value: str) -> str:
+    if _SAFE_VALUE.match(value):
+        return value
+    return "'" + value.replace("\\", "\\\\").replace("'", "\\'") + "'"
+
+
+def _split_sweep_arg(argv: List[str]) -> tuple:
+    name, rest = None, []
+    for a in argv:
+        m = re.match(r"^\+{0,2}sweep=(.*)$", a)
+        if m:
+            name = m.group(1)
+        else:
+            rest.append(a)
+    name = name or DEFAULT_SWEEP
+    if name not in sweep_options():
+        raise EpistrapError(f"sweep={name!r}: unknown sweep (available: {', '.join(sweep_options())})")
+    return name, rest
+
+
+def _check_group_values(overrides) -> None:
+    """``+observation=mask1,mask9``: name the unknown option in one line."""
+    root = conf_dir()
+    for ov in overrides:
+        group = ov.key_or_group
+        if ov.is_hydra_override() or not (root / group).is_dir() or ov.package:
+            continue
+        if ov.is_sweep_override() and ov.is_discrete_sweep() and type(ov._value).__name__ == "ChoiceSweep":
+            values = [str(v) for v in ov.sweep_string_iterator()]
+        elif not ov.is_sweep_override() and ov.value() is not None and not ov.is_delete():
+            values = [ov.get_value_element_as_str()]
+        else:
+            continue
+        options = sorted(p.stem for p in (root / group).glob("*.yaml"))
+        for v in values:
+            if v not in options and v != "null":
+                raise EpistrapError(f"{group}={v!r}: unknown {group} (available: {', '.join(options)})")
+
+
+def plan(argv: List[str]) -> Plan:
+    """Resolve the sweep name, sweep dir and job count for ``epistrap multirun ARGV``."""
+    from hydra import compose, initialize_config_dir
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+    from omegaconf import OmegaConf
+
+    from epistrap.config import register_configs
+
+    name, user = _split_sweep_arg(argv)
+    if "--multirun" in user or "-m" in user:
+        user = [a for a in user if a not in ("--multirun", "-m")]
+    flags = [a for a in user if a.startswith("-")]
+    if flags:
+        raise EpistrapError(f"unknown option {flags[0]!r} (multirun takes Hydra overrides; see --help)")
+    try:
+        parsed = OverridesParser.create().parse_overrides(user)
+    except HydraException as e:
+        raise EpistrapError(f"bad override: {one_line(str(e))}") from None
+    _check_group_values(parsed)
+    plain = [o.input_line for o in parsed if not o.is_sweep_override()]
+    register_configs()
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+            cfg = compose("evaluate", [f"+sweep={name}", *plain], return_hydra_config=True)
+            sweep_dir = str(OmegaConf.select(cfg, "hydra.sweep.dir"))
+            sweeper = str(OmegaConf.select(cfg, "hydra.sweeper._target_") or "")
+            launcher = str(OmegaConf.select(cfg, "hydra.launcher._target_") or "")
+            params = OmegaConf.to_container(cfg.hydra.sweeper.params, resolve=True) \
+                if OmegaConf.select(cfg, "hydra.sweeper.params") is not None else {}
+            loader = GlobalHydra.instance().config_loader()
+            params = {str(k): str(v) for k, v in (params or {}).items()}
+            # a command-line key replaces the sweep's key even when written with another prefix
+            bare = {k.lstrip("+~"): k for k in params}
+            task = []
+            for o in parsed:
+                if o.is_hydra_override():
+                    continue
+                line = o.input_line
+                k = o.get_key_element()
+                if k.lstrip("+~") in bare and bare[k.lstrip("+~")] != k and not o.is_delete():
+                    line = bare[k.lstrip("+~")] + line[len(k):]
+                task.append(line)
+            total, axes = None, OrderedDict()
+            if sweeper.endswith("BasicSweeper"):
+                parser = OverridesParser.create(config_loader=loader)
+                lines = [f"{k}={v}" for k, v in params.items()] + [f"+sweep={name}"] + task
+                overrides = parser.parse_overrides(lines)
+                batches = BasicSweeper.split_arguments(overrides, None)
+                total = sum(len(b) for b in batches)
+                merged: "OrderedDict[str, int]" = OrderedDict()
+                for o in overrides:
+                    merged[o.get_key_element()] = (len(list(o.sweep_string_iterator()))
+                                                   if o.is_sweep_override() else 1)
+                axes = OrderedDict((k, n) for k, n in merged.items() if n > 1)
+    except HydraException as e:
+        raise EpistrapError(f"sweep {name}: {one_line(str(e))}") from None
+    finally:
+        GlobalHydra.instance().clear()
+    hydra_args = [o.input_line for o in parsed if o.is_hydra_override()
+                  and o.key_or_group != "hydra.sweep.dir"]
+    args = ["--multirun", f"+sweep={name}", *task, *hydra_args, f"hydra.sweep.dir={_quote(sweep_dir)}"]
+    return Plan(sweep=name, args=args, sweep_dir=sweep_dir, total=total, axes=axes,
+                launcher=launcher.rsplit(".", 1)[-1])
+
+
+# ------------------------------------------------------------------------- report
+
+
+@dataclass
+class JobStatus:
+    job: str  # relative to the sweep dir
+    status: str  # ok | skipped | failed | missing
+    configuration_id: str = ""
+    error: str = ""
+    overrides: List[str] = field(default_factory=list)
+
+
+def _hydra_overrides(job: Path) -> List[str]:
+    try:
+        return [ln[2:].strip().strip("'\"") for ln in
+                (job / ".hydra" / "overrides.yaml").read_text().splitlines() if ln.startswith("- ")]
+    except OSError:
+        return []
+
+
+def job_statuses(sweep_dir: Path, since: Optional[float] = None) -> List[JobStatus]:
+    """Status of each job dir started at/after ``since`` (every job dir when None)."""
+    sweep_dir = Path(sweep_dir)
+    out = []
+    for job in find_job_dirs(sweep_dir):
+        if since is not None and _started_at(job) < since - 1.0:
+            continue
+        rel = job.relative_to(sweep_dir).as_posix()
+        summary = read_summary(job)
+        if summary is None:
+            why = "summary.json unreadable" if (job / "summary.json").exists() else \
+                "no summary.json (job did not finish: killed, timed out or still running)"
+            out.append(JobStatus(rel, "missing", "", why, _hydra_overrides(job)))
+            continue
+        cid = str(summary.get("configuration_id") or "")
+        ovs = list(summary.get("overrides") or _hydra_overrides(job))
+        if str(summary.get("status", "")).lower() == "ok":
+            try:
+                old = since is not None and (job / "summary.json").stat().st_mtime < since
+            except OSError:
+                old = False
+            out.append(JobStatus(rel, "skipped" if old else "ok", cid, "", ovs))
+        else:
+            out.append(JobStatus(rel, "failed", cid, str(summary.get("error") or
+                                                         f"status {summary.get('status')!r}"), ovs))
+    return out
+
+
+def report(sweep_dir: str, statuses: List[JobStatus], total: Optional[int],
+           max_failed: int = 20) -> tuple:
+    """(text, n_bad): the end-of-sweep lines ``epistrap multirun`` prints."""
+    n = {k: sum(s.status == k for s in statuses) for k in ("ok", "skipped", "failed", "missing")}
+    not_started = max(0, (total or 0) - len(statuses))
+    complete = n["ok"] + n["skipped"]
+    bad = n["failed"] + n["missing"] + not_started
+    lines = [f"epistrap multirun: sweep dir {sweep_dir}",
+             f"  {total if total is not None else len(statuses)} jobs: {complete} complete "
+             f"({n['ok']} ran now, {n['skipped']} skipped as already complete), "
+             f"{n['failed']} failed, {n['missing'] + not_started} missing"]
+    failed = [s for s in statuses if s.status in ("failed", "missing")]
+    if failed:
+        lines.append("  failed / missing jobs (rerun the same command to retry only these):")
+        for s in failed[:max_failed]:
+            lines.append(f"    {s.job}: {s.configuration_id or '?'}: {s.error}")
+            if s.overrides:
+                lines.append(f"      overrides: {' '.join(s.overrides)}")
+        if len(failed) > max_failed:
+            lines.append(f"    ... and {len(failed) - max_failed} more (see {sweep_dir}/*/summary.json)")
+    if not_started:
+        lines.append(f"  {not_started} job(s) never started (launcher stopped early?)")
+    lines.append(f"  next: epistrap analyze {sweep_dir}")
+    return "\n".join(lines), bad
+
+
+def now() -> float:
+    return time.time()
