@@ -56,15 +56,25 @@ def fail(msg: str, code: int = 2) -> "NoReturn":  # noqa: F821
 _GROUP_OVERRIDE = re.compile(r"^(\+{0,2}|~)?([a-z_]+)=([^,\s]+)$")
 
 
+def _extra_config_dirs(argv: list[str]) -> list[Path]:
+    dirs = []
+    for i, a in enumerate(argv):
+        if a in ("-cd", "--config-dir") and i + 1 < len(argv):
+            dirs.append(Path(argv[i + 1]))
+        elif a.startswith("--config-dir="):
+            dirs.append(Path(a.split("=", 1)[1]))
+    return dirs
+
+
 def check_group_overrides(overrides: list[str]) -> None:
     """Fail in one line on ``+stressor=NOPE`` / ``env=NOPE`` before Hydra prints a page."""
-    root = conf_dir()
+    roots = [conf_dir(), *_extra_config_dirs(overrides)]
     for ov in overrides:
         m = _GROUP_OVERRIDE.match(ov)
-        if not m or not (root / m.group(2)).is_dir():
+        if not m or not (roots[0] / m.group(2)).is_dir():
             continue
         group, value = m.group(2), m.group(3)
-        options = sorted(p.stem for p in (root / group).glob("*.yaml"))
+        options = sorted({p.stem for r in roots for p in (r / group).glob("*.yaml")})
         if value not in options and value != "null":
             fail(f"{group}={value!r}: unknown {group} (available: {', '.join(options)})")
 
@@ -121,7 +131,7 @@ def main(argv: list[str] | None = None) -> None:
 
             _hydra("evaluate", run_evaluate, rest)
         elif cmd == "calibrate":
-            from epistrap.commands import run_calibrate
+            from epistrap.calibrate import run_calibrate
 
             _hydra("calibrate", run_calibrate, rest)
         elif cmd == "multirun":

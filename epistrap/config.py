@@ -233,11 +233,24 @@ class EvaluateConfig:
     extra: Any = None
 
 
+@dataclass
+class CalibrateConfig(EvaluateConfig):
+    """`epistrap calibrate` (paper App. B): evaluate's fields plus the threshold rule."""
+
+    #: tau_low just above this quantile of post-onset C1 kappa
+    q_low: float = 0.95
+    #: tau_high just above this quantile of the most demanding single stressor's kappa
+    q_high: float = 0.95
+    #: thresholds are rounded up to multiples of grid
+    grid: float = 0.05
+
+
 def register_configs() -> None:
     """Register every schema; YAMLs in conf/ extend them through their defaults lists."""
     cs = ConfigStore.instance()
     cs.store(name="train_schema", node=TrainConfig)
     cs.store(name="evaluate_schema", node=EvaluateConfig)
+    cs.store(name="calibrate_schema", node=CalibrateConfig)
     cs.store(group="env", name="schema", node=EnvConfig)
     cs.store(group="stressor", name="schema", node=StressorConfig)
     cs.store(group="kappa", name="schema", node=KappaConfig)

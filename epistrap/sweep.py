@@ -22,7 +22,6 @@ from __future__ import annotations
 import json
 import os
 import re
-import time
 import traceback
 from collections import OrderedDict
 from dataclasses import dataclass, field
@@ -43,8 +42,9 @@ _SAFE_VALUE = re.compile(r"^[\w./+@:-]+$")
 # ------------------------------------------------------------------------- job side
 
 
-def one_line(exc: BaseException | str, limit: int = 300) -> str:
-    """A one-line message: EpistrapError's own text, else ``Type: first line``."""
+def one_line(exc: BaseException | str, limit: int = 300, join: bool = False) -> str:
+    """A one-line message: EpistrapError's own text, else ``Type: first line`` (``join``: all
+    lines joined by "; ")."""
     if isinstance(exc, BaseException):
         text = str(exc).strip()
         lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
@@ -53,7 +53,7 @@ def one_line(exc: BaseException | str, limit: int = 300) -> str:
             first = f"{type(exc).__name__}: {first}" if first else type(exc).__name__
     else:
         lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
-        first = lines[0] if lines else ""
+        first = ("; ".join(lines) if join else lines[0]) if lines else ""
     return first if len(first) <= limit else first[: limit - 3] + "..."
 
 
@@ -189,6 +189,56 @@ def progress_line(sweep_dir: Path, cid: str, status: str) -> str:
     return f"[{count_done(sweep_dir, since_f)}/{total} done] {cid} {status}"
 
 
+class ProgressWatcher:
+    """Parent-side progress for launchers whose jobs print elsewhere (submitit: the jobs' stdout
+    goes to ``.submitit/*/..._log.out``): polls the sweep dir and prints
+    ``[k/N done] <configuration_id> <status>`` for each job that wrote its summary.json."""
+
+    def __init__(self, sweep_dir: Path, total: Optional[int], since: float, interval: float = 2.0,
+                 out=None):
+        import sys
+        import threading
+
+        self.sweep_dir, self.total, self.since, self.interval = Path(sweep_dir), total, since, interval
+        self.out = out or sys.stdout
+        self.seen: set = set()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def poll(self) -> None:
+        if not self.sweep_dir.is_dir():
+            return
+        done = [s for s in job_statuses(self.sweep_dir, self.since) if s.status != "missing"]
+        for s in done:
+            if s.job in self.seen:
+                continue
+            self.seen.add(s.job)
+            status = {"skipped": "skip (complete)", "failed": f"failed: {s.error}"}.get(s.status, s.status)
+            total = "?" if self.total is None else self.total
+            print(f"[{len(self.seen)}/{total} done] {s.configuration_id or s.job} {status}",
+                  file=self.out, flush=True)
+
+    def _run(self) -> None:
+        while not self._stop.wait(self.interval):
+            try:
+                self.poll()
+            except Exception:  # progress is best effort; never break the sweep
+                pass
+
+    def __enter__(self):
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._thread.join()
+        try:
+            self.poll()
+        except Exception:
+            pass
+        return False
+
+
 # ------------------------------------------------------------------------ planning
 
 
@@ -230,12 +280,14 @@ def _split_sweep_arg(argv: List[str]) -> tuple:
 
 def _check_group_values(overrides) -> None:
     """``+observation=mask1,mask9``: name the unknown option in one line."""
+    from hydra.core.override_parser.types import ChoiceSweep
+
     root = conf_dir()
     for ov in overrides:
         group = ov.key_or_group
         if ov.is_hydra_override() or not (root / group).is_dir() or ov.package:
             continue
-        if ov.is_sweep_override() and ov.is_discrete_sweep() and type(ov._value).__name__ == "ChoiceSweep":
+        if ov.is_sweep_override() and isinstance(ov.value(), ChoiceSweep):
             values = [str(v) for v in ov.sweep_string_iterator()]
         elif not ov.is_sweep_override() and ov.value() is not None and not ov.is_delete():
             values = [ov.get_value_element_as_str()]
@@ -247,8 +299,24 @@ def _check_group_values(overrides) -> None:
                 raise EpistrapError(f"{group}={v!r}: unknown {group} (available: {', '.join(options)})")
 
 
+def _hydra_message(e: BaseException) -> str:
+    """Hydra's composition error in one line (its cause included, the search path left out)."""
+    text = str(e).split("Config search path")[0]
+    cause = e.__cause__ or e.__context__
+    if cause is not None and str(cause).strip() and str(cause).strip() not in text:
+        text += "\n" + str(cause).strip().splitlines()[0]
+    return one_line(text, join=True).replace(":;", ":")
+
+
 def plan(argv: List[str]) -> Plan:
-    """Resolve the sweep name, sweep dir and job count for ``epistrap multirun ARGV``."""
+    """Resolve the sweep name, sweep dir, grid and job count for ``epistrap multirun ARGV``.
+
+    The grid goes to Hydra on the command line (the sweep's ``hydra.sweeper.params`` first, in
+    their order, each replaced by a command-line override of the same key, whatever its ``+``
+    prefix; then ``+sweep=NAME``; then the other overrides), because Hydra composes the
+    multirun's own config from the command line only: ``stressor.onset=20`` needs the
+    ``+stressor`` of the sweep there. The first job's config is composed here so a typo fails
+    in one line before anything starts."""
     from hydra import compose, initialize_config_dir
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
     from hydra.core.global_hydra import GlobalHydra
@@ -259,8 +327,7 @@ def plan(argv: List[str]) -> Plan:
     from epistrap.config import register_configs
 
     name, user = _split_sweep_arg(argv)
-    if "--multirun" in user or "-m" in user:
-        user = [a for a in user if a not in ("--multirun", "-m")]
+    user = [a for a in user if a not in ("--multirun", "-m")]
     flags = [a for a in user if a.startswith("-")]
     if flags:
         raise EpistrapError(f"unknown option {flags[0]!r} (multirun takes Hydra overrides; see --help)")
@@ -269,51 +336,54 @@ def plan(argv: List[str]) -> Plan:
     except HydraException as e:
         raise EpistrapError(f"bad override: {one_line(str(e))}") from None
     _check_group_values(parsed)
-    plain = [o.input_line for o in parsed if not o.is_sweep_override()]
+    hydra_ovs = [o for o in parsed if o.is_hydra_override() and o.key_or_group != "hydra.sweep.dir"]
+    hydra_plain = [o.input_line for o in parsed if o.is_hydra_override() and not o.is_sweep_override()]
     register_configs()
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-            cfg = compose("evaluate", [f"+sweep={name}", *plain], return_hydra_config=True)
+            cfg = compose("evaluate", [f"+sweep={name}", *hydra_plain], return_hydra_config=True)
             sweep_dir = str(OmegaConf.select(cfg, "hydra.sweep.dir"))
             sweeper = str(OmegaConf.select(cfg, "hydra.sweeper._target_") or "")
-            launcher = str(OmegaConf.select(cfg, "hydra.launcher._target_") or "")
-            params = OmegaConf.to_container(cfg.hydra.sweeper.params, resolve=True) \
-                if OmegaConf.select(cfg, "hydra.sweeper.params") is not None else {}
-            loader = GlobalHydra.instance().config_loader()
+            launcher = str(OmegaConf.select(cfg, "hydra.runtime.choices")["hydra/launcher"]
+                           if OmegaConf.select(cfg, "hydra.runtime.choices") is not None else "")
+            node = OmegaConf.select(cfg, "hydra.sweeper.params")
+            params = OmegaConf.to_container(node, resolve=True) if node is not None else {}
             params = {str(k): str(v) for k, v in (params or {}).items()}
-            # a command-line key replaces the sweep's key even when written with another prefix
-            bare = {k.lstrip("+~"): k for k in params}
-            task = []
+            grid: "OrderedDict[str, str]" = OrderedDict()  # bare key -> override line
+            for k, v in params.items():
+                grid[k.lstrip("+~")] = f"{k}={v}"
+            grid["sweep"] = f"+sweep={name}"
             for o in parsed:
                 if o.is_hydra_override():
                     continue
-                line = o.input_line
                 k = o.get_key_element()
-                if k.lstrip("+~") in bare and bare[k.lstrip("+~")] != k and not o.is_delete():
-                    line = bare[k.lstrip("+~")] + line[len(k):]
-                task.append(line)
-            total, axes = None, OrderedDict()
-            if sweeper.endswith("BasicSweeper"):
-                parser = OverridesParser.create(config_loader=loader)
-                lines = [f"{k}={v}" for k, v in params.items()] + [f"+sweep={name}"] + task
-                overrides = parser.parse_overrides(lines)
-                batches = BasicSweeper.split_arguments(overrides, None)
-                total = sum(len(b) for b in batches)
-                merged: "OrderedDict[str, int]" = OrderedDict()
-                for o in overrides:
-                    merged[o.get_key_element()] = (len(list(o.sweep_string_iterator()))
-                                                   if o.is_sweep_override() else 1)
-                axes = OrderedDict((k, n) for k, n in merged.items() if n > 1)
+                bare, line = k.lstrip("+~"), o.input_line
+                prev = grid.get(bare)
+                if prev is not None and not o.is_delete():  # keep the sweep's prefix (+group)
+                    line = prev.split("=", 1)[0] + line[len(k):]
+                grid[bare] = line
+            task = list(grid.values())
+            loader = GlobalHydra.instance().config_loader()
+            overrides = OverridesParser.create(config_loader=loader).parse_overrides(task)
+            batches = BasicSweeper.split_arguments(overrides, None)
+            axes: "OrderedDict[str, int]" = OrderedDict(
+                (o.get_key_element(), len(list(o.sweep_string_iterator()))) for o in overrides
+                if o.is_sweep_override())
+            total = sum(len(b) for b in batches) if sweeper.endswith("BasicSweeper") else None
+            if batches and batches[0]:
+                compose("evaluate", [*batches[0][0], *hydra_plain])
     except HydraException as e:
-        raise EpistrapError(f"sweep {name}: {one_line(str(e))}") from None
+        raise EpistrapError(_hydra_message(e)) from None
+    except Exception as e:  # OmegaConf asserts on some bad overrides (a key under a null node)
+        raise EpistrapError(f"cannot compose the first job's config: {one_line(e)}") from None
     finally:
         GlobalHydra.instance().clear()
-    hydra_args = [o.input_line for o in parsed if o.is_hydra_override()
-                  and o.key_or_group != "hydra.sweep.dir"]
-    args = ["--multirun", f"+sweep={name}", *task, *hydra_args, f"hydra.sweep.dir={_quote(sweep_dir)}"]
-    return Plan(sweep=name, args=args, sweep_dir=sweep_dir, total=total, axes=axes,
-                launcher=launcher.rsplit(".", 1)[-1])
+    args = ["--multirun", *task, *[o.input_line for o in hydra_ovs],
+            f"hydra.sweep.dir={_quote(sweep_dir)}"]
+    return Plan(sweep=name, args=args, sweep_dir=sweep_dir, total=total,
+                axes=OrderedDict((k, n) for k, n in axes.items() if n > 1),
+                launcher=launcher)
 
 
 # ------------------------------------------------------------------------- report
@@ -334,6 +404,11 @@ def _hydra_overrides(job: Path) -> List[str]:
                 (job / ".hydra" / "overrides.yaml").read_text().splitlines() if ln.startswith("- ")]
     except OSError:
         return []
+
+
+def stale_job_dirs(sweep_dir: Path, since: float) -> int:
+    """Job dirs under ``sweep_dir`` that this sweep did not touch (left by an earlier grid)."""
+    return sum(_started_at(job) < since - 1.0 for job in find_job_dirs(sweep_dir))
 
 
 def job_statuses(sweep_dir: Path, since: Optional[float] = None) -> List[JobStatus]:
@@ -365,7 +440,7 @@ def job_statuses(sweep_dir: Path, since: Optional[float] = None) -> List[JobStat
 
 
 def report(sweep_dir: str, statuses: List[JobStatus], total: Optional[int],
-           max_failed: int = 20) -> tuple:
+           max_failed: int = 20, stale: int = 0) -> tuple:
     """(text, n_bad): the end-of-sweep lines ``epistrap multirun`` prints."""
     n = {k: sum(s.status == k for s in statuses) for k in ("ok", "skipped", "failed", "missing")}
     not_started = max(0, (total or 0) - len(statuses))
@@ -386,9 +461,8 @@ def report(sweep_dir: str, statuses: List[JobStatus], total: Optional[int],
             lines.append(f"    ... and {len(failed) - max_failed} more (see {sweep_dir}/*/summary.json)")
     if not_started:
         lines.append(f"  {not_started} job(s) never started (launcher stopped early?)")
+    if stale:
+        lines.append(f"  note: {stale} other job dir(s) in this sweep dir are from an earlier, "
+                     "different grid; `epistrap analyze` reads them too")
     lines.append(f"  next: epistrap analyze {sweep_dir}")
     return "\n".join(lines), bad
-
-
-def now() -> float:
-    return time.time()

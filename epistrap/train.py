@@ -79,7 +79,8 @@ def train(cfg: DictConfig, run_dir: Path) -> dict:
     probe.close()
     actor, critic, policy, obs_norm = agent["actor"], agent["critic"], agent["policy"], agent["obs_norm"]
     action_dim = int(probe.action_spec.shape[-1])
-    action_bounds = (probe.action_spec.space.low.tolist(), probe.action_spec.space.high.tolist())
+    space = probe.action_spec.space  # batched [1, act_dim] spec: keep one row
+    action_bounds = (space.low.reshape(-1, action_dim)[0].tolist(), space.high.reshape(-1, action_dim)[0].tolist())
 
     adv_module = GAE(gamma=a.gamma, lmbda=a.lmbda, value_network=critic, shifted=True, average_gae=False)
     loss_module = ClipPPOLoss(

@@ -9,6 +9,7 @@
 #   epistrap multirun +observation=mask1,mask2 +dynamics=delay1 seed=0,1   # replaces those axes
 #   epistrap multirun hydra/launcher=submitit_slurm hydra.launcher.partition=cpu hydra.launcher.timeout_min=60
 # Resume: rerun with the same hydra.sweep.dir=DIR (complete jobs are skipped).
+# joblib launcher: n_jobs defaults to -1 (one job per core); hydra.launcher.n_jobs=N to change
 defaults:
   - override /hydra/launcher: joblib
 
@@ -25,5 +26,3 @@ hydra:
       +observation: mask1,mask2,mask3,mask4,mask6
       +dynamics: delay1,delay2,delay3,mass1_5,mass2_0,gear0_6
       seed: 0,1,2,3
-  launcher:
-    n_jobs: -1

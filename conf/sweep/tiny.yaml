@@ -1,6 +1,7 @@
 # @package _global_
 # A 4-configuration smoke sweep (2 observation x 2 dynamics halves x 1 seed) for tests and demos:
 #   epistrap multirun sweep=tiny episodes=2 env.max_episode_steps=200
+# joblib launcher: n_jobs defaults to -1 (one job per core); hydra.launcher.n_jobs=N to change
 defaults:
   - override /hydra/launcher: joblib
 
@@ -16,5 +17,3 @@ hydra:
       +observation: mask1,mask2
       +dynamics: delay1,mass1_5
       seed: "0"
-  launcher:
-    n_jobs: -1

@@ -67,8 +67,8 @@ def load_actor(path, obs_dim: int | None = None, env_name: str | None = None):
         )
     agent_cfg = OmegaConf.create(ckpt["config"]["agent"])
     act_dim = int(ckpt.get("action_dim", 0))
-    low = torch.tensor(ckpt.get("action_low", [-1.0] * act_dim), dtype=torch.float32)
-    high = torch.tensor(ckpt.get("action_high", [1.0] * act_dim), dtype=torch.float32)
+    low = torch.tensor(ckpt.get("action_low", [-1.0] * act_dim), dtype=torch.float32).reshape(-1)[-act_dim:]
+    high = torch.tensor(ckpt.get("action_high", [1.0] * act_dim), dtype=torch.float32).reshape(-1)[-act_dim:]
     spec = Bounded(low=low, high=high, shape=(act_dim,))
     agent = build_agent(agent_cfg, int(ckpt["obs_dim"]), spec)
     try:

@@ -46,9 +46,9 @@ def sigma_theta(mse, mu0, sigma0, clip_c: float = 5.0):
     """Eq. (sigma_theta): ``clip((MSE_t − μ0)/σ0, 0, C) / C`` ∈ [0, 1]. A non-positive σ0 (a
     constant baseline error) gives 0 rather than a division by zero."""
     mse, mu0, sigma0 = np.asarray(mse, float), np.asarray(mu0, float), np.asarray(sigma0, float)
-    safe = np.where(sigma0 > _EPS, sigma0, 1.0)
-    z = np.where(sigma0 > _EPS, (mse - mu0) / safe, 0.0)
-    return _scalar_or_array(np.clip(z, 0.0, clip_c) / clip_c)
+    ok = sigma0 > _EPS
+    z = (mse - mu0) / np.where(ok, sigma0, 1.0) * ok
+    return _scalar_or_array(np.minimum(np.maximum(z, 0.0), clip_c) / clip_c)
 
 
 def sigma_s(po, delay_steps, c_tau: float = 0.3, active=True):
@@ -236,12 +236,12 @@ class KappaEstimator:
         return out
 
     def _score(self, x, yn, sel, active, masked_dims, delay_steps, po) -> Dict[str, np.ndarray]:
-        pred = self.ensemble.predict_normalised(x).double().numpy()
-        err = ((pred - yn.double().numpy()) ** 2).mean(0)  # [N, d], member mean
+        pred = self.ensemble.predict_normalised(x)
+        err = ((pred - yn) ** 2).mean(0).double().numpy()  # [N, d], member mean
         w = sel.astype(np.float64)
         mse = (err * w).sum(1)
         mu0 = w @ self.err_mean  # μ0, σ0 of the same selection (module doc)
-        sigma0 = np.sqrt(np.maximum(np.einsum("nd,de,ne->n", w, self.err_cov, w), 0.0))
+        sigma0 = np.sqrt(np.maximum(((w @ self.err_cov) * w).sum(1), 0.0))
         s_theta = sigma_theta(mse, mu0, sigma0, self.cfg.clip_c)
         if po is None:
             po = self.masked_matrix(len(active), masked_dims).sum(1) / self.obs_dim

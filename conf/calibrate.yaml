@@ -1,0 +1,25 @@
+# `epistrap calibrate` (paper App. B): tau_low / tau_high from kappa under C1 and the single
+# halves of a stressor. Every step of every episode is traced.
+defaults:
+  - calibrate_schema
+  - env: walker2d
+  - stressor: combined
+  - kappa: ensemble
+  - regime: passive
+  - experiment: default
+  - _self_
+
+checkpoint: null
+conditions: [C1, C2, C3, C4]
+episodes: 5
+trace_episodes: 5
+seed: 1024   # the paper's App. B seed
+q_low: 0.95
+q_high: 0.95
+grid: 0.05
+
+hydra:
+  run:
+    dir: outputs/calibrate/${env.name}/${now:%Y-%m-%d_%H-%M-%S}
+  job:
+    chdir: false

@@ -1,0 +1,127 @@
+"""evaluate / calibrate: paired seeds, kappa on every trace row, file contracts, bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pandas as pd
+import pytest
+from hydra import compose, initialize_config_dir
+
+from epistrap.calibrate import calibrate
+from epistrap.config import register_configs
+from epistrap.envs import make_env
+from epistrap.evaluate import episode_seed, evaluate
+from epistrap.paths import conf_dir
+from epistrap.train import train
+
+warnings.filterwarnings("ignore")
+register_configs()
+TINY_EVAL = ["episodes=2", "trace_episodes=2", "env.max_episode_steps=80", "kappa.t_pre=30", "kappa.epochs=20",
+             "progress=false"]
+EPISODES_COLS = ["configuration_id", "env", "observation_stressor", "dynamics_stressor", "seed", "condition",
+                 "episode", "return", "length", "fell", "kappa_mean_post_onset"]
+TRACE_COLS = ["condition", "episode", "t", "vx", "reward", "sigma_theta", "sigma_s", "kappa", "regime"]
+
+
+def _compose(name, overrides):
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        return compose(config_name=name, overrides=overrides)
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory):
+    d = tmp_path_factory.mktemp("ckpt")
+    train(_compose("train", ["agent.num_envs=2", "agent.rollout_len=32", "agent.seq_len=16", "agent.num_minibatches=2",
+                             "agent.epochs=1", "agent.total_frames=64", "progress=false"]), d)
+    return d / "checkpoint.pt"
+
+
+@pytest.fixture(scope="module")
+def evaluated(checkpoint, tmp_path_factory):
+    d = tmp_path_factory.mktemp("eval")
+    cfg = _compose("evaluate", [f"checkpoint={checkpoint}", "+stressor=combined", "stressor.onset=20", *TINY_EVAL])
+    return evaluate(cfg, d), d
+
+
+def test_files_follow_the_design_contract(evaluated):
+    summary, d = evaluated
+    eps, trace = pd.read_csv(d / "episodes.csv"), pd.read_csv(d / "trace.csv")
+    assert set(EPISODES_COLS) <= set(eps.columns) and set(TRACE_COLS) <= set(trace.columns)
+    assert sorted(eps.condition.unique()) == ["C1", "C2", "C3", "C4"] and len(eps) == 8
+    saved = json.loads((d / "summary.json").read_text())
+    assert saved["status"] == "ok" and saved["onset"] == 20 and saved["tau_low"] == 0.2 and saved["tau_high"] == 0.5
+    assert saved["observation_stressor"] == "mask:1" and saved["dynamics_stressor"] == "action_delay:1"
+
+
+def test_kappa_is_sigma_theta_plus_sigma_s_on_every_row(evaluated):
+    _, d = evaluated
+    trace = pd.read_csv(d / "trace.csv")
+    np.testing.assert_allclose(trace.kappa, trace.sigma_theta + trace.sigma_s, atol=1e-12)
+    assert trace.sigma_theta.between(0, 1).all()
+    post, pre = trace[trace.t >= 20], trace[trace.t < 20]
+    assert (pre.sigma_s == 0).all()
+    expected = {"C1": 0.0, "C2": 1 / 17, "C3": 0.3, "C4": 1 / 17 + 0.3 * (1 + 1 / 17)}
+    for cond, value in expected.items():
+        np.testing.assert_allclose(post[post.condition == cond].sigma_s, value, atol=1e-12)
+    assert set(trace.regime.unique()) <= {"low", "transition", "high"}
+    assert round(expected["C2"], 4) == 0.0588 and round(expected["C4"], 3) == 0.376
+
+
+def test_paired_episode_seeds_give_identical_initial_states():
+    env_cfg = _compose("evaluate", []).env
+    st = _compose("evaluate", ["+stressor=combined"]).stressor
+    for e in range(2):
+        starts = [make_env(env_cfg, st, c).reset(seed=episode_seed(0, e))[1]["privileged"]["qpos"] for c in ("C1", "C2", "C3", "C4")]
+        for s in starts[1:]:
+            np.testing.assert_array_equal(starts[0], s)
+    a = make_env(env_cfg, None).reset(seed=episode_seed(0, 0))[1]["privileged"]["qpos"]
+    b = make_env(env_cfg, None).reset(seed=episode_seed(0, 1))[1]["privileged"]["qpos"]
+    assert not np.array_equal(a, b)
+
+
+def test_c1_and_c2_before_onset_are_identical_episodes(evaluated):
+    """Same seed, same policy: the trace only diverges once the stressor starts."""
+    _, d = evaluated
+    trace = pd.read_csv(d / "trace.csv")
+    c1 = trace[(trace.condition == "C1") & (trace.episode == 0) & (trace.t < 20)]
+    c3 = trace[(trace.condition == "C3") & (trace.episode == 0) & (trace.t < 20)]
+    np.testing.assert_array_equal(c1.vx.to_numpy(), c3.vx.to_numpy())
+
+
+def test_checkpoint_from_other_env_is_a_one_line_error(checkpoint, tmp_path):
+    r = subprocess.run([sys.executable, "-m", "epistrap.cli", "evaluate", f"checkpoint={checkpoint}", "env=hopper",
+                        f"hydra.run.dir={tmp_path}", *TINY_EVAL], capture_output=True, text=True)
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    last = r.stderr.strip().splitlines()[-1]
+    assert last.startswith("epistrap: error:") and "obs dim 17" in last and "11" in last
+    assert not (tmp_path / "episodes.csv").exists()
+
+
+@pytest.mark.parametrize("override, needle", [("kappa.members=0", "members"), ("kappa.t_pre=2", "t_pre"),
+                                              ("kappa.clip_c=0", "clip_c"), ("regime.tau_low=0.9", "tau_low")])
+def test_bad_kappa_and_regime_values(checkpoint, tmp_path, override, needle):
+    r = subprocess.run([sys.executable, "-m", "epistrap.cli", "evaluate", f"checkpoint={checkpoint}", override,
+                        f"hydra.run.dir={tmp_path}", *TINY_EVAL], capture_output=True, text=True)
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert needle in r.stderr.strip().splitlines()[-1]
+
+
+def test_calibrate_writes_a_regime_option_that_composes_back(checkpoint, tmp_path):
+    cfg = _compose("calibrate", [f"checkpoint={checkpoint}", "stressor.onset=20", *TINY_EVAL])
+    res = calibrate(cfg, tmp_path)
+    r = res["result"]
+    assert 0 < r["tau_low"] < r["tau_high"]
+    trace = pd.read_csv(tmp_path / "trace.csv")
+    c1 = trace[(trace.condition == "C1") & (trace.t >= 20)].kappa
+    assert r["tau_low"] > np.quantile(c1, 0.95)
+    assert set(res["table"].condition) == {"C1", "C2", "C3", "C4"}
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        from hydra import compose as c2
+
+        back = c2(config_name="evaluate", overrides=["regime=calibrated", f"hydra.searchpath=[file://{tmp_path}]"])
+    assert back.regime.tau_low == pytest.approx(r["tau_low"]) and back.regime.tau_high == pytest.approx(r["tau_high"])
