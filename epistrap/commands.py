@@ -89,7 +89,10 @@ def run_evaluate(cfg, run_dir):
     except (Exception, SystemExit) as exc:  # noqa: BLE001 - a sweep job must never take the others down
         if not multirun and isinstance(exc, (EpistrapError, SystemExit)):
             raise
-        failed = sweep.write_failed(run_dir, cfg, exc, overrides)
+        try:
+            failed = sweep.write_failed(run_dir, cfg, exc, overrides)
+        except Exception:  # cannot even write: the end report lists the job as missing
+            failed = {"status": "failed", "error": sweep.one_line(exc)}
         if not multirun:
             raise
         progress(failed.get("configuration_id") or "?", f"failed: {failed['error']}")
@@ -163,7 +166,9 @@ def multirun(argv):
     axes = " x ".join(f"{k.lstrip('+')} {n}" for k, n in plan.axes.items()) or "a single job"
     total = "?" if plan.total is None else str(plan.total)
     print(f"epistrap multirun: sweep {plan.sweep}: {total} job(s) ({axes}), "
-          f"launcher {plan.launcher or '?'} -> {plan.sweep_dir}", flush=True)
+          f"launcher {plan.launcher or '?'} -> {plan.sweep_dir}\n"
+          f"  (interrupted? rerun with hydra.sweep.dir={plan.sweep_dir}: complete jobs are skipped)",
+          flush=True)
     start = time.time()
     os.environ[sweep.TOTAL_ENV] = total
     os.environ[sweep.START_ENV] = repr(start)

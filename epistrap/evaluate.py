@@ -81,10 +81,17 @@ def run_conditions(cfg, actor, agent_cfg, conditions, episodes: int, estimator, 
     obs_dim = envs[0].observation_space.shape[0]
     info_of = [stressor_summary(st, env_cfg, obs_dim, c) for c, _ in jobs]
     runner = PolicyRunner(actor, agent_cfg, n, deterministic=bool(cfg.deterministic))
-    est = None
-    if estimator is not None:  # one streaming copy for all envs; per-env stressor description
-        est = KappaEstimator.from_state_dict(estimator.state_dict())
-        est.reset(n)
+    groups: list[tuple[np.ndarray, KappaEstimator]] = []
+    if estimator is not None:
+        # frozen ensemble: one streaming copy for all envs (per-env stressor description);
+        # dual_ensemble: one per condition, so each online ensemble adapts to its own dynamics
+        per_cond = getattr(estimator, "kind", "ensemble") == "dual_ensemble"
+        keys = conditions if per_cond else [None]
+        for c in keys:
+            idx = np.array([i for i, (cc, _) in enumerate(jobs) if c is None or cc == c])
+            est_c = KappaEstimator.from_state_dict(estimator.state_dict())
+            est_c.reset(len(idx))
+            groups.append((idx, est_c))
         masked = np.zeros((n, obs_dim), dtype=bool)
         for i, info in enumerate(info_of):
             masked[i, info["masked_dims"]] = True
@@ -118,9 +125,13 @@ def run_conditions(cfg, actor, agent_cfg, conditions, episodes: int, estimator, 
                 fell[i] = bool(term)
         t2 = time.perf_counter()
         s_theta, s_s, kap = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
-        if est is not None:
-            out = est.step(obs, act, next_obs, np.full(n, t >= onset), masked_dims=masked, delay_steps=delays)
-            s_theta, s_s, kap = out["sigma_theta"], out["sigma_s"], out["kappa"]
+        info_gain = np.full(n, np.nan)
+        for idx, est_c in groups:
+            out = est_c.step(obs[idx], act[idx], next_obs[idx], np.full(len(idx), t >= onset),
+                             masked_dims=masked[idx], delay_steps=delays[idx])
+            s_theta[idx], s_s[idx], kap[idx] = out["sigma_theta"], out["sigma_s"], out["kappa"]
+            if "info_gain" in out:  # dual_ensemble: online disagreement (Sec. 5.1)
+                info_gain[idx] = out["info_gain"]
         t3 = time.perf_counter()
         stepped = length > t  # envs that made step t
         regime = select_regime(np.nan_to_num(kap), tau_low, tau_high)
@@ -136,7 +147,8 @@ def run_conditions(cfg, actor, agent_cfg, conditions, episodes: int, estimator, 
             trace_rows.append({
                 "condition": c, "episode": e, "t": t, "vx": vx[i], "reward": reward[i],
                 "sigma_theta": s_theta[i], "sigma_s": s_s[i], "kappa": kap[i],
-                "regime": REGIME_NAMES[regime[i]] if est is not None else "", "onset_active": t >= onset,
+                "regime": REGIME_NAMES[regime[i]] if groups else "", "onset_active": t >= onset,
+                "info_gain": info_gain[i],
             })
         obs = next_obs
         t_policy, t_env, t_kappa = t_policy + t1 - t0, t_env + t2 - t1, t_kappa + t3 - t2

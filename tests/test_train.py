@@ -90,6 +90,16 @@ def test_policy_sees_only_observations_never_privileged():
     assert torch.all(td["next", "observation"][:, 50:, 2] == 0)
 
 
+@pytest.mark.parametrize("stressor", ["combined", "mass", "noise"])
+def test_torchrl_check_env_specs_on_stressed_envs(stressor):
+    from torchrl.envs.utils import check_env_specs
+
+    cfg = cfg_of(f"+stressor={stressor}")
+    probe = make_train_env(cfg.env, cfg.stressor, cfg.agent)
+    agent = build_agent(cfg.agent, 17, probe.action_spec)
+    check_env_specs(make_train_env(cfg.env, cfg.stressor, cfg.agent, lstms=agent["lstms"]))
+
+
 def test_checkpoint_write_is_atomic(tmp_path, monkeypatch):
     path = tmp_path / "checkpoint.pt"
     save_checkpoint(path, actor={}, critic={}, config={}, frames=1, obs_dim=17)
