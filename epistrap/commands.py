@@ -14,11 +14,6 @@ import time
 from pathlib import Path
 
 
-def _not_yet(name: str):
-    print(f"epistrap {name}: not implemented yet, see README", file=sys.stderr)
-    raise SystemExit(2)
-
-
 # ------------------------------------------------------------------------- evaluate
 
 
@@ -104,10 +99,6 @@ def run_evaluate(cfg, run_dir):
 
         print_summary(summary, run_dir)
     return summary
-
-
-def run_calibrate(cfg, run_dir):
-    _not_yet("calibrate")
 
 
 # ------------------------------------------------------------------------- multirun

@@ -14,6 +14,8 @@ defaults:
   - override /hydra/launcher: joblib
 
 progress: false
+episodes: 8          # paired episodes per condition (x4 conditions = 32 envs per job)
+trace_episodes: 1
 
 hydra:
   sweep:

@@ -1,0 +1,5 @@
+- experiment=learning_curve
+- agent.total_frames=3000000
+- seed=1
+- resume=/work/main/benchmarks/results/learning_curve/checkpoint.pt
+- progress=false
