@@ -13,6 +13,7 @@ import re
 import sys
 import textwrap
 from pathlib import Path
+from typing import NoReturn
 
 from epistrap.paths import conf_dir
 from epistrap.utils import EpistrapError
@@ -48,7 +49,7 @@ def _usage() -> str:
     return USAGE.format(commands="\n".join(f"  {k:<{width}}  {v}" for k, v in COMMANDS.items()))
 
 
-def fail(msg: str, code: int = 2) -> "NoReturn":  # noqa: F821
+def fail(msg: str, code: int = 2) -> NoReturn:
     print(f"epistrap: error: {msg}", file=sys.stderr)
     raise SystemExit(code)
 

@@ -17,9 +17,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Optional, Union
 
-from epistrap.analysis.outputs import (CSV_FILES, FIGURES, atomic_write_bytes, figure_paths,
-                                       load_analysis)
-from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
+from epistrap.analysis.outputs import CSV_FILES, FIGURES, figure_paths, load_analysis
+from epistrap.utils import EpistrapError, atomic_write_bytes, atomic_write_csv, atomic_write_text
 
 __all__ = ["run_analyze", "load_analysis", "figure_paths", "CSV_FILES", "FIGURES"]
 

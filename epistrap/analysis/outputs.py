@@ -1,9 +1,7 @@
-"""The analysis output dir: file names, atomic binary writes and :func:`load_analysis`."""
+"""The analysis output dir: file names and :func:`load_analysis` (writes: epistrap.utils)."""
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import Dict
 
@@ -21,22 +19,6 @@ TEXT_FILES = ("summary.md", "tables.tex")
 _STR = {"configuration_id": str, "env": str, "observation_stressor": str,
         "dynamics_stressor": str, "class": str, "condition": str, "job": str, "status": str,
         "reason": str, "overrides": str}
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> Path:
-    """Write bytes via a temp file in the same folder + rename (never half-written)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
 
 
 def load_analysis(out_dir) -> Dict[str, pd.DataFrame]:

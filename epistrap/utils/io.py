@@ -35,6 +35,14 @@ def atomic_write_text(path: Path, text: str) -> Path:
     return _atomic(path, write)
 
 
+def atomic_write_bytes(path: Path, data: bytes) -> Path:
+    def write(tmp: str) -> None:
+        with open(tmp, "wb") as f:
+            f.write(data)
+
+    return _atomic(path, write)
+
+
 def atomic_torch_save(obj: Any, path: Path) -> Path:
     import torch
 

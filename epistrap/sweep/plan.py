@@ -1,0 +1,161 @@
+"""Planning of ``epistrap multirun`` (parent process, before Hydra starts; see
+:mod:`epistrap.sweep`)."""
+
+from __future__ import annotations
+
+import re
+from collections import OrderedDict
+from dataclasses import dataclass, field
+from typing import List, Optional
+
+from epistrap.paths import conf_dir
+from epistrap.sweep.jobs import DEFAULT_SWEEP, _SAFE_VALUE, one_line
+from epistrap.utils import EpistrapError
+
+# ------------------------------------------------------------------------ planning
+
+
+@dataclass
+class Plan:
+    """What ``epistrap multirun`` hands to Hydra."""
+
+    sweep: str
+    args: List[str]  # argv of `epistrap evaluate`, --multirun first
+    sweep_dir: str
+    total: Optional[int]  # None: a sweeper other than Hydra's basic one
+    axes: "OrderedDict[str, int]" = field(default_factory=OrderedDict)  # swept key -> #values
+    launcher: str = ""
+
+
+def sweep_options() -> List[str]:
+    return sorted(p.stem for p in (conf_dir() / "sweep").glob("*.yaml"))
+
+
+def _quote(value: str) -> str:
+    if _SAFE_VALUE.match(value):
+        return value
+    return "'" + value.replace("\\", "\\\\").replace("'", "\\'") + "'"
+
+
+def _split_sweep_arg(argv: List[str]) -> tuple:
+    name, rest = None, []
+    for a in argv:
+        m = re.match(r"^\+{0,2}sweep=(.*)$", a)
+        if m:
+            name = m.group(1)
+        else:
+            rest.append(a)
+    name = name or DEFAULT_SWEEP
+    if name not in sweep_options():
+        raise EpistrapError(f"sweep={name!r}: unknown sweep (available: {', '.join(sweep_options())})")
+    return name, rest
+
+
+def _check_group_values(overrides) -> None:
+    """``+observation=mask1,mask9``: name the unknown option in one line."""
+    from hydra.core.override_parser.types import ChoiceSweep
+
+    root = conf_dir()
+    for ov in overrides:
+        group = ov.key_or_group
+        if ov.is_hydra_override() or not (root / group).is_dir() or ov.package:
+            continue
+        if ov.is_sweep_override() and isinstance(ov.value(), ChoiceSweep):
+            values = [str(v) for v in ov.sweep_string_iterator()]
+        elif not ov.is_sweep_override() and ov.value() is not None and not ov.is_delete():
+            values = [ov.get_value_element_as_str()]
+        else:
+            continue
+        options = sorted(p.stem for p in (root / group).glob("*.yaml"))
+        for v in values:
+            if v not in options and v != "null":
+                raise EpistrapError(f"{group}={v!r}: unknown {group} (available: {', '.join(options)})")
+
+
+def _hydra_message(e: BaseException) -> str:
+    """Hydra's composition error in one line (its cause included, the search path left out)."""
+    text = str(e).split("Config search path")[0]
+    cause = e.__cause__ or e.__context__
+    if cause is not None and str(cause).strip() and str(cause).strip() not in text:
+        text += "\n" + str(cause).strip().splitlines()[0]
+    return one_line(text, join=True).replace(":;", ":")
+
+
+def plan(argv: List[str]) -> Plan:
+    """Resolve the sweep name, sweep dir, grid and job count for ``epistrap multirun ARGV``.
+
+    The grid goes to Hydra on the command line (the sweep's ``hydra.sweeper.params`` first, in
+    their order, each replaced by a command-line override of the same key, whatever its ``+``
+    prefix; then ``+sweep=NAME``; then the other overrides), because Hydra composes the
+    multirun's own config from the command line only: ``stressor.onset=20`` needs the
+    ``+stressor`` of the sweep there. The first job's config is composed here so a typo fails
+    in one line before anything starts."""
+    from hydra import compose, initialize_config_dir
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+    from omegaconf import OmegaConf
+
+    from epistrap.config import register_configs
+
+    name, user = _split_sweep_arg(argv)
+    user = [a for a in user if a not in ("--multirun", "-m")]
+    flags = [a for a in user if a.startswith("-")]
+    if flags:
+        raise EpistrapError(f"unknown option {flags[0]!r} (multirun takes Hydra overrides; see --help)")
+    try:
+        parsed = OverridesParser.create().parse_overrides(user)
+    except HydraException as e:
+        raise EpistrapError(f"bad override: {one_line(str(e))}") from None
+    _check_group_values(parsed)
+    hydra_ovs = [o for o in parsed if o.is_hydra_override() and o.key_or_group != "hydra.sweep.dir"]
+    hydra_plain = [o.input_line for o in parsed if o.is_hydra_override() and not o.is_sweep_override()]
+    register_configs()
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+            cfg = compose("evaluate", [f"+sweep={name}", *hydra_plain], return_hydra_config=True)
+            sweep_dir = str(OmegaConf.select(cfg, "hydra.sweep.dir"))
+            sweeper = str(OmegaConf.select(cfg, "hydra.sweeper._target_") or "")
+            launcher = str(OmegaConf.select(cfg, "hydra.runtime.choices")["hydra/launcher"]
+                           if OmegaConf.select(cfg, "hydra.runtime.choices") is not None else "")
+            node = OmegaConf.select(cfg, "hydra.sweeper.params")
+            params = OmegaConf.to_container(node, resolve=True) if node is not None else {}
+            params = {str(k): str(v) for k, v in (params or {}).items()}
+            grid: "OrderedDict[str, str]" = OrderedDict()  # bare key -> override line
+            for k, v in params.items():
+                grid[k.lstrip("+~")] = f"{k}={v}"
+            grid["sweep"] = f"+sweep={name}"
+            for o in parsed:
+                if o.is_hydra_override():
+                    continue
+                k = o.get_key_element()
+                bare, line = k.lstrip("+~"), o.input_line
+                prev = grid.get(bare)
+                if prev is not None and not o.is_delete():  # keep the sweep's prefix (+group)
+                    line = prev.split("=", 1)[0] + line[len(k):]
+                grid[bare] = line
+            task = list(grid.values())
+            loader = GlobalHydra.instance().config_loader()
+            overrides = OverridesParser.create(config_loader=loader).parse_overrides(task)
+            batches = BasicSweeper.split_arguments(overrides, None)
+            axes: "OrderedDict[str, int]" = OrderedDict(
+                (o.get_key_element(), len(list(o.sweep_string_iterator()))) for o in overrides
+                if o.is_sweep_override())
+            total = sum(len(b) for b in batches) if sweeper.endswith("BasicSweeper") else None
+            if batches and batches[0]:
+                compose("evaluate", [*batches[0][0], *hydra_plain])
+    except HydraException as e:
+        raise EpistrapError(_hydra_message(e)) from None
+    except Exception as e:  # OmegaConf asserts on some bad overrides (a key under a null node)
+        raise EpistrapError(f"cannot compose the first job's config: {one_line(e)}") from None
+    finally:
+        GlobalHydra.instance().clear()
+    args = ["--multirun", *task, *[o.input_line for o in hydra_ovs],
+            f"hydra.sweep.dir={_quote(sweep_dir)}"]
+    return Plan(sweep=name, args=args, sweep_dir=sweep_dir, total=total,
+                axes=OrderedDict((k, n) for k, n in axes.items() if n > 1),
+                launcher=launcher)
+
+
