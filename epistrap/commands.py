@@ -195,6 +195,8 @@ def multirun(argv):
 def analyze(argv):
     import argparse
 
+    from epistrap.utils import EpistrapError
+
     parser = argparse.ArgumentParser(
         prog="epistrap analyze",
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -232,6 +234,13 @@ def analyze(argv):
         if len(failed) > 20:
             print(f"    ... and {len(failed) - 20} more")
     print(f"  summary: {out / 'summary.md'}")
+    # a crashed job is an expected sweep outcome (listed, exit 0); a corrupt results file is bad
+    # input: the rest is analysed and written, and the command still fails in one line
+    malformed = [r for r in failed if "episodes.csv" in (r.get("reason") or "")]
+    if malformed:
+        first = malformed[0]
+        raise EpistrapError(f"{len(malformed)} job dir(s) with an unusable episodes.csv, first "
+                            f"{first.get('job')}: {first.get('reason')} (the other jobs were analysed)")
 
 
 def _failed_jobs(out: Path) -> list:

@@ -317,3 +317,15 @@ def test_summary_json_status_must_be_ok(tmp_path):
     t = load_analysis(run_analyze(sweep, n_boot=20))
     assert list(t["interaction_effects"]["configuration_id"]) == ["B"]
     assert "status is 'running'" in t["failed_jobs"]["reason"].iloc[0]
+
+
+def test_cli_malformed_episodes_csv_exits_nonzero_after_analysing_the_rest(tmp_path):
+    sweep = build_sweep(tmp_path / "sweep")  # holds one job dir with a malformed episodes.csv
+    r = subprocess.run([sys.executable, "-m", "epistrap.cli", "analyze", str(sweep), "--n-boot", "100"],
+                       capture_output=True, text=True)
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    last = r.stderr.strip().splitlines()[-1]
+    assert last.startswith("epistrap: error:") and "episodes.csv" in last
+    out = sweep / "analysis"
+    assert (out / "summary.md").is_file() and (out / "interaction_effects.csv").is_file()
+    assert not list(out.glob("*.tmp")) and not list(out.glob(".*.tmp"))
