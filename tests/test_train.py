@@ -167,3 +167,35 @@ def test_cli_help_lists_commands_and_groups(tmp_path):
         assert cmd in r.stdout
     r = run_cli("train", "--help", cwd=tmp_path)
     assert r.returncode == 0 and "stressor:" in r.stdout and "combined" in r.stdout and "agent:" in r.stdout
+
+
+def test_async_collector_worker_uses_the_trainers_observation_normaliser():
+    """The normaliser is a buffer of the policy: it must reach the collector process."""
+    from torchrl.collectors import Collector
+
+    from epistrap.agents.torchrl_env import env_factory
+
+    cfg = cfg_of()
+    probe = make_train_env(cfg.env, None, cfg.agent)
+    agent = build_agent(cfg.agent, 17, probe.action_spec)
+    norm = agent["obs_norm"]
+    make = env_factory(cfg.env, None, cfg.agent, agent["lstms"], seed=0)
+    collector = Collector(make, agent["policy"], num_collectors=1, sync=False, frames_per_batch=64, total_frames=64 * 4)
+    import copy
+
+    snapshots = [copy.deepcopy(norm)]  # the stats after each update pushed to the worker
+    try:
+        for i, batch in enumerate(collector):
+            if i >= 2:  # collected with the latest stats or, async, with the ones before them
+                assert any(torch.allclose(batch["observation_norm"], s(batch["observation"])) for s in snapshots[-2:])
+                assert not torch.allclose(batch["observation_norm"], snapshots[0](batch["observation"]))
+            norm.update(batch["observation"])
+            snapshots.append(copy.deepcopy(norm))
+            collector.update_policy_weights_()
+    finally:
+        collector.shutdown()
+
+
+def test_async_training_run_completes(tmp_path):
+    train(cfg_of("agent.collector=async"), tmp_path)
+    assert pd.read_csv(tmp_path / "train_log.csv").frames.tolist() == [64, 128]
