@@ -10,7 +10,7 @@ rollout_len: 128
 seq_len: 16
 epochs: 10
 num_minibatches: 8
-lr: 3.0e-4
+lr: 6.0e-4   # 2x CleanRL: our minibatches are 4x larger (256 frames), so fewer steps per batch
 anneal_lr: true
 gamma: 0.99
 lmbda: 0.95
