@@ -19,6 +19,11 @@ q_high: 0.95
 grid: 0.05
 
 hydra:
+  help:
+    app_name: epistrap calibrate
+    header: |
+      epistrap calibrate: tau_low / tau_high from kappa under C1 and single stressors (paper App. B).
+      Usage: epistrap calibrate [group=option ...] [key=value ...]   (README: Commands)
   run:
     dir: outputs/calibrate/${env.name}/${now:%Y-%m-%d_%H-%M-%S}
   job:

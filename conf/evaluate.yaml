@@ -16,6 +16,11 @@ deterministic: true
 progress: true
 
 hydra:
+  help:
+    app_name: epistrap evaluate
+    header: |
+      epistrap evaluate: a checkpoint under C1-C4 of a stressor, paired episode seeds, kappa traced.
+      Usage: epistrap evaluate [group=option ...] [key=value ...]   (README: Commands)
   run:
     dir: outputs/evaluate/${env.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

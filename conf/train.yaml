@@ -17,6 +17,11 @@ logger:
   log_interval: 1
 
 hydra:
+  help:
+    app_name: epistrap train
+    header: |
+      epistrap train: (LSTM-)PPO on a MuJoCo env, optionally under a stressor (+stressor=NAME; absent = C1).
+      Usage: epistrap train [group=option ...] [key=value ...]   (README: Commands)
   run:
     dir: outputs/train/${env.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

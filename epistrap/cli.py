@@ -149,6 +149,9 @@ def main(argv: list[str] | None = None) -> None:
         fail(str(e), e.exit_code)
     except KeyboardInterrupt:
         fail("interrupted", 130)
+    except BrokenPipeError:  # `epistrap ... --help | head`: the reader left, nothing to report
+        sys.stderr.close()
+        raise SystemExit(0)
 
 
 if __name__ == "__main__":
