@@ -28,6 +28,10 @@ def calibrate(cfg, run_dir: Path) -> dict:
         raise EpistrapError("calibrate needs a stressor with two halves, e.g. `stressor=combined`")
     if cfg.kappa.name == "none":
         raise EpistrapError("kappa=none: calibration needs a kappa estimator (kappa=ensemble)")
+    from omegaconf import open_dict
+
+    with open_dict(cfg):
+        cfg.trace_episodes = cfg.episodes  # kappa samples are read from every traced step
     summary = evaluate(cfg, run_dir)
     trace = pd.read_csv(run_dir / "trace.csv")
     samples = kappa_by_condition_from_trace(trace, onset=int(cfg.stressor.onset))

@@ -31,6 +31,8 @@ from epistrap.regime import REGIME_NAMES, resolve_thresholds, select_regime
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
 
 PRETRAIN_SEED_OFFSET = 1_000_003  # baseline episodes never share a seed with evaluation episodes
+TRACE_COLUMNS = ["condition", "episode", "t", "vx", "reward", "sigma_theta", "sigma_s", "kappa", "regime",
+                 "onset_active", "info_gain"]
 
 
 def episode_seed(seed: int, episode: int) -> int:
@@ -112,6 +114,7 @@ def run_conditions(cfg, actor, agent_cfg, conditions, episodes: int, estimator, 
         if not alive.any():
             break
         t0 = time.perf_counter()
+        was_alive = alive.copy()
         act = runner.act(obs)
         t1 = time.perf_counter()
         next_obs, reward, vx = obs.copy(), np.zeros(n), np.zeros(n)
@@ -127,8 +130,11 @@ def run_conditions(cfg, actor, agent_cfg, conditions, episodes: int, estimator, 
         s_theta, s_s, kap = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
         info_gain = np.full(n, np.nan)
         for idx, est_c in groups:
-            out = est_c.step(obs[idx], act[idx], next_obs[idx], np.full(len(idx), t >= onset),
-                             masked_dims=masked[idx], delay_steps=delays[idx])
+            # stressor in force at step t (sigma_s); masked dims leave MSE once o_{t+1} is masked;
+            # envs that already ended feed no transition (the dual ensemble must not learn Δo = 0)
+            out = est_c.step(obs[idx], act[idx], next_obs[idx], (t >= onset) & was_alive[idx],
+                             masked_dims=masked[idx], delay_steps=delays[idx],
+                             mask_active=(t + 1 >= onset) & was_alive[idx])
             s_theta[idx], s_s[idx], kap[idx] = out["sigma_theta"], out["sigma_s"], out["kappa"]
             if "info_gain" in out:  # dual_ensemble: online disagreement (Sec. 5.1)
                 info_gain[idx] = out["info_gain"]
@@ -168,7 +174,7 @@ def run_conditions(cfg, actor, agent_cfg, conditions, episodes: int, estimator, 
     timing = {"env_steps": steps, "policy_s": t_policy, "env_s": t_env, "kappa_s": t_kappa,
               "steps_per_s": steps / max(t_policy + t_env + t_kappa, 1e-9),
               "kappa_overhead_frac": t_kappa / max(t_policy + t_env, 1e-9)}
-    return pd.DataFrame(rows), pd.DataFrame(trace_rows), timing
+    return pd.DataFrame(rows), pd.DataFrame(trace_rows, columns=TRACE_COLUMNS), timing
 
 
 def evaluate(cfg: DictConfig, run_dir: Path) -> dict:
@@ -179,9 +185,14 @@ def evaluate(cfg: DictConfig, run_dir: Path) -> dict:
     if cfg.kappa.name != "none":
         validate_kappa_config(cfg.kappa)
     tau_low, tau_high = resolve_thresholds(cfg.regime, cfg.env)
+    if not cfg.conditions or len(set(cfg.conditions)) != len(cfg.conditions):
+        raise EpistrapError(f"conditions={list(cfg.conditions)}: need a non-empty list without repeats")
     for c in cfg.conditions:
         if c not in CONDITIONS:
             raise EpistrapError(f"conditions contains {c!r}: expected a subset of {', '.join(CONDITIONS)}")
+    if int(cfg.seed) < 0:
+        raise EpistrapError(f"seed={cfg.seed}: must be >= 0")
+    torch.manual_seed(int(cfg.seed))  # deterministic=false samples actions: reproducible per seed
     if int(cfg.episodes) < 1:
         raise EpistrapError(f"episodes={cfg.episodes}: must be >= 1")
     ckpt_path = Path(cfg.checkpoint).expanduser() if cfg.checkpoint else reference_checkpoint()

@@ -31,7 +31,9 @@ from epistrap.envs import describe_half, validate_stressor
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
 
 
-def validate_agent(a: DictConfig) -> None:
+def validate_agent(a: DictConfig, seed: int = 0) -> None:
+    if seed < 0:
+        raise EpistrapError(f"seed={seed}: must be >= 0")
     for key in ("total_frames", "num_envs", "rollout_len", "epochs", "num_minibatches", "seq_len"):
         if int(a[key]) < 1:
             raise EpistrapError(f"agent.{key}={a[key]}: must be >= 1")
@@ -66,7 +68,7 @@ def _minibatches(batch, agent_cfg, generator):
 
 def train(cfg: DictConfig, run_dir: Path) -> dict:
     a = cfg.agent
-    validate_agent(a)
+    validate_agent(a, int(cfg.seed))
     validate_stressor(cfg.stressor, cfg.env)
     set_torch_threads(a.torch_threads)
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -100,10 +102,14 @@ def train(cfg: DictConfig, run_dir: Path) -> dict:
     if resume is not None:
         if resume["obs_dim"] != obs_dim:
             raise EpistrapError(f"resume={cfg.resume}: checkpoint obs dim {resume['obs_dim']} != env obs dim {obs_dim}")
-        actor.load_state_dict(resume["actor"])
-        critic.load_state_dict(resume["critic"])
-        optim.load_state_dict(resume["optim"])
-        scaler.load_state_dict(resume["reward_scaler"])
+        try:
+            actor.load_state_dict(resume["actor"])
+            critic.load_state_dict(resume["critic"])
+            optim.load_state_dict(resume["optim"])
+            scaler.load_state_dict(resume["reward_scaler"])
+        except (RuntimeError, ValueError, KeyError) as e:
+            raise EpistrapError(f"resume={cfg.resume}: checkpoint does not fit this agent config "
+                                f"({str(e).strip().splitlines()[0][:160]})") from None
         gen.set_state(resume["generator"])
         torch.set_rng_state(resume["torch_rng"])
         frames, log_rows = int(resume["frames"]), list(resume.get("log_rows", []))

@@ -103,7 +103,8 @@ def test_checkpoint_from_other_env_is_a_one_line_error(checkpoint, tmp_path):
 
 
 @pytest.mark.parametrize("override, needle", [("kappa.members=0", "members"), ("kappa.t_pre=2", "t_pre"),
-                                              ("kappa.clip_c=0", "clip_c"), ("regime.tau_low=0.9", "tau_low")])
+                                              ("kappa.clip_c=0", "clip_c"), ("regime.tau_low=0.9", "tau_low"),
+                                              ("conditions=[]", "conditions=[]"), ("seed=-1", "seed=-1")])
 def test_bad_kappa_and_regime_values(checkpoint, tmp_path, override, needle):
     r = subprocess.run([sys.executable, "-m", "epistrap.cli", "evaluate", f"checkpoint={checkpoint}",
                         f"hydra.run.dir={tmp_path}", *TINY_EVAL, override], capture_output=True, text=True)
@@ -125,3 +126,11 @@ def test_calibrate_writes_a_regime_option_that_composes_back(checkpoint, tmp_pat
 
         back = c2(config_name="evaluate", overrides=["regime=calibrated", f"hydra.searchpath=[file://{tmp_path}]"])
     assert back.regime.tau_low == pytest.approx(r["tau_low"]) and back.regime.tau_high == pytest.approx(r["tau_high"])
+
+
+def test_trace_csv_keeps_its_header_when_nothing_is_traced(checkpoint, tmp_path):
+    cfg = _compose("evaluate", [f"checkpoint={checkpoint}", "+stressor=combined", "stressor.onset=20", *TINY_EVAL,
+                                "trace_episodes=0"])
+    evaluate(cfg, tmp_path)
+    trace = pd.read_csv(tmp_path / "trace.csv")
+    assert trace.empty and set(TRACE_COLS) <= set(trace.columns)

@@ -256,3 +256,23 @@ def test_module_boundaries():
 
     assert not [i for i in imports("kappa") if i[1].startswith(("epistrap.agents", "torchrl"))]
     assert not [i for i in imports("envs") if i[1].startswith("epistrap.kappa")]
+
+
+def test_mask_active_drops_masked_dims_from_the_transition_into_onset():
+    """(o_{onset-1}, a, o_onset): o_onset is already masked, so its masked dim must not score,
+    while sigma_s (stressor in force at the step) is still 0."""
+    est = make()
+    rng = np.random.default_rng(3)
+    obs, act = rng.normal(size=(1, OBS)), rng.normal(size=(1, ACT))
+    nxt = obs + 0.01
+    outs = []
+    for value in (0.0, 50.0):  # masked dim of o_{t+1}: whatever it reads must not matter
+        nxt_v = nxt.copy()
+        nxt_v[0, 1] = value
+        est.reset(1)
+        outs.append(est.step(obs, act, nxt_v, np.array([False]), masked_dims=[1], mask_active=np.array([True])))
+    assert outs[0]["mse"][0] == pytest.approx(outs[1]["mse"][0])
+    assert outs[0]["sigma_s"][0] == 0.0
+    est.reset(1)
+    without = est.step(obs, act, nxt_v, np.array([False]), masked_dims=[1])  # default: mask follows active
+    assert without["mse"][0] > outs[1]["mse"][0]

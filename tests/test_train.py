@@ -64,6 +64,13 @@ def test_resume_continues_from_saved_frame_count(tmp_path):
     assert load_checkpoint(second / "checkpoint.pt")["frames"] == 256
 
 
+def test_resume_with_another_agent_shape_is_a_one_line_error(tmp_path):
+    train(cfg_of(), tmp_path / "a")
+    with pytest.raises(EpistrapError, match="does not fit") as e:
+        train(cfg_of(f"resume={tmp_path / 'a' / 'checkpoint.pt'}", "agent.lstm_hidden=32"), tmp_path / "b")
+    assert "\n" not in str(e.value)
+
+
 def test_same_seed_same_returns_and_losses(tmp_path):
     cols = ["frames", "episode_return_mean", "episode_length_mean", "loss_objective", "loss_critic"]
     logs = []

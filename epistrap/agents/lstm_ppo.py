@@ -24,8 +24,9 @@ from torchrl.modules import MLP, LSTMModule, ProbabilisticActor, TanhNormal, Val
 class RunningObsNorm(nn.Module):
     """Running mean/std observation normaliser living *in the policy* (not the env), so it
     travels with the weights to collector workers and checkpoints, and evaluation feeds raw
-    observations. Statistics are updated by the trainer after each PPO update (``update``), so a
-    batch is always scored with the normalisation that collected it."""
+    observations. Statistics are updated by the trainer after each PPO update (``update``), so
+    with the sync collector a batch is scored with the normalisation that collected it (with
+    ``collector=async`` the worker may run one weight version, stats included, behind)."""
 
     def __init__(self, dim: int, clip: float = 10.0, eps: float = 1e-8):
         super().__init__()

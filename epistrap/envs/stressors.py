@@ -265,8 +265,9 @@ class _DynamicsStressor(_Clocked):
             self._applied = True
         action = self.transform_action(action)
         obs, reward, terminated, truncated, info = self.env.step(action)
+        theta = self.truth()  # what was in force for this step (before the clock moves on)
         self.t += 1
-        self._privileged(info)["theta"].update(self.truth())
+        self._privileged(info)["theta"].update(theta)
         return obs, reward, terminated, truncated, info
 
     def transform_action(self, action):

@@ -210,13 +210,15 @@ class KappaEstimator:
         return np.ones((n, self.obs_dim), dtype=bool)
 
     def step(self, obs, action, next_obs, active, masked_dims: Sequence[int] = (), delay_steps: int = 0,
-             po=None) -> Dict[str, np.ndarray]:
+             po=None, mask_active=None) -> Dict[str, np.ndarray]:
         """One transition per env (arrays ``[N, ·]``) -> dict of ``[N]`` arrays ``sigma_theta,
         sigma_s, kappa, mse``. ``active`` [N] marks envs past onset; ``masked_dims`` and
         ``delay_steps`` describe the stressor in force there: one list / int for all envs, or per
         env (``masked_dims`` a bool ``[N, d]`` matrix, ``delay_steps`` an ``[N]`` array), so envs
         of several conditions share one batched call. PO = (#masked dims)/obs_dim unless ``po``
-        (scalar or [N]) overrides it (e.g. a drop probability)."""
+        (scalar or [N]) overrides it (e.g. a drop probability). ``mask_active`` [N] (default
+        ``active``) says where masked dims leave MSE_t: from the transition whose *next*
+        observation is masked, i.e. one step before the stressor's onset step."""
         if not self.pretrained:
             raise EpistrapError("kappa estimator used before pretrain() or load_state_dict()")
         obs = np.asarray(obs, dtype=np.float64).reshape(-1, self.obs_dim)
@@ -230,7 +232,8 @@ class KappaEstimator:
         inputs = self.history.features(obs, np.asarray(action, dtype=np.float64).reshape(n, -1))
         x = torch.as_tensor(inputs, dtype=torch.float32)
         yn = self.ensemble.normalise_targets(torch.as_tensor(next_obs - obs, dtype=torch.float32))
-        sel = self.selection(n, active, masked_dims)
+        mask_active = active if mask_active is None else np.broadcast_to(np.asarray(mask_active, dtype=bool), (n,))
+        sel = self.selection(n, mask_active, masked_dims)
         out = self._score(x, yn, sel, active, masked_dims, delay_steps, po)
         self._after_step(x, yn, sel, active, out)
         return out
