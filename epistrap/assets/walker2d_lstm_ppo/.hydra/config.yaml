@@ -26,7 +26,7 @@ agent:
   seq_len: 16
   epochs: 10
   num_minibatches: 8
-  lr: 0.0003
+  lr: 0.0006
   anneal_lr: true
   gamma: 0.99
   lmbda: 0.95
@@ -76,5 +76,5 @@ logger:
   log_interval: 1
 stressor: null
 seed: 1
-resume: /work/main/benchmarks/results/learning_curve/checkpoint.pt
+resume: /work/main/benchmarks/results/lc_lr6e-4/checkpoint.pt
 progress: false

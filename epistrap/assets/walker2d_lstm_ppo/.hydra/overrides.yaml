@@ -1,5 +1,5 @@
 - experiment=learning_curve
 - agent.total_frames=3000000
 - seed=1
-- resume=/work/main/benchmarks/results/learning_curve/checkpoint.pt
+- resume=/work/main/benchmarks/results/lc_lr6e-4/checkpoint.pt
 - progress=false

@@ -2,5 +2,5 @@
 #   epistrap evaluate -cd epistrap/assets/walker2d_lstm_ppo regime=calibrated
 defaults: [schema, _self_]
 name: passive
-tau_low: 0.3
-tau_high: 1.05
+tau_low: 0.2
+tau_high: 1.35
