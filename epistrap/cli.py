@@ -9,7 +9,6 @@ so the commands work from any working directory. Bad input exits non-zero with o
 
 from __future__ import annotations
 
-import re
 import sys
 import textwrap
 from pathlib import Path
@@ -54,7 +53,7 @@ def fail(msg: str, code: int = 2) -> NoReturn:
     raise SystemExit(code)
 
 
-_GROUP_OVERRIDE = re.compile(r"^(\+{0,2}|~)?([a-z_]+)=([^,\s]+)$")
+_VALUE_FLAGS = ("-cd", "--config-dir", "-cp", "--config-path", "-cn", "--config-name")
 
 
 def _extra_config_dirs(argv: list[str]) -> list[Path]:
@@ -67,17 +66,45 @@ def _extra_config_dirs(argv: list[str]) -> list[Path]:
     return dirs
 
 
-def check_group_overrides(overrides: list[str]) -> None:
-    """Fail in one line on ``+stressor=NOPE`` / ``env=NOPE`` before Hydra prints a page."""
-    roots = [conf_dir(), *_extra_config_dirs(overrides)]
+def check_group_values(overrides, roots: list[Path] | None = None) -> None:
+    """Parsed Hydra overrides -> one-line error for an unknown group option (``+stressor=nope``,
+    ``+observation=mask1,mask9``) before Hydra prints a page."""
+    from hydra.core.override_parser.types import ChoiceSweep
+
+    roots = roots or [conf_dir()]
     for ov in overrides:
-        m = _GROUP_OVERRIDE.match(ov)
-        if not m or not (roots[0] / m.group(2)).is_dir():
+        group = ov.key_or_group
+        if ov.is_hydra_override() or not (roots[0] / group).is_dir() or ov.package:
             continue
-        group, value = m.group(2), m.group(3)
+        if ov.is_sweep_override() and isinstance(ov.value(), ChoiceSweep):
+            values = [str(v) for v in ov.sweep_string_iterator()]
+        elif not ov.is_sweep_override() and ov.value() is not None and not ov.is_delete():
+            values = [ov.get_value_element_as_str()]
+        else:
+            continue
         options = sorted({p.stem for r in roots for p in (r / group).glob("*.yaml")})
-        if value not in options and value != "null":
-            fail(f"{group}={value!r}: unknown {group} (available: {', '.join(options)})")
+        for v in values:
+            if v not in options and v != "null":
+                raise EpistrapError(f"{group}={v!r}: unknown {group} (available: {', '.join(options)})")
+
+
+def check_group_overrides(argv: list[str]) -> None:
+    """The command line of a Hydra command: its overrides (flags and their values left out)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    plain, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+        elif a in _VALUE_FLAGS:
+            skip = True
+        elif not a.startswith("-"):
+            plain.append(a)
+    try:
+        parsed = OverridesParser.create().parse_overrides(plain)
+    except Exception:  # a malformed override: Hydra reports it in its own words
+        return
+    check_group_values(parsed, [conf_dir(), *_extra_config_dirs(argv)])
 
 
 def _hydra(config_name: str, task, argv: list[str]) -> None:

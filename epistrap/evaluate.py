@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import torch
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 from tqdm.auto import tqdm
 
 from epistrap.agents.policy import PolicyRunner, load_actor
@@ -252,6 +252,3 @@ def print_summary(summary: dict, run_dir: Path) -> None:
     print("\n".join(rows))
     print(f"  -> {run_dir}/episodes.csv, trace.csv, summary.json")
 
-
-def as_config(cfg: Any) -> DictConfig:
-    return cfg if isinstance(cfg, DictConfig) else OmegaConf.create(cfg)

@@ -51,27 +51,6 @@ def _split_sweep_arg(argv: List[str]) -> tuple:
     return name, rest
 
 
-def _check_group_values(overrides) -> None:
-    """``+observation=mask1,mask9``: name the unknown option in one line."""
-    from hydra.core.override_parser.types import ChoiceSweep
-
-    root = conf_dir()
-    for ov in overrides:
-        group = ov.key_or_group
-        if ov.is_hydra_override() or not (root / group).is_dir() or ov.package:
-            continue
-        if ov.is_sweep_override() and isinstance(ov.value(), ChoiceSweep):
-            values = [str(v) for v in ov.sweep_string_iterator()]
-        elif not ov.is_sweep_override() and ov.value() is not None and not ov.is_delete():
-            values = [ov.get_value_element_as_str()]
-        else:
-            continue
-        options = sorted(p.stem for p in (root / group).glob("*.yaml"))
-        for v in values:
-            if v not in options and v != "null":
-                raise EpistrapError(f"{group}={v!r}: unknown {group} (available: {', '.join(options)})")
-
-
 def _hydra_message(e: BaseException) -> str:
     """Hydra's composition error in one line (its cause included, the search path left out)."""
     text = str(e).split("Config search path")[0]
@@ -108,7 +87,9 @@ def plan(argv: List[str]) -> Plan:
         parsed = OverridesParser.create().parse_overrides(user)
     except HydraException as e:
         raise EpistrapError(f"bad override: {one_line(str(e))}") from None
-    _check_group_values(parsed)
+    from epistrap.cli import check_group_values
+
+    check_group_values(parsed)
     hydra_ovs = [o for o in parsed if o.is_hydra_override() and o.key_or_group != "hydra.sweep.dir"]
     hydra_plain = [o.input_line for o in parsed if o.is_hydra_override() and not o.is_sweep_override()]
     register_configs()
