@@ -134,3 +134,18 @@ def test_trace_csv_keeps_its_header_when_nothing_is_traced(checkpoint, tmp_path)
     evaluate(cfg, tmp_path)
     trace = pd.read_csv(tmp_path / "trace.csv")
     assert trace.empty and set(TRACE_COLS) <= set(trace.columns)
+
+
+def test_shipped_reference_agent_is_the_default_checkpoint(tmp_path):
+    from epistrap.paths import assets_dir, reference_checkpoint
+
+    assert reference_checkpoint().is_file()
+    cfg = _compose("evaluate", ["+stressor=combined", "stressor.onset=20", *TINY_EVAL])  # checkpoint: null
+    summary = evaluate(cfg, tmp_path)
+    assert summary["checkpoint"] == str(reference_checkpoint()) and summary["checkpoint_frames"] >= 3_000_000
+    agent_dir = assets_dir() / "walker2d_lstm_ppo"
+    for name in ("train_log.csv", "summary.json", ".hydra/config.yaml", "regime/calibrated.yaml"):
+        assert (agent_dir / name).is_file(), name
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        back = compose(config_name="evaluate", overrides=["regime=calibrated", f"hydra.searchpath=[file://{agent_dir}]"])
+    assert 0 < back.regime.tau_low < back.regime.tau_high
