@@ -16,11 +16,11 @@ from pathlib import Path
 
 import pandas as pd
 
+from epistrap.analysis.kappa import PAPER_KAPPA
 from epistrap.evaluate import evaluate
 from epistrap.kappa import calibrate_thresholds, kappa_by_condition_from_trace, post_onset_table
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
 
-PAPER = {"C1": 0.036, "C2": 0.089, "C3": 0.332, "C4": 0.496}
 
 
 def calibrate(cfg, run_dir: Path) -> dict:
@@ -38,7 +38,7 @@ def calibrate(cfg, run_dir: Path) -> dict:
     result = calibrate_thresholds(samples, baseline="C1", singles=("C2", "C3"),
                                   q_low=float(cfg.q_low), q_high=float(cfg.q_high), grid=float(cfg.grid))
     table = post_onset_table(samples, result["tau_low"], result["tau_high"])
-    table["paper_kappa_mean"] = table["condition"].map(PAPER)
+    table["paper_kappa_mean"] = table["condition"].map(PAPER_KAPPA)
     atomic_write_csv(table, run_dir / "calibration.csv")
     yaml = (
         "# epistrap calibrate output (paper App. B); use with:\n"

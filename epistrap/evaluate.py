@@ -23,11 +23,11 @@ from omegaconf import DictConfig
 from tqdm.auto import tqdm
 
 from epistrap.agents.policy import PolicyRunner, load_actor
-from epistrap.envs import CONDITIONS, describe_half, make_env, stressor_summary, validate_stressor
+from epistrap.envs import CONDITIONS, configuration_id, half_names, make_env, stressor_summary, validate_stressor
 from epistrap.kappa import make_estimator
 from epistrap.kappa.estimator import KappaEstimator, validate_kappa_config
 from epistrap.paths import reference_checkpoint
-from epistrap.regime import REGIME_NAMES, resolve_thresholds, select_regime
+from epistrap.regime import REGIME_NAMES, resolve_thresholds, select_regime, validate_regime_config
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
 
 PRETRAIN_SEED_OFFSET = 1_000_003  # baseline episodes never share a seed with evaluation episodes
@@ -39,13 +39,6 @@ def episode_seed(seed: int, episode: int) -> int:
     return int(seed) * 10_007 + int(episode)
 
 
-def configuration_id(cfg) -> str:
-    st = cfg.stressor
-    obs = describe_half(st.observation, cfg.env) if st is not None else "none"
-    dyn = describe_half(st.dynamics, cfg.env) if st is not None else "none"
-    return cfg.configuration_id or f"{cfg.env.name}|{obs}|{dyn}|seed{cfg.seed}"
-
-
 def pretrain_kappa(kappa_cfg, env_cfg, runner_factory, obs_dim: int, act_dim: int, seed: int) -> KappaEstimator | None:
     """Fit and freeze the ensemble on T_pre nominal transitions of the agent being evaluated."""
     est = make_estimator(kappa_cfg, obs_dim, act_dim)
@@ -53,8 +46,9 @@ def pretrain_kappa(kappa_cfg, env_cfg, runner_factory, obs_dim: int, act_dim: in
         return None
     t_pre = int(kappa_cfg.t_pre)
     obs_eps, act_eps, n, k = [], [], 0, 0
+    env, runner = make_env(env_cfg, None), runner_factory(1)
     while n < t_pre:
-        env, runner = make_env(env_cfg, None), runner_factory(1)
+        runner.reset()
         obs, _ = env.reset(seed=PRETRAIN_SEED_OFFSET + seed * 101 + k)
         o, a = [obs], []
         done = False
@@ -68,6 +62,7 @@ def pretrain_kappa(kappa_cfg, env_cfg, runner_factory, obs_dim: int, act_dim: in
         act_eps.append(np.array(a))
         n += len(a)
         k += 1
+    env.close()
     est.pretrain(obs_eps, act_eps)
     return est
 
@@ -83,7 +78,7 @@ def run_conditions(cfg, actor, agent_cfg, conditions, episodes: int, estimator, 
     obs_dim = envs[0].observation_space.shape[0]
     info_of = [stressor_summary(st, env_cfg, obs_dim, c) for c, _ in jobs]
     runner = PolicyRunner(actor, agent_cfg, n, deterministic=bool(cfg.deterministic))
-    groups: list[tuple[np.ndarray, KappaEstimator]] = []
+    groups: list[tuple[np.ndarray, KappaEstimator, np.ndarray, np.ndarray]] = []
     if estimator is not None:
         # frozen ensemble: one streaming copy for all envs (per-env stressor description);
         # dual_ensemble: one per condition, so each online ensemble adapts to its own dynamics
@@ -93,11 +88,10 @@ def run_conditions(cfg, actor, agent_cfg, conditions, episodes: int, estimator, 
             idx = np.array([i for i, (cc, _) in enumerate(jobs) if c is None or cc == c])
             est_c = KappaEstimator.from_state_dict(estimator.state_dict())
             est_c.reset(len(idx))
-            groups.append((idx, est_c))
-        masked = np.zeros((n, obs_dim), dtype=bool)
-        for i, info in enumerate(info_of):
-            masked[i, info["masked_dims"]] = True
-        delays = np.array([info["delay_steps"] for info in info_of])
+            masked = np.zeros((len(idx), obs_dim), dtype=bool)
+            for row, i in enumerate(idx):
+                masked[row, info_of[i]["masked_dims"]] = True
+            groups.append((idx, est_c, masked, np.array([info_of[i]["delay_steps"] for i in idx])))
     obs = np.stack([env.reset(seed=episode_seed(cfg.seed, e))[0] for env, (_, e) in zip(envs, jobs)])
     alive = np.ones(n, dtype=bool)
     ret, length, fell = np.zeros(n), np.zeros(n, dtype=int), np.zeros(n, dtype=bool)
@@ -129,17 +123,17 @@ def run_conditions(cfg, actor, agent_cfg, conditions, episodes: int, estimator, 
         t2 = time.perf_counter()
         s_theta, s_s, kap = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
         info_gain = np.full(n, np.nan)
-        for idx, est_c in groups:
+        for idx, est_c, masked, delays in groups:
             # stressor in force at step t (sigma_s); masked dims leave MSE once o_{t+1} is masked;
             # envs that already ended feed no transition (the dual ensemble must not learn Δo = 0)
             out = est_c.step(obs[idx], act[idx], next_obs[idx], (t >= onset) & was_alive[idx],
-                             masked_dims=masked[idx], delay_steps=delays[idx],
+                             masked_dims=masked, delay_steps=delays,
                              mask_active=(t + 1 >= onset) & was_alive[idx])
             s_theta[idx], s_s[idx], kap[idx] = out["sigma_theta"], out["sigma_s"], out["kappa"]
             if "info_gain" in out:  # dual_ensemble: online disagreement (Sec. 5.1)
                 info_gain[idx] = out["info_gain"]
         t3 = time.perf_counter()
-        stepped = length > t  # envs that made step t
+        stepped = was_alive  # envs that made step t
         regime = select_regime(np.nan_to_num(kap), tau_low, tau_high)
         post = stepped & (t >= onset)
         k_sum[post] += kap[post]
@@ -182,8 +176,8 @@ def evaluate(cfg: DictConfig, run_dir: Path) -> dict:
     torch.set_num_threads(1)  # tiny batched nets: threads only add overhead (and fight sweep jobs)
     run_dir = Path(run_dir)
     validate_stressor(cfg.stressor, cfg.env)
-    if cfg.kappa.name != "none":
-        validate_kappa_config(cfg.kappa)
+    validate_kappa_config(cfg.kappa)  # before any rollout: a bad value fails in one line, early
+    validate_regime_config(cfg.regime)
     tau_low, tau_high = resolve_thresholds(cfg.regime, cfg.env)
     if not cfg.conditions or len(set(cfg.conditions)) != len(cfg.conditions):
         raise EpistrapError(f"conditions={list(cfg.conditions)}: need a non-empty list without repeats")
@@ -198,6 +192,7 @@ def evaluate(cfg: DictConfig, run_dir: Path) -> dict:
     ckpt_path = Path(cfg.checkpoint).expanduser() if cfg.checkpoint else reference_checkpoint()
     probe = make_env(cfg.env, None)
     obs_dim, act_dim = probe.observation_space.shape[0], probe.action_space.shape[0]
+    probe.close()
     actor, agent_cfg, ckpt = load_actor(ckpt_path, obs_dim, cfg.env.gym_id)
 
     def runner_factory(n):
@@ -206,13 +201,13 @@ def evaluate(cfg: DictConfig, run_dir: Path) -> dict:
     estimator = pretrain_kappa(cfg.kappa, cfg.env, runner_factory, obs_dim, act_dim, int(cfg.seed))
     eps, trace, timing = run_conditions(cfg, actor, agent_cfg, list(cfg.conditions), int(cfg.episodes), estimator,
                                         int(cfg.trace_episodes), tau_low, tau_high, bool(cfg.progress))
-    cid = configuration_id(cfg)
     st = cfg.stressor
+    obs_name, dyn_name = half_names(st, cfg.env)
     meta = {
-        "configuration_id": cid,
+        "configuration_id": configuration_id(cfg),
         "env": cfg.env.name,
-        "observation_stressor": describe_half(st.observation, cfg.env) if st is not None else "none",
-        "dynamics_stressor": describe_half(st.dynamics, cfg.env) if st is not None else "none",
+        "observation_stressor": obs_name,
+        "dynamics_stressor": dyn_name,
         "seed": int(cfg.seed),
     }
     eps = pd.concat([pd.DataFrame([meta] * len(eps)), eps], axis=1)

@@ -27,7 +27,7 @@ from epistrap.agents.checkpoint import load_checkpoint, save_checkpoint
 from epistrap.agents.logging import make_logger
 from epistrap.agents.lstm_ppo import RunningReturnScaler, build_agent, set_torch_threads
 from epistrap.agents.torchrl_env import env_factory, make_train_env
-from epistrap.envs import describe_half, validate_stressor
+from epistrap.envs import half_names, validate_stressor
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
 
 
@@ -226,8 +226,8 @@ def train(cfg: DictConfig, run_dir: Path) -> dict:
         "agent": a.name,
         "stressor": cfg.stressor.name if cfg.stressor is not None else None,
         "condition": (cfg.stressor.condition if cfg.stressor is not None else "C1"),
-        "observation_stressor": describe_half(cfg.stressor.observation, cfg.env) if cfg.stressor is not None else "none",
-        "dynamics_stressor": describe_half(cfg.stressor.dynamics, cfg.env) if cfg.stressor is not None else "none",
+        "observation_stressor": half_names(cfg.stressor, cfg.env)[0],
+        "dynamics_stressor": half_names(cfg.stressor, cfg.env)[1],
         "seed": int(cfg.seed),
         "frames": frames,
         "wall_s_this_run": wall,

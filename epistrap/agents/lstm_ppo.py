@@ -21,6 +21,15 @@ from torch import nn
 from torchrl.modules import MLP, LSTMModule, ProbabilisticActor, TanhNormal, ValueOperator
 
 
+def merge_moments(mean, var, count, b_mean, b_var, b_count):
+    """Chan et al.'s parallel update of (mean, var, count) with a batch's moments (works on
+    floats and tensors alike)."""
+    delta, tot = b_mean - mean, count + b_count
+    new_mean = mean + delta * b_count / tot
+    new_var = (var * count + b_var * b_count + delta**2 * count * b_count / tot) / tot
+    return new_mean, new_var, tot
+
+
 class RunningObsNorm(nn.Module):
     """Running mean/std observation normaliser living *in the policy* (not the env), so it
     travels with the weights to collector workers and checkpoints, and evaluation feeds raw
@@ -41,13 +50,11 @@ class RunningObsNorm(nn.Module):
     @torch.no_grad()
     def update(self, x: torch.Tensor) -> None:
         x = x.reshape(-1, x.shape[-1]).double()
-        b_mean, b_var, n = x.mean(0), x.var(0, unbiased=False), x.shape[0]
-        delta, tot = b_mean - self.mean.double(), self.count.double() + n
-        new_mean = self.mean.double() + delta * n / tot
-        m2 = self.var.double() * self.count + b_var * n + delta**2 * self.count * n / tot
-        self.mean.copy_(new_mean.float())
-        self.var.copy_((m2 / tot).float())
-        self.count.copy_(tot.float())
+        mean, var, count = merge_moments(self.mean.double(), self.var.double(), self.count.double(),
+                                         x.mean(0), x.var(0, unbiased=False), x.shape[0])
+        self.mean.copy_(mean.float())
+        self.var.copy_(var.float())
+        self.count.copy_(count.float())
 
 
 def _lstm(obs_dim: int, hidden: int, tag: str) -> LSTMModule:
@@ -131,11 +138,8 @@ class RunningReturnScaler:
             rets[:, t] = self.ret
             self.ret = self.ret * (~done[:, t]).float()
         x = rets.reshape(-1).double()
-        b_mean, b_var, b_n = x.mean().item(), x.var(unbiased=False).item(), x.numel()
-        delta, tot = b_mean - self.mean, self.count + b_n
-        self.mean += delta * b_n / tot
-        self.var = (self.var * self.count + b_var * b_n + delta**2 * self.count * b_n / tot) / tot
-        self.count = tot
+        self.mean, self.var, self.count = merge_moments(
+            self.mean, self.var, self.count, x.mean().item(), x.var(unbiased=False).item(), x.numel())
         return reward / (self.var**0.5 + self.eps)
 
     def state_dict(self) -> dict:

@@ -22,7 +22,6 @@ import numpy as np
 import pandas as pd
 
 CONDITIONS = ("C1", "C2", "C3", "C4")
-REGIMES = ("low", "transition", "high")
 EPISODE_COLUMNS = ("configuration_id", "env", "observation_stressor", "dynamics_stressor", "seed",
                    "condition", "episode", "return", "length", "fell", "kappa_mean_post_onset")
 TRACE_COLUMNS = ("condition", "episode", "t", "vx", "reward", "sigma_theta", "sigma_s", "kappa",

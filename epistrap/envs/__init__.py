@@ -3,7 +3,9 @@
 from epistrap.envs.make import (
     CONDITIONS,
     condition_halves,
+    configuration_id,
     describe_half,
+    half_names,
     make_env,
     stressor_summary,
     validate_stressor,
@@ -12,4 +14,4 @@ from epistrap.envs.registry import register_envs
 
 register_envs()
 
-__all__ = ["CONDITIONS", "condition_halves", "describe_half", "make_env", "stressor_summary", "validate_stressor"]
+__all__ = ["CONDITIONS", "condition_halves", "configuration_id", "describe_half", "half_names", "make_env", "stressor_summary", "validate_stressor"]

@@ -62,6 +62,19 @@ def describe_half(half: Any, env_cfg: Any = None) -> str:
     return "+".join(parts) if parts else "none"
 
 
+def half_names(stressor: Any, env_cfg: Any = None) -> tuple[str, str]:
+    """(observation half, dynamics half) canonical names; ("none", "none") without a stressor."""
+    if stressor is None:
+        return "none", "none"
+    return describe_half(_get(stressor, "observation", []), env_cfg), describe_half(_get(stressor, "dynamics", []), env_cfg)
+
+
+def configuration_id(cfg: Any) -> str:
+    """``env|observation half|dynamics half|seedN`` (or ``cfg.configuration_id`` when set)."""
+    obs, dyn = half_names(cfg.stressor, cfg.env)
+    return cfg.configuration_id or f"{cfg.env.name}|{obs}|{dyn}|seed{cfg.seed}"
+
+
 def validate_stressor(stressor: Any, env_cfg: Any, obs_dim: int | None = None, model=None) -> None:
     """One-line EpistrapError naming the bad value, before any env is built with it."""
     if stressor is None:
@@ -81,7 +94,7 @@ def validate_stressor(stressor: Any, env_cfg: Any, obs_dim: int | None = None, m
                 )
             if kind in ("action_delay", "obs_delay") and int(_get(p, "steps")) < 0:
                 raise EpistrapError(f"{key}.steps={_get(p, 'steps')}: delay must be >= 0 steps")
-            if kind in ("mass", "friction", "gear", "gravity") and float(_get(p, "scale")) <= 0 and kind != "gravity":
+            if kind in ("mass", "friction", "gear") and float(_get(p, "scale")) <= 0:  # gravity may flip sign
                 raise EpistrapError(f"{key}.scale={_get(p, 'scale')}: scale must be > 0")
             if kind == "noise" and float(_get(p, "std")) < 0:
                 raise EpistrapError(f"{key}.std={_get(p, 'std')}: noise std must be >= 0")
@@ -92,9 +105,10 @@ def validate_stressor(stressor: Any, env_cfg: Any, obs_dim: int | None = None, m
                 n_joint = len(list(_get(env_cfg, "joint_angle_dims", [])))
                 if not (_get(p, "dims") or []) and not 0 <= n <= n_joint:
                     raise EpistrapError(f"{key}.n={n}: env {_get(env_cfg, 'name')} has {n_joint} joint-angle dims")
-            dims = list(_get(p, "dims", []) or []) if half == "observation" else []
             if kind in ("mask", "stuck"):
                 dims = masked_dims(p, env_cfg)
+            else:
+                dims = list(_get(p, "dims", []) or []) if half == "observation" else []
             if obs_dim is not None:
                 for d in dims:
                     if not 0 <= int(d) < obs_dim:

@@ -186,6 +186,7 @@ class KappaEstimator:
         self.history = FeatureHistory(n_envs, self.obs_dim)
 
     def reset_env(self, i: int) -> None:
+        """Env i starts a new episode (vector envs that autoreset, e.g. the adaptive agent's)."""
         self.history.reset_env(i)
 
     def masked_matrix(self, n: int, masked_dims) -> np.ndarray:
@@ -233,8 +234,9 @@ class KappaEstimator:
         x = torch.as_tensor(inputs, dtype=torch.float32)
         yn = self.ensemble.normalise_targets(torch.as_tensor(next_obs - obs, dtype=torch.float32))
         mask_active = active if mask_active is None else np.broadcast_to(np.asarray(mask_active, dtype=bool), (n,))
-        sel = self.selection(n, mask_active, masked_dims)
-        out = self._score(x, yn, sel, active, masked_dims, delay_steps, po)
+        masked = self.masked_matrix(n, masked_dims)  # once per step: selection and PO both use it
+        sel = self.selection(n, mask_active, masked)
+        out = self._score(x, yn, sel, active, masked, delay_steps, po)
         self._after_step(x, yn, sel, active, out)
         return out
 
@@ -247,11 +249,11 @@ class KappaEstimator:
         sigma0 = np.sqrt(np.maximum(((w @ self.err_cov) * w).sum(1), 0.0))
         s_theta = sigma_theta(mse, mu0, sigma0, self.cfg.clip_c)
         if po is None:
-            po = self.masked_matrix(len(active), masked_dims).sum(1) / self.obs_dim
+            po = masked_dims.sum(1) / self.obs_dim  # masked_dims: the [N, d] matrix from step()
         s_s = sigma_s(np.broadcast_to(np.asarray(po, float), active.shape),
                       np.broadcast_to(np.asarray(delay_steps, float), active.shape), self.cfg.c_tau, active)
-        return {"sigma_theta": np.asarray(s_theta), "sigma_s": np.asarray(s_s),
-                "kappa": np.asarray(s_theta) + np.asarray(s_s), "mse": mse}
+        s_theta, s_s = np.asarray(s_theta), np.asarray(s_s)
+        return {"sigma_theta": s_theta, "sigma_s": s_s, "kappa": kappa(s_theta, s_s), "mse": mse}
 
     def _after_step(self, x, yn, sel, active, out) -> None:
         """Hook for the dual ensemble's online update; the frozen estimator learns nothing."""

@@ -81,7 +81,7 @@ def record_overrides(run_dir: Path, summary: dict, overrides: List[str]) -> dict
 
 def job_fields(cfg) -> Dict[str, Any]:
     """What a failed summary.json can still say about its configuration (each field best effort)."""
-    from epistrap.envs import describe_half
+    from epistrap.envs import configuration_id, half_names
 
     out: Dict[str, Any] = {}
 
@@ -91,22 +91,10 @@ def job_fields(cfg) -> Dict[str, Any]:
         except Exception:  # a broken config only loses this field
             out[key] = None
 
-    def cid():
-        try:
-            from epistrap.evaluate import configuration_id
-        except Exception:  # evaluate itself may be what is broken
-            st = cfg.stressor
-            obs = describe_half(st.observation, cfg.env) if st is not None else "none"
-            dyn = describe_half(st.dynamics, cfg.env) if st is not None else "none"
-            return cfg.configuration_id or f"{cfg.env.name}|{obs}|{dyn}|seed{cfg.seed}"
-        return configuration_id(cfg)
-
-    put("configuration_id", cid)
+    put("configuration_id", lambda: configuration_id(cfg))
     put("env", lambda: str(cfg.env.name))
-    put("observation_stressor", lambda: describe_half(cfg.stressor.observation, cfg.env)
-        if cfg.stressor is not None else "none")
-    put("dynamics_stressor", lambda: describe_half(cfg.stressor.dynamics, cfg.env)
-        if cfg.stressor is not None else "none")
+    put("observation_stressor", lambda: half_names(cfg.stressor, cfg.env)[0])
+    put("dynamics_stressor", lambda: half_names(cfg.stressor, cfg.env)[1])
     put("seed", lambda: int(cfg.seed))
     put("onset", lambda: int(cfg.stressor.onset) if cfg.stressor is not None else 0)
     put("checkpoint", lambda: None if cfg.checkpoint is None else str(cfg.checkpoint))
