@@ -104,7 +104,8 @@ def test_checkpoint_from_other_env_is_a_one_line_error(checkpoint, tmp_path):
 
 @pytest.mark.parametrize("override, needle", [("kappa.members=0", "members"), ("kappa.t_pre=2", "t_pre"),
                                               ("kappa.clip_c=0", "clip_c"), ("regime.tau_low=0.9", "tau_low"),
-                                              ("conditions=[]", "conditions=[]"), ("seed=-1", "seed=-1")])
+                                              ("conditions=[]", "conditions=[]"), ("seed=-1", "seed=-1"),
+                                              ("regime.name=adaptve", "adaptve")])
 def test_bad_kappa_and_regime_values(checkpoint, tmp_path, override, needle):
     r = subprocess.run([sys.executable, "-m", "epistrap.cli", "evaluate", f"checkpoint={checkpoint}",
                         f"hydra.run.dir={tmp_path}", *TINY_EVAL, override], capture_output=True, text=True)

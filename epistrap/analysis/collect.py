@@ -11,7 +11,6 @@ when at least one episode index has a return under all of C1..C4 (paired episode
 from __future__ import annotations
 
 import json
-import os
 import re
 import sys
 from dataclasses import dataclass, field
@@ -20,6 +19,8 @@ from typing import Dict, List, Optional
 
 import numpy as np
 import pandas as pd
+
+from epistrap.utils.jobdirs import find_job_dirs, hydra_overrides
 
 CONDITIONS = ("C1", "C2", "C3", "C4")
 EPISODE_COLUMNS = ("configuration_id", "env", "observation_stressor", "dynamics_stressor", "seed",
@@ -44,25 +45,6 @@ class Sweep:
     notes: List[str] = field(default_factory=list)
 
 
-def _natural_key(path: Path):
-    return [int(p) if p.isdigit() else p for p in re.split(r"(\d+)", path.as_posix())]
-
-
-def find_job_dirs(sweep_dir: Path, exclude: Optional[Path] = None) -> List[Path]:
-    """Directories holding ``.hydra/`` (naturally sorted: 0, 1, ..., 10); skips hidden dirs,
-    ``analysis/`` at the top and ``exclude`` (the output dir)."""
-    skip = {(sweep_dir / "analysis").resolve()}
-    if exclude is not None:
-        skip.add(Path(exclude).resolve())
-    jobs = []
-    for root, dirs, _ in os.walk(sweep_dir):
-        rootp = Path(root)
-        if (rootp / ".hydra").is_dir():
-            jobs.append(rootp)
-        dirs[:] = [d for d in dirs if not d.startswith(".") and (rootp / d).resolve() not in skip]
-    return sorted(jobs, key=_natural_key)
-
-
 def _one_line(text) -> str:
     lines = [ln.strip() for ln in str(text).strip().splitlines() if ln.strip()]
     line = lines[-1] if lines else ""  # a traceback's last line names the error
@@ -72,7 +54,7 @@ def _one_line(text) -> str:
 def _hydra_info(job: Path) -> tuple:
     """(configuration_id or "", overrides "k=v k=v") from ``.hydra/``, to name a failed job
     well enough to rerun it. Plain line parsing: a sketchy file only loses the hint."""
-    cid, overrides = "", []
+    cid = ""
     try:
         m = re.search(r"^configuration_id:\s*(.+?)\s*$", (job / ".hydra" / "config.yaml")
                       .read_text(), re.MULTILINE)
@@ -80,13 +62,7 @@ def _hydra_info(job: Path) -> tuple:
             cid = m.group(1).strip("'\"")
     except OSError:
         pass
-    try:
-        for line in (job / ".hydra" / "overrides.yaml").read_text().splitlines():
-            if line.startswith("- "):
-                overrides.append(line[2:].strip().strip("'\""))
-    except OSError:
-        pass
-    return cid, " ".join(overrides)
+    return cid, " ".join(hydra_overrides(job))
 
 
 def _load_summary(job: Path) -> dict:

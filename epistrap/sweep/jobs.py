@@ -12,6 +12,8 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional
 
 from epistrap.utils import EpistrapError, atomic_write_text
+from epistrap.utils.jobdirs import find_job_dirs as _find_job_dirs
+from epistrap.utils.jobdirs import hydra_overrides
 
 TOTAL_ENV = "EPISTRAP_SWEEP_TOTAL"
 START_ENV = "EPISTRAP_SWEEP_START"
@@ -115,22 +117,9 @@ def write_failed(run_dir: Path, cfg, exc: BaseException, overrides: List[str]) -
     return summary
 
 
-def _is_job_dir(path: Path) -> bool:
-    return (path / ".hydra").is_dir()
-
-
 def find_job_dirs(sweep_dir: Path) -> List[Path]:
-    """Dirs holding ``.hydra/`` under ``sweep_dir`` (not hidden ones, not ``analysis/``)."""
-    sweep_dir = Path(sweep_dir)
-    jobs = []
-    for root, dirs, _ in os.walk(sweep_dir):
-        rootp = Path(root)
-        if rootp != sweep_dir and _is_job_dir(rootp):
-            jobs.append(rootp)
-        dirs[:] = [d for d in dirs if not d.startswith(".")
-                   and not (rootp == sweep_dir and d == "analysis")]
-    return sorted(jobs, key=lambda p: [int(t) if t.isdigit() else t
-                                       for t in re.split(r"(\d+)", p.as_posix())])
+    """Dirs holding ``.hydra/`` under ``sweep_dir`` (not the sweep dir itself, not ``analysis/``)."""
+    return _find_job_dirs(sweep_dir, include_root=False)
 
 
 def _started_at(job: Path) -> float:
@@ -222,14 +211,6 @@ class JobStatus:
     overrides: List[str] = field(default_factory=list)
 
 
-def _hydra_overrides(job: Path) -> List[str]:
-    try:
-        return [ln[2:].strip().strip("'\"") for ln in
-                (job / ".hydra" / "overrides.yaml").read_text().splitlines() if ln.startswith("- ")]
-    except OSError:
-        return []
-
-
 def stale_job_dirs(sweep_dir: Path, since: float) -> int:
     """Job dirs under ``sweep_dir`` that this sweep did not touch (left by an earlier grid)."""
     return sum(_started_at(job) < since - 1.0 for job in find_job_dirs(sweep_dir))
@@ -247,10 +228,10 @@ def job_statuses(sweep_dir: Path, since: Optional[float] = None) -> List[JobStat
         if summary is None:
             why = "summary.json unreadable" if (job / "summary.json").exists() else \
                 "no summary.json (job did not finish: killed, timed out or still running)"
-            out.append(JobStatus(rel, "missing", "", why, _hydra_overrides(job)))
+            out.append(JobStatus(rel, "missing", "", why, hydra_overrides(job)))
             continue
         cid = str(summary.get("configuration_id") or "")
-        ovs = list(summary.get("overrides") or _hydra_overrides(job))
+        ovs = list(summary.get("overrides") or hydra_overrides(job))
         if str(summary.get("status", "")).lower() == "ok":
             try:
                 old = since is not None and (job / "summary.json").stat().st_mtime < since
