@@ -14,10 +14,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import pandas as pd
 
 from epistrap.analysis.kappa import PAPER_KAPPA
-from epistrap.evaluate import evaluate
+from epistrap.evaluate import evaluate_frames
 from epistrap.kappa import calibrate_thresholds, kappa_by_condition_from_trace, post_onset_table
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
 
@@ -32,8 +31,7 @@ def calibrate(cfg, run_dir: Path) -> dict:
 
     with open_dict(cfg):
         cfg.trace_episodes = cfg.episodes  # kappa samples are read from every traced step
-    summary = evaluate(cfg, run_dir)
-    trace = pd.read_csv(run_dir / "trace.csv")
+    summary, _, trace = evaluate_frames(cfg, run_dir)  # the trace in memory, not read back
     samples = kappa_by_condition_from_trace(trace, onset=int(cfg.stressor.onset))
     result = calibrate_thresholds(samples, baseline="C1", singles=("C2", "C3"),
                                   q_low=float(cfg.q_low), q_high=float(cfg.q_high), grid=float(cfg.grid))

@@ -172,6 +172,12 @@ def run_conditions(cfg, actor, agent_cfg, conditions, episodes: int, estimator, 
 
 
 def evaluate(cfg: DictConfig, run_dir: Path) -> dict:
+    """Run and write one configuration (episodes.csv, trace.csv, summary.json); the summary."""
+    return evaluate_frames(cfg, run_dir)[0]
+
+
+def evaluate_frames(cfg: DictConfig, run_dir: Path) -> tuple[dict, pd.DataFrame, pd.DataFrame]:
+    """:func:`evaluate`, also handing back the episodes and trace frames it wrote."""
     t_start = time.perf_counter()
     torch.set_num_threads(1)  # tiny batched nets: threads only add overhead (and fight sweep jobs)
     run_dir = Path(run_dir)
@@ -236,7 +242,7 @@ def evaluate(cfg: DictConfig, run_dir: Path) -> dict:
         "wall_s": time.perf_counter() - t_start,
     }
     atomic_write_text(run_dir / "summary.json", json.dumps(summary, indent=2, default=float))
-    return summary
+    return summary, eps, trace
 
 
 def print_summary(summary: dict, run_dir: Path) -> None:
