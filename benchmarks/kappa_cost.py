@@ -30,7 +30,7 @@ def main() -> None:
     torch.set_num_threads(1)
     from hydra import compose, initialize_config_dir
 
-    from epistrap.agents.policy import PolicyRunner, load_actor
+    from epistrap.agents.rollout import PolicyRunner, load_actor
     from epistrap.config import register_configs
     from epistrap.evaluate import pretrain_kappa, run_conditions
     from epistrap.paths import conf_dir, reference_checkpoint
@@ -40,16 +40,16 @@ def main() -> None:
     with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
         cfg = compose(config_name="evaluate", overrides=over)
     ckpt = Path(args.checkpoint) if args.checkpoint else reference_checkpoint()
-    actor, agent_cfg, _ = load_actor(ckpt, 17)
+    actor, _, _ = load_actor(ckpt, 17)
     t0 = time.perf_counter()
-    est = pretrain_kappa(cfg.kappa, cfg.env, lambda n: PolicyRunner(actor, agent_cfg, n), 17, 6, 0)
+    est = pretrain_kappa(cfg.kappa, cfg.env, lambda n: PolicyRunner(actor, n), 17, 6, 0)
     t_pretrain = time.perf_counter() - t0
     per_step = {"none": [], "ensemble": []}
     overhead_internal = []
     for _ in range(args.repeats):
         for name, e in (("none", None), ("ensemble", est)):
             t0 = time.perf_counter()
-            eps, _, timing = run_conditions(cfg, actor, agent_cfg, list(cfg.conditions), args.episodes, e, 0, 0.2, 0.5, False)
+            eps, _, timing = run_conditions(cfg, actor, list(cfg.conditions), args.episodes, e, 0, 0.2, 0.5, False)
             per_step[name].append((time.perf_counter() - t0) / timing["env_steps"])
             if e is not None:
                 overhead_internal.append(timing["kappa_overhead_frac"])

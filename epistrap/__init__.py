@@ -2,6 +2,12 @@
 
 Implements *Breaking the Epistemic Trap*: stressor-wrapped MuJoCo envs (C1-C4), LSTM-PPO on
 TorchRL, the Compound Uncertainty Coefficient kappa, regimes, sweeps and interaction analysis.
+``import epistrap`` registers the gymnasium ids ``epistrap/<Env>-C<k>-v0`` (gymnasium only;
+MuJoCo and torch load when they are used). Layout and data flow: ``docs/architecture.md``.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
+
+from epistrap.gym_ids import register_envs as _register_envs
+
+_register_envs()

@@ -14,12 +14,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-
 from epistrap.analysis.kappa import PAPER_KAPPA
 from epistrap.evaluate import evaluate_frames
 from epistrap.kappa import calibrate_thresholds, kappa_by_condition_from_trace, post_onset_table
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
-
 
 
 def calibrate(cfg, run_dir: Path) -> dict:
@@ -62,7 +60,3 @@ def print_calibration(res: dict, run_dir: Path) -> None:
     print(f"tau_low  = {r['tau_low']:.3g}  (C1 q{d['q_low']:.0%} = {d['baseline_quantile']:.3f})")
     print(f"tau_high = {r['tau_high']:.3g}  ({d['most_demanding_single']} q{d['q_high']:.0%} = {d['single_quantile']:.3f})")
     print(f"  -> {run_dir}/regime/calibrated.yaml  (epistrap evaluate -cd {run_dir} regime=calibrated)")
-
-
-def run_calibrate(cfg, run_dir: Path) -> None:
-    print_calibration(calibrate(cfg, Path(run_dir)), Path(run_dir))

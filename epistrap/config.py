@@ -14,6 +14,8 @@ from typing import Any, List, Optional
 
 from hydra.core.config_store import ConfigStore
 
+from epistrap.contracts import DEFAULT_TAU_HIGH, DEFAULT_TAU_LOW
+
 # --------------------------------------------------------------------------- env
 
 
@@ -29,8 +31,8 @@ class EnvConfig:
     #: max episode steps (gymnasium's TimeLimit)
     max_episode_steps: int = 1000
     #: regime thresholds calibrated for this env (paper App. B); regime=... may override
-    tau_low: float = 0.2
-    tau_high: float = 0.5
+    tau_low: float = DEFAULT_TAU_LOW
+    tau_high: float = DEFAULT_TAU_HIGH
     #: extra kwargs for gymnasium.make
     make_kwargs: dict = field(default_factory=dict)
 
@@ -116,7 +118,7 @@ class KappaConfig:
 class RegimeConfig:
     """Regime selector (paper Table 1): Low kappa < tau_low <= Transition <= tau_high < High."""
 
-    #: passive (regimes are logged, not acted on) | adaptive (alpha/delta schedules in use)
+    #: passive: regimes are computed and logged, not acted on (the only mode implemented so far)
     name: str = "passive"
     #: null = take the env's calibrated thresholds
     tau_low: Optional[float] = None
@@ -136,8 +138,13 @@ class AgentConfig:
     """PPO hyper-parameters (CleanRL-style names; TorchRL 0.14 ClipPPOLoss/GAE underneath)."""
 
     name: str = "lstm_ppo"
-    #: LSTM policy and critic (LSTMModule) or plain MLPs
+    #: trainer class by registered name (epistrap.agents.trainer.TRAINERS); variants register theirs
+    trainer: str = "ppo"
+    #: recurrent policy and critic, or plain MLPs
     recurrent: bool = True
+    #: recurrent memory by registered name (epistrap.agents.networks.MEMORIES)
+    memory: str = "lstm"
+    #: hidden size of the memory
     lstm_hidden: int = 64
     mlp_hidden: List[int] = field(default_factory=lambda: [64, 64])
     #: total environment frames to train for
@@ -230,7 +237,6 @@ class EvaluateConfig:
     deterministic: bool = True
     progress: bool = True
     configuration_id: Optional[str] = None
-    extra: Any = None
 
 
 @dataclass

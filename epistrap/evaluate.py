@@ -22,24 +22,24 @@ import torch
 from omegaconf import DictConfig
 from tqdm.auto import tqdm
 
-from epistrap.agents.policy import PolicyRunner, load_actor
-from epistrap.envs import CONDITIONS, configuration_id, half_names, make_env, stressor_summary, validate_stressor
+from epistrap.agents.rollout import PolicyRunner, load_actor
+from epistrap.contracts import CONDITIONS, REGIME_NAMES, TRACE_WRITTEN
+from epistrap.envs import configuration_id, half_names, make_env, stressor_summary, validate_stressor
 from epistrap.kappa import make_estimator
-from epistrap.kappa.estimator import KappaEstimator, validate_kappa_config
+from epistrap.kappa.estimator import validate_kappa_config
 from epistrap.paths import reference_checkpoint
-from epistrap.regime import REGIME_NAMES, resolve_thresholds, select_regime, validate_regime_config
+from epistrap.regime import resolve_thresholds, select_regime, validate_regime_config
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
 
 PRETRAIN_SEED_OFFSET = 1_000_003  # baseline episodes never share a seed with evaluation episodes
-TRACE_COLUMNS = ["condition", "episode", "t", "vx", "reward", "sigma_theta", "sigma_s", "kappa", "regime",
-                 "onset_active", "info_gain"]
+TRACE_COLUMNS = list(TRACE_WRITTEN)
 
 
 def episode_seed(seed: int, episode: int) -> int:
     return int(seed) * 10_007 + int(episode)
 
 
-def pretrain_kappa(kappa_cfg, env_cfg, runner_factory, obs_dim: int, act_dim: int, seed: int) -> KappaEstimator | None:
+def pretrain_kappa(kappa_cfg, env_cfg, runner_factory, obs_dim: int, act_dim: int, seed: int):
     """Fit and freeze the ensemble on T_pre nominal transitions of the agent being evaluated."""
     est = make_estimator(kappa_cfg, obs_dim, act_dim)
     if est is None:
@@ -67,7 +67,7 @@ def pretrain_kappa(kappa_cfg, env_cfg, runner_factory, obs_dim: int, act_dim: in
     return est
 
 
-def run_conditions(cfg, actor, agent_cfg, conditions, episodes: int, estimator, trace_episodes: int,
+def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episodes: int,
                    tau_low: float, tau_high: float, progress: bool = True) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
     """Roll out |conditions| x episodes envs in lockstep. Returns (episodes, trace, timing)."""
     env_cfg, st = cfg.env, cfg.stressor
@@ -77,16 +77,15 @@ def run_conditions(cfg, actor, agent_cfg, conditions, episodes: int, estimator, 
     n = len(envs)
     obs_dim = envs[0].observation_space.shape[0]
     info_of = [stressor_summary(st, env_cfg, obs_dim, c) for c, _ in jobs]
-    runner = PolicyRunner(actor, agent_cfg, n, deterministic=bool(cfg.deterministic))
-    groups: list[tuple[np.ndarray, KappaEstimator, np.ndarray, np.ndarray]] = []
+    runner = PolicyRunner(actor, n, deterministic=bool(cfg.deterministic))
+    groups: list[tuple] = []  # (env indices, estimator copy, masked-dims matrix, delays)
     if estimator is not None:
-        # frozen ensemble: one streaming copy for all envs (per-env stressor description);
-        # dual_ensemble: one per condition, so each online ensemble adapts to its own dynamics
-        per_cond = getattr(estimator, "kind", "ensemble") == "dual_ensemble"
-        keys = conditions if per_cond else [None]
+        # a frozen estimator: one streaming copy for all envs (per-env stressor description);
+        # one that learns online: a copy per condition, so each adapts to its own dynamics
+        keys = conditions if estimator.has_online_part else [None]
         for c in keys:
             idx = np.array([i for i, (cc, _) in enumerate(jobs) if c is None or cc == c])
-            est_c = KappaEstimator.from_state_dict(estimator.state_dict())
+            est_c = estimator.clone()
             est_c.reset(len(idx))
             masked = np.zeros((len(idx), obs_dim), dtype=bool)
             for row, i in enumerate(idx):
@@ -130,7 +129,7 @@ def run_conditions(cfg, actor, agent_cfg, conditions, episodes: int, estimator, 
                              masked_dims=masked, delay_steps=delays,
                              mask_active=(t + 1 >= onset) & was_alive[idx])
             s_theta[idx], s_s[idx], kap[idx] = out["sigma_theta"], out["sigma_s"], out["kappa"]
-            if "info_gain" in out:  # dual_ensemble: online disagreement (Sec. 5.1)
+            if "info_gain" in out:  # estimators with gives_info_gain: online disagreement (Sec. 5.1)
                 info_gain[idx] = out["info_gain"]
         t3 = time.perf_counter()
         stepped = was_alive  # envs that made step t
@@ -199,13 +198,13 @@ def evaluate_frames(cfg: DictConfig, run_dir: Path) -> tuple[dict, pd.DataFrame,
     probe = make_env(cfg.env, None)
     obs_dim, act_dim = probe.observation_space.shape[0], probe.action_space.shape[0]
     probe.close()
-    actor, agent_cfg, ckpt = load_actor(ckpt_path, obs_dim, cfg.env.gym_id)
+    actor, _, ckpt = load_actor(ckpt_path, obs_dim, cfg.env.gym_id)
 
     def runner_factory(n):
-        return PolicyRunner(actor, agent_cfg, n, deterministic=bool(cfg.deterministic))
+        return PolicyRunner(actor, n, deterministic=bool(cfg.deterministic))
 
     estimator = pretrain_kappa(cfg.kappa, cfg.env, runner_factory, obs_dim, act_dim, int(cfg.seed))
-    eps, trace, timing = run_conditions(cfg, actor, agent_cfg, list(cfg.conditions), int(cfg.episodes), estimator,
+    eps, trace, timing = run_conditions(cfg, actor, list(cfg.conditions), int(cfg.episodes), estimator,
                                         int(cfg.trace_episodes), tau_low, tau_high, bool(cfg.progress))
     st = cfg.stressor
     obs_name, dyn_name = half_names(st, cfg.env)
@@ -232,8 +231,7 @@ def evaluate_frames(cfg: DictConfig, run_dir: Path) -> tuple[dict, pd.DataFrame,
         "episodes": int(cfg.episodes),
         "kappa": cfg.kappa.name,
         "mse_dims": cfg.kappa.mse_dims,
-        "mu0": float(estimator.mu0) if estimator is not None else None,
-        "sigma0": float(estimator.sigma0) if estimator is not None else None,
+        **(estimator.summary() if estimator is not None else {"mu0": None, "sigma0": None}),
         "R": {c: float(v) for c, v in per_cond.R.items()},
         "kappa_mean_post_onset": {c: float(v) for c, v in per_cond.kappa.items()},
         "sigma_s_post_onset": {c: float(v) for c, v in per_cond.sigma_s.items()},

@@ -17,7 +17,8 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import open_dict
 
-from epistrap import commands, sweep
+from epistrap import sweep
+from epistrap.commands import evaluate as commands
 from epistrap.config import register_configs
 from epistrap.envs import describe_half
 from epistrap.paths import conf_dir

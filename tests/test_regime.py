@@ -66,7 +66,9 @@ def test_bad_thresholds_raise(lo, hi, match):
 
 
 def test_validate_regime_config():
-    validate_regime_config(RegimeConfig(name="adaptive"))
+    validate_regime_config(RegimeConfig(name="passive"))
+    with pytest.raises(EpistrapError, match="not implemented yet"):  # accepted-but-ignored fails instead
+        validate_regime_config(RegimeConfig(name="adaptive"))
     with pytest.raises(EpistrapError, match="'greedy'"):
         validate_regime_config(RegimeConfig(name="greedy"))
     with pytest.raises(EpistrapError, match="alpha_max"):

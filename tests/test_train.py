@@ -14,7 +14,7 @@ import torch
 from hydra import compose, initialize_config_dir
 
 from epistrap.agents.checkpoint import load_checkpoint, save_checkpoint
-from epistrap.agents.lstm_ppo import build_agent
+from epistrap.agents.networks import build_agent
 from epistrap.agents.torchrl_env import make_train_env
 from epistrap.config import register_configs
 from epistrap.paths import conf_dir
@@ -87,11 +87,11 @@ def test_policy_sees_only_observations_never_privileged():
     cfg = cfg_of("+stressor=combined")
     probe = make_train_env(cfg.env, cfg.stressor, cfg.agent)
     agent = build_agent(cfg.agent, 17, probe.action_spec)
-    env = make_train_env(cfg.env, cfg.stressor, cfg.agent, lstms=agent["lstms"])
-    td = env.rollout(60, agent["policy"], break_when_any_done=False)
+    env = make_train_env(cfg.env, cfg.stressor, cfg.agent, primers=agent.primers())
+    td = env.rollout(60, agent.policy, break_when_any_done=False)
     keys = {k if isinstance(k, str) else "/".join(k) for k in td.keys(True, True)}
     assert not [k for k in keys if "privileged" in k or "velocity" in k or "qpos" in k]
-    external = {k for k in agent["policy"].in_keys if not k.startswith("recurrent_state")}
+    external = {k for k in agent.policy.in_keys if not k.startswith("recurrent_state")}
     assert external == {"observation", "is_init"}
     # the policy input is the masked observation: dim 2 reads 0 from onset (t >= 50)
     assert torch.all(td["next", "observation"][:, 50:, 2] == 0)
@@ -104,7 +104,7 @@ def test_torchrl_check_env_specs_on_stressed_envs(stressor):
     cfg = cfg_of(f"+stressor={stressor}")
     probe = make_train_env(cfg.env, cfg.stressor, cfg.agent)
     agent = build_agent(cfg.agent, 17, probe.action_spec)
-    check_env_specs(make_train_env(cfg.env, cfg.stressor, cfg.agent, lstms=agent["lstms"]))
+    check_env_specs(make_train_env(cfg.env, cfg.stressor, cfg.agent, primers=agent.primers()))
 
 
 def test_checkpoint_write_is_atomic(tmp_path, monkeypatch):
@@ -185,9 +185,9 @@ def test_async_collector_worker_uses_the_trainers_observation_normaliser():
     cfg = cfg_of()
     probe = make_train_env(cfg.env, None, cfg.agent)
     agent = build_agent(cfg.agent, 17, probe.action_spec)
-    norm = agent["obs_norm"]
-    make = env_factory(cfg.env, None, cfg.agent, agent["lstms"], seed=0)
-    collector = Collector(make, agent["policy"], num_collectors=1, sync=False, frames_per_batch=64, total_frames=64 * 4)
+    norm = agent.obs_norm
+    make = env_factory(cfg.env, None, cfg.agent, agent.primers(), seed=0)
+    collector = Collector(make, agent.policy, num_collectors=1, sync=False, frames_per_batch=64, total_frames=64 * 4)
     import copy
 
     snapshots = [copy.deepcopy(norm)]  # the stats after each update pushed to the worker

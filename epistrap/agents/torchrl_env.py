@@ -51,23 +51,22 @@ def make_vector_env(env_cfg, stressor_cfg, num_envs: int, condition=None, vector
     return cls([fn] * int(num_envs), autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
 
 
-def make_train_env(env_cfg, stressor_cfg, agent_cfg, lstms=(), seed: int = 0, condition=None) -> TransformedEnv:
-    """GymWrapper(vector env) + InitTracker (LSTM resets), float32, step/return counters and the
-    LSTMs' recurrent-state primers. Observation normalisation lives in the policy
-    (:class:`~epistrap.agents.lstm_ppo.RunningObsNorm`), so it reaches collector workers with
-    the weights."""
+def make_train_env(env_cfg, stressor_cfg, agent_cfg, primers=None, seed: int = 0, condition=None) -> TransformedEnv:
+    """GymWrapper(vector env) + InitTracker (memory resets), float32, step/return counters and
+    the policy's recurrent-state ``primers`` (:meth:`~epistrap.agents.networks.Agent.primers`).
+    Observation normalisation lives in the policy, so it reaches collector workers with the weights."""
     if isinstance(agent_cfg, dict):
         agent_cfg = OmegaConf.create(agent_cfg)
     venv = make_vector_env(env_cfg, stressor_cfg, agent_cfg.num_envs, condition, agent_cfg.vector)
     base = GymWrapper(venv, device="cpu")
     transforms = [InitTracker(), DoubleToFloat(), StepCounter(), RewardSum()]
     env = TransformedEnv(base, Compose(*transforms))
-    for lstm in lstms:
-        env.append_transform(lstm.make_tensordict_primer())
+    if primers is not None:
+        env.append_transform(primers.clone())
     env.set_seed(int(seed))
     return env
 
 
-def env_factory(env_cfg, stressor_cfg, agent_cfg, lstms=(), seed: int = 0, condition=None):
+def env_factory(env_cfg, stressor_cfg, agent_cfg, primers=None, seed: int = 0, condition=None):
     """A picklable constructor for collector worker processes."""
-    return partial(make_train_env, _plain(env_cfg), _plain(stressor_cfg), _plain(agent_cfg), list(lstms), seed, condition)
+    return partial(make_train_env, _plain(env_cfg), _plain(stressor_cfg), _plain(agent_cfg), primers, seed, condition)

@@ -1,4 +1,4 @@
-"""Find and validate the evaluate jobs of a sweep (DESIGN.md "File contracts").
+"""Find and validate the evaluate jobs of a sweep (file contracts: :mod:`epistrap.contracts`).
 
 A job dir is any directory under the sweep dir (the sweep dir itself included) that holds a
 ``.hydra/`` folder; the analysis output dir is skipped. A job is *usable* when its
@@ -20,15 +20,11 @@ from typing import Dict, List, Optional
 import numpy as np
 import pandas as pd
 
+from epistrap.contracts import (  # readers import them from here too
+    CONDITIONS, DEFAULT_ONSET, DEFAULT_TAU_HIGH, DEFAULT_TAU_LOW, EPISODE_COLUMNS, TRACE_COLUMNS,
+)
 from epistrap.utils.jobdirs import find_job_dirs, hydra_overrides
 
-CONDITIONS = ("C1", "C2", "C3", "C4")
-EPISODE_COLUMNS = ("configuration_id", "env", "observation_stressor", "dynamics_stressor", "seed",
-                   "condition", "episode", "return", "length", "fell", "kappa_mean_post_onset")
-TRACE_COLUMNS = ("condition", "episode", "t", "vx", "reward", "sigma_theta", "sigma_s", "kappa",
-                 "regime")
-#: used when summary.json does not give them (paper: onset t > 50; Walker2d tau 0.2 / 0.5)
-DEFAULT_ONSET, DEFAULT_TAU_LOW, DEFAULT_TAU_HIGH = 50, 0.2, 0.5
 FAILED_COLUMNS = ["job", "configuration_id", "status", "reason", "overrides"]
 
 

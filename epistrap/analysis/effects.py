@@ -19,7 +19,7 @@ from typing import Optional
 import numpy as np
 import pandas as pd
 
-from epistrap.analysis.collect import CONDITIONS
+from epistrap.contracts import CONDITIONS
 from epistrap.analysis.stats import anova_interaction_p, bootstrap_mean_ci, sign_flip_pvalue
 
 MEANINGFUL_FRAC = 0.05

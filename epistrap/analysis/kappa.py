@@ -15,8 +15,8 @@ from typing import Tuple
 import numpy as np
 import pandas as pd
 
-from epistrap.analysis.collect import CONDITIONS
-from epistrap.regime.selector import REGIME_NAMES as REGIMES  # numpy-only: keeps analyze light
+from epistrap.contracts import CONDITIONS
+from epistrap.contracts import REGIME_NAMES as REGIMES
 from epistrap.analysis.effects import META_COLUMNS, config_rng
 from epistrap.analysis.stats import bootstrap_mean_ci
 

@@ -13,8 +13,8 @@ from typing import Optional, Sequence
 import numpy as np
 import pandas as pd
 
-from epistrap.analysis.collect import CONDITIONS
-from epistrap.regime.selector import REGIME_NAMES as REGIMES
+from epistrap.contracts import CONDITIONS
+from epistrap.contracts import REGIME_NAMES as REGIMES
 
 COLORS = {"C1": "tab:blue", "C2": "tab:orange", "C3": "tab:green", "C4": "tab:red"}
 LABELS = {"C1": "C1 standard", "C2": "C2 observation half", "C3": "C3 dynamics half",

@@ -18,7 +18,8 @@ from typing import Dict, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
-from epistrap.regime.selector import REGIME_NAMES, select_regime
+from epistrap.contracts import REGIME_NAMES
+from epistrap.regime.selector import select_regime
 from epistrap.utils import EpistrapError
 
 

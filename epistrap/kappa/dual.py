@@ -28,12 +28,16 @@ import numpy as np
 import torch
 
 from epistrap.kappa.estimator import KappaEstimator
+from epistrap.kappa.registry import register_estimator
 
 
+@register_estimator
 class DualEnsembleEstimator(KappaEstimator):
     """Frozen ensemble (σ_θ, κ) + online ensemble (``info_gain``). ``step`` adds ``info_gain``."""
 
     kind = "dual_ensemble"
+    has_online_part = True
+    gives_info_gain = True
 
     def __init__(self, cfg: Any, obs_dim: int, act_dim: int):
         super().__init__(cfg, obs_dim, act_dim)

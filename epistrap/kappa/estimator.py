@@ -33,9 +33,9 @@ import torch
 from epistrap.config import KappaConfig
 from epistrap.kappa.ensemble import BatchedEnsemble
 from epistrap.kappa.features import FeatureHistory, buffer_features
+from epistrap.kappa.registry import estimator_class, estimator_from_state_dict, estimator_names, register_estimator
 from epistrap.utils import EpistrapError
 
-KAPPA_NAMES = ("none", "ensemble", "dual_ensemble")
 MSE_DIMS = ("observed", "all")
 NOISE_FLOORS = ("oob", "in_bag")
 _EPS = 1e-12
@@ -93,7 +93,7 @@ def validate_kappa_config(cfg: Any) -> KappaConfig:
     """Value checks a type cannot express; raises EpistrapError naming the bad value."""
     cfg = as_kappa_config(cfg)
     checks = [
-        (cfg.name in KAPPA_NAMES, f"kappa.name must be one of {'|'.join(KAPPA_NAMES)}, got {cfg.name!r}"),
+        (cfg.name in estimator_names(), f"kappa.name must be one of {'|'.join(estimator_names())}, got {cfg.name!r}"),
         (cfg.members >= 1, f"kappa.members (ensemble size M) must be >= 1, got {cfg.members}"),
         (cfg.hidden >= 1, f"kappa.hidden must be >= 1, got {cfg.hidden}"),
         (cfg.t_pre >= 3, f"kappa.t_pre must be >= 3 (acc_t needs two past steps), got {cfg.t_pre}"),
@@ -116,6 +116,7 @@ def validate_kappa_config(cfg: Any) -> KappaConfig:
 
 
 # ------------------------------------------------------------------------ estimator
+@register_estimator
 class KappaEstimator:
     """Frozen bootstrapped ensemble -> σ_θ; stressor description -> σ_s; κ = σ_θ + σ_s.
 
@@ -124,6 +125,8 @@ class KappaEstimator:
     """
 
     kind = "ensemble"
+    has_online_part = False  # frozen: one copy serves every condition of an evaluation
+    gives_info_gain = False
 
     def __init__(self, cfg: Any, obs_dim: int, act_dim: int):
         self.cfg = validate_kappa_config(cfg)
@@ -283,23 +286,23 @@ class KappaEstimator:
 
     @classmethod
     def from_state_dict(cls, sd: Mapping[str, Any]) -> "KappaEstimator":
-        """Rebuild the right estimator class (ensemble or dual_ensemble) from ``state_dict()``."""
-        if cls is KappaEstimator and sd.get("kind") == "dual_ensemble":
-            from epistrap.kappa.dual import DualEnsembleEstimator
-
-            cls = DualEnsembleEstimator
+        """Rebuild this class from ``state_dict()`` (any kind: ``registry.estimator_from_state_dict``)."""
+        if cls is KappaEstimator and sd.get("kind", cls.kind) != cls.kind:
+            return estimator_from_state_dict(sd)
         est = cls(as_kappa_config(sd["config"]), sd["obs_dim"], sd["act_dim"])
         est.load_state_dict(sd)
         return est
 
+    def clone(self) -> "KappaEstimator":
+        """An independent copy in the same state (weights, baseline statistics)."""
+        return type(self).from_state_dict(self.state_dict())
 
-def make_estimator(cfg: Any, obs_dim: int, act_dim: int) -> KappaEstimator | None:
-    """``kappa.name`` -> estimator: none -> None, ensemble -> KappaEstimator, dual_ensemble -> dual."""
+    def summary(self) -> Dict[str, Any]:
+        """Baseline statistics for ``summary.json``."""
+        return {"mu0": self.mu0, "sigma0": self.sigma0}
+
+
+def make_estimator(cfg: Any, obs_dim: int, act_dim: int):
+    """``kappa.name`` -> a fresh registered estimator (``none`` -> None); config validated first."""
     cfg = validate_kappa_config(cfg)
-    if cfg.name == "none":
-        return None
-    if cfg.name == "dual_ensemble":
-        from epistrap.kappa.dual import DualEnsembleEstimator
-
-        return DualEnsembleEstimator(cfg, obs_dim, act_dim)
-    return KappaEstimator(cfg, obs_dim, act_dim)
+    return None if cfg.name == "none" else estimator_class(cfg.name)(cfg, obs_dim, act_dim)

@@ -16,11 +16,11 @@ from typing import Any, Tuple
 
 import numpy as np
 
+from epistrap.contracts import REGIME_NAMES
 from epistrap.utils import EpistrapError
 
-REGIME_NAMES = ("low", "transition", "high")
 LOW, TRANSITION, HIGH = 0, 1, 2
-REGIME_MODES = ("passive", "adaptive")
+REGIME_MODES = ("passive",)  # "adaptive" (acting on the regime) is not implemented yet
 
 
 def _out(x: np.ndarray, like):
@@ -91,6 +91,9 @@ def resolve_thresholds(regime_cfg: Any, env_cfg: Any) -> Tuple[float, float]:
 def validate_regime_config(cfg: Any) -> None:
     """Value checks for a RegimeConfig (thresholds are checked by ``resolve_thresholds``)."""
     name = _get(cfg, "name")
+    if name == "adaptive":
+        raise EpistrapError("regime.name='adaptive' is not implemented yet: regimes are computed and logged "
+                            "(passive); no agent acts on them")
     if name not in REGIME_MODES:
         raise EpistrapError(f"regime.name must be one of {'|'.join(REGIME_MODES)}, got {name!r}")
     a_max = _get(cfg, "alpha_max")

@@ -87,7 +87,7 @@ def plan(argv: List[str]) -> Plan:
         parsed = OverridesParser.create().parse_overrides(user)
     except HydraException as e:
         raise EpistrapError(f"bad override: {one_line(str(e))}") from None
-    from epistrap.cli import check_group_values
+    from epistrap.hydra_app import check_group_values
 
     check_group_values(parsed)
     hydra_ovs = [o for o in parsed if o.is_hydra_override() and o.key_or_group != "hydra.sweep.dir"]

@@ -1,7 +1,10 @@
-"""A trained actor from ``checkpoint.pt``, stepped on numpy observations of N envs at once.
+"""One rollout engine for a trained policy outside the collector: ``evaluate``, κ pre-training
+and ``calibrate`` step N plain gymnasium envs with it (training steps the same modules through
+TorchRL's ``Collector``, which reads the same primers).
 
-Used by ``evaluate`` and ``calibrate``: observation normalisation is inside the actor, so raw
-(agent-facing) observations go in and actions come out; the LSTM state is carried here.
+Recurrent state keys and shapes come from the module's own primers
+(``get_primers_from_module``), never from names written here, so any registered memory works.
+Observation normalisation is inside the actor: raw (agent-facing) observations go in.
 """
 
 from __future__ import annotations
@@ -16,28 +19,37 @@ from torchrl.data import Bounded
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from epistrap.agents.checkpoint import load_checkpoint
-from epistrap.agents.lstm_ppo import build_agent
+from epistrap.agents.networks import build_agent, memory_of
 from epistrap.utils import EpistrapError
 
 
+def recurrent_state_spec(module):
+    """Composite spec of the recurrent state a module reads (empty Composite when it has none)."""
+    from torchrl.data import Composite
+    from torchrl.modules.utils import get_primers_from_module
+
+    primer = get_primers_from_module(module, warn=False)
+    return primer.primers if primer is not None else Composite()
+
+
 class PolicyRunner:
-    def __init__(self, actor, agent_cfg: Any, n_envs: int, deterministic: bool = True):
+    """``act(obs [N, obs_dim]) -> actions [N, act_dim]``, carrying each env's recurrent state.
+    ``reset()`` starts new episodes in all envs, ``reset(envs)`` in some (they get ``is_init``,
+    which makes the memory restart from zeros at their next step)."""
+
+    def __init__(self, actor, n_envs: int, deterministic: bool = True):
         self.actor, self.n = actor, int(n_envs)
-        self.recurrent = bool(agent_cfg.recurrent)
-        self.hidden = int(agent_cfg.lstm_hidden)
+        self.spec = recurrent_state_spec(actor)
         self.mode = ExplorationType.DETERMINISTIC if deterministic else ExplorationType.RANDOM
         self.state: dict[str, torch.Tensor] = {}
         self.is_init = torch.ones(self.n, 1, dtype=torch.bool)
         self.reset()
 
     def reset(self, envs: np.ndarray | None = None) -> None:
-        """Start new episodes (all envs, or a boolean/index selection)."""
         if envs is None:
             self.is_init[:] = True
-            self.state = {
-                k: torch.zeros(self.n, 1, self.hidden)
-                for k in ("recurrent_state_h_actor", "recurrent_state_c_actor")
-            } if self.recurrent else {}
+            self.state = {k: self.spec[k].zero().expand(self.n, *self.spec[k].shape).clone()
+                          for k in self.spec.keys(True, True)}
         else:
             self.is_init[torch.as_tensor(envs)] = True
 
@@ -49,15 +61,14 @@ class PolicyRunner:
         )
         with set_exploration_type(self.mode):
             td = self.actor(td)
-        if self.recurrent:
-            self.state = {k: td["next", k] for k in self.state}
+        self.state = {k: td["next", k] for k in self.state}
         self.is_init[:] = False
         return td["action"].numpy()
 
 
 def load_actor(path, obs_dim: int | None = None, env_name: str | None = None):
-    """(actor, agent_cfg, checkpoint dict). Names the mismatch if the checkpoint was trained on
-    an env with another observation size."""
+    """(actor, agent_cfg, checkpoint dict) from ``checkpoint.pt``. Names the mismatch if the
+    checkpoint was trained on an env with another observation size."""
     ckpt = load_checkpoint(path)
     if obs_dim is not None and int(ckpt["obs_dim"]) != int(obs_dim):
         trained = ckpt["config"].get("env", {}).get("gym_id", "?")
@@ -72,8 +83,9 @@ def load_actor(path, obs_dim: int | None = None, env_name: str | None = None):
     spec = Bounded(low=low, high=high, shape=(act_dim,))
     agent = build_agent(agent_cfg, int(ckpt["obs_dim"]), spec)
     try:
-        agent["actor"].load_state_dict(ckpt["actor"])
+        agent.actor.load_state_dict(ckpt["actor"])
     except RuntimeError as e:
-        raise EpistrapError(f"checkpoint {str(path)!r}: actor weights do not fit its config ({str(e).splitlines()[0]})") from None
-    agent["actor"].eval()
-    return agent["actor"], agent_cfg, ckpt
+        raise EpistrapError(f"checkpoint {str(path)!r}: actor weights do not fit its config "
+                            f"(memory {memory_of(agent_cfg)}: {str(e).splitlines()[0][:160]})") from None
+    agent.actor.eval()
+    return agent.actor, agent_cfg, ckpt

@@ -1,0 +1,118 @@
+"""Actor and critic as TorchRL modules (one builder for training, evaluation and κ pre-training).
+
+Actor: observation -> RunningObsNorm -> memory -> MLP -> loc, state-independent scale -> TanhNormal.
+Critic: the same normaliser -> its own memory -> MLP -> state_value.
+A memory (``agent.memory``, registered in :data:`MEMORIES`) keeps its state in the tensordict;
+the keys and shapes are whatever its ``make_tensordict_primer()`` declares, so no caller names
+them: the env gets :meth:`Agent.primers`, the evaluator's :class:`~epistrap.agents.rollout.PolicyRunner`
+reads the actor's primers, and losses run under ``set_recurrent_mode(True)`` over sequences.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable, Dict
+
+import torch
+from tensordict.nn import (
+    AddStateIndependentNormalScale,
+    TensorDictModule,
+    TensorDictSequential,
+)
+from torch import nn
+from torchrl.modules import MLP, LSTMModule, ProbabilisticActor, TanhNormal, ValueOperator
+
+from epistrap.agents.normalizers import RunningObsNorm
+from epistrap.utils import EpistrapError
+
+
+def _lstm(obs_dim: int, hidden: int, tag: str) -> LSTMModule:
+    return LSTMModule(
+        input_size=obs_dim,
+        hidden_size=hidden,
+        in_keys=["observation_norm", f"recurrent_state_h_{tag}", f"recurrent_state_c_{tag}"],
+        out_keys=[f"embed_{tag}", ("next", f"recurrent_state_h_{tag}"), ("next", f"recurrent_state_c_{tag}")],
+    )
+
+
+#: memory name -> builder(obs_dim, hidden, tag) returning a TorchRL recurrent module that reads
+#: ``observation_norm`` (+ its state, ``is_init``) and writes ``embed_<tag>``
+MEMORIES: Dict[str, Callable[[int, int, str], nn.Module]] = {"lstm": _lstm}
+
+
+def memory_of(agent_cfg: Any) -> str:
+    """``agent.memory`` (``lstm`` when absent: checkpoints written before the field existed)."""
+    return str(agent_cfg.get("memory") or "lstm")
+
+
+def _mlp(in_dim: int, out_dim: int, cells: list[int], gain: float) -> MLP:
+    mlp = MLP(in_features=in_dim, out_features=out_dim, num_cells=list(cells), activation_class=nn.Tanh)
+    for layer in mlp.modules():
+        if isinstance(layer, nn.Linear):  # CleanRL init: orthogonal, small last layer
+            nn.init.orthogonal_(layer.weight, 2**0.5)
+            nn.init.zeros_(layer.bias)
+    last = [m for m in mlp.modules() if isinstance(m, nn.Linear)][-1]
+    nn.init.orthogonal_(last.weight, gain)
+    return mlp
+
+
+@dataclass
+class Agent:
+    """``policy`` (actor then critic) is what the collector runs, so both memories' states are
+    stored at every step; ``actor`` alone is what evaluation runs."""
+
+    actor: ProbabilisticActor
+    critic: TensorDictSequential
+    policy: TensorDictSequential
+    obs_norm: nn.Module  # RunningObsNorm shared by actor and critic (Identity when off)
+    recurrent: bool
+
+    def primers(self, module: nn.Module | None = None):
+        """TensorDictPrimer of every recurrent state under ``module`` (default the policy), or None."""
+        from torchrl.modules.utils import get_primers_from_module
+
+        return get_primers_from_module(module if module is not None else self.policy, warn=False)
+
+
+def build_agent(agent_cfg: Any, obs_dim: int, action_spec) -> Agent:
+    """Actor and critic for ``agent_cfg`` (recurrent with ``agent.memory`` or plain MLPs)."""
+    act_dim = action_spec.shape[-1]
+    recurrent = bool(agent_cfg.recurrent)
+    cells = list(agent_cfg.mlp_hidden)
+    obs_norm = RunningObsNorm(obs_dim) if agent_cfg.normalize_obs else nn.Identity()
+    norm = TensorDictModule(obs_norm, in_keys=["observation"], out_keys=["observation_norm"])
+    if recurrent:
+        name = memory_of(agent_cfg)
+        if name not in MEMORIES:
+            raise EpistrapError(f"agent.memory={name!r}: expected one of {', '.join(MEMORIES)}")
+        h = int(agent_cfg.lstm_hidden)
+        mem_a, mem_c = MEMORIES[name](obs_dim, h, "actor"), MEMORIES[name](obs_dim, h, "critic")
+        a_in, c_in, a_dim = "embed_actor", "embed_critic", h
+    else:
+        a_in, c_in, a_dim = "observation_norm", "observation_norm", obs_dim
+
+    loc_net = TensorDictModule(
+        nn.Sequential(
+            _mlp(a_dim, act_dim, cells, gain=0.01),
+            AddStateIndependentNormalScale(act_dim, scale_lb=1e-4, init_value=float(agent_cfg.init_log_std)),
+        ),
+        in_keys=[a_in],
+        out_keys=["loc", "scale"],
+    )
+    actor_body = TensorDictSequential(norm, mem_a, loc_net) if recurrent else TensorDictSequential(norm, loc_net)
+    actor = ProbabilisticActor(
+        actor_body,
+        in_keys=["loc", "scale"],
+        spec=action_spec,
+        distribution_class=TanhNormal,
+        distribution_kwargs={"low": action_spec.space.low, "high": action_spec.space.high, "tanh_loc": False},
+        return_log_prob=True,
+    )
+    value_head = ValueOperator(_mlp(a_dim, 1, cells, gain=1.0), in_keys=[c_in])
+    critic = TensorDictSequential(norm, mem_c, value_head) if recurrent else TensorDictSequential(norm, value_head)
+    return Agent(actor, critic, TensorDictSequential(actor, critic), obs_norm, recurrent)
+
+
+def set_torch_threads(n: int) -> None:
+    if n and n > 0:
+        torch.set_num_threads(int(n))

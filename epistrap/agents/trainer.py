@@ -1,0 +1,300 @@
+"""``PPOTrainer``: (recurrent) PPO on a stressed MuJoCo env with TorchRL 0.14, written to be extended.
+
+The loop reads like the algorithm — collect N envs x T steps -> ``process_batch`` (reward
+scaling; variants shape rewards here) -> GAE (shifted, over the recurrent critic) -> E epochs of
+ClipPPOLoss (+ ``extra_losses``) over minibatches of sequences -> ``on_iteration_end``. A variant
+subclasses and overrides hooks, never the loop; ``@register_trainer("name")`` plus
+``agent.trainer=name`` selects it from the command line. ``state_dict()`` holds everything a
+resume needs (variants add their own keys through ``super().state_dict()``).
+
+Files in ``run_dir``: ``checkpoint.pt`` (interval + end, atomic), ``train_log.csv`` (one row
+per batch, columns :data:`epistrap.contracts.TRAIN_LOG_COLUMNS` plus any a hook adds),
+``summary.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import random
+import time
+from pathlib import Path
+from typing import Any, Dict, Iterator, List
+
+import numpy as np
+import pandas as pd
+import torch
+from omegaconf import DictConfig, OmegaConf
+from tensordict import TensorDictBase
+from torchrl.collectors import Collector
+from torchrl.modules import set_recurrent_mode
+from torchrl.objectives import ClipPPOLoss
+from torchrl.objectives.value import GAE
+from tqdm.auto import tqdm
+
+from epistrap.agents.checkpoint import save_checkpoint
+from epistrap.agents.logging import make_logger
+from epistrap.agents.networks import Agent, build_agent, set_torch_threads
+from epistrap.agents.normalizers import RunningReturnScaler
+from epistrap.agents.torchrl_env import env_factory, make_train_env
+from epistrap.envs import half_names
+from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
+
+TRAINERS: Dict[str, type] = {}
+
+#: ClipPPOLoss outputs averaged over minibatches into each train_log row
+LOSS_METRICS = ("loss_objective", "loss_critic", "kl_approx", "clip_fraction", "explained_variance")
+
+
+def register_trainer(name: str):
+    """Class decorator: ``agent.trainer=name`` selects this trainer."""
+    def deco(cls):
+        TRAINERS[name] = cls
+        return cls
+    return deco
+
+
+def trainer_class(agent_cfg: Any) -> type:
+    name = agent_cfg.get("trainer") or "ppo"
+    if name not in TRAINERS:
+        raise EpistrapError(f"agent.trainer={name!r}: expected one of {', '.join(TRAINERS)}")
+    return TRAINERS[name]
+
+
+def seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def validate_agent(a: DictConfig, seed: int = 0) -> None:
+    if seed < 0:
+        raise EpistrapError(f"seed={seed}: must be >= 0")
+    for key in ("total_frames", "num_envs", "rollout_len", "epochs", "num_minibatches", "seq_len"):
+        if int(a[key]) < 1:
+            raise EpistrapError(f"agent.{key}={a[key]}: must be >= 1")
+    if a.recurrent and a.rollout_len % a.seq_len:
+        raise EpistrapError(f"agent.seq_len={a.seq_len}: must divide agent.rollout_len={a.rollout_len}")
+    n_items = a.num_envs * (a.rollout_len // a.seq_len if a.recurrent else a.rollout_len)
+    if a.num_minibatches > n_items:
+        raise EpistrapError(f"agent.num_minibatches={a.num_minibatches}: more than the {n_items} items per batch")
+    if a.collector not in ("sync", "async"):
+        raise EpistrapError(f"agent.collector={a.collector!r}: expected sync or async")
+    if a.lr <= 0:
+        raise EpistrapError(f"agent.lr={a.lr}: must be > 0")
+    if str(a.device).startswith("cuda") and not torch.cuda.is_available():
+        raise EpistrapError(f"agent.device={a.device!r}: torch sees no CUDA device on this machine")
+
+
+@register_trainer("ppo")
+class PPOTrainer:
+    """Base case: LSTM-PPO (``agent=lstm_ppo``) and its MLP ablation (``agent=mlp_ppo``)."""
+
+    def __init__(self, cfg: DictConfig, run_dir: Path):
+        self.cfg, self.a, self.run_dir = cfg, cfg.agent, Path(run_dir)
+        self.seed = int(cfg.seed)
+        validate_agent(self.a, self.seed)
+        set_torch_threads(self.a.torch_threads)
+        seed_everything(self.seed)
+        probe = make_train_env(cfg.env, cfg.stressor, OmegaConf.merge(self.a, {"num_envs": 1}))
+        self.obs_dim = int(probe.observation_spec["observation"].shape[-1])
+        self.action_spec = probe.action_spec
+        probe.close()
+        self.agent: Agent = self.make_agent()
+        self.adv_module = GAE(gamma=self.a.gamma, lmbda=self.a.lmbda, value_network=self.agent.critic,
+                              shifted=True, average_gae=False)
+        self.loss_module = self.make_loss()
+        self.optim = torch.optim.Adam(self.parameters(), lr=self.a.lr, eps=1e-5)
+        self.reward_scaler = RunningReturnScaler(self.a.gamma)
+        self.generator = torch.Generator().manual_seed(self.seed)
+        self.frames, self.log_rows = 0, []
+        self.frames_per_batch = int(self.a.num_envs * self.a.rollout_len)
+        self.total_iters = max(1, -(-int(self.a.total_frames) // self.frames_per_batch))
+
+    # ------------------------------------------------------------------ builders
+    def make_agent(self) -> Agent:
+        return build_agent(self.a, self.obs_dim, self.action_spec)
+
+    def make_loss(self) -> ClipPPOLoss:
+        a = self.a
+        return ClipPPOLoss(self.agent.actor, self.agent.critic, clip_epsilon=a.clip_epsilon,
+                           entropy_bonus=a.entropy_coeff > 0, entropy_coeff=a.entropy_coeff,
+                           critic_coeff=a.critic_coeff, loss_critic_type="l2", normalize_advantage=True)
+
+    def parameters(self) -> List[torch.nn.Parameter]:
+        """What the optimiser trains (and gradient clipping covers); variants append theirs."""
+        return list(self.loss_module.parameters())
+
+    def make_collector(self, remaining: int) -> Collector:
+        # each (re)start seeds the envs from (seed, frames), so a resumed run is reproducible too
+        make = env_factory(self.cfg.env, self.cfg.stressor, self.a, self.agent.primers(), seed=self.seed + self.frames)
+        kw = dict(frames_per_batch=self.frames_per_batch, total_frames=remaining, device=self.a.device)
+        if self.a.collector == "async":
+            return Collector(make, self.agent.policy, num_collectors=1, sync=False, **kw)
+        return Collector(make(), self.agent.policy, **kw)
+
+    # --------------------------------------------------------------------- hooks
+    def process_batch(self, batch: TensorDictBase) -> TensorDictBase:
+        """Before GAE. Default: scale rewards by the running std of the discounted return."""
+        if self.a.scale_rewards:
+            batch["next", "reward"] = self.reward_scaler(batch["next", "reward"], batch["next", "done"])
+        return batch
+
+    def extra_losses(self, minibatch: TensorDictBase, loss_td: TensorDictBase) -> Dict[str, torch.Tensor]:
+        """Terms added to the PPO loss of each minibatch (``{name: scalar}``; each is logged as
+        ``loss_<name>``). Default: none."""
+        return {}
+
+    def on_iteration_end(self, batch: TensorDictBase, row: Dict[str, Any]) -> None:
+        """After the update and weight sync; add columns to ``row`` (this batch's log row)."""
+
+    # ---------------------------------------------------------------- algorithm
+    def minibatches(self, batch: TensorDictBase) -> Iterator[TensorDictBase]:
+        """Sequences of seq_len steps (recurrent) or single steps, shuffled into num_minibatches."""
+        if self.a.recurrent:
+            n, t = batch.shape
+            items = batch.reshape(n, t // self.a.seq_len, self.a.seq_len).reshape(-1, self.a.seq_len)
+        else:
+            items = batch.reshape(-1)
+        perm = torch.randperm(items.shape[0], generator=self.generator)
+        for idx in perm.chunk(int(self.a.num_minibatches)):
+            yield items[idx]
+
+    def update(self, batch: TensorDictBase) -> Dict[str, float]:
+        """GAE over the whole batch, then E epochs of minibatch PPO steps; mean loss metrics."""
+        with torch.no_grad(), set_recurrent_mode(True):
+            self.adv_module(batch)
+        params, values = self.parameters(), {}
+        for _ in range(int(self.a.epochs)):
+            for mb in self.minibatches(batch):
+                with set_recurrent_mode(True):
+                    lv = self.loss_module(mb)
+                loss = lv["loss_objective"] + lv["loss_critic"] + lv.get("loss_entropy", torch.zeros(()))
+                terms = {f"loss_{k}": v for k, v in self.extra_losses(mb, lv).items()}
+                for v in terms.values():
+                    loss = loss + v
+                self.optim.zero_grad(set_to_none=True)
+                loss.backward()
+                torch.nn.utils.clip_grad_norm_(params, self.a.max_grad_norm)
+                self.optim.step()
+                for k, v in [*((k, lv.get(k, None)) for k in LOSS_METRICS), *terms.items()]:
+                    if v is not None:
+                        values.setdefault(k, []).append(v.detach().float().mean())
+        return {k: float(torch.stack(v).mean()) for k, v in values.items()}
+
+    def train(self) -> dict:
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        start_frames = self.frames
+        remaining = max(0, self.total_iters * self.frames_per_batch - self.frames)
+        logger = make_logger(self.cfg.logger, self.run_dir)
+        interval = int(self.a.checkpoint_interval) or 10**18
+        t_start, next_ckpt = time.perf_counter(), self.frames + interval
+        recent = [r["episode_return_mean"] for r in self.log_rows[-1:] if r["episode_return_mean"] == r["episode_return_mean"]]
+        bar = tqdm(total=self.total_iters * self.frames_per_batch, initial=self.frames, unit="f",
+                   disable=not self.cfg.progress, dynamic_ncols=True)
+        if remaining > 0:
+            collector = self.make_collector(remaining)
+            t_batch = time.perf_counter()
+            for batch in collector:
+                it = self.frames // self.frames_per_batch
+                if self.a.anneal_lr:
+                    for g in self.optim.param_groups:
+                        g["lr"] = self.a.lr * (1.0 - it / self.total_iters)
+                done = batch["next", "done"]
+                ep_ret, ep_len = batch["next", "episode_reward"][done], batch["next", "step_count"][done].float()
+                entropy = -float(batch[self.loss_module.tensor_keys.sample_log_prob].mean())  # behaviour policy, MC
+                batch = self.process_batch(batch)
+                t_update = time.perf_counter()
+                metrics = self.update(batch)
+                if self.a.normalize_obs:  # after the update: this batch was scored with the stats that collected it
+                    self.agent.obs_norm.update(batch["observation"])
+                collector.update_policy_weights_()
+                self.frames += batch.numel()
+                now = time.perf_counter()
+                if ep_ret.numel():
+                    recent = ep_ret.tolist()
+                row = {
+                    "frames": self.frames, "iteration": it + 1,
+                    "episode_return_mean": float(ep_ret.mean()) if ep_ret.numel() else float("nan"),
+                    "episode_length_mean": float(ep_len.mean()) if ep_len.numel() else float("nan"),
+                    "episodes": int(ep_ret.numel()),
+                    **metrics, "entropy": entropy,
+                    "lr": self.optim.param_groups[0]["lr"],
+                    "fps": self.frames_per_batch / (now - t_batch),
+                    "collect_s": t_update - t_batch, "update_s": now - t_update, "wall_s": now - t_start,
+                }
+                self.on_iteration_end(batch, row)
+                self.log_rows.append(row)
+                t_batch = now
+                if (it + 1) % self.cfg.logger.log_interval == 0:
+                    logger.log(row, self.frames)
+                    self.write_log()
+                bar.update(batch.numel())
+                bar.set_postfix(fps=f"{row['fps']:.0f}", ret=f"{np.mean(recent):.0f}" if recent else "n/a", refresh=False)
+                if self.frames >= next_ckpt:
+                    self.save(self.run_dir / "checkpoint.pt")
+                    next_ckpt += interval
+            collector.shutdown()
+        bar.close()
+        self.save(self.run_dir / "checkpoint.pt")
+        self.write_log()
+        summary = self.summary(time.perf_counter() - t_start, start_frames)
+        atomic_write_text(self.run_dir / "summary.json", json.dumps(summary, indent=2))
+        logger.close()
+        return summary
+
+    # ------------------------------------------------------------------- files
+    def write_log(self) -> None:
+        atomic_write_csv(pd.DataFrame(self.log_rows), self.run_dir / "train_log.csv")
+
+    def summary(self, wall: float, start_frames: int) -> dict:
+        cfg, last = self.cfg, [r for r in self.log_rows[-10:] if r["episodes"] > 0]
+        obs_name, dyn_name = half_names(cfg.stressor, cfg.env)
+        return {
+            "status": "ok", "env": cfg.env.name, "gym_id": cfg.env.gym_id, "agent": self.a.name,
+            "trainer": self.a.get("trainer") or "ppo",
+            "stressor": cfg.stressor.name if cfg.stressor is not None else None,
+            "condition": cfg.stressor.condition if cfg.stressor is not None else "C1",
+            "observation_stressor": obs_name, "dynamics_stressor": dyn_name,
+            "seed": self.seed, "frames": self.frames, "wall_s_this_run": wall,
+            "fps_this_run": (self.frames - start_frames) / max(wall, 1e-9),
+            "final_return_mean_last10": float(np.mean([r["episode_return_mean"] for r in last])) if last else None,
+            "checkpoint": str(self.run_dir / "checkpoint.pt"),
+            "resumed_from": str(cfg.resume) if cfg.resume else None,
+        }
+
+    # ---------------------------------------------------------------- resume
+    def state_dict(self) -> Dict[str, Any]:
+        """Everything a resume needs; also what ``evaluate`` reads (actor, config, dims, bounds)."""
+        dim = int(self.action_spec.shape[-1])
+        space = self.action_spec.space  # batched [1, act_dim] spec: keep one row
+        return {
+            "actor": self.agent.actor.state_dict(), "critic": self.agent.critic.state_dict(),
+            "optim": self.optim.state_dict(), "reward_scaler": self.reward_scaler.state_dict(),
+            "generator": self.generator.get_state(), "torch_rng": torch.get_rng_state(),
+            "frames": self.frames, "log_rows": self.log_rows,
+            "obs_dim": self.obs_dim, "action_dim": dim,
+            "action_low": space.low.reshape(-1, dim)[0].tolist(), "action_high": space.high.reshape(-1, dim)[0].tolist(),
+            "config": OmegaConf.to_container(self.cfg, resolve=True),
+        }
+
+    def load_state_dict(self, state: Dict[str, Any], source: str = "checkpoint") -> None:
+        if state["obs_dim"] != self.obs_dim:
+            raise EpistrapError(f"resume={source}: checkpoint obs dim {state['obs_dim']} != env obs dim {self.obs_dim}")
+        trainer = state.get("config", {}).get("agent", {}).get("trainer") or "ppo"
+        if trainer != (self.a.get("trainer") or "ppo"):
+            raise EpistrapError(f"resume={source}: checkpoint was written by trainer {trainer!r}, "
+                                f"this run uses {self.a.get('trainer') or 'ppo'!r}")
+        try:
+            self.agent.actor.load_state_dict(state["actor"])
+            self.agent.critic.load_state_dict(state["critic"])
+            self.optim.load_state_dict(state["optim"])
+            self.reward_scaler.load_state_dict(state["reward_scaler"])
+        except (RuntimeError, ValueError, KeyError) as e:
+            raise EpistrapError(f"resume={source}: checkpoint does not fit this agent config "
+                                f"({str(e).strip().splitlines()[0][:160]})") from None
+        self.generator.set_state(state["generator"])
+        torch.set_rng_state(state["torch_rng"])
+        self.frames, self.log_rows = int(state["frames"]), list(state.get("log_rows", []))
+
+    def save(self, path: Path) -> None:
+        save_checkpoint(path, **self.state_dict())

@@ -1,0 +1,68 @@
+"""``epistrap analyze SWEEP_DIR``: tables, statistics and plots (:func:`epistrap.analysis.run_analyze`)."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+
+
+def main(argv):
+    import argparse
+
+    from epistrap.utils import EpistrapError
+
+    parser = argparse.ArgumentParser(
+        prog="epistrap analyze",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=textwrap.dedent(
+            """\
+            Super-additivity (paper Sec. 1.2) and kappa (Figure 2) of an `epistrap multirun` sweep.
+            Reads every job dir (a folder with .hydra/) under SWEEP_DIR; failed or missing jobs
+            are listed in failed_jobs.csv and summary.md, never dropped; a partial sweep works.
+
+            writes to OUT (default SWEEP_DIR/analysis): interaction_effects.csv (one row per
+            configuration: R_C1..R_C4, losses, additive prediction, synergy, bootstrap CI,
+            p-value, class), kappa_by_condition.csv, kappa_by_configuration.csv,
+            failed_jobs.csv, summary.md, tables.tex, figure2_replica.png,
+            synergy_heatmap.png, kappa_by_condition.png, loss_bars.png"""
+        ),
+        epilog="example: epistrap analyze multirun/evaluate/paper/2026-01-01_12-00-00",
+    )
+    parser.add_argument("sweep_dir", metavar="SWEEP_DIR", help="the sweep dir `epistrap multirun` printed")
+    parser.add_argument("--out", metavar="DIR", default=None, help="output dir (default SWEEP_DIR/analysis)")
+    parser.add_argument("--n-boot", metavar="N", type=int, default=2000,
+                        help="bootstrap resamples for the CIs (default 2000)")
+    parser.add_argument("--seed", metavar="S", type=int, default=0, help="bootstrap / permutation seed (default 0)")
+    args = parser.parse_args(argv)
+
+    from epistrap.analysis import run_analyze
+
+    out = run_analyze(args.sweep_dir, args.out, n_boot=args.n_boot, seed=args.seed)
+    print(f"epistrap analyze: {args.sweep_dir} -> {out}")
+    failed = _failed_jobs(out)
+    if failed:
+        print(f"  {len(failed)} failed / missing job(s) (listed in failed_jobs.csv and summary.md):")
+        for row in failed[:20]:
+            print(f"    {row.get('job')}: {row.get('configuration_id') or '?'}: "
+                  f"{row.get('status')}: {row.get('reason')}")
+        if len(failed) > 20:
+            print(f"    ... and {len(failed) - 20} more")
+    print(f"  summary: {out / 'summary.md'}")
+    # a crashed job is an expected sweep outcome (listed, exit 0); a corrupt results file is bad
+    # input: the rest is analysed and written, and the command still fails in one line
+    malformed = [r for r in failed if "episodes.csv" in (r.get("reason") or "")]
+    if malformed:
+        first = malformed[0]
+        raise EpistrapError(f"{len(malformed)} job dir(s) with an unusable episodes.csv, first "
+                            f"{first.get('job')}: {first.get('reason')} (the other jobs were analysed)")
+
+
+def _failed_jobs(out: Path) -> list:
+    import csv
+
+    try:
+        with open(out / "failed_jobs.csv", newline="") as f:
+            return list(csv.DictReader(f))
+    except OSError:
+        return []

@@ -1,0 +1,97 @@
+"""``epistrap multirun [sweep=NAME] [overrides]``: a Hydra multirun of the evaluate task."""
+
+from __future__ import annotations
+
+import os
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+from epistrap.commands.evaluate import run_evaluate
+from epistrap.hydra_app import run_hydra
+
+
+MULTIRUN_HELP = textwrap.dedent(
+    """\
+    usage: epistrap multirun [sweep=NAME] [OVERRIDE ...]
+
+    Sweep `epistrap evaluate` over a grid of configurations: a Hydra multirun, one job (one job
+    dir with episodes.csv, trace.csv, summary.json) per configuration (env, observation half,
+    dynamics half, seed), each evaluated under C1-C4 with paired episode seeds.
+
+    sweeps (conf/sweep/):
+      paper (default)  the paper's 120 configurations on Walker2d-v5 with the shipped agent:
+                       +stressor=combined, +observation in {mask1,mask2,mask3,mask4,mask6}
+                       x +dynamics in {delay1,delay2,delay3,mass1_5,mass2_0,gear0_6}
+                       x seed in {0,1,2,3}
+      tiny             2 observation x 2 dynamics halves x 1 seed (smoke test / demo)
+    Any grid can be given on the command line; a swept key replaces that axis of the sweep:
+      epistrap multirun +observation=mask1,mask2 +dynamics=delay1,gear0_6 seed=0,1
+      epistrap multirun episodes=5 checkpoint=outputs/train/walker2d/DATE/checkpoint.pt
+    Halves: conf/observation/ (mask1..mask6, noise0_1), conf/dynamics/ (delay1..3, mass1_5,
+    mass2_0, gear0_6, friction0_5); they patch the +stressor's halves.
+
+    launchers:
+      (default)                       joblib: local parallel jobs, hydra.launcher.n_jobs=-1
+                                      (one per core); e.g. hydra.launcher.n_jobs=2
+      hydra/launcher=submitit_local   submitit processes on this machine
+      hydra/launcher=submitit_slurm   one SLURM job per configuration, e.g.
+          hydra.launcher.partition=cpu hydra.launcher.timeout_min=60
+          hydra.launcher.cpus_per_task=1 hydra.launcher.mem_gb=4 hydra.launcher.array_parallelism=64
+
+    output: hydra.sweep.dir (default multirun/evaluate/<sweep>/<date>_<time>, resolved once and
+    printed); a progress line "[k/N done] <configuration_id> <status>" after each job; at the
+    end the counts complete / failed / skipped, each failed job's error, and the next command,
+    `epistrap analyze <sweep dir>`. A failing job is recorded as status "failed" in its
+    summary.json and never stops the others; the exit status is 1 if any job failed.
+
+    resume: rerun the same command with hydra.sweep.dir=DIR: jobs whose summary.json is ok and
+    whose overrides match are skipped ("skip (complete)"); failed or missing ones run again.
+
+    Other Hydra flags: `epistrap evaluate --help` lists the config groups and fields.
+    """
+)
+
+
+def main(argv):
+    from epistrap import sweep
+
+    argv = list(argv)
+    if any(a in ("-h", "--help") for a in argv):
+        print(MULTIRUN_HELP)
+        return
+    plan = sweep.plan(argv)
+    axes = " x ".join(f"{k.lstrip('+')} {n}" for k, n in plan.axes.items()) or "a single job"
+    total = "?" if plan.total is None else str(plan.total)
+    print(f"epistrap multirun: sweep {plan.sweep}: {total} job(s) ({axes}), "
+          f"launcher {plan.launcher or '?'} -> {plan.sweep_dir}\n"
+          f"  (interrupted? rerun with hydra.sweep.dir={plan.sweep_dir}: complete jobs are skipped)",
+          flush=True)
+    start = time.time()
+    os.environ[sweep.TOTAL_ENV] = total
+    os.environ[sweep.START_ENV] = repr(start)
+    hydra_exit = None
+    # joblib/basic jobs print their own progress line; submitit jobs print to their log files
+    watch = plan.launcher.startswith("submitit")
+    try:
+        if watch:
+            with sweep.ProgressWatcher(Path(plan.sweep_dir), plan.total, start):
+                run_hydra("evaluate", run_evaluate, plan.args)
+        else:
+            run_hydra("evaluate", run_evaluate, plan.args)
+    except SystemExit as e:  # Hydra reports its own errors and exits; still report what is on disk
+        hydra_exit = e.code
+    sweep_dir = Path(plan.sweep_dir)
+    statuses = sweep.job_statuses(sweep_dir, since=start) if sweep_dir.is_dir() else []
+    stale = sweep.stale_job_dirs(sweep_dir, start) if sweep_dir.is_dir() else 0
+    text, bad = sweep.report(plan.sweep_dir, statuses, plan.total, stale=stale)
+    print(text, flush=True)
+    if hydra_exit not in (None, 0):
+        print(f"epistrap: error: the multirun stopped early (Hydra exit status {hydra_exit})",
+              file=sys.stderr)
+        raise SystemExit(hydra_exit if isinstance(hydra_exit, int) else 1)
+    if bad:
+        print(f"epistrap: error: {bad} of {total} job(s) failed or are missing; "
+              f"rerun with hydra.sweep.dir={plan.sweep_dir} to retry them", file=sys.stderr)
+        raise SystemExit(1)

@@ -1,0 +1,36 @@
+"""File contracts shared by the writers (``train``, ``evaluate``) and the readers (``analysis``,
+notebooks): condition names, the columns each CSV must carry, and the defaults a reader falls
+back on. Pure Python, no torch: ``epistrap analyze`` imports it without the learner stack.
+
+Writers may add columns; nobody renames or drops a column listed here
+(``docs/architecture.md``, "File contracts").
+"""
+
+from __future__ import annotations
+
+#: C1 nominal, C2 observation half only (PO), C3 dynamics half only (θ shift), C4 both
+CONDITIONS = ("C1", "C2", "C3", "C4")
+
+#: regime codes 0/1/2 of the selector (paper Table 1)
+REGIME_NAMES = ("low", "transition", "high")
+
+#: episodes.csv (one row per evaluated episode) — the columns a reader may rely on
+EPISODE_COLUMNS = ("configuration_id", "env", "observation_stressor", "dynamics_stressor", "seed",
+                   "condition", "episode", "return", "length", "fell", "kappa_mean_post_onset")
+
+#: trace.csv (every step of the traced episodes) — contract columns ...
+TRACE_COLUMNS = ("condition", "episode", "t", "vx", "reward", "sigma_theta", "sigma_s", "kappa",
+                 "regime")
+#: ... and the full set ``evaluate`` writes, in order
+TRACE_WRITTEN = TRACE_COLUMNS + ("onset_active", "info_gain")
+
+#: train_log.csv (one row per collector batch)
+TRAIN_LOG_COLUMNS = ("frames", "iteration", "episode_return_mean", "episode_length_mean", "episodes",
+                     "loss_objective", "loss_critic", "kl_approx", "clip_fraction", "entropy",
+                     "explained_variance", "lr", "fps", "collect_s", "update_s", "wall_s")
+
+#: paper: perturbations from t > 50; Walker2d thresholds τ_low 0.2, τ_high 0.5 (App. B).
+#: EnvConfig takes its τ defaults from here; analysis uses them when a summary.json lacks them.
+DEFAULT_ONSET = 50
+DEFAULT_TAU_LOW = 0.2
+DEFAULT_TAU_HIGH = 0.5
