@@ -10,7 +10,7 @@ delay, onset < 0, tau_low > tau_high) live in ``validate_*`` functions and raise
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, List, Optional
+from typing import Dict, List, Optional
 
 from hydra.core.config_store import ConfigStore
 
@@ -73,6 +73,37 @@ class StressorConfig:
     dynamics: List[PerturbationConfig] = field(default_factory=list)
     #: which condition `train` applies: C1 none, C2 observation, C3 dynamics, C4 both
     condition: str = "C4"
+
+
+@dataclass
+class RandomPerturbationConfig:
+    """One perturbation kind a randomised half may draw: fixed fields plus sampled ranges."""
+
+    kind: str = "mask"
+    #: parameter -> [low, high], drawn uniformly per episode (integers, both ends included, for n/steps)
+    ranges: Dict[str, List[float]] = field(default_factory=dict)
+    #: relative probability of this kind among its half's choices
+    weight: float = 1.0
+    #: fixed fields passed to the perturbation (as in PerturbationConfig)
+    dims: List[int] = field(default_factory=list)
+    body: str = ""
+    actuators: List[int] = field(default_factory=list)
+
+
+@dataclass
+class RandomizeConfig:
+    """Per-episode stressor randomisation for training (domain randomisation, Peng et al. 2018)."""
+
+    name: str = "single"
+    #: single: at most one half per episode | joint: each half on independently
+    mode: str = "single"
+    #: single: P(observation half only), P(dynamics half only); joint: P(half on)
+    p_observation: float = 0.3333
+    p_dynamics: float = 0.3333
+    #: onset step index, uniform in [low, high]
+    onset: List[int] = field(default_factory=lambda: [0, 300])
+    observation: List[RandomPerturbationConfig] = field(default_factory=list)
+    dynamics: List[RandomPerturbationConfig] = field(default_factory=list)
 
 
 # ------------------------------------------------------------------------- kappa
@@ -211,6 +242,8 @@ class TrainConfig:
     logger: LoggerConfig = field(default_factory=LoggerConfig)
     #: absent (None) = C1 standard; `+stressor=NAME` adds it
     stressor: Optional[StressorConfig] = None
+    #: absent (None) = no randomisation; `+randomize=single|joint` draws a stressor per episode
+    randomize: Optional[RandomizeConfig] = None
     seed: int = 0
     #: path to a checkpoint.pt to continue from
     resume: Optional[str] = None
@@ -259,6 +292,7 @@ def register_configs() -> None:
     cs.store(name="calibrate_schema", node=CalibrateConfig)
     cs.store(group="env", name="schema", node=EnvConfig)
     cs.store(group="stressor", name="schema", node=StressorConfig)
+    cs.store(group="randomize", name="schema", node=RandomizeConfig)
     cs.store(group="kappa", name="schema", node=KappaConfig)
     cs.store(group="regime", name="schema", node=RegimeConfig)
     cs.store(group="agent", name="schema", node=AgentConfig)

@@ -30,6 +30,13 @@ def check_train_config(cfg: DictConfig) -> None:
             raise EpistrapError(f"regime.{key}={cfg.regime.get(key)}: the passive regime of train acts on "
                                 "nothing; set regime thresholds for evaluate/calibrate instead")
     validate_stressor(cfg.stressor, cfg.env)
+    if cfg.get("randomize") is not None:
+        if cfg.stressor is not None:
+            raise EpistrapError(f"+stressor={cfg.stressor.name} with +randomize={cfg.randomize.name}: "
+                                "randomize draws each episode's stressor itself; give one of them")
+        from epistrap.envs.randomize import validate_randomize
+
+        validate_randomize(cfg.randomize, cfg.env)
 
 
 def make_trainer(cfg: DictConfig, run_dir: Path) -> PPOTrainer:

@@ -32,6 +32,7 @@ from torchrl.objectives.value import GAE
 from tqdm.auto import tqdm
 
 from epistrap.agents.checkpoint import save_checkpoint
+from epistrap.agents.episodes import EpisodeRecorder
 from epistrap.agents.logging import make_logger
 from epistrap.agents.networks import Agent, build_agent, set_torch_threads
 from epistrap.agents.normalizers import RunningReturnScaler
@@ -95,7 +96,8 @@ class PPOTrainer:
         validate_agent(self.a, self.seed)
         set_torch_threads(self.a.torch_threads)
         seed_everything(self.seed)
-        probe = make_train_env(cfg.env, cfg.stressor, OmegaConf.merge(self.a, {"num_envs": 1}))
+        probe = make_train_env(cfg.env, cfg.stressor, OmegaConf.merge(self.a, {"num_envs": 1}),
+                               randomize=None if cfg.get("randomize") is None else (cfg.randomize, self.seed))
         self.obs_dim = int(probe.observation_spec["observation"].shape[-1])
         self.action_spec = probe.action_spec
         probe.close()
@@ -107,6 +109,7 @@ class PPOTrainer:
         self.reward_scaler = RunningReturnScaler(self.a.gamma)
         self.generator = torch.Generator().manual_seed(self.seed)
         self.frames, self.log_rows = 0, []
+        self.episodes = EpisodeRecorder(cfg, self.a.num_envs)
         self.frames_per_batch = int(self.a.num_envs * self.a.rollout_len)
         self.total_iters = max(1, -(-int(self.a.total_frames) // self.frames_per_batch))
 
@@ -126,7 +129,10 @@ class PPOTrainer:
 
     def make_collector(self, remaining: int) -> Collector:
         # each (re)start seeds the envs from (seed, frames), so a resumed run is reproducible too
-        make = env_factory(self.cfg.env, self.cfg.stressor, self.a, self.agent.primers(), seed=self.seed + self.frames)
+        seed = self.seed + self.frames
+        randomize = None if self.cfg.get("randomize") is None else (self.cfg.randomize, seed)
+        self.episodes.start(seed)
+        make = env_factory(self.cfg.env, self.cfg.stressor, self.a, self.agent.primers(), seed=seed, randomize=randomize)
         kw = dict(frames_per_batch=self.frames_per_batch, total_frames=remaining, device=self.a.device)
         if self.a.collector == "async":
             return Collector(make, self.agent.policy, num_collectors=1, sync=False, **kw)
@@ -202,6 +208,7 @@ class PPOTrainer:
                 done = batch["next", "done"]
                 ep_ret, ep_len = batch["next", "episode_reward"][done], batch["next", "step_count"][done].float()
                 entropy = -float(batch[self.loss_module.tensor_keys.sample_log_prob].mean())  # behaviour policy, MC
+                self.episodes.record(batch, self.frames)
                 batch = self.process_batch(batch)
                 t_update = time.perf_counter()
                 metrics = self.update(batch)
@@ -246,6 +253,10 @@ class PPOTrainer:
     def write_log(self) -> None:
         atomic_write_csv(pd.DataFrame(self.log_rows), self.run_dir / "train_log.csv")
 
+    def write_episodes(self) -> None:
+        """train_episodes.csv (rewritten at checkpoints and at the end, not every batch)."""
+        self.episodes.write(self.run_dir)
+
     def summary(self, wall: float, start_frames: int) -> dict:
         cfg, last = self.cfg, [r for r in self.log_rows[-10:] if r["episodes"] > 0]
         obs_name, dyn_name = half_names(cfg.stressor, cfg.env)
@@ -253,6 +264,7 @@ class PPOTrainer:
             "status": "ok", "env": cfg.env.name, "gym_id": cfg.env.gym_id, "agent": self.a.name,
             "trainer": self.a.get("trainer") or "ppo",
             "stressor": cfg.stressor.name if cfg.stressor is not None else None,
+            "randomize": cfg.randomize.name if cfg.get("randomize") is not None else None,
             "condition": cfg.stressor.condition if cfg.stressor is not None else "C1",
             "observation_stressor": obs_name, "dynamics_stressor": dyn_name,
             "seed": self.seed, "frames": self.frames, "wall_s_this_run": wall,
@@ -295,6 +307,9 @@ class PPOTrainer:
         self.generator.set_state(state["generator"])
         torch.set_rng_state(state["torch_rng"])
         self.frames, self.log_rows = int(state["frames"]), list(state.get("log_rows", []))
+        if source != "checkpoint":
+            self.episodes.carry_from(source, self.frames)
 
     def save(self, path: Path) -> None:
         save_checkpoint(path, **self.state_dict())
+        self.write_episodes()

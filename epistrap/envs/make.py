@@ -79,13 +79,11 @@ def make_base_env(env_cfg: Any, **overrides) -> gym.Env:
         raise EpistrapError(f"env.gym_id={get(env_cfg, 'gym_id')!r}: {e}") from None
 
 
-def make_env(env_cfg: Any, stressor_cfg: Any = None, condition: str | None = None, **make_kwargs) -> gym.Env:
-    """Build the env for one condition. ``condition`` None = the stressor's own ``condition``
-    field (train); no stressor = C1."""
-    env = make_base_env(env_cfg, **make_kwargs)
+def wrap_stressor(base: gym.Env, stressor_cfg: Any, env_cfg: Any, condition: str | None = None) -> gym.Env:
+    """PrivilegedChannel over ``base``, then the halves ``condition`` selects (None = the
+    stressor's own ``condition``). No validation: ``make_env`` validates before calling it."""
     onset = int(get(stressor_cfg, "onset", 0)) if stressor_cfg is not None else 0
-    validate_stressor(stressor_cfg, env_cfg, env.observation_space.shape[0], env.unwrapped.model)
-    env = S.PrivilegedChannel(env, onset)
+    env = S.PrivilegedChannel(base, onset)
     if stressor_cfg is None:
         return env
     obs_on, dyn_on = condition_halves(condition or get(stressor_cfg, "condition", "C4"))
@@ -94,6 +92,14 @@ def make_env(env_cfg: Any, stressor_cfg: Any = None, condition: str | None = Non
         for _, entry, p in _items(stressor_cfg, half) if on else ():
             env = entry.wrap(env, p, env_cfg, onset)
     return env
+
+
+def make_env(env_cfg: Any, stressor_cfg: Any = None, condition: str | None = None, **make_kwargs) -> gym.Env:
+    """Build the env for one condition. ``condition`` None = the stressor's own ``condition``
+    field (train); no stressor = C1."""
+    env = make_base_env(env_cfg, **make_kwargs)
+    validate_stressor(stressor_cfg, env_cfg, env.observation_space.shape[0], env.unwrapped.model)
+    return wrap_stressor(env, stressor_cfg, env_cfg, condition)
 
 
 def stressor_summary(stressor_cfg: Any, env_cfg: Any, obs_dim: int, condition: str) -> dict:

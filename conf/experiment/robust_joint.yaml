@@ -1,0 +1,14 @@
+# @package _global_
+# Reference agent `robust_joint`: LSTM-PPO on Walker2d-v5 under `randomize=joint` (each half on
+# independently with p 1/2, so both co-occur in 1/4 of the episodes), 3M frames, async collector.
+defaults:
+  - /randomize: joint
+  - override /env: walker2d
+  - override /agent: lstm_ppo
+experiment:
+  name: robust_joint
+agent:
+  total_frames: 3000000
+  collector: async
+  checkpoint_interval: 100000
+seed: 1

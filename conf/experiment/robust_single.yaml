@@ -1,0 +1,14 @@
+# @package _global_
+# Reference agent `robust_single`: LSTM-PPO on Walker2d-v5 under `randomize=single` (each
+# episode nominal, observation half only or dynamics half only), 3M frames, async collector.
+defaults:
+  - /randomize: single
+  - override /env: walker2d
+  - override /agent: lstm_ppo
+experiment:
+  name: robust_single
+agent:
+  total_frames: 3000000
+  collector: async
+  checkpoint_interval: 100000
+seed: 1

@@ -1,0 +1,157 @@
+"""Training under randomised stressors (``epistrap train +randomize=single|joint``).
+
+Each training episode of env ``i`` draws its own stressor: which halves are on, one perturbation
+kind per active half with its parameter uniform in a range, and the onset. The draw is a pure
+function of ``(seed, env index, episode index)`` (:meth:`StressorSampler.sample`), so the env
+that applies it and the trainer that records it (``train_episodes.csv``) never need to talk:
+the trainer counts each env's finished episodes and asks the sampler for the same draw.
+
+- ``single``: none / observation half only / dynamics half only, never both, with
+  probabilities ``1 - p_observation - p_dynamics``, ``p_observation``, ``p_dynamics``;
+- ``joint``: each half on independently (``p_observation``, ``p_dynamics``), so both happen too.
+
+:class:`RandomizedStressorEnv` rebuilds the wrapper stack over one base env at every reset
+(after the previous stack put the nominal model back), below the agent-side ``StripPrivileged``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Dict, List, Mapping
+
+import gymnasium as gym
+import numpy as np
+
+from epistrap.envs.perturbations import HALVES, get, lookup
+from epistrap.utils import EpistrapError
+
+MODES = ("single", "joint")
+INT_PARAMS = ("n", "steps")  # sampled as integers, both ends included
+
+
+def _plain(cfg: Any) -> Any:
+    try:
+        from omegaconf import OmegaConf
+
+        if OmegaConf.is_config(cfg):
+            return OmegaConf.to_container(cfg, resolve=True)
+    except ImportError:  # pragma: no cover
+        pass
+    return cfg
+
+
+def validate_randomize(rcfg: Any, env_cfg: Any) -> None:
+    """One-line EpistrapError naming the bad value (before any env is built)."""
+    from epistrap.envs.make import validate_stressor
+
+    mode = get(rcfg, "mode")
+    if mode not in MODES:
+        raise EpistrapError(f"randomize.mode={mode!r}: expected one of {', '.join(MODES)}")
+    p_obs, p_dyn = float(get(rcfg, "p_observation")), float(get(rcfg, "p_dynamics"))
+    for key, p in (("p_observation", p_obs), ("p_dynamics", p_dyn)):
+        if not 0.0 <= p <= 1.0:
+            raise EpistrapError(f"randomize.{key}={p}: probability must be in [0, 1]")
+    if mode == "single" and p_obs + p_dyn > 1.0 + 1e-9:
+        raise EpistrapError(f"randomize.p_observation + p_dynamics = {p_obs + p_dyn:g}: must be <= 1 in single mode")
+    onset = list(get(rcfg, "onset"))
+    if len(onset) != 2 or int(onset[0]) > int(onset[1]) or int(onset[0]) < 0:
+        raise EpistrapError(f"randomize.onset={onset}: need [low, high] with 0 <= low <= high")
+    for half in HALVES:
+        choices = list(get(rcfg, half, []) or [])
+        if not choices and (p_obs if half == "observation" else p_dyn) > 0:
+            raise EpistrapError(f"randomize.{half} is empty but randomize.p_{half}="
+                                f"{p_obs if half == 'observation' else p_dyn}: give at least one perturbation")
+        for i, c in enumerate(choices):
+            key = f"randomize.{half}.{i}"
+            lookup(c, half, key)
+            if float(get(c, "weight", 1.0)) <= 0:
+                raise EpistrapError(f"{key}.weight={get(c, 'weight')}: must be > 0")
+            for name, rng in (get(c, "ranges", {}) or {}).items():
+                rng = list(rng)
+                if len(rng) != 2 or float(rng[0]) > float(rng[1]):
+                    raise EpistrapError(f"{key}.ranges.{name}={rng}: need [low, high] with low <= high")
+            for end in (0, 1):  # both ends must be valid perturbations of this env
+                p = _draw(c, end)
+                validate_stressor({"onset": 0, half: [p], "condition": "C4"}, env_cfg)
+
+
+def _draw(choice: Mapping, end: int | None, rng: np.random.Generator | None = None) -> Dict[str, Any]:
+    """One perturbation config: fixed fields of ``choice`` plus each ranged parameter (its
+    ``end`` 0/1 for validation, else uniform from ``rng``)."""
+    p = {k: v for k, v in choice.items() if k not in ("ranges", "weight")}
+    for name, (lo, hi) in (choice.get("ranges") or {}).items():
+        if end is not None:
+            value = (lo, hi)[end]
+        elif name in INT_PARAMS:
+            value = int(rng.integers(int(lo), int(hi) + 1))
+        else:
+            value = float(rng.uniform(float(lo), float(hi)))
+        p[name] = int(value) if name in INT_PARAMS else float(value)
+    return p
+
+
+class StressorSampler:
+    """``sample(env_index, episode)`` -> a stressor config (plain dict with ``condition``)."""
+
+    def __init__(self, rcfg: Any, env_cfg: Any, seed: int):
+        self.cfg, self.env_cfg, self.seed = _plain(rcfg), _plain(env_cfg), int(seed)
+
+    def _pick(self, half: str, rng: np.random.Generator) -> List[Dict[str, Any]]:
+        choices = list(self.cfg.get(half) or [])
+        w = np.array([float(c.get("weight", 1.0)) for c in choices])
+        return [_draw(choices[int(rng.choice(len(choices), p=w / w.sum()))], None, rng)]
+
+    def sample(self, env_index: int, episode: int) -> Dict[str, Any]:
+        rng = np.random.default_rng([self.seed, int(env_index), int(episode)])
+        p_obs, p_dyn = float(self.cfg["p_observation"]), float(self.cfg["p_dynamics"])
+        if self.cfg["mode"] == "single":
+            pick = rng.choice(3, p=[max(0.0, 1.0 - p_obs - p_dyn), p_obs, p_dyn])
+            obs_on, dyn_on = pick == 1, pick == 2
+        else:
+            obs_on, dyn_on = rng.random() < p_obs, rng.random() < p_dyn
+        lo, hi = (int(x) for x in self.cfg["onset"])
+        onset = int(rng.integers(lo, hi + 1))
+        condition = {(False, False): "C1", (True, False): "C2", (False, True): "C3", (True, True): "C4"}[(bool(obs_on), bool(dyn_on))]
+        return {"name": "randomized", "onset": onset, "condition": condition,
+                "observation": self._pick("observation", rng) if obs_on else [],
+                "dynamics": self._pick("dynamics", rng) if dyn_on else []}
+
+
+class RandomizedStressorEnv(gym.Wrapper):
+    """A base env whose stressor is redrawn at every reset (episode k of env ``env_index`` gets
+    ``sampler.sample(env_index, k)``). The index counts *finished* episodes (terminated or
+    truncated): a reset that interrupts an episode (TorchRL's spec-probing rollouts at env
+    construction do) redraws the same k, so the trainer, which counts ``done`` flags, agrees."""
+
+    def __init__(self, base: gym.Env, env_cfg: Any, sampler: StressorSampler, env_index: int):
+        from epistrap.envs import stressors as S
+
+        super().__init__(S.PrivilegedChannel(base, 0))
+        self.base, self.env_cfg, self.sampler, self.env_index = base, _plain(env_cfg), sampler, int(env_index)
+        self.episode, self._ended = -1, True
+        self.current: Dict[str, Any] | None = None
+
+    def _restore_nominal(self) -> None:
+        from epistrap.envs.stressors import _DynamicsStressor
+
+        env = self.env
+        while env is not self.base:
+            if isinstance(env, _DynamicsStressor) and env._applied:
+                env.restore()
+                env._applied = False
+            env = env.env
+
+    def reset(self, *, seed=None, options=None):
+        from epistrap.envs.make import wrap_stressor
+
+        self._restore_nominal()
+        if self._ended:
+            self.episode += 1
+        self._ended = False
+        self.current = self.sampler.sample(self.env_index, self.episode)
+        self.env = wrap_stressor(self.base, self.current, self.env_cfg, self.current["condition"])
+        return self.env.reset(seed=seed, options=options)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self._ended = bool(terminated or truncated)
+        return obs, reward, terminated, truncated, info
