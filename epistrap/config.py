@@ -258,7 +258,7 @@ class EvaluateConfig:
     regime: RegimeConfig = field(default_factory=RegimeConfig)
     experiment: ExperimentConfig = field(default_factory=ExperimentConfig)
     stressor: Optional[StressorConfig] = None
-    #: checkpoint.pt of a trained agent (default: the shipped reference agent)
+    #: a shipped agent by name (nominal, robust_single, robust_joint) or a checkpoint.pt path (default nominal)
     checkpoint: Optional[str] = None
     #: conditions to run, paired episode seeds across them
     conditions: List[str] = field(default_factory=lambda: ["C1", "C2", "C3", "C4"])

@@ -27,7 +27,7 @@ from epistrap.contracts import CONDITIONS, REGIME_NAMES, TRACE_WRITTEN
 from epistrap.envs import configuration_id, half_names, make_env, stressor_summary, validate_stressor
 from epistrap.kappa import make_estimator
 from epistrap.kappa.estimator import validate_kappa_config
-from epistrap.paths import reference_checkpoint
+from epistrap.paths import resolve_checkpoint
 from epistrap.regime import resolve_thresholds, select_regime, validate_regime_config
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
 
@@ -194,7 +194,7 @@ def evaluate_frames(cfg: DictConfig, run_dir: Path) -> tuple[dict, pd.DataFrame,
     torch.manual_seed(int(cfg.seed))  # deterministic=false samples actions: reproducible per seed
     if int(cfg.episodes) < 1:
         raise EpistrapError(f"episodes={cfg.episodes}: must be >= 1")
-    ckpt_path = Path(cfg.checkpoint).expanduser() if cfg.checkpoint else reference_checkpoint()
+    ckpt_path, agent_id = resolve_checkpoint(cfg.checkpoint)
     probe = make_env(cfg.env, None)
     obs_dim, act_dim = probe.observation_space.shape[0], probe.action_space.shape[0]
     probe.close()
@@ -210,6 +210,7 @@ def evaluate_frames(cfg: DictConfig, run_dir: Path) -> tuple[dict, pd.DataFrame,
     obs_name, dyn_name = half_names(st, cfg.env)
     meta = {
         "configuration_id": configuration_id(cfg),
+        "agent": agent_id,
         "env": cfg.env.name,
         "observation_stressor": obs_name,
         "dynamics_stressor": dyn_name,
@@ -217,6 +218,7 @@ def evaluate_frames(cfg: DictConfig, run_dir: Path) -> tuple[dict, pd.DataFrame,
     }
     eps = pd.concat([pd.DataFrame([meta] * len(eps)), eps], axis=1)
     atomic_write_csv(eps, run_dir / "episodes.csv")
+    trace.insert(0, "agent", agent_id)
     atomic_write_csv(trace, run_dir / "trace.csv")
     per_cond = eps.groupby("condition").agg(R=("return", "mean"), kappa=("kappa_mean_post_onset", "mean"),
                                             sigma_s=("sigma_s_post_onset", "mean"), fell=("fell", "mean"))

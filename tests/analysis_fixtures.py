@@ -40,7 +40,7 @@ def write_job(root: Path, name: str, *, cid: Optional[str], obs: str = "mask:1",
               dyn: str = "action_delay:1", seed: int = 0, env: str = "walker2d",
               returns: Optional[Dict[str, Sequence[float]]] = None, status: str = "ok",
               error: str = "", trace: bool = True, summary: bool = True,
-              drop_columns: Sequence[str] = ()) -> Path:
+              drop_columns: Sequence[str] = (), agent: Optional[str] = None) -> Path:
     """One job dir. ``returns[cond]`` lists per-episode returns (their mean is R_cond)."""
     job = root / name
     (job / ".hydra").mkdir(parents=True)
@@ -61,7 +61,10 @@ def write_job(root: Path, name: str, *, cid: Optional[str], obs: str = "mask:1",
                              dynamics_stressor=dyn, seed=seed, condition=cond, episode=e,
                              **{"return": float(ret)}, length=1000, fell=cond == "C4",
                              kappa_mean_post_onset=KAPPA[cond] + KAPPA_OFFSETS[e % 5]))
-    pd.DataFrame(rows).drop(columns=list(drop_columns)).to_csv(job / "episodes.csv", index=False)
+    df = pd.DataFrame(rows).drop(columns=list(drop_columns))
+    if agent is not None:
+        df.insert(1, "agent", agent)
+    df.to_csv(job / "episodes.csv", index=False)
     if trace:
         tr = []
         for cond in CONDS:

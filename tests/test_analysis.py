@@ -329,3 +329,31 @@ def test_cli_malformed_episodes_csv_exits_nonzero_after_analysing_the_rest(tmp_p
     out = sweep / "analysis"
     assert (out / "summary.md").is_file() and (out / "interaction_effects.csv").is_file()
     assert not list(out.glob("*.tmp")) and not list(out.glob(".*.tmp"))
+
+
+def test_two_agents_in_one_sweep_are_analysed_side_by_side_never_merged(tmp_path):
+    root = tmp_path / "two"
+    root.mkdir()
+    (root / "multirun.yaml").write_text("hydra:\n  mode: MULTIRUN\n")
+    # same configuration ids, different agents: the robust agent loses little to each half alone
+    write_job(root, "0", cid="A0", agent="nominal", returns=paired(1000, 810, 730, 230, r4_noise=[6, -6, 3, -3, 0]))
+    write_job(root, "1", cid="A0", agent="robust", returns=paired(2000, 1900, 1800, 1500, r4_noise=[4, -2, 1, -3, 0]))
+    write_job(root, "2", cid="B0", agent="robust", obs="noise:0.1", dyn="mass:1.5", returns=paired(2000, 1950, 1900, 1850))
+    out = run_analyze(root, n_boot=200, seed=0)
+    t = load_analysis(out)
+    eff = t["interaction_effects"]
+    assert sorted(zip(eff.agent, eff.configuration_id)) == [("nominal", "A0"), ("robust", "A0"), ("robust", "B0")]
+    rob = eff[(eff.agent == "robust") & (eff.configuration_id == "A0")].iloc[0]
+    assert rob.R_C1 == pytest.approx(2000) and rob.synergy == pytest.approx(1900 + 1800 - 2000 - 1500)
+    assert set(t["kappa_by_condition"].agent) == {"nominal", "robust"}
+    assert len(t["kappa_by_condition"]) == 8  # 4 conditions x 2 agents
+    assert not (t["failed_jobs"].status == "duplicate").any()
+    md = (out / "summary.md").read_text()
+    side = md.split("## Agents side by side")[1].split("\n\n")[1]
+    rows = [ln for ln in side.splitlines() if ln.startswith("| ") and not ln.startswith("| agent")]
+    assert [r.split("|")[1].strip() for r in rows] == ["nominal", "robust", "paper"]
+    assert "−5 %" in rows[1] and "−10 %" in rows[1]  # robust: L2 = 100/2000, L3 = 200/2000
+    tex = (out / "tables.tex").read_text()
+    assert tex.count("nominal &") == 1 and tex.count("robust &") == 1
+    for name in ("agents_representative.png", "synergy_heatmap_nominal.png", "synergy_heatmap_robust.png"):
+        assert (out / name).read_bytes().startswith(PNG)

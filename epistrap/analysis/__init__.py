@@ -53,14 +53,34 @@ def _figure2(sweep, effects, rep) -> bytes:
                                  float(m["tau_low"]), float(m["tau_high"]), title)
 
 
+def _analyse(sweep, n_boot: int, seed: int) -> dict:
+    """Every table and headline of one agent's configurations."""
+    from epistrap.analysis import kappa
+    from epistrap.analysis.effects import headline, interaction_effects, representative
+
+    effects = interaction_effects(sweep.episodes, n_boot=n_boot, seed=seed)
+    by_cond, by_cfg = kappa.kappa_tables(sweep.episodes, sweep.trace, n_boot=n_boot, seed=seed)
+    rep = representative(effects, sweep.episodes, seed=seed)
+    return dict(sweep=sweep, effects=effects, by_cond=by_cond, by_cfg=by_cfg, h=headline(effects), rep=rep,
+                rep_kappa=kappa.pooled_kappa(by_cfg, rep["configuration_ids"]) if rep else None)
+
+
+def _with_agent(df, agent: str):
+    return df.assign(agent=agent)[["agent", *[c for c in df.columns if c != "agent"]]]
+
+
 def run_analyze(sweep_dir: Union[str, Path], out_dir: Optional[Union[str, Path]] = None,
                 n_boot: int = 2000, seed: int = 0) -> Path:
     """Analyse the evaluate jobs under ``sweep_dir``; returns the output dir
     (default ``SWEEP_DIR/analysis``). Raises :class:`EpistrapError` (one line) for a missing
-    dir, no job dirs, or no usable job; failed/missing jobs are reported, not fatal."""
-    from epistrap.analysis import kappa, plots, report
+    dir, no job dirs, or no usable job; failed/missing jobs are reported, not fatal.
+
+    Configurations of different agents (``episodes.csv`` column ``agent``) are never merged:
+    each agent is analysed on its own, every CSV carries an ``agent`` column, and with several
+    agents ``summary.md`` and ``tables.tex`` open with the agents side by side, beside the paper,
+    and ``agents_representative.png`` plus ``synergy_heatmap_<agent>.png`` compare them."""
+    from epistrap.analysis import plots, report
     from epistrap.analysis.collect import collect_sweep
-    from epistrap.analysis.effects import headline, interaction_effects, representative
 
     sweep_dir = Path(sweep_dir)
     out = Path(out_dir) if out_dir is not None else sweep_dir / "analysis"
@@ -75,21 +95,34 @@ def run_analyze(sweep_dir: Union[str, Path], out_dir: Optional[Union[str, Path]]
                             f"({sweep.n_job_dirs} job dir(s), none usable{why})")
 
     # compute everything, then write: an error above leaves the previous outputs untouched
-    effects = interaction_effects(sweep.episodes, n_boot=n_boot, seed=seed)
-    by_cond, by_cfg = kappa.kappa_tables(sweep.episodes, sweep.trace, n_boot=n_boot, seed=seed)
-    h = headline(effects)
-    rep = representative(effects, sweep.episodes, seed=seed)
-    rep_kappa = kappa.pooled_kappa(by_cfg, rep["configuration_ids"]) if rep else None
-    texts = {"summary.md": report.summary_markdown(sweep_dir, h, rep, effects, by_cond, rep_kappa,
-                                                   sweep.failed, sweep.n_job_dirs, sweep.notes,
-                                                   n_boot, seed),
-             "tables.tex": report.tables_tex(h, rep, by_cond, rep_kappa)}
-    figures = {"figure2_replica.png": _figure2(sweep, effects, rep),
-               "synergy_heatmap.png": plots.synergy_heatmap(effects),
-               "kappa_by_condition.png": plots.kappa_bars(by_cond),
-               "loss_bars.png": plots.loss_bars(effects)}
-    frames = {"interaction_effects": effects, "kappa_by_condition": by_cond,
-              "kappa_by_configuration": by_cfg, "failed_jobs": sweep.failed}
+    agents = sweep.agents
+    results = {a: _analyse(sweep.for_agent(a), n_boot, seed) for a in agents}
+    first = results[agents[0]]
+    if len(agents) == 1:
+        r = first
+        texts = {"summary.md": report.summary_markdown(sweep_dir, r["h"], r["rep"], r["effects"], r["by_cond"],
+                                                       r["rep_kappa"], sweep.failed, sweep.n_job_dirs,
+                                                       sweep.notes, n_boot, seed, agent=agents[0]),
+                 "tables.tex": report.tables_tex(r["h"], r["rep"], r["by_cond"], r["rep_kappa"])}
+    else:
+        texts = {"summary.md": report.agents_markdown(sweep_dir, results, sweep.failed, sweep.n_job_dirs,
+                                                      sweep.notes, n_boot, seed),
+                 "tables.tex": report.agents_tex(results)}
+    figures = {"figure2_replica.png": _figure2(first["sweep"], first["effects"], first["rep"]),
+               "synergy_heatmap.png": plots.synergy_heatmap(first["effects"]),
+               "kappa_by_condition.png": plots.kappa_bars(first["by_cond"]),
+               "loss_bars.png": plots.loss_bars(first["effects"])}
+    if len(agents) > 1:
+        figures["agents_representative.png"] = plots.agents_representative({a: r["rep"] for a, r in results.items()})
+        for a, r in results.items():
+            figures[f"synergy_heatmap_{a}.png"] = plots.synergy_heatmap(r["effects"], title_prefix=f"{a}: ")
+            figures[f"figure2_replica_{a}.png"] = _figure2(r["sweep"], r["effects"], r["rep"])
+    import pandas as pd
+
+    frames = {key: pd.concat([_with_agent(results[a][col], a) for a in agents], ignore_index=True)
+              for key, col in (("interaction_effects", "effects"), ("kappa_by_condition", "by_cond"),
+                               ("kappa_by_configuration", "by_cfg"))}
+    frames["failed_jobs"] = sweep.failed
 
     out.mkdir(parents=True, exist_ok=True)
     for key, df in frames.items():

@@ -26,6 +26,8 @@ from epistrap.contracts import (  # readers import them from here too
 from epistrap.utils.jobdirs import find_job_dirs, hydra_overrides
 
 FAILED_COLUMNS = ["job", "configuration_id", "status", "reason", "overrides"]
+#: agent label of episodes.csv files written before evaluate named its agent
+DEFAULT_AGENT_LABEL = "nominal"
 
 
 @dataclass
@@ -34,9 +36,19 @@ class Sweep:
 
     sweep_dir: Path
     n_job_dirs: int
-    episodes: pd.DataFrame  # contract columns + job
-    trace: pd.DataFrame  # contract columns + job, configuration_id, onset
-    meta: pd.DataFrame  # one row per configuration: job, onset, tau_low, tau_high
+    episodes: pd.DataFrame  # contract columns + agent, job
+    trace: pd.DataFrame  # contract columns + agent, job, configuration_id, onset
+    meta: pd.DataFrame  # one row per (agent, configuration): job, onset, tau_low, tau_high
+
+    @property
+    def agents(self) -> List[str]:
+        return sorted(self.episodes["agent"].unique()) if len(self.episodes) else []
+
+    def for_agent(self, agent: str) -> "Sweep":
+        """The same sweep restricted to one agent's configurations."""
+        pick = lambda df: df[df["agent"] == agent].reset_index(drop=True) if "agent" in df else df  # noqa: E731
+        return Sweep(self.sweep_dir, self.n_job_dirs, pick(self.episodes), pick(self.trace), pick(self.meta),
+                     self.failed, self.notes)
     failed: pd.DataFrame  # FAILED_COLUMNS
     notes: List[str] = field(default_factory=list)
 
@@ -177,17 +189,21 @@ def collect_sweep(sweep_dir: Path, exclude: Optional[Path] = None,
             failed.append(dict(job=rel, configuration_id=cid, status=status, reason=str(exc),
                                overrides=overrides))
             continue
+        if "agent" not in ep.columns:  # files written before agents were named
+            ep["agent"] = str(summary.get("agent") or DEFAULT_AGENT_LABEL)
+        ep["agent"] = ep["agent"].fillna(DEFAULT_AGENT_LABEL).astype(str).str.strip()
         keep = ep["condition"].isin(CONDITIONS)
         if not keep.all():
             other = sorted(set(ep.loc[~keep, "condition"]))
             notes.append(f"{rel}: ignored rows of unknown condition(s) {', '.join(other)}")
             ep = ep[keep]
         usable = []
-        for cid, rows in ep.groupby("configuration_id", sort=False):
+        for (agent, cid), rows in ep.groupby(["agent", "configuration_id"], sort=False):
             present = rows.groupby("episode")["condition"].nunique()
-            if cid in seen:
+            if (agent, cid) in seen:
                 failed.append(dict(job=rel, configuration_id=cid, status="duplicate",
-                                   reason=f"configuration already read from {seen[cid]}; ignored",
+                                   reason=f"configuration already read from {seen[agent, cid]} "
+                                          f"(agent {agent}); ignored",
                                    overrides=_hydra_info(job)[1]))
             elif not (present == len(CONDITIONS)).any():
                 conds = ",".join(sorted(set(rows["condition"]))) or "none"
@@ -195,25 +211,29 @@ def collect_sweep(sweep_dir: Path, exclude: Optional[Path] = None,
                                    reason=f"no episode has all of C1..C4 (conditions: {conds})",
                                    overrides=_hydra_info(job)[1]))
             else:
-                seen[cid] = rel
-                usable.append(cid)
-                meta.append(dict(configuration_id=cid, job=rel,
+                seen[agent, cid] = rel
+                usable.append((agent, cid))
+                meta.append(dict(configuration_id=cid, agent=agent, job=rel,
                                  onset=_float(summary, "onset", DEFAULT_ONSET),
                                  tau_low=_float(summary, "tau_low", DEFAULT_TAU_LOW),
                                  tau_high=_float(summary, "tau_high", DEFAULT_TAU_HIGH)))
         if not usable:
             continue
-        episodes.append(ep[ep["configuration_id"].isin(usable)].assign(job=rel))
+        keys = pd.MultiIndex.from_frame(ep[["agent", "configuration_id"]])
+        episodes.append(ep[keys.isin(usable)].assign(job=rel))
         tr = _read_trace(job, notes, rel)
         if tr is not None:
-            traces.append(_attribute_trace(tr, usable, rel, notes))
+            if "agent" not in tr.columns:
+                tr["agent"] = usable[0][0]
+            tr["agent"] = tr["agent"].fillna(DEFAULT_AGENT_LABEL).astype(str).str.strip()
+            traces.append(_attribute_trace(tr, [c for _, c in usable], rel, notes))
     trace = pd.concat(traces, ignore_index=True) if traces else pd.DataFrame(
-        columns=[*TRACE_COLUMNS, "job", "configuration_id"])
-    meta_df = pd.DataFrame(meta, columns=["configuration_id", "job", "onset", "tau_low",
+        columns=[*TRACE_COLUMNS, "job", "configuration_id", "agent"])
+    meta_df = pd.DataFrame(meta, columns=["configuration_id", "agent", "job", "onset", "tau_low",
                                           "tau_high"])
     if len(trace):
-        onset = meta_df.set_index("configuration_id")["onset"]
-        trace["onset"] = trace["configuration_id"].map(onset)
+        trace = trace.merge(meta_df[["agent", "configuration_id", "onset"]], how="left",
+                            on=["agent", "configuration_id"])
     else:
         trace["onset"] = pd.Series(dtype=float)
     return Sweep(sweep_dir=sweep_dir, n_job_dirs=len(jobs),

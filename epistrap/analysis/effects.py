@@ -1,4 +1,4 @@
-"""Super-additivity per configuration (paper Sec. 1.2; DESIGN.md "Super-additivity").
+"""Super-additivity per configuration (paper Sec. 1.2; docs/architecture.md).
 
 With R_k the mean return under condition Ck over the *paired* episodes (episode indices that
 have all of C1..C4, same initial state): ``L_k = R_1 - R_k``, additive prediction

@@ -1,4 +1,4 @@
-"""Post-onset κ by condition (paper Figure 2B; DESIGN.md "Formulas").
+"""Post-onset κ by condition (paper Figure 2B).
 
 κ mean: the mean over episodes of ``kappa_mean_post_onset`` (episodes.csv; all episodes of the
 usable configurations, not only the paired ones; NaN values dropped), with a bootstrap 95 % CI

@@ -95,7 +95,7 @@ def figure2_replica(trace: pd.DataFrame, cid: str, episode: int, onset: float, t
     return _png(fig)
 
 
-def synergy_heatmap(effects: pd.DataFrame) -> bytes:
+def synergy_heatmap(effects: pd.DataFrame, title_prefix: str = "") -> bytes:
     """Observation half x dynamics half, mean synergy_frac over seeds, one panel per env."""
     if effects["synergy_frac"].notna().sum() == 0:
         return placeholder("synergy heatmap", "no configuration has R_C1 > 0")
@@ -131,7 +131,7 @@ def synergy_heatmap(effects: pd.DataFrame) -> bytes:
 
     fig.colorbar(im, ax=list(axes), label="synergy S, % of R_C1 (mean over seeds)", shrink=0.9,
                  format=PercentFormatter(xmax=1))
-    fig.suptitle("Super-additivity: S = L4 − (L2 + L3) as a share of baseline", fontsize=10)
+    fig.suptitle(f"{title_prefix}Super-additivity: S = L4 − (L2 + L3) as a share of baseline", fontsize=10)
     return _png(fig)
 
 
@@ -186,4 +186,30 @@ def loss_bars(effects: pd.DataFrame) -> bytes:
     ax.set_ylabel("loss, % of baseline R_C1")
     ax.legend(fontsize=8)
     ax.set_title("Observed compound loss vs additive prediction", loc="left")
+    return _png(fig)
+
+
+#: the paper's representative losses (Sec. 1.2): PO alone, dynamics alone, additive, observed
+PAPER_REP = {"L2 (PO alone)": 0.19, "L3 (dynamics alone)": 0.27, "additive L2 + L3": 0.46, "observed L4": 0.77}
+
+
+def agents_representative(reps: dict) -> bytes:
+    """Representative-case losses (shares of each agent's own R_C1) per agent, beside the paper."""
+    names = [a for a, r in reps.items() if r is not None]
+    if not names:
+        return placeholder("agents", "no agent has the representative configuration")
+    rows = {a: [reps[a]["loss_frac_C2"], reps[a]["loss_frac_C3"], reps[a]["additive_frac"], reps[a]["loss_frac_C4"]]
+            for a in names}
+    rows["paper"] = list(PAPER_REP.values())
+    fig = _figure(max(6.0, 1.6 * len(rows) + 2), 4.2)
+    ax = fig.add_subplot()
+    x, w = np.arange(len(rows)), 0.2
+    colors = ("tab:blue", "tab:orange", "0.6", "tab:red")
+    for k, (label, color) in enumerate(zip(PAPER_REP, colors)):
+        ax.bar(x + (k - 1.5) * w, [100 * rows[a][k] for a in rows], w, color=color, label=label)
+    ax.set_xticks(x, list(rows))
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_ylabel("loss, % of the agent's R_C1")
+    ax.legend(fontsize=8, ncol=2)
+    ax.set_title("Representative case (mask:1 × action_delay:1) by agent", loc="left")
     return _png(fig)

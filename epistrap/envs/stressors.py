@@ -1,4 +1,4 @@
-"""Stressors as plain gymnasium wrappers (paper Sec. 1.2, DESIGN.md "stressor").
+"""Stressors as plain gymnasium wrappers (paper Sec. 1.2; docs/architecture.md).
 
 Timing convention (one for every wrapper): ``t`` counts ``step`` calls since ``reset`` (t = 0 at
 reset). The observation o_t returned after t steps is perturbed iff ``t >= onset``; the action a_t
