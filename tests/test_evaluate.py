@@ -150,3 +150,25 @@ def test_shipped_reference_agent_is_the_default_checkpoint(tmp_path):
     with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
         back = compose(config_name="evaluate", overrides=["regime=calibrated", f"hydra.searchpath=[file://{agent_dir}]"])
     assert 0 < back.regime.tau_low < back.regime.tau_high
+
+
+def test_agent_identity_in_every_file(evaluated, checkpoint, tmp_path):
+    from epistrap.paths import checkpoint_id
+
+    summary, d = evaluated
+    eps, trace = pd.read_csv(d / "episodes.csv"), pd.read_csv(d / "trace.csv")
+    want = checkpoint_id(checkpoint)
+    assert want.startswith("ckpt-") and len(want) == 13
+    assert summary["agent"] == want and set(eps.agent) == {want} and set(trace.agent) == {want}
+    cfg = _compose("evaluate", ["checkpoint=nominal", "+stressor=combined", "stressor.onset=20", *TINY_EVAL,
+                                "conditions=[C1]", "episodes=1"])
+    assert evaluate(cfg, tmp_path)["agent"] == "nominal"
+
+
+def test_unknown_agent_name_is_a_one_line_error_listing_the_shipped_names(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "epistrap.cli", "evaluate", "checkpoint=robust_quadruple",
+                        f"hydra.run.dir={tmp_path}", *TINY_EVAL], capture_output=True, text=True)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    last = r.stderr.strip().splitlines()[-1]
+    assert "robust_quadruple" in last and "nominal" in last
+    assert not (tmp_path / "episodes.csv").exists()
