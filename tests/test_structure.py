@@ -236,3 +236,50 @@ def test_no_module_imports_another_that_imports_it_back():
         if m not in state:
             visit(m)
     assert "epistrap.cli" not in set().union(*graph.values())  # nothing imports the dispatcher
+
+
+# ---- one rollout engine ----
+def test_policy_runner_takes_state_keys_from_primers_and_fast_path_equals_torchrl():
+    import numpy as np
+
+    from epistrap.agents.rollout import GreedyLSTMActor, PolicyRunner, load_actor
+    from epistrap.paths import reference_checkpoint
+
+    actor, _, _ = load_actor(reference_checkpoint())
+    fast, slow = PolicyRunner(actor, 4), PolicyRunner(actor, 4)
+    slow.fast = None
+    assert isinstance(fast.fast, GreedyLSTMActor)
+    assert set(fast.state) == {"recurrent_state_h_actor", "recurrent_state_c_actor"}
+    assert fast.state["recurrent_state_h_actor"].shape == (4, 1, 64)
+    rng = np.random.default_rng(0)
+    first = None
+    for t in range(30):
+        if t == 12:  # new episodes in two envs mid-run
+            fast.reset(np.array([0, 2]))
+            slow.reset(np.array([0, 2]))
+        obs = rng.normal(size=(4, 17)).astype(np.float32)
+        a, b = fast.act(obs), slow.act(obs)
+        assert np.array_equal(a, b), t
+        assert all(torch.equal(fast.state[k], slow.state[k]) for k in fast.state)
+        first = a if first is None else first
+    # the state is carried: the same observation after 30 steps gives another action than at t = 0
+    again = PolicyRunner(actor, 4)
+    obs0 = np.zeros((4, 17), np.float32)
+    a0 = again.act(obs0)
+    for _ in range(20):
+        again.act(rng.normal(size=(4, 17)).astype(np.float32))
+    assert not np.allclose(again.act(obs0), a0)
+    again.reset()
+    assert np.array_equal(again.act(obs0), a0)  # ... and a full reset forgets it
+
+
+def test_mlp_agent_runs_through_the_same_runner(tmp_path):
+    import numpy as np
+
+    from epistrap.agents.rollout import PolicyRunner, load_actor
+
+    train(cfg_of("agent=mlp_ppo"), tmp_path)
+    actor, agent_cfg, _ = load_actor(tmp_path / "checkpoint.pt")
+    runner = PolicyRunner(actor, 3)
+    assert runner.state == {} and runner.fast is None and not agent_cfg.recurrent
+    assert runner.act(np.zeros((3, 17), np.float32)).shape == (3, 6)

@@ -32,6 +32,47 @@ def recurrent_state_spec(module):
     return primer.primers if primer is not None else Composite()
 
 
+class GreedyLSTMActor:
+    """The greedy (deterministic) action of the LSTM actor that ``build_agent`` makes, computed
+    with its own modules but without the tensordict plumbing: the evaluator's hot path (one call
+    per env step for all envs). Same ops as TorchRL's path — a test checks equal actions and
+    states. :meth:`of` returns None for any other actor (another memory, an MLP), which then
+    takes the general path."""
+
+    def __init__(self, norm, lstm, mlp, low, high, keys):
+        self.norm, self.lstm, self.mlp, self.keys = norm, lstm, mlp, keys
+        self.affine = bool((low != -1).any() or (high != 1).any())
+        self.loc, self.scale = (high + low) / 2, (high - low) / 2
+
+    @classmethod
+    def of(cls, actor) -> "GreedyLSTMActor | None":
+        from torchrl.modules import LSTMModule
+
+        try:
+            mods = list(actor.module[0].module)
+            lstm_mod, head = mods[1], mods[2].module
+            kw = actor.module[1].distribution_kwargs
+            ok = (len(mods) == 3 and isinstance(lstm_mod, LSTMModule) and lstm_mod.lstm.num_layers == 1
+                  and actor.module[1].distribution_class.__name__ == "TanhNormal" and not kw.get("tanh_loc", False))
+        except (AttributeError, IndexError, TypeError):
+            return None
+        if not ok:
+            return None
+        return cls(mods[0].module, lstm_mod.lstm, head[0], kw["low"], kw["high"], list(lstm_mod.in_keys[1:3]))
+
+    @torch.no_grad()
+    def __call__(self, obs: torch.Tensor, is_init: torch.Tensor, state: dict) -> tuple:
+        h, c = (state[k] for k in self.keys)  # [N, 1, H] (num_layers = 1)
+        reset = is_init.reshape(-1, 1, 1)
+        h = torch.where(reset, torch.zeros_like(h), h).transpose(0, 1).contiguous()
+        c = torch.where(reset, torch.zeros_like(c), c).transpose(0, 1).contiguous()
+        y, (h, c) = self.lstm(self.norm(obs).unsqueeze(1), (h, c))
+        action = torch.tanh(self.mlp(y.squeeze(1)))
+        if self.affine:
+            action = action * self.scale + self.loc
+        return action, {self.keys[0]: h.transpose(0, 1), self.keys[1]: c.transpose(0, 1)}
+
+
 class PolicyRunner:
     """``act(obs [N, obs_dim]) -> actions [N, act_dim]``, carrying each env's recurrent state.
     ``reset()`` starts new episodes in all envs, ``reset(envs)`` in some (they get ``is_init``,
@@ -41,6 +82,7 @@ class PolicyRunner:
         self.actor, self.n = actor, int(n_envs)
         self.spec = recurrent_state_spec(actor)
         self.mode = ExplorationType.DETERMINISTIC if deterministic else ExplorationType.RANDOM
+        self.fast = GreedyLSTMActor.of(actor) if deterministic and not actor.training else None
         self.state: dict[str, torch.Tensor] = {}
         self.is_init = torch.ones(self.n, 1, dtype=torch.bool)
         self.reset()
@@ -55,6 +97,10 @@ class PolicyRunner:
 
     @torch.no_grad()
     def act(self, obs: np.ndarray) -> np.ndarray:
+        if self.fast is not None and set(self.state) == set(self.fast.keys):
+            action, self.state = self.fast(torch.as_tensor(np.asarray(obs), dtype=torch.float32), self.is_init, self.state)
+            self.is_init[:] = False
+            return action.numpy()
         td = TensorDict(
             {"observation": torch.as_tensor(np.asarray(obs), dtype=torch.float32), "is_init": self.is_init.clone(), **self.state},
             batch_size=[self.n],
