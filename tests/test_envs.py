@@ -262,3 +262,36 @@ def test_bad_stressor_values_give_one_line_errors(st, match):
     with pytest.raises(EpistrapError, match=match) as e:
         make_env(WALKER, st)
     assert "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("p, read", [
+    ({"kind": "friction", "scale": 0.5}, lambda m: m.geom_friction[:, 0].copy()),
+    ({"kind": "gear", "scale": 0.6}, lambda m: m.actuator_gear[:, 0].copy()),
+    ({"kind": "gravity", "scale": 1.5}, lambda m: m.opt.gravity.copy()),
+    ({"kind": "mass", "scale": 2.0}, lambda m: np.concatenate([m.body_mass, m.body_inertia.ravel()])),
+])
+def test_every_dynamics_stressor_is_absolute_and_restored_over_many_episodes(p, read):
+    """Values are nominal x scale after onset in every episode (never compounded) and exactly
+    nominal after each reset; the expectation is computed from the untouched nominal model."""
+    env = make_env(WALKER, stressor(dyn=[p], onset=3))
+    model = env.unwrapped.model
+    nominal_values = read(model)
+    scaled = {"friction": lambda v: v * 0.5, "gear": lambda v: v * 0.6, "gravity": lambda v: v * 1.5}
+    acts = actions(8)
+    for episode in range(4):
+        env.reset(seed=episode)
+        np.testing.assert_array_equal(read(model), nominal_values)
+        for a in acts:
+            env.step(a)
+        after = read(model)
+        if p["kind"] == "mass":
+            bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "torso")
+            want = nominal_values.copy()
+            want[bid] *= 2.0
+            n = len(model.body_mass)
+            want[n + 3 * bid:n + 3 * bid + 3] *= 2.0
+            np.testing.assert_allclose(after, want)
+        else:
+            np.testing.assert_allclose(after, scaled[p["kind"]](nominal_values))
+    env.reset(seed=99)
+    np.testing.assert_array_equal(read(model), nominal_values)

@@ -172,3 +172,18 @@ def test_unknown_agent_name_is_a_one_line_error_listing_the_shipped_names(tmp_pa
     last = r.stderr.strip().splitlines()[-1]
     assert "robust_quadruple" in last and "nominal" in last
     assert not (tmp_path / "episodes.csv").exists()
+
+
+def test_each_condition_runs_its_own_halves_and_diverges_from_c1_after_onset(tmp_path):
+    """Through the evaluator's own files: C1..C4 share the pre-onset trajectory exactly, C3/C4
+    (1-step action delay) leave it after onset, and C2 (masked angle) changes what the policy
+    sees; a run that built every env as C1 would fail here."""
+    cfg = _compose("evaluate", ["checkpoint=nominal", "+stressor=combined", "stressor.onset=20", "episodes=1",
+                                "trace_episodes=1", "env.max_episode_steps=120", "kappa=none", "progress=false"])
+    evaluate(cfg, tmp_path)
+    tr = pd.read_csv(tmp_path / "trace.csv")
+    vx = {c: g.sort_values("t").vx.to_numpy() for c, g in tr.groupby("condition")}
+    n = min(len(v) for v in vx.values())
+    for c in ("C2", "C3", "C4"):
+        assert np.array_equal(vx[c][:20], vx["C1"][:20]), c  # identical before onset (paired seeds)
+        assert not np.allclose(vx[c][21:n], vx["C1"][21:n]), c  # the stressor acts after onset

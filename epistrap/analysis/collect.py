@@ -42,7 +42,11 @@ class Sweep:
 
     @property
     def agents(self) -> List[str]:
-        return sorted(self.episodes["agent"].unique()) if len(self.episodes) else []
+        from epistrap.paths import AGENTS  # shipped agents first, in their order, then the rest
+
+        order = list(AGENTS)
+        names = self.episodes["agent"].unique() if len(self.episodes) else []
+        return sorted(names, key=lambda a: (order.index(a) if a in order else len(order), a))
 
     def for_agent(self, agent: str) -> "Sweep":
         """The same sweep restricted to one agent's configurations."""

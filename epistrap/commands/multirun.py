@@ -29,6 +29,8 @@ MULTIRUN_HELP = textwrap.dedent(
     Any grid can be given on the command line; a swept key replaces that axis of the sweep:
       epistrap multirun +observation=mask1,mask2 +dynamics=delay1,gear0_6 seed=0,1
       epistrap multirun episodes=5 checkpoint=outputs/train/walker2d/DATE/checkpoint.pt
+      epistrap multirun checkpoint=nominal,robust_single,robust_joint   (the grid for each shipped agent;
+                       `epistrap analyze` then compares the agents side by side)
     Halves: conf/observation/ (mask1..mask6, noise0_1), conf/dynamics/ (delay1..3, mass1_5,
     mass2_0, gear0_6, friction0_5); they patch the +stressor's halves.
 
