@@ -5,8 +5,8 @@ defaults:
   - agent: lstm_ppo
   - kappa: none
   - regime: passive
-  - experiment: default
   - _self_
+  - experiment: default   # after _self_: a preset's values (seed, ...) win over the ones below
 
 seed: 0
 resume: null

@@ -11,4 +11,4 @@ agent:
   total_frames: 3000000
   collector: async
   checkpoint_interval: 100000
-seed: 1
+seed: 0

@@ -1,0 +1,2 @@
+- experiment=robust_single
+- progress=false
