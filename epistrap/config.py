@@ -175,7 +175,7 @@ class AgentConfig:
     recurrent: bool = True
     #: recurrent memory by registered name (epistrap.agents.networks.MEMORIES)
     memory: str = "lstm"
-    #: hidden size of the memory
+    #: hidden size of the memory (LSTM or GRU; the name predates GRU and is kept for old checkpoints)
     lstm_hidden: int = 64
     mlp_hidden: List[int] = field(default_factory=lambda: [64, 64])
     #: total environment frames to train for

@@ -238,11 +238,29 @@ def evaluate_frames(cfg: DictConfig, run_dir: Path) -> tuple[dict, pd.DataFrame,
         "kappa_mean_post_onset": {c: float(v) for c, v in per_cond.kappa.items()},
         "sigma_s_post_onset": {c: float(v) for c, v in per_cond.sigma_s.items()},
         "fell_frac": {c: float(v) for c, v in per_cond.fell.items()},
+        "kappa_validity": _validity(trace, meta["configuration_id"], int(st.onset) if st is not None else 0,
+                                    tau_low, tau_high) if estimator is not None else None,
         "timing": timing,
         "wall_s": time.perf_counter() - t_start,
     }
     atomic_write_text(run_dir / "summary.json", json.dumps(summary, indent=2, default=float))
     return summary, eps, trace
+
+
+def _validity(trace: pd.DataFrame, cid: str, onset: int, tau_low: float, tau_high: float) -> dict:
+    """κ validity of the traced episodes (``epistrap.analysis.validity``): per stressed condition
+    AUROC vs C1, median detection delay, detection rate; C1 false alarms."""
+    from epistrap.analysis.validity import kappa_validity
+
+    meta = pd.DataFrame([dict(configuration_id=cid, onset=onset, tau_low=tau_low, tau_high=tau_high)])
+    v = kappa_validity(trace.assign(configuration_id=cid), meta)
+    if v.empty:
+        return {}
+    out = {r.condition: {"auroc": r.auroc, "median_delay": r.median_delay, "detection_rate": r.detection_rate}
+           for r in v.itertuples()}
+    first = v.iloc[0]
+    out["C1_false_alarms"] = {k: float(first[k]) for k in ("c1_frac_above_low", "c1_frac_above_high", "c1_alarms_per_1000")}
+    return out
 
 
 def print_summary(summary: dict, run_dir: Path) -> None:

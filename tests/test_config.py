@@ -12,7 +12,8 @@ from epistrap.config import register_configs
 from epistrap.paths import conf_dir
 
 register_configs()
-GROUPS = ["env", "stressor", "kappa", "regime", "agent", "experiment"]
+GROUPS = ["env", "stressor", "randomize", "kappa", "regime", "agent", "experiment"]
+TRAIN_PRESETS = ("learning_curve", "robust_single", "robust_joint")
 
 
 def options(group):
@@ -27,12 +28,12 @@ def _compose(name, overrides):
 @pytest.mark.parametrize("group,option", [(g, o) for g in GROUPS for o in options(g)])
 @pytest.mark.parametrize("primary", ["train", "evaluate"])
 def test_every_option_composes(primary, group, option):
-    if primary == "evaluate" and (group == "agent" or option == "learning_curve"):
-        pytest.skip("evaluate takes the agent from the checkpoint; learning_curve is a train preset")
-    prefix = "+" if group == "stressor" else ""
+    if primary == "evaluate" and (group in ("agent", "randomize") or option in TRAIN_PRESETS):
+        pytest.skip("evaluate takes the agent from the checkpoint; randomize and these presets are train's")
+    prefix = "+" if group in ("stressor", "randomize") else ""
     cfg = _compose(primary, [f"{prefix}{group}={option}"])
     OmegaConf.to_container(cfg, resolve=True)
-    if group in ("env", "stressor", "kappa", "agent"):
+    if group in ("env", "stressor", "kappa", "agent", "randomize"):
         assert cfg[group].name == option
 
 

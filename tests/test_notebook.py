@@ -48,7 +48,10 @@ def test_analysis_notebook_executes(tmp_path, monkeypatch):
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
     assert not [o for o in outputs if o.get("output_type") == "error"]
     pngs = [o for o in outputs if "image/png" in o.get("data", {})]
-    assert len(pngs) == 4  # figure2_replica, synergy_heatmap, kappa_by_condition, loss_bars
+    from epistrap.analysis import figure_paths
+
+    # figure2_replica, synergy_heatmap, kappa_by_condition, loss_bars, kappa_vs_loss (one agent)
+    assert len(pngs) == len(figure_paths(out)) == 5
     text = "\n".join(str(o.get("data", {}).get("text/markdown", "")) +
                      str(o.get("data", {}).get("text/plain", "")) + str(o.get("text", ""))
                      for o in outputs)

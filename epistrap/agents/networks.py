@@ -20,7 +20,7 @@ from tensordict.nn import (
     TensorDictSequential,
 )
 from torch import nn
-from torchrl.modules import MLP, LSTMModule, ProbabilisticActor, TanhNormal, ValueOperator
+from torchrl.modules import MLP, GRUModule, LSTMModule, ProbabilisticActor, TanhNormal, ValueOperator
 
 from epistrap.agents.normalizers import RunningObsNorm
 from epistrap.utils import EpistrapError
@@ -35,9 +35,18 @@ def _lstm(obs_dim: int, hidden: int, tag: str) -> LSTMModule:
     )
 
 
+def _gru(obs_dim: int, hidden: int, tag: str) -> GRUModule:
+    return GRUModule(
+        input_size=obs_dim,
+        hidden_size=hidden,
+        in_keys=["observation_norm", f"recurrent_state_{tag}"],
+        out_keys=[f"embed_{tag}", ("next", f"recurrent_state_{tag}")],
+    )
+
+
 #: memory name -> builder(obs_dim, hidden, tag) returning a TorchRL recurrent module that reads
 #: ``observation_norm`` (+ its state, ``is_init``) and writes ``embed_<tag>``
-MEMORIES: Dict[str, Callable[[int, int, str], nn.Module]] = {"lstm": _lstm}
+MEMORIES: Dict[str, Callable[[int, int, str], nn.Module]] = {"lstm": _lstm, "gru": _gru}
 
 
 def memory_of(agent_cfg: Any) -> str:

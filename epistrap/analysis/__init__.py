@@ -53,16 +53,19 @@ def _figure2(sweep, effects, rep) -> bytes:
                                  float(m["tau_low"]), float(m["tau_high"]), title)
 
 
-def _analyse(sweep, n_boot: int, seed: int) -> dict:
+def _analyse(sweep, n_boot: int, seed: int, k: int) -> dict:
     """Every table and headline of one agent's configurations."""
-    from epistrap.analysis import kappa
+    from epistrap.analysis import kappa, validity
     from epistrap.analysis.effects import headline, interaction_effects, representative
 
     effects = interaction_effects(sweep.episodes, n_boot=n_boot, seed=seed)
     by_cond, by_cfg = kappa.kappa_tables(sweep.episodes, sweep.trace, n_boot=n_boot, seed=seed)
     rep = representative(effects, sweep.episodes, seed=seed)
+    val = validity.kappa_validity(sweep.trace, sweep.meta, k=k)
+    harm = validity.harm_correlation(effects, by_cfg)
     return dict(sweep=sweep, effects=effects, by_cond=by_cond, by_cfg=by_cfg, h=headline(effects), rep=rep,
-                rep_kappa=kappa.pooled_kappa(by_cfg, rep["configuration_ids"]) if rep else None)
+                rep_kappa=kappa.pooled_kappa(by_cfg, rep["configuration_ids"]) if rep else None,
+                validity=val, harm=harm, validity_summary=validity.validity_summary(val, harm))
 
 
 def _with_agent(df, agent: str):
@@ -70,8 +73,9 @@ def _with_agent(df, agent: str):
 
 
 def run_analyze(sweep_dir: Union[str, Path], out_dir: Optional[Union[str, Path]] = None,
-                n_boot: int = 2000, seed: int = 0) -> Path:
-    """Analyse the evaluate jobs under ``sweep_dir``; returns the output dir
+                n_boot: int = 2000, seed: int = 0, k: int = 5) -> Path:
+    """Analyse the evaluate jobs under ``sweep_dir``; ``k``: steps κ must stay above Low to
+    count as a detection (``kappa_validity.csv``); returns the output dir
     (default ``SWEEP_DIR/analysis``). Raises :class:`EpistrapError` (one line) for a missing
     dir, no job dirs, or no usable job; failed/missing jobs are reported, not fatal.
 
@@ -85,6 +89,8 @@ def run_analyze(sweep_dir: Union[str, Path], out_dir: Optional[Union[str, Path]]
     sweep_dir = Path(sweep_dir)
     out = Path(out_dir) if out_dir is not None else sweep_dir / "analysis"
     _check_args(sweep_dir, out, n_boot)
+    if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+        raise EpistrapError(f"k must be a positive integer, got {k!r}")
     sweep = collect_sweep(sweep_dir, exclude=out)
     if sweep.n_job_dirs == 0:
         raise EpistrapError(f"no job dirs (subdirectories with .hydra/) under {sweep_dir}")
@@ -96,13 +102,14 @@ def run_analyze(sweep_dir: Union[str, Path], out_dir: Optional[Union[str, Path]]
 
     # compute everything, then write: an error above leaves the previous outputs untouched
     agents = sweep.agents
-    results = {a: _analyse(sweep.for_agent(a), n_boot, seed) for a in agents}
+    results = {a: _analyse(sweep.for_agent(a), n_boot, seed, k) for a in agents}
     first = results[agents[0]]
     if len(agents) == 1:
         r = first
         texts = {"summary.md": report.summary_markdown(sweep_dir, r["h"], r["rep"], r["effects"], r["by_cond"],
                                                        r["rep_kappa"], sweep.failed, sweep.n_job_dirs,
-                                                       sweep.notes, n_boot, seed, agent=agents[0]),
+                                                       sweep.notes, n_boot, seed, agent=agents[0],
+                                                       validity=(r["validity_summary"], r["harm"], k)),
                  "tables.tex": report.tables_tex(r["h"], r["rep"], r["by_cond"], r["rep_kappa"])}
     else:
         texts = {"summary.md": report.agents_markdown(sweep_dir, results, sweep.failed, sweep.n_job_dirs,
@@ -111,7 +118,8 @@ def run_analyze(sweep_dir: Union[str, Path], out_dir: Optional[Union[str, Path]]
     figures = {"figure2_replica.png": _figure2(first["sweep"], first["effects"], first["rep"]),
                "synergy_heatmap.png": plots.synergy_heatmap(first["effects"]),
                "kappa_by_condition.png": plots.kappa_bars(first["by_cond"]),
-               "loss_bars.png": plots.loss_bars(first["effects"])}
+               "loss_bars.png": plots.loss_bars(first["effects"]),
+               "kappa_vs_loss.png": plots.kappa_vs_loss({a: (r["effects"], r["by_cfg"]) for a, r in results.items()})}
     if len(agents) > 1:
         figures["agents_representative.png"] = plots.agents_representative({a: r["rep"] for a, r in results.items()})
         for a, r in results.items():
@@ -121,7 +129,7 @@ def run_analyze(sweep_dir: Union[str, Path], out_dir: Optional[Union[str, Path]]
 
     frames = {key: pd.concat([_with_agent(results[a][col], a) for a in agents], ignore_index=True)
               for key, col in (("interaction_effects", "effects"), ("kappa_by_condition", "by_cond"),
-                               ("kappa_by_configuration", "by_cfg"))}
+                               ("kappa_by_configuration", "by_cfg"), ("kappa_validity", "validity"))}
     frames["failed_jobs"] = sweep.failed
 
     out.mkdir(parents=True, exist_ok=True)

@@ -12,9 +12,12 @@ from epistrap.utils import EpistrapError
 CSV_FILES = {"interaction_effects": "interaction_effects.csv",
              "kappa_by_condition": "kappa_by_condition.csv",
              "kappa_by_configuration": "kappa_by_configuration.csv",
-             "failed_jobs": "failed_jobs.csv"}
+             "failed_jobs": "failed_jobs.csv",
+             "kappa_validity": "kappa_validity.csv"}
+#: written since κ validity metrics exist: an older analysis dir without them still loads
+OPTIONAL = ("kappa_validity",)
 FIGURES = ("figure2_replica.png", "synergy_heatmap.png", "kappa_by_condition.png",
-           "loss_bars.png")
+           "loss_bars.png", "kappa_vs_loss.png", "agents_representative.png")
 TEXT_FILES = ("summary.md", "tables.tex")
 _STR = {"configuration_id": str, "env": str, "observation_stressor": str,
         "dynamics_stressor": str, "class": str, "condition": str, "job": str, "status": str,
@@ -32,6 +35,8 @@ def load_analysis(out_dir) -> Dict[str, pd.DataFrame]:
     tables = {}
     for key, name in CSV_FILES.items():
         path = out_dir / name
+        if not path.is_file() and key in OPTIONAL:
+            continue
         if not path.is_file():
             raise EpistrapError(f"{path} is missing; rerun `epistrap analyze`")
         df = pd.read_csv(path, dtype=_STR, keep_default_na=False, na_values=[""])

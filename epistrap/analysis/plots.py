@@ -213,3 +213,30 @@ def agents_representative(reps: dict) -> bytes:
     ax.legend(fontsize=8, ncol=2)
     ax.set_title("Representative case (mask:1 × action_delay:1) by agent", loc="left")
     return _png(fig)
+
+
+def kappa_vs_loss(per_agent: dict) -> bytes:
+    """Configuration-mean post-onset κ against the loss fraction, C2..C4, one colour per condition
+    and one marker per agent: does κ track harm?"""
+    fig = _figure(6.0, 4.5)
+    ax = fig.add_subplot()
+    markers, colors = "osD^v<>", {"C2": "tab:blue", "C3": "tab:orange", "C4": "tab:red"}
+    drawn = False
+    for (agent, (effects, by_cfg)), mk in zip(per_agent.items(), markers):
+        for cond, color in colors.items():
+            k = by_cfg[by_cfg["condition"] == cond].set_index("configuration_id")["kappa_mean"]
+            loss = effects.set_index("configuration_id")[f"loss_frac_{cond}"]
+            both = pd.concat([k, loss], axis=1, join="inner").dropna()
+            if both.empty:
+                continue
+            drawn = True
+            ax.scatter(both.iloc[:, 0], 100 * both.iloc[:, 1], s=18, marker=mk, color=color, alpha=0.7,
+                       label=f"{agent} {cond}" if len(per_agent) > 1 else cond)
+    if not drawn:
+        return placeholder("κ vs loss", "no configuration with both κ and a loss")
+    ax.set_xlabel("post-onset κ (configuration mean)")
+    ax.set_ylabel("loss, % of R_C1")
+    ax.axhline(0, color="k", lw=0.6)
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title("Does κ track harm?", loc="left")
+    return _png(fig)

@@ -99,7 +99,7 @@ KAPPA_HEADER = ["condition", "κ mean [95 % CI] (all configurations)", "episodes
 def summary_markdown(sweep_dir, h: dict, rep: Optional[dict], effects: pd.DataFrame,
                      by_cond: pd.DataFrame, rep_kappa: Optional[dict], failed: pd.DataFrame,
                      n_job_dirs: int, notes: List[str], n_boot: int, seed: int,
-                     agent: Optional[str] = None) -> str:
+                     agent: Optional[str] = None, validity: Optional[tuple] = None) -> str:
     n_failed_jobs = failed["job"].nunique()
     parts = [f"# epistrap analysis of `{sweep_dir}`" + (f" (agent `{agent}`)" if agent else ""), "",
              f"Job dirs found: {n_job_dirs}; configurations analysed: {h['n_configurations']} "
@@ -130,8 +130,9 @@ def summary_markdown(sweep_dir, h: dict, rep: Optional[dict], effects: pd.DataFr
                         "class"], top_rows), "",
               "## κ by condition (paper Figure 2B)", "",
               md_table(KAPPA_HEADER, kappa_rows(by_cond, rep_kappa)), "",
-              "Occupancy: share of traced steps with t ≥ onset in each regime (trace.csv).", "",
-              "## Failed / missing jobs", ""]
+              "Occupancy: share of traced steps with t ≥ onset in each regime (trace.csv).", ""]
+    parts += validity_markdown(*validity) if validity is not None else []
+    parts += ["## Failed / missing jobs", ""]
     if failed.empty:
         parts += ["None: every job dir produced a usable configuration.", ""]
     else:
@@ -150,6 +151,24 @@ def summary_markdown(sweep_dir, h: dict, rep: Optional[dict], effects: pd.DataFr
               "test of mean S_e ≠ 0 (exact for ≤ 16 episodes, else 10 000 Monte Carlo flips). "
               "p ANOVA: interaction term of OLS return ~ C(po) * C(dyn).", ""]
     return "\n".join(parts)
+
+
+def validity_markdown(summary: pd.DataFrame, harm: dict, k: int) -> List[str]:
+    """The "κ validity" section: detection, false alarms and harm (kappa_validity.csv)."""
+    out = ["## κ validity (kappa_validity.csv)", ""]
+    if summary is None or summary.empty:
+        return out + ["No traced episodes in this sweep: no validity metrics.", ""]
+    rows = [[r["condition"], str(int(r["configurations"])), num(r["auroc_median"]), num(r["auroc_min"]),
+             num(r["median_delay"], 0), pct(r["detection_rate"])] for _, r in summary.iterrows()]
+    first = summary.iloc[0]
+    out += [md_table(["condition", "configs", "AUROC vs C1 (median)", "AUROC (min)",
+                      f"median detection delay (steps; κ ≥ τ_low for {k} steps)", "detection rate"], rows), "",
+            f"C1 false alarms (post-onset traced steps): {pct(first['c1_frac_above_low'], 1)} above τ_low, "
+            f"{pct(first['c1_frac_above_high'], 1)} above τ_high, {num(first['c1_alarms_per_1000'], 1)} alarms "
+            "per 1000 steps. Harm: Spearman ρ of configuration-mean κ vs loss fraction over "
+            f"{harm['n']} (configuration, condition) pairs = {num(harm['spearman_rho'])} "
+            f"(p {pval(harm['spearman_p'])}).", ""]
+    return out
 
 
 def tex_escape(s) -> str:
@@ -228,7 +247,9 @@ def agents_markdown(sweep_dir, results: dict, failed: pd.DataFrame, n_job_dirs: 
              "Figures: `agents_representative.png`, `synergy_heatmap_<agent>.png`, `figure2_replica_<agent>.png`.", ""]
     for a, r in results.items():
         text = summary_markdown(sweep_dir, r["h"], r["rep"], r["effects"], r["by_cond"], r["rep_kappa"],
-                                failed, n_job_dirs, notes, n_boot, seed, agent=a)
+                                failed, n_job_dirs, notes, n_boot, seed, agent=a,
+                                validity=(r["validity_summary"], r["harm"], int(r["validity"]["k"].iloc[0])
+                                          if len(r["validity"]) else 5))
         parts += ["#" + line if line.startswith("#") else line for line in text.splitlines()] + [""]
     return "\n".join(parts)
 

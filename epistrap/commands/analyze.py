@@ -24,8 +24,11 @@ def main(argv):
             writes to OUT (default SWEEP_DIR/analysis): interaction_effects.csv (one row per
             configuration: R_C1..R_C4, losses, additive prediction, synergy, bootstrap CI,
             p-value, class), kappa_by_condition.csv, kappa_by_configuration.csv,
-            failed_jobs.csv, summary.md, tables.tex, figure2_replica.png,
-            synergy_heatmap.png, kappa_by_condition.png, loss_bars.png"""
+            failed_jobs.csv, kappa_validity.csv (AUROC vs C1, detection delay, C1 false
+            alarms per configuration and condition), summary.md, tables.tex, figure2_replica.png,
+            synergy_heatmap.png, kappa_by_condition.png, loss_bars.png, kappa_vs_loss.png;
+            several agents in one sweep: compared side by side (agents_representative.png,
+            synergy_heatmap_<agent>.png), never merged"""
         ),
         epilog="example: epistrap analyze multirun/evaluate/paper/2026-01-01_12-00-00",
     )
@@ -34,11 +37,13 @@ def main(argv):
     parser.add_argument("--n-boot", metavar="N", type=int, default=2000,
                         help="bootstrap resamples for the CIs (default 2000)")
     parser.add_argument("--seed", metavar="S", type=int, default=0, help="bootstrap / permutation seed (default 0)")
+    parser.add_argument("--k", metavar="K", type=int, default=5,
+                        help="kappa validity: steps kappa must stay >= tau_low to count as a detection (default 5)")
     args = parser.parse_args(argv)
 
     from epistrap.analysis import run_analyze
 
-    out = run_analyze(args.sweep_dir, args.out, n_boot=args.n_boot, seed=args.seed)
+    out = run_analyze(args.sweep_dir, args.out, n_boot=args.n_boot, seed=args.seed, k=args.k)
     print(f"epistrap analyze: {args.sweep_dir} -> {out}")
     failed = _failed_jobs(out)
     if failed:

@@ -1,0 +1,125 @@
+"""Does κ measure what it claims? Validity metrics of a sweep's κ traces (``kappa_validity.csv``).
+
+Per configuration and stressed condition Ck (k = 2, 3, 4), against C1 of the same configuration,
+from the post-onset steps of the traced episodes (``trace.csv``):
+
+- ``auroc``: P(κ at a random post-onset Ck step > κ at a random post-onset C1 step), ties half
+  (the Mann–Whitney U statistic / n_k n_1);
+- ``median_delay``: over traced Ck episodes, the first step s ≥ onset from which κ stays ≥ τ_low
+  (regime above Low) for ``k`` consecutive steps, as s − onset; ``detection_rate``: the share of
+  traced episodes where that happens at all;
+- C1 false alarms: ``c1_frac_above_low`` / ``c1_frac_above_high`` (share of post-onset C1 steps
+  with κ ≥ τ_low / > τ_high) and ``c1_alarms_per_1000`` (rising edges into ≥ τ_low per 1000 steps).
+
+Sweep level (:func:`harm_correlation`): Spearman ρ between configuration-level mean post-onset κ
+and the agent's loss fraction, across configurations and stressed conditions.
+"""
+
+from __future__ import annotations
+
+from typing import Dict, Optional
+
+import numpy as np
+import pandas as pd
+
+VALIDITY_COLUMNS = ["configuration_id", "condition", "n_steps", "n_c1_steps", "auroc", "median_delay",
+                    "detection_rate", "n_episodes", "c1_frac_above_low", "c1_frac_above_high",
+                    "c1_alarms_per_1000", "tau_low", "tau_high", "k"]
+
+
+def auroc(pos, neg) -> float:
+    """Area under the ROC curve of scores ``pos`` (positives) vs ``neg``; NaN if either is empty."""
+    pos, neg = np.asarray(pos, float), np.asarray(neg, float)
+    pos, neg = pos[np.isfinite(pos)], neg[np.isfinite(neg)]
+    if not pos.size or not neg.size:
+        return float("nan")
+    from scipy.stats import mannwhitneyu
+
+    return float(mannwhitneyu(pos, neg, alternative="two-sided").statistic / (pos.size * neg.size))
+
+
+def detection_delay(kappa, t, onset: float, tau_low: float, k: int = 5) -> float:
+    """Steps from onset to the first post-onset step that starts a run of ``k`` steps with
+    κ ≥ τ_low (the run may not leave the episode); NaN when there is none."""
+    kappa, t = np.asarray(kappa, float), np.asarray(t, float)
+    order = np.argsort(t)
+    kappa, t = kappa[order], t[order]
+    post = t >= onset
+    above = (kappa >= tau_low) & post
+    run = 0
+    for i in range(len(above)):
+        run = run + 1 if above[i] else 0
+        if run >= k:
+            return float(t[i - k + 1] - onset)
+    return float("nan")
+
+
+def false_alarms(kappa, tau_low: float, tau_high: float) -> Dict[str, float]:
+    """C1 post-onset steps of one or more episodes (concatenated in time order per episode)."""
+    kappa = np.asarray(kappa, float)
+    kappa = kappa[np.isfinite(kappa)]
+    if not kappa.size:
+        return {"c1_frac_above_low": np.nan, "c1_frac_above_high": np.nan, "c1_alarms_per_1000": np.nan}
+    above = kappa >= tau_low
+    edges = int(above[0]) + int(np.sum(above[1:] & ~above[:-1]))
+    return {"c1_frac_above_low": float(above.mean()), "c1_frac_above_high": float((kappa > tau_high).mean()),
+            "c1_alarms_per_1000": 1000.0 * edges / kappa.size}
+
+
+def kappa_validity(trace: pd.DataFrame, meta: pd.DataFrame, k: int = 5) -> pd.DataFrame:
+    """One row per (configuration, C2..C4) of :data:`VALIDITY_COLUMNS` (see module docstring)."""
+    rows = []
+    if trace is None or trace.empty:
+        return pd.DataFrame(columns=VALIDITY_COLUMNS)
+    info = meta.set_index("configuration_id")
+    for cid, tr in trace.groupby("configuration_id", sort=True):
+        if cid not in info.index:
+            continue
+        m = info.loc[cid]
+        m = m.iloc[0] if isinstance(m, pd.DataFrame) else m
+        onset, lo, hi = float(m["onset"]), float(m["tau_low"]), float(m["tau_high"])
+        post = tr[tr["t"] >= onset]
+        c1 = post[post["condition"] == "C1"].sort_values(["episode", "t"])
+        fa = false_alarms(c1["kappa"], lo, hi)
+        for cond in ("C2", "C3", "C4"):
+            ck = tr[tr["condition"] == cond]
+            delays = [detection_delay(g["kappa"], g["t"], onset, lo, k) for _, g in ck.groupby("episode")]
+            rows.append(dict(configuration_id=cid, condition=cond, n_steps=int((ck["t"] >= onset).sum()),
+                             n_c1_steps=len(c1), auroc=auroc(ck.loc[ck["t"] >= onset, "kappa"], c1["kappa"]),
+                             median_delay=float(np.nanmedian(delays)) if np.isfinite(delays).any() else np.nan,
+                             detection_rate=float(np.mean(np.isfinite(delays))) if delays else np.nan,
+                             n_episodes=len(delays), **fa, tau_low=lo, tau_high=hi, k=int(k)))
+    return pd.DataFrame(rows, columns=VALIDITY_COLUMNS)
+
+
+def harm_correlation(effects: pd.DataFrame, by_configuration: pd.DataFrame) -> Dict[str, float]:
+    """Spearman ρ (and p) of configuration-level mean post-onset κ vs the loss fraction, over
+    every (configuration, C2..C4) pair with both numbers."""
+    from scipy.stats import spearmanr
+
+    loss = effects.melt(id_vars=["configuration_id"], value_vars=["loss_frac_C2", "loss_frac_C3", "loss_frac_C4"],
+                        var_name="condition", value_name="loss_frac")
+    loss["condition"] = loss["condition"].str[-2:]
+    kap = by_configuration[["configuration_id", "condition", "kappa_mean"]]
+    both = loss.merge(kap, on=["configuration_id", "condition"]).dropna(subset=["loss_frac", "kappa_mean"])
+    if len(both) < 3 or both["kappa_mean"].nunique() < 2 or both["loss_frac"].nunique() < 2:
+        return {"spearman_rho": float("nan"), "spearman_p": float("nan"), "n": int(len(both))}
+    res = spearmanr(both["kappa_mean"], both["loss_frac"])
+    return {"spearman_rho": float(res.statistic), "spearman_p": float(res.pvalue), "n": int(len(both))}
+
+
+def validity_summary(validity: pd.DataFrame, harm: Optional[dict]) -> pd.DataFrame:
+    """Sweep-level rows per condition: median AUROC, median delay, detection rate, C1 alarms."""
+    if validity.empty:
+        return pd.DataFrame()
+    g = validity.groupby("condition")
+    out = pd.DataFrame({"configurations": g.size(), "auroc_median": g["auroc"].median(),
+                        "auroc_min": g["auroc"].min(), "median_delay": g["median_delay"].median(),
+                        "detection_rate": g["detection_rate"].mean()}).reset_index()
+    c1 = validity.drop_duplicates("configuration_id")
+    out["c1_frac_above_low"] = float(c1["c1_frac_above_low"].mean())
+    out["c1_frac_above_high"] = float(c1["c1_frac_above_high"].mean())
+    out["c1_alarms_per_1000"] = float(c1["c1_alarms_per_1000"].mean())
+    if harm:
+        out["harm_spearman_rho"] = harm["spearman_rho"]
+    return out
