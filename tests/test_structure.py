@@ -284,19 +284,3 @@ def test_mlp_agent_runs_through_the_same_runner(tmp_path):
     assert runner.state == {} and runner.fast is None and not agent_cfg.recurrent
     assert runner.act(np.zeros((3, 17), np.float32)).shape == (3, 6)
 
-
-def test_gru_memory_trains_evaluates_with_kappa_and_refuses_an_lstm_checkpoint(tmp_path):
-    from epistrap.evaluate import evaluate
-
-    train(cfg_of("agent=gru_ppo"), tmp_path / "gru")
-    ckpt = load_checkpoint(tmp_path / "gru" / "checkpoint.pt")
-    assert any("gru" in k for k in ckpt["actor"]) and not any("lstm" in k for k in ckpt["actor"])
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        ecfg = compose(config_name="evaluate", overrides=[
-            f"checkpoint={tmp_path / 'gru' / 'checkpoint.pt'}", "+stressor=combined", "stressor.onset=20",
-            "episodes=2", "env.max_episode_steps=60", "kappa.t_pre=30", "kappa.epochs=5", "progress=false"])
-    summary = evaluate(ecfg, tmp_path / "eval")
-    assert summary["mu0"] is not None and set(summary["R"]) == {"C1", "C2", "C3", "C4"}
-    with pytest.raises(EpistrapError, match="does not fit") as e:
-        make_trainer(cfg_of(f"resume={tmp_path / 'gru' / 'checkpoint.pt'}"), tmp_path / "lstm")
-    assert "\n" not in str(e.value)

@@ -44,9 +44,16 @@ def _gru(obs_dim: int, hidden: int, tag: str) -> GRUModule:
     )
 
 
+def _lru(obs_dim: int, hidden: int, tag: str):
+    from epistrap.agents.lru import LRUModule
+
+    return LRUModule(obs_dim, hidden, in_keys=["observation_norm", f"recurrent_state_lru_{tag}"],
+                     out_keys=[f"embed_{tag}", ("next", f"recurrent_state_lru_{tag}")])
+
+
 #: memory name -> builder(obs_dim, hidden, tag) returning a TorchRL recurrent module that reads
 #: ``observation_norm`` (+ its state, ``is_init``) and writes ``embed_<tag>``
-MEMORIES: Dict[str, Callable[[int, int, str], nn.Module]] = {"lstm": _lstm, "gru": _gru}
+MEMORIES: Dict[str, Callable[[int, int, str], nn.Module]] = {"lstm": _lstm, "gru": _gru, "lru": _lru}
 
 
 def memory_of(agent_cfg: Any) -> str:
