@@ -22,7 +22,7 @@ agent:
   mlp_hidden:
   - 64
   - 64
-  total_frames: 3000000
+  total_frames: 6000000
   num_envs: 16
   rollout_len: 128
   seq_len: 16
@@ -142,5 +142,5 @@ randomize:
     body: ''
     actuators: []
 seed: 0
-resume: null
+resume: /work/runs/robust_single/checkpoint.pt
 progress: false

@@ -1,2 +1,4 @@
 - experiment=robust_single
+- agent.total_frames=6000000
+- resume=/work/runs/robust_single/checkpoint.pt
 - progress=false

@@ -1,0 +1,2 @@
+- experiment=robust_joint
+- progress=false
