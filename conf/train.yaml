@@ -20,8 +20,9 @@ hydra:
   help:
     app_name: epistrap train
     header: |
-      epistrap train: (LSTM-)PPO on a MuJoCo env, optionally under a stressor (+stressor=NAME; absent = C1).
-      Usage: epistrap train [group=option ...] [key=value ...]   (README: Commands)
+      epistrap train: (LSTM/GRU/LRU-)PPO on a MuJoCo env, optionally under a stressor (+stressor=NAME;
+      absent = C1) or a stressor drawn per episode (+randomize=single|joint).
+      Usage: epistrap train [group=option ...] [key=value ...]   (README: Commands; docs/architecture.md)
   run:
     dir: outputs/train/${env.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

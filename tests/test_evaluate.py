@@ -187,3 +187,21 @@ def test_each_condition_runs_its_own_halves_and_diverges_from_c1_after_onset(tmp
     for c in ("C2", "C3", "C4"):
         assert np.array_equal(vx[c][:20], vx["C1"][:20]), c  # identical before onset (paired seeds)
         assert not np.allclose(vx[c][21:n], vx["C1"][21:n]), c  # the stressor acts after onset
+
+
+@pytest.mark.parametrize("name", ["robust_single", "robust_joint"])
+def test_shipped_robust_agents_load_by_name_with_their_files(name, tmp_path):
+    from epistrap.paths import agent_dir, shipped_agents
+
+    assert name in shipped_agents()
+    d = agent_dir(name)
+    for f in ("checkpoint.pt", "train_log.csv", "train_episodes.csv.gz", "summary.json", ".hydra/config.yaml",
+              "regime/calibrated.yaml", "calibration.csv"):
+        assert (d / f).is_file(), f
+    assert json.loads((d / "summary.json").read_text())["randomize"] == name.split("_")[1]
+    eps = pd.read_csv(d / "train_episodes.csv.gz")
+    assert eps.frames.max() <= json.loads((d / "summary.json").read_text())["frames"] and len(eps) > 1000
+    cfg = _compose("evaluate", [f"checkpoint={name}", "+stressor=combined", "stressor.onset=20", "conditions=[C1,C3]",
+                                "episodes=1", "env.max_episode_steps=40", "kappa=none", "progress=false"])
+    summary = evaluate(cfg, tmp_path)
+    assert summary["agent"] == name and summary["checkpoint_frames"] >= 3_000_000
