@@ -42,9 +42,10 @@ def mj_step_rate(seconds: float) -> float:
 
 
 def gym_step_rate(seconds: float) -> float:
+    """Plain stepping: random actions would end episodes every ~20 steps and time resets instead."""
     import gymnasium as gym
 
-    env = gym.make("Walker2d-v5")
+    env = gym.make("Walker2d-v5", terminate_when_unhealthy=False)
     env.reset(seed=0)
     env.action_space.seed(0)
     n, t0 = 0, time.perf_counter()
@@ -176,7 +177,8 @@ def table(res: dict) -> str:
         return f"{x / base:.1f}×" if base else "n/a"
 
     rows.append(("MuJoCo `mj_step` (Walker2d model, 1 process)", f"{r['mj_step']['steps_per_s']:,.0f} steps/s", ""))
-    rows.append(("gymnasium `Walker2d-v5.step`, random actions", f"{gym_rate:,.0f} steps/s", "1.00× (reference)"))
+    rows.append(("gymnasium `Walker2d-v5.step`, random actions, no early termination", f"{gym_rate:,.0f} steps/s",
+                 "1.00× (reference)"))
     for k in ("on", "off") if "evaluate_kappa_on" in r else ():
         e = r[f"evaluate_kappa_{k}"]
         rows.append((f"`epistrap evaluate +stressor=combined` κ {k} (whole command)",
