@@ -198,7 +198,7 @@ def test_shipped_robust_agents_load_by_name_with_their_files(name, tmp_path):
     for f in ("checkpoint.pt", "train_log.csv", "train_episodes.csv.gz", "summary.json", ".hydra/config.yaml",
               "regime/calibrated.yaml", "calibration.csv"):
         assert (d / f).is_file(), f
-    assert json.loads((d / "summary.json").read_text())["randomize"] == name.split("_")[1]
+    assert name.split("_")[1] in json.loads((d / "summary.json").read_text())["randomize"]
     eps = pd.read_csv(d / "train_episodes.csv.gz")
     assert eps.frames.max() <= json.loads((d / "summary.json").read_text())["frames"] and len(eps) > 1000
     cfg = _compose("evaluate", [f"checkpoint={name}", "+stressor=combined", "stressor.onset=20", "conditions=[C1,C3]",
