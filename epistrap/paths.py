@@ -58,6 +58,8 @@ def resolve_checkpoint(value: Optional[str]) -> Tuple[Path, str]:
                                 f"(shipped: {', '.join(shipped_agents())})")
         return path, value
     path = Path(value).expanduser()
+    if path.is_dir():  # a run dir: its checkpoint
+        path = path / "checkpoint.pt"
     for name in shipped_agents():  # a shipped agent given by its path keeps its name
         if path.exists() and path.resolve() == reference_checkpoint(name).resolve():
             return path, name

@@ -142,6 +142,8 @@ def test_two_iteration_randomized_train_writes_train_episodes(tmp_path):
     ("randomize.dynamics.1.ranges.scale=[2.0,0.5]", "randomize.dynamics.1.ranges.scale=[2.0, 0.5]"),
     ("randomize.observation.0.ranges.n=[0.0,9.0]", "has 6 joint-angle dims"),
     ("randomize.mode=sometimes", "randomize.mode='sometimes'"),
+    ("randomize.dynamics.1.body=nope", "body='nope'"),
+    ("+randomize.observation.1.ranges.stds=[0.0,0.1]", "ranges.stds: not a sampled parameter"),
 ])
 def test_bad_randomize_values_are_one_line_errors(override, needle):
     cfg = cfg_of("+randomize=single", override)
@@ -172,3 +174,26 @@ def test_randomized_training_works_for_every_env_option():
         env = make_train_env(cfg.env, None, OmegaConf.merge(cfg.agent, {"num_envs": 2}), randomize=(cfg.randomize, 0))
         td = env.rollout(5, break_when_any_done=False)
         assert torch.isfinite(td["next", "observation"]).all()
+
+
+def test_noise_draws_are_reproducible_across_redrawn_episodes(single):
+    """Every episode rebuilds its noise wrapper; its RNG comes from (seed, env, episode)."""
+    from epistrap.envs.make import make_base_env
+    from epistrap.envs.randomize import RandomizedStressorEnv
+
+    rcfg = OmegaConf.to_container(single.randomize)
+    rcfg.update(p_observation=1.0, p_dynamics=0.0, onset=[0, 0], observation=[{"kind": "noise", "ranges": {"std": [0.05, 0.1]}}])
+    env_cfg = OmegaConf.merge(single.env, {"max_episode_steps": 5})
+
+    def run():
+        env = RandomizedStressorEnv(make_base_env(env_cfg), env_cfg, StressorSampler(rcfg, env_cfg, 3), 0)
+        out = [env.reset(seed=0)[0]]
+        for _ in range(12):  # three episodes of 5 steps, resets without a seed after the first
+            obs, _, term, trunc, _ = env.step(np.zeros(6))
+            out.append(obs)
+            if term or trunc:
+                out.append(env.reset()[0])
+        return np.array(out)
+
+    a, b = run(), run()
+    np.testing.assert_array_equal(a, b)

@@ -41,6 +41,9 @@ def test_false_alarms_counts_steps_and_rising_edges():
     fa = false_alarms(k, tau_low=0.2, tau_high=0.5)
     assert fa["c1_frac_above_low"] == pytest.approx(0.3) and fa["c1_frac_above_high"] == pytest.approx(0.1)
     assert fa["c1_alarms_per_1000"] == pytest.approx(200.0)  # 2 alarms in 10 steps
+    # per episode: an episode that starts above counts once; NaN steps do not glue episodes
+    two = false_alarms([np.array([0.3, 0.3]), np.array([0.3, np.nan, 0.3])], tau_low=0.2, tau_high=0.5)
+    assert two["c1_frac_above_low"] == 1.0 and two["c1_alarms_per_1000"] == pytest.approx(1000.0 * 3 / 4)
 
 
 def test_kappa_validity_per_configuration_and_condition():

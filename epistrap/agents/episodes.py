@@ -18,17 +18,19 @@ from epistrap.envs.perturbations import get
 from epistrap.utils import atomic_write_csv
 
 COLUMNS = ["frames", "env", "episode", "condition", "observation_stressor", "dynamics_stressor", "onset",
-           "return", "length"]
+           "return", "length", "sampler_seed"]
 
 
 class EpisodeRecorder:
     def __init__(self, cfg: Any, num_envs: int):
         self.cfg, self.num_envs = cfg, int(num_envs)
         self.rows: List[Dict[str, Any]] = []
-        self.sampler, self.counts = None, [0] * self.num_envs
+        self.sampler, self.counts, self.sampler_seed = None, [0] * self.num_envs, 0
 
     def start(self, sampler_seed: int) -> None:
-        """A new collector: fresh envs, episode counters from 0, draws from ``sampler_seed``."""
+        """A new collector: fresh envs, episode counters from 0, draws from ``sampler_seed``
+        (recorded per row: (sampler_seed, env, episode) is unique across resumes and names the draw)."""
+        self.sampler_seed = int(sampler_seed)
         if self.cfg.get("randomize") is not None:
             from epistrap.envs.randomize import StressorSampler
 
@@ -56,15 +58,18 @@ class EpisodeRecorder:
                 "observation_stressor": describe_half(get(st, "observation") if obs_on else [], self.cfg.env),
                 "dynamics_stressor": describe_half(get(st, "dynamics") if dyn_on else [], self.cfg.env),
                 "onset": int(st["onset"]), "return": float(ret[i, t]), "length": int(length[i, t]),
+                "sampler_seed": self.sampler_seed,
             })
             self.counts[i] += 1
 
     def carry_from(self, resume_path: str, frames: int) -> None:
         """On resume: the rows the checkpoint's run wrote up to its frame count (if its file is there)."""
-        old = Path(resume_path).expanduser().parent / "train_episodes.csv"
-        if old.is_file():
-            df = pd.read_csv(old)
-            self.rows = df[df.frames <= frames].to_dict("records")
+        for name in ("train_episodes.csv", "train_episodes.csv.gz"):  # shipped agents keep it gzipped
+            old = Path(resume_path).expanduser().parent / name
+            if old.is_file():
+                df = pd.read_csv(old)
+                self.rows = df[df.frames <= frames].to_dict("records")
+                return
 
     def write(self, run_dir: Path) -> None:
         atomic_write_csv(pd.DataFrame(self.rows, columns=COLUMNS), Path(run_dir) / "train_episodes.csv")

@@ -68,6 +68,8 @@ class GreedyLSTMActor:
         c = torch.where(reset, torch.zeros_like(c), c).transpose(0, 1).contiguous()
         y, (h, c) = self.lstm(self.norm(obs).unsqueeze(1), (h, c))
         action = torch.tanh(self.mlp(y.squeeze(1)))
+        lim = 1.0 - torch.finfo(action.dtype).resolution  # TorchRL's SafeTanhTransform clamp
+        action = action.clamp(-lim, lim)
         if self.affine:
             action = action * self.scale + self.loc
         return action, {self.keys[0]: h.transpose(0, 1), self.keys[1]: c.transpose(0, 1)}

@@ -105,7 +105,7 @@ class PPOTrainer:
         self.adv_module = GAE(gamma=self.a.gamma, lmbda=self.a.lmbda, value_network=self.agent.critic,
                               shifted=True, average_gae=False)
         self.loss_module = self.make_loss()
-        self.optim = torch.optim.Adam(self.parameters(), lr=self.a.lr, eps=1e-5)
+        self.optim = self.make_optimizer()
         self.reward_scaler = RunningReturnScaler(self.a.gamma)
         self.generator = torch.Generator().manual_seed(self.seed)
         self.frames, self.log_rows = 0, []
@@ -124,8 +124,12 @@ class PPOTrainer:
                            critic_coeff=a.critic_coeff, loss_critic_type="l2", normalize_advantage=True)
 
     def parameters(self) -> List[torch.nn.Parameter]:
-        """What the optimiser trains (and gradient clipping covers); variants append theirs."""
+        """What the optimiser trains (and gradient clipping covers); variants append theirs
+        (modules they build in ``make_agent``/``make_loss``, which run before the optimiser)."""
         return list(self.loss_module.parameters())
+
+    def make_optimizer(self) -> torch.optim.Optimizer:
+        return torch.optim.Adam(self.parameters(), lr=self.a.lr, eps=1e-5)
 
     def make_collector(self, remaining: int) -> Collector:
         # each (re)start seeds the envs from (seed, frames), so a resumed run is reproducible too
@@ -265,7 +269,8 @@ class PPOTrainer:
             "trainer": self.a.get("trainer") or "ppo",
             "stressor": cfg.stressor.name if cfg.stressor is not None else None,
             "randomize": cfg.randomize.name if cfg.get("randomize") is not None else None,
-            "condition": cfg.stressor.condition if cfg.stressor is not None else "C1",
+            "condition": (cfg.stressor.condition if cfg.stressor is not None
+                          else "randomized" if cfg.get("randomize") is not None else "C1"),
             "observation_stressor": obs_name, "dynamics_stressor": dyn_name,
             "seed": self.seed, "frames": self.frames, "wall_s_this_run": wall,
             "fps_this_run": (self.frames - start_frames) / max(wall, 1e-9),

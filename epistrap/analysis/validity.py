@@ -55,15 +55,21 @@ def detection_delay(kappa, t, onset: float, tau_low: float, k: int = 5) -> float
 
 
 def false_alarms(kappa, tau_low: float, tau_high: float) -> Dict[str, float]:
-    """C1 post-onset steps of one or more episodes (concatenated in time order per episode)."""
-    kappa = np.asarray(kappa, float)
-    kappa = kappa[np.isfinite(kappa)]
-    if not kappa.size:
+    """C1 post-onset κ of one episode (an array) or several (a list of arrays): share of steps
+    ≥ τ_low / > τ_high, and rising edges into ≥ τ_low per 1000 steps, counted per episode (an
+    episode's first step counts when it is already above). NaN steps count as not above."""
+    episodes = [np.asarray(e, float) for e in kappa] if isinstance(kappa, list) else [np.asarray(kappa, float)]
+    n = sum(int(np.isfinite(e).sum()) for e in episodes)
+    if not n:
         return {"c1_frac_above_low": np.nan, "c1_frac_above_high": np.nan, "c1_alarms_per_1000": np.nan}
-    above = kappa >= tau_low
-    edges = int(above[0]) + int(np.sum(above[1:] & ~above[:-1]))
-    return {"c1_frac_above_low": float(above.mean()), "c1_frac_above_high": float((kappa > tau_high).mean()),
-            "c1_alarms_per_1000": 1000.0 * edges / kappa.size}
+    low = high = edges = 0
+    for e in episodes:
+        ok = np.isfinite(e)
+        above = ok & (np.nan_to_num(e) >= tau_low)
+        low += int(above.sum())
+        high += int((ok & (np.nan_to_num(e) > tau_high)).sum())
+        edges += int(above[:1].sum()) + int(np.sum(above[1:] & ~above[:-1]))
+    return {"c1_frac_above_low": low / n, "c1_frac_above_high": high / n, "c1_alarms_per_1000": 1000.0 * edges / n}
 
 
 def kappa_validity(trace: pd.DataFrame, meta: pd.DataFrame, k: int = 5) -> pd.DataFrame:
@@ -80,7 +86,7 @@ def kappa_validity(trace: pd.DataFrame, meta: pd.DataFrame, k: int = 5) -> pd.Da
         onset, lo, hi = float(m["onset"]), float(m["tau_low"]), float(m["tau_high"])
         post = tr[tr["t"] >= onset]
         c1 = post[post["condition"] == "C1"].sort_values(["episode", "t"])
-        fa = false_alarms(c1["kappa"], lo, hi)
+        fa = false_alarms([g["kappa"].to_numpy() for _, g in c1.groupby("episode")], lo, hi)
         for cond in ("C2", "C3", "C4"):
             ck = tr[tr["condition"] == cond]
             delays = [detection_delay(g["kappa"], g["t"], onset, lo, k) for _, g in ck.groupby("episode")]

@@ -26,6 +26,7 @@ from epistrap.utils import EpistrapError
 
 MODES = ("single", "joint")
 INT_PARAMS = ("n", "steps")  # sampled as integers, both ends included
+RANGED_PARAMS = ("n", "std", "prob", "steps", "scale")
 
 
 def _plain(cfg: Any) -> Any:
@@ -52,6 +53,10 @@ def validate_randomize(rcfg: Any, env_cfg: Any) -> None:
             raise EpistrapError(f"randomize.{key}={p}: probability must be in [0, 1]")
     if mode == "single" and p_obs + p_dyn > 1.0 + 1e-9:
         raise EpistrapError(f"randomize.p_observation + p_dynamics = {p_obs + p_dyn:g}: must be <= 1 in single mode")
+    from epistrap.envs.make import make_base_env
+
+    probe = make_base_env(env_cfg)  # obs dim and MuJoCo model: bodies, actuators, dims are checked too
+    obs_dim, model = probe.observation_space.shape[0], probe.unwrapped.model
     onset = list(get(rcfg, "onset"))
     if len(onset) != 2 or int(onset[0]) > int(onset[1]) or int(onset[0]) < 0:
         raise EpistrapError(f"randomize.onset={onset}: need [low, high] with 0 <= low <= high")
@@ -69,9 +74,18 @@ def validate_randomize(rcfg: Any, env_cfg: Any) -> None:
                 rng = list(rng)
                 if len(rng) != 2 or float(rng[0]) > float(rng[1]):
                     raise EpistrapError(f"{key}.ranges.{name}={rng}: need [low, high] with low <= high")
+            for name in (get(c, "ranges", {}) or {}):
+                if name not in RANGED_PARAMS:
+                    raise EpistrapError(f"{key}.ranges.{name}: not a sampled parameter (one of {', '.join(RANGED_PARAMS)})")
             for end in (0, 1):  # both ends must be valid perturbations of this env
                 p = _draw(c, end)
-                validate_stressor({"onset": 0, half: [p], "condition": "C4"}, env_cfg)
+                try:
+                    entry = lookup(p, half, key)
+                    entry.describe(p, env_cfg)
+                except (TypeError, ValueError):
+                    raise EpistrapError(f"{key}: kind {get(c, 'kind')!r} needs a range (or value) for its "
+                                        "parameter, e.g. ranges: {scale: [0.5, 2.0]}") from None
+                validate_stressor({"onset": 0, half: [p], "condition": "C4"}, env_cfg, obs_dim, model)
 
 
 def _draw(choice: Mapping, end: int | None, rng: np.random.Generator | None = None) -> Dict[str, Any]:
@@ -149,7 +163,18 @@ class RandomizedStressorEnv(gym.Wrapper):
         self._ended = False
         self.current = self.sampler.sample(self.env_index, self.episode)
         self.env = wrap_stressor(self.base, self.current, self.env_cfg, self.current["condition"])
+        self._seed_stressor_rngs()
         return self.env.reset(seed=seed, options=options)
+
+    def _seed_stressor_rngs(self) -> None:
+        """Noise / drop draws of this episode from (seed, env, episode): reproducible without
+        reseeding the base env (a reset seed is only given on the first reset)."""
+        env, k = self.env, 0
+        while env is not self.base:
+            if hasattr(env, "_rng"):
+                env._rng = np.random.default_rng([self.sampler.seed, self.env_index, self.episode, k])
+                k += 1
+            env = env.env
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
