@@ -13,11 +13,8 @@ import gymnasium as gym
 
 from epistrap.contracts import CONDITIONS
 from epistrap.envs import stressors as S
-from epistrap.envs.perturbations import HALVES, entry_of, get, joint_masked_dims, lookup
+from epistrap.envs.perturbations import HALVES, entry_of, get, lookup
 from epistrap.utils import EpistrapError
-
-masked_dims = joint_masked_dims  # kept name: the dims a mask/stuck perturbation hides
-
 
 def _items(stressor: Any, half: str):
     """(config key, registry entry, perturbation config) of each perturbation of one half."""
@@ -31,6 +28,11 @@ def condition_halves(condition: str) -> tuple[bool, bool]:
     if condition not in CONDITIONS:
         raise EpistrapError(f"unknown condition {condition!r}: expected one of {', '.join(CONDITIONS)}")
     return condition in ("C2", "C4"), condition in ("C3", "C4")
+
+
+def condition_of(obs_on: bool, dyn_on: bool) -> str:
+    """The condition whose halves are (observation on, dynamics on): inverse of :func:`condition_halves`."""
+    return CONDITIONS[int(bool(obs_on)) + 2 * int(bool(dyn_on))]
 
 
 def describe_half(half: Any, env_cfg: Any = None) -> str:

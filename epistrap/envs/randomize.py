@@ -124,7 +124,9 @@ class StressorSampler:
             obs_on, dyn_on = rng.random() < p_obs, rng.random() < p_dyn
         lo, hi = (int(x) for x in self.cfg["onset"])
         onset = int(rng.integers(lo, hi + 1))
-        condition = {(False, False): "C1", (True, False): "C2", (False, True): "C3", (True, True): "C4"}[(bool(obs_on), bool(dyn_on))]
+        from epistrap.envs.make import condition_of
+
+        condition = condition_of(obs_on, dyn_on)
         return {"name": "randomized", "onset": onset, "condition": condition,
                 "observation": self._pick("observation", rng) if obs_on else [],
                 "dynamics": self._pick("dynamics", rng) if dyn_on else []}
