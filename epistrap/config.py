@@ -196,6 +196,10 @@ class AgentConfig:
     entropy_coeff: float = 0.0
     critic_coeff: float = 0.5
     max_grad_norm: float = 0.5
+    #: fused: the update and the collection policy computed on the torch modules
+    #: (epistrap.agents.fused: ClipPPOLoss's and the TorchRL policy's numbers at a fraction of the
+    #: overhead) | torchrl: ClipPPOLoss and the TensorDictSequential policy themselves
+    impl: str = "fused"
     #: running observation normaliser (VecNormV2) and reward scaling
     normalize_obs: bool = True
     scale_rewards: bool = True

@@ -18,5 +18,6 @@ clip_epsilon: 0.2
 entropy_coeff: 0.0
 critic_coeff: 0.5
 max_grad_norm: 0.5
+impl: fused   # fused = ClipPPOLoss and policy numbers on the torch modules (faster); torchrl = TorchRL modules
 checkpoint_interval: 100000
 collector: sync   # async = overlap collection and update on 2 cores (not bit-reproducible)

@@ -82,6 +82,12 @@ class Agent:
     policy: TensorDictSequential
     obs_norm: nn.Module  # RunningObsNorm shared by actor and critic (Identity when off)
     recurrent: bool
+    # the pieces as plain modules, for the fused loss (agents/fused_loss.py) and fast rollouts
+    actor_memory: nn.Module | None = None  # None: MLP agent
+    critic_memory: nn.Module | None = None
+    loc_net: nn.Module | None = None  # embed -> (loc, scale)
+    value_net: nn.Module | None = None  # embed -> state value [..., 1]
+    dist_kwargs: Dict[str, Any] | None = None  # TanhNormal's low/high/tanh_loc
 
     def primers(self, module: nn.Module | None = None):
         """TensorDictPrimer of every recurrent state under ``module`` (default the policy), or None."""
@@ -105,28 +111,34 @@ def build_agent(agent_cfg: Any, obs_dim: int, action_spec) -> Agent:
         mem_a, mem_c = MEMORIES[name](obs_dim, h, "actor"), MEMORIES[name](obs_dim, h, "critic")
         a_in, c_in, a_dim = "embed_actor", "embed_critic", h
     else:
+        mem_a = mem_c = None
         a_in, c_in, a_dim = "observation_norm", "observation_norm", obs_dim
 
+    loc_scale = nn.Sequential(
+        _mlp(a_dim, act_dim, cells, gain=0.01),
+        AddStateIndependentNormalScale(act_dim, scale_lb=1e-4, init_value=float(agent_cfg.init_log_std)),
+    )
     loc_net = TensorDictModule(
-        nn.Sequential(
-            _mlp(a_dim, act_dim, cells, gain=0.01),
-            AddStateIndependentNormalScale(act_dim, scale_lb=1e-4, init_value=float(agent_cfg.init_log_std)),
-        ),
+        loc_scale,
         in_keys=[a_in],
         out_keys=["loc", "scale"],
     )
     actor_body = TensorDictSequential(norm, mem_a, loc_net) if recurrent else TensorDictSequential(norm, loc_net)
+    dist_kwargs = {"low": action_spec.space.low, "high": action_spec.space.high, "tanh_loc": False}
     actor = ProbabilisticActor(
         actor_body,
         in_keys=["loc", "scale"],
         spec=action_spec,
         distribution_class=TanhNormal,
-        distribution_kwargs={"low": action_spec.space.low, "high": action_spec.space.high, "tanh_loc": False},
+        distribution_kwargs=dist_kwargs,
         return_log_prob=True,
     )
-    value_head = ValueOperator(_mlp(a_dim, 1, cells, gain=1.0), in_keys=[c_in])
+    value_mlp = _mlp(a_dim, 1, cells, gain=1.0)
+    value_head = ValueOperator(value_mlp, in_keys=[c_in])
     critic = TensorDictSequential(norm, mem_c, value_head) if recurrent else TensorDictSequential(norm, value_head)
-    return Agent(actor, critic, TensorDictSequential(actor, critic), obs_norm, recurrent)
+    return Agent(actor, critic, TensorDictSequential(actor, critic), obs_norm, recurrent,
+                 actor_memory=mem_a, critic_memory=mem_c, loc_net=loc_scale, value_net=value_mlp,
+                 dist_kwargs=dist_kwargs)
 
 
 def set_torch_threads(n: int) -> None:

@@ -33,6 +33,7 @@ from tqdm.auto import tqdm
 
 from epistrap.agents.checkpoint import save_checkpoint
 from epistrap.agents.episodes import EpisodeRecorder
+from epistrap.agents.fused import FusedPolicy, FusedPPOLoss
 from epistrap.agents.logging import make_logger
 from epistrap.agents.networks import Agent, build_agent, set_torch_threads
 from epistrap.agents.normalizers import RunningReturnScaler
@@ -78,6 +79,8 @@ def validate_agent(a: DictConfig, seed: int = 0) -> None:
     n_items = a.num_envs * (a.rollout_len // a.seq_len if a.recurrent else a.rollout_len)
     if a.num_minibatches > n_items:
         raise EpistrapError(f"agent.num_minibatches={a.num_minibatches}: more than the {n_items} items per batch")
+    if a.get("impl", "fused") not in ("fused", "torchrl"):
+        raise EpistrapError(f"agent.impl={a.impl!r}: expected fused or torchrl")
     if a.collector not in ("sync", "async"):
         raise EpistrapError(f"agent.collector={a.collector!r}: expected sync or async")
     if a.lr <= 0:
@@ -105,6 +108,7 @@ class PPOTrainer:
         self.adv_module = GAE(gamma=self.a.gamma, lmbda=self.a.lmbda, value_network=self.agent.critic,
                               shifted=True, average_gae=False)
         self.loss_module = self.make_loss()
+        self.fused_loss = self.make_fused_loss()
         self.optim = self.make_optimizer()
         self.reward_scaler = RunningReturnScaler(self.a.gamma)
         self.generator = torch.Generator().manual_seed(self.seed)
@@ -123,13 +127,21 @@ class PPOTrainer:
                            entropy_bonus=a.entropy_coeff > 0, entropy_coeff=a.entropy_coeff,
                            critic_coeff=a.critic_coeff, loss_critic_type="l2", normalize_advantage=True)
 
+    def make_fused_loss(self) -> FusedPPOLoss | None:
+        """The loss the update runs (``agent.impl=fused``, same numbers as ``loss_module``);
+        None = run ``loss_module`` itself (also for a variant that overrides ``make_loss``)."""
+        a = self.a
+        if a.get("impl", "fused") != "fused" or type(self).make_loss is not PPOTrainer.make_loss:
+            return None
+        return FusedPPOLoss(self.agent, a.clip_epsilon, a.critic_coeff, a.entropy_coeff)
+
     def parameters(self) -> List[torch.nn.Parameter]:
         """What the optimiser trains (and gradient clipping covers); variants append theirs
         (modules they build in ``make_agent``/``make_loss``, which run before the optimiser)."""
         return list(self.loss_module.parameters())
 
     def make_optimizer(self) -> torch.optim.Optimizer:
-        return torch.optim.Adam(self.parameters(), lr=self.a.lr, eps=1e-5)
+        return torch.optim.Adam(self.parameters(), lr=self.a.lr, eps=1e-5, fused=True)
 
     def make_collector(self, remaining: int) -> Collector:
         # each (re)start seeds the envs from (seed, frames), so a resumed run is reproducible too
@@ -138,9 +150,10 @@ class PPOTrainer:
         self.episodes.start(seed)
         make = env_factory(self.cfg.env, self.cfg.stressor, self.a, self.agent.primers(), seed=seed, randomize=randomize)
         kw = dict(frames_per_batch=self.frames_per_batch, total_frames=remaining, device=self.a.device)
+        policy = self.agent.policy if self.fused_loss is None else FusedPolicy(self.agent)
         if self.a.collector == "async":
-            return Collector(make, self.agent.policy, num_collectors=1, sync=False, **kw)
-        return Collector(make(), self.agent.policy, **kw)
+            return Collector(make, policy, num_collectors=1, sync=False, **kw)
+        return Collector(make(), policy, **kw)
 
     # --------------------------------------------------------------------- hooks
     def process_batch(self, batch: TensorDictBase) -> TensorDictBase:
@@ -159,7 +172,9 @@ class PPOTrainer:
 
     # ---------------------------------------------------------------- algorithm
     def minibatches(self, batch: TensorDictBase) -> Iterator[TensorDictBase]:
-        """Sequences of seq_len steps (recurrent) or single steps, shuffled into num_minibatches."""
+        """Sequences of seq_len steps (recurrent) or single steps, shuffled into num_minibatches.
+        Items hold each step's own entries: ``next`` (already consumed by GAE) is left out."""
+        batch = batch.exclude("next", "collector")
         if self.a.recurrent:
             n, t = batch.shape
             items = batch.reshape(n, t // self.a.seq_len, self.a.seq_len).reshape(-1, self.a.seq_len)
@@ -177,7 +192,7 @@ class PPOTrainer:
         for _ in range(int(self.a.epochs)):
             for mb in self.minibatches(batch):
                 with set_recurrent_mode(True):
-                    lv = self.loss_module(mb)
+                    lv = (self.loss_module if self.fused_loss is None else self.fused_loss)(mb)
                 loss = lv["loss_objective"] + lv["loss_critic"] + lv.get("loss_entropy", torch.zeros(()))
                 terms = {f"loss_{k}": v for k, v in self.extra_losses(mb, lv).items()}
                 for v in terms.values():
