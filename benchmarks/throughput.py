@@ -185,10 +185,14 @@ def table(res: dict) -> str:
                      f"{e['steps_per_s_total']:,.0f} env steps/s", f"{e['steps_per_s_total'] / gym_rate:.2f}× gym"))
         rows.append((f"  same, rollout loop only (κ {k})", f"{e['steps_per_s_loop']:,.0f} env steps/s",
                      f"{e['steps_per_s_loop'] / gym_rate:.2f}× gym"))
-    for k in ("async", "sync") if "train_sync" in r else ():
-        t = r[f"train_{k}"]
-        rows.append((f"`epistrap train agent.collector={k}` (LSTM-PPO defaults, incl. updates)",
-                     f"{t['frames_per_s']:,.0f} frames/s",
+    for k in ("async", "async_torchrl", "sync", "sync_torchrl"):
+        if f"train_{k}" not in r:
+            continue
+        t, collector = r[f"train_{k}"], k.split("_")[0]
+        what = (f"`epistrap train agent.collector={collector}` (LSTM-PPO defaults, incl. updates)" if "_" not in k else
+                f"  same, `agent.impl=torchrl` (ClipPPOLoss and TorchRL policy modules)")
+        rows.append((what, f"{t['frames_per_s']:,.0f} frames/s ({t['update_s_per_batch']:.2f} s update, "
+                           f"{t['collect_s_per_batch']:.2f} s collect per batch)",
                      f"{ratio(t['frames_per_s'], ref)} RecurrentPPO, {ratio(t['frames_per_s'], ppo)} SB3 PPO"))
     if ppo:
         rows.append(("SB3 PPO MlpPolicy (n_steps 2048, batch 64, 10 epochs)", f"{ppo:,.0f} frames/s", ""))
@@ -223,8 +227,10 @@ def main(argv=None) -> None:
             print(f"evaluate kappa {k}: {r[f'evaluate_kappa_{k}']['steps_per_s_total']:,.0f} steps/s", flush=True)
     if "train" not in args.skip:
         for k in ("async", "sync"):
-            r[f"train_{k}"] = train_rate(k, args.batches, args.warmup, [])
-            print(f"train {k}: {r[f'train_{k}']['frames_per_s']:,.0f} frames/s", flush=True)
+            for impl in ("fused", "torchrl"):
+                name = f"train_{k}" if impl == "fused" else f"train_{k}_torchrl"
+                r[name] = train_rate(k, args.batches, args.warmup, [f"agent.impl={impl}"])
+                print(f"train {k} impl={impl}: {r[name]['frames_per_s']:,.0f} frames/s", flush=True)
     if "sb3" not in args.skip:
         try:
             r["sb3_ppo"] = sb3_rate(False, args.sb3_cycles)

@@ -274,6 +274,9 @@ class EvaluateConfig:
     deterministic: bool = True
     progress: bool = True
     configuration_id: Optional[str] = None
+    #: pre-trained κ estimators cached on disk, keyed by agent, env, κ config, seed (they do not
+    #: depend on the stressor): auto ($EPISTRAP_CACHE_DIR/kappa or ~/.cache/epistrap/kappa) | none | a dir
+    kappa_cache: str = "auto"
 
 
 @dataclass

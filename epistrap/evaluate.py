@@ -11,7 +11,9 @@ Only this module (the evaluator) reads ``info["privileged"]``: forward velocity 
 
 from __future__ import annotations
 
+import hashlib
 import json
+import os
 import time
 from pathlib import Path
 from typing import Any
@@ -19,7 +21,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import torch
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 from tqdm.auto import tqdm
 
 from epistrap.agents.rollout import PolicyRunner, load_actor
@@ -27,10 +29,12 @@ from epistrap.contracts import CONDITIONS, REGIME_NAMES, TRACE_WRITTEN
 from epistrap.envs import configuration_id, half_names, make_env, stressor_summary, validate_stressor
 from epistrap.kappa import make_estimator
 from epistrap.kappa.estimator import validate_kappa_config
+from epistrap.kappa.registry import estimator_from_state_dict
 from epistrap.paths import resolve_checkpoint
 from epistrap.regime import resolve_thresholds, select_regime, validate_regime_config
-from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
+from epistrap.utils import EpistrapError, atomic_torch_save, atomic_write_csv, atomic_write_text
 
+KAPPA_CACHE_VERSION = 1  # bump when pre-training changes what it produces
 PRETRAIN_SEED_OFFSET = 1_000_003  # baseline episodes never share a seed with evaluation episodes
 TRACE_COLUMNS = list(TRACE_WRITTEN)
 
@@ -65,6 +69,47 @@ def pretrain_kappa(kappa_cfg, env_cfg, runner_factory, obs_dim: int, act_dim: in
     env.close()
     est.pretrain(obs_eps, act_eps)
     return est
+
+
+def kappa_cache_dir(setting: str | None) -> Path | None:
+    """``kappa_cache``: auto = $EPISTRAP_CACHE_DIR/kappa or ~/.cache/epistrap/kappa; none = off."""
+    if setting in (None, "", "none"):
+        return None
+    if setting == "auto":
+        return Path(os.environ.get("EPISTRAP_CACHE_DIR", Path.home() / ".cache" / "epistrap")) / "kappa"
+    return Path(setting)
+
+
+def cached_pretrain_kappa(cfg, ckpt_path: Path, runner_factory, obs_dim: int, act_dim: int):
+    """:func:`pretrain_kappa`, cached on disk. The pre-trained estimator depends on the agent,
+    the env, the κ config, the seed and greedy/sampled actions only — not on the stressor — so
+    the jobs of a sweep that share a seed share one fit (a paper sweep fits 4 per agent, not 120).
+    A hit also restores torch's RNG state as the fit left it, so what follows is unchanged.
+    Returns (estimator, "hit" | "miss" | "off")."""
+    cache = kappa_cache_dir(cfg.get("kappa_cache", "auto"))
+    if cache is None or cfg.kappa.name == "none":
+        return pretrain_kappa(cfg.kappa, cfg.env, runner_factory, obs_dim, act_dim, int(cfg.seed)), "off"
+    key_src = json.dumps({"v": KAPPA_CACHE_VERSION, "ckpt": hashlib.sha1(Path(ckpt_path).read_bytes()).hexdigest(),
+                          "env": OmegaConf.to_container(cfg.env, resolve=True),
+                          "kappa": OmegaConf.to_container(cfg.kappa, resolve=True), "seed": int(cfg.seed),
+                          "deterministic": bool(cfg.deterministic), "rng": torch.get_rng_state().sum().item()},
+                         sort_keys=True)
+    path = cache / f"{hashlib.sha1(key_src.encode()).hexdigest()[:20]}.pt"
+    if path.exists():
+        try:
+            entry = torch.load(path, weights_only=True)
+            est = estimator_from_state_dict(entry["estimator"])
+            torch.set_rng_state(entry["rng_after"])
+            return est, "hit"
+        except Exception:  # a damaged or foreign file: fit again and overwrite it
+            pass
+    est = pretrain_kappa(cfg.kappa, cfg.env, runner_factory, obs_dim, act_dim, int(cfg.seed))
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+        atomic_torch_save({"estimator": est.state_dict(), "rng_after": torch.get_rng_state(), "key": key_src}, path)
+    except OSError:  # a read-only home must not fail an evaluation
+        pass
+    return est, "miss"
 
 
 def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episodes: int,
@@ -203,9 +248,12 @@ def evaluate_frames(cfg: DictConfig, run_dir: Path) -> tuple[dict, pd.DataFrame,
     def runner_factory(n):
         return PolicyRunner(actor, n, deterministic=bool(cfg.deterministic))
 
-    estimator = pretrain_kappa(cfg.kappa, cfg.env, runner_factory, obs_dim, act_dim, int(cfg.seed))
+    t_pre = time.perf_counter()
+    estimator, cache_status = cached_pretrain_kappa(cfg, ckpt_path, runner_factory, obs_dim, act_dim)
+    t_pre = time.perf_counter() - t_pre
     eps, trace, timing = run_conditions(cfg, actor, list(cfg.conditions), int(cfg.episodes), estimator,
                                         int(cfg.trace_episodes), tau_low, tau_high, bool(cfg.progress))
+    timing.update(kappa_pretrain_s=t_pre, kappa_cache=cache_status)
     st = cfg.stressor
     obs_name, dyn_name = half_names(st, cfg.env)
     meta = {

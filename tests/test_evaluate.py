@@ -205,3 +205,34 @@ def test_shipped_robust_agents_load_by_name_with_their_files(name, tmp_path):
                                 "episodes=1", "env.max_episode_steps=40", "kappa=none", "progress=false"])
     summary = evaluate(cfg, tmp_path)
     assert summary["agent"] == name and summary["checkpoint_frames"] >= 3_000_000
+
+
+@pytest.mark.parametrize("deterministic", [True, False])
+def test_kappa_pretrain_cache_is_exact_and_shared_across_stressors(checkpoint, tmp_path, deterministic):
+    """Jobs that differ only by stressor share one pre-trained κ; a hit changes nothing."""
+    cache = tmp_path / "cache"
+    base = [f"checkpoint={checkpoint}", "stressor.onset=20", f"deterministic={deterministic}", *TINY_EVAL]
+    runs = {}
+    for name, stressor, setting in (("first", "combined", cache), ("other", "mass", cache),
+                                    ("again", "combined", cache), ("off", "combined", "none")):
+        d = tmp_path / name
+        runs[name] = (evaluate(_compose("evaluate", [f"+stressor={stressor}", f"kappa_cache={setting}", *base]), d),
+                      pd.read_csv(d / "episodes.csv"), pd.read_csv(d / "trace.csv"))
+    assert [runs[k][0]["timing"]["kappa_cache"] for k in ("first", "other", "again", "off")] == ["miss", "hit", "hit", "off"]
+    assert len(list(cache.glob("*.pt"))) == 1
+    for name in ("again", "off"):
+        assert runs[name][0]["mu0"] == runs["first"][0]["mu0"] and runs[name][0]["sigma0"] == runs["first"][0]["sigma0"]
+        pd.testing.assert_frame_equal(runs[name][1], runs["first"][1])
+        pd.testing.assert_frame_equal(runs[name][2], runs["first"][2])
+
+
+def test_a_damaged_kappa_cache_entry_is_refitted(checkpoint, tmp_path):
+    cache = tmp_path / "cache"
+    cfg = _compose("evaluate", [f"checkpoint={checkpoint}", "+stressor=combined", "stressor.onset=20",
+                                f"kappa_cache={cache}", *TINY_EVAL])
+    first = evaluate(cfg, tmp_path / "a")
+    (entry,) = cache.glob("*.pt")
+    entry.write_bytes(b"not a checkpoint")
+    again = evaluate(cfg, tmp_path / "b")
+    assert again["timing"]["kappa_cache"] == "miss" and again["mu0"] == first["mu0"]
+    assert entry.stat().st_size > 100  # rewritten
