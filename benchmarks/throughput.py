@@ -71,7 +71,8 @@ def compose(name: str, overrides: list):
 def evaluate_rate(kappa: str, episodes: int) -> dict:
     from epistrap.evaluate import evaluate
 
-    cfg = compose("evaluate", ["+stressor=combined", f"kappa={kappa}", f"episodes={episodes}", "progress=false"])
+    cfg = compose("evaluate", ["+stressor=combined", f"kappa={kappa}", f"episodes={episodes}", "progress=false",
+                               "kappa_cache=none"])  # the uncached cost: a lone evaluate pre-trains κ
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
         s = evaluate(cfg, Path(d))

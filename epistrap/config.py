@@ -200,6 +200,10 @@ class AgentConfig:
     #: (epistrap.agents.fused: ClipPPOLoss's and the TorchRL policy's numbers at a fraction of the
     #: overhead) | torchrl: ClipPPOLoss and the TensorDictSequential policy themselves
     impl: str = "fused"
+    #: append the previous action (zeros at an episode start) to the policy's and critic's input:
+    #: under an action delay the state includes the last actions, which a sampling policy cannot
+    #: recover from observations (RMA, RL²); evaluate feeds the actor the same
+    prev_action: bool = False
     #: running observation normaliser (VecNormV2) and reward scaling
     normalize_obs: bool = True
     scale_rewards: bool = True

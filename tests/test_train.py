@@ -206,3 +206,46 @@ def test_async_collector_worker_uses_the_trainers_observation_normaliser():
 def test_async_training_run_completes(tmp_path):
     train(cfg_of("agent.collector=async"), tmp_path)
     assert pd.read_csv(tmp_path / "train_log.csv").frames.tolist() == [64, 128]
+
+
+# ---- agent.prev_action: the policy reads its own previous action (delay-aware input) ----
+def test_previous_action_wrapper_appends_the_last_action_and_zeros_after_reset():
+    import numpy as np
+
+    from epistrap.agents.torchrl_env import _make_agent_env
+
+    cfg = cfg_of()
+    env = _make_agent_env(dict(cfg.env), None, None, prev_action=True)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (17 + 6,) and env.observation_space.shape == (23,) and not obs[17:].any()
+    a = np.linspace(-0.5, 0.5, 6)
+    obs2, *_ = env.step(a)
+    assert np.allclose(obs2[17:], a)
+    obs3, _ = env.reset(seed=1)
+    assert not obs3[17:].any()
+
+
+def test_prev_action_agent_trains_and_evaluates_with_its_last_actions(tmp_path):
+    import numpy as np
+
+    from epistrap.agents.rollout import PolicyRunner, load_actor
+
+    train(cfg_of("agent.prev_action=true"), tmp_path)
+    ckpt = load_checkpoint(tmp_path / "checkpoint.pt")
+    assert ckpt["obs_dim"] == 23
+    actor, _, _ = load_actor(tmp_path / "checkpoint.pt", 17, "Walker2d-v5")  # env obs 17: accepted
+    assert actor.prev_action_dim == 6
+    obs = np.random.default_rng(0).normal(size=(2, 17)).astype(np.float32)
+    runner = PolicyRunner(actor, 2)
+    first = runner.act(obs)
+    assert torch.equal(runner.last_action, torch.as_tensor(first))
+    # what the runner fed: obs + previous action, checked against the actor run by hand
+    second = runner.act(obs)
+    ref = PolicyRunner(actor, 2)
+    ref.prev_action_dim = 0  # bypass: feed the 23-dim input directly
+    ref.act(np.concatenate([obs, np.zeros((2, 6), np.float32)], 1))
+    assert np.allclose(ref.act(np.concatenate([obs, first], 1)), second, atol=1e-6)
+    runner.reset(np.array([1]))
+    assert not runner.last_action[1].any() and runner.last_action[0].any()
+    with pytest.raises(EpistrapError, match="obs dim 17"):
+        load_actor(tmp_path / "checkpoint.pt", 11, "Hopper-v5")

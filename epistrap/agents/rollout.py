@@ -82,6 +82,9 @@ class PolicyRunner:
 
     def __init__(self, actor, n_envs: int, deterministic: bool = True):
         self.actor, self.n = actor, int(n_envs)
+        # agent.prev_action: the policy also reads its previous action (set by load_actor)
+        self.prev_action_dim = int(getattr(actor, "prev_action_dim", 0))
+        self.last_action = torch.zeros(self.n, self.prev_action_dim)
         self.spec = recurrent_state_spec(actor)
         self.mode = ExplorationType.DETERMINISTIC if deterministic else ExplorationType.RANDOM
         self.fast = GreedyLSTMActor.of(actor) if deterministic and not actor.training else None
@@ -92,40 +95,45 @@ class PolicyRunner:
     def reset(self, envs: np.ndarray | None = None) -> None:
         if envs is None:
             self.is_init[:] = True
+            self.last_action.zero_()
             self.state = {k: self.spec[k].zero().expand(self.n, *self.spec[k].shape).clone()
                           for k in self.spec.keys(True, True)}
         else:
             self.is_init[torch.as_tensor(envs)] = True
+            self.last_action[torch.as_tensor(envs)] = 0.0
 
     @torch.no_grad()
     def act(self, obs: np.ndarray) -> np.ndarray:
+        obs_t = torch.as_tensor(np.asarray(obs), dtype=torch.float32)
+        if self.prev_action_dim:
+            obs_t = torch.cat([obs_t, self.last_action], -1)
         if self.fast is not None and set(self.state) == set(self.fast.keys):
-            action, self.state = self.fast(torch.as_tensor(np.asarray(obs), dtype=torch.float32), self.is_init, self.state)
-            self.is_init[:] = False
-            return action.numpy()
-        td = TensorDict(
-            {"observation": torch.as_tensor(np.asarray(obs), dtype=torch.float32), "is_init": self.is_init.clone(), **self.state},
-            batch_size=[self.n],
-        )
-        with set_exploration_type(self.mode):
-            td = self.actor(td)
-        self.state = {k: td["next", k] for k in self.state}
+            action, self.state = self.fast(obs_t, self.is_init, self.state)
+        else:
+            td = TensorDict({"observation": obs_t, "is_init": self.is_init.clone(), **self.state}, batch_size=[self.n])
+            with set_exploration_type(self.mode):
+                td = self.actor(td)
+            self.state = {k: td["next", k] for k in self.state}
+            action = td["action"]
         self.is_init[:] = False
-        return td["action"].numpy()
+        if self.prev_action_dim:
+            self.last_action = action.clone()
+        return action.numpy()
 
 
 def load_actor(path, obs_dim: int | None = None, env_name: str | None = None):
     """(actor, agent_cfg, checkpoint dict) from ``checkpoint.pt``. Names the mismatch if the
     checkpoint was trained on an env with another observation size."""
     ckpt = load_checkpoint(path)
-    if obs_dim is not None and int(ckpt["obs_dim"]) != int(obs_dim):
-        trained = ckpt["config"].get("env", {}).get("gym_id", "?")
-        raise EpistrapError(
-            f"checkpoint {str(path)!r} was trained on {trained} (obs dim {ckpt['obs_dim']}), "
-            f"but env {env_name} has obs dim {obs_dim}"
-        )
     agent_cfg = OmegaConf.create(ckpt["config"]["agent"])
     act_dim = int(ckpt.get("action_dim", 0))
+    prev = act_dim if agent_cfg.get("prev_action", False) else 0  # policy input = env obs + last action
+    if obs_dim is not None and int(ckpt["obs_dim"]) != int(obs_dim) + prev:
+        trained = ckpt["config"].get("env", {}).get("gym_id", "?")
+        raise EpistrapError(
+            f"checkpoint {str(path)!r} was trained on {trained} (obs dim {int(ckpt['obs_dim']) - prev}), "
+            f"but env {env_name} has obs dim {obs_dim}"
+        )
     low = torch.tensor(ckpt.get("action_low", [-1.0] * act_dim), dtype=torch.float32).reshape(-1)[-act_dim:]
     high = torch.tensor(ckpt.get("action_high", [1.0] * act_dim), dtype=torch.float32).reshape(-1)[-act_dim:]
     spec = Bounded(low=low, high=high, shape=(act_dim,))
@@ -136,4 +144,5 @@ def load_actor(path, obs_dim: int | None = None, env_name: str | None = None):
         raise EpistrapError(f"checkpoint {str(path)!r}: actor weights do not fit its config "
                             f"(memory {memory_of(agent_cfg)}: {str(e).splitlines()[0][:160]})") from None
     agent.actor.eval()
+    agent.actor.prev_action_dim = prev
     return agent.actor, agent_cfg, ckpt

@@ -10,6 +10,7 @@ from functools import partial
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from torchrl.envs import (
     Compose,
@@ -37,27 +38,51 @@ class StripPrivileged(gym.Wrapper):
         return obs, reward, terminated, truncated, {}
 
 
+class PreviousAction(gym.Wrapper):
+    """Agent side (``agent.prev_action=true``): the observation gets the action the policy sent
+    at the previous step appended (zeros after a reset). Under an action delay the Markov state
+    is (s_t, a_{t-1}, ..., a_{t-d}); a sampling policy cannot recover its own noisy past actions
+    from observations alone, so RMA and RL²-style agents feed them back."""
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        o, a = env.observation_space, env.action_space
+        self.observation_space = gym.spaces.Box(np.concatenate([o.low, a.low]).astype(np.float64),
+                                                np.concatenate([o.high, a.high]).astype(np.float64), dtype=np.float64)
+        self._zeros = np.zeros(a.shape[0])
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        return np.concatenate([obs, self._zeros]), info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return np.concatenate([obs, np.asarray(action, dtype=np.float64)]), reward, terminated, truncated, info
+
+
 def _plain(cfg: Any) -> Any:
     return OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
 
 
-def _make_agent_env(env_cfg, stressor_cfg, condition, randomize=None, env_index: int = 0):
+def _make_agent_env(env_cfg, stressor_cfg, condition, randomize=None, env_index: int = 0, prev_action: bool = False):
     """One agent-side env: a fixed stressor, or (``randomize`` = (config, sampler seed)) one
-    redrawn per episode for env ``env_index``."""
+    redrawn per episode for env ``env_index``; ``prev_action`` appends the last action."""
     if randomize is None:
-        return StripPrivileged(make_env(env_cfg, stressor_cfg, condition))
-    from epistrap.envs.make import make_base_env
-    from epistrap.envs.randomize import RandomizedStressorEnv, StressorSampler
+        env = StripPrivileged(make_env(env_cfg, stressor_cfg, condition))
+    else:
+        from epistrap.envs.make import make_base_env
+        from epistrap.envs.randomize import RandomizedStressorEnv, StressorSampler
 
-    rcfg, sampler_seed = randomize
-    return StripPrivileged(RandomizedStressorEnv(make_base_env(env_cfg), env_cfg,
-                                                 StressorSampler(rcfg, env_cfg, sampler_seed), env_index))
+        rcfg, sampler_seed = randomize
+        env = StripPrivileged(RandomizedStressorEnv(make_base_env(env_cfg), env_cfg,
+                                                    StressorSampler(rcfg, env_cfg, sampler_seed), env_index))
+    return PreviousAction(env) if prev_action else env
 
 
 def make_vector_env(env_cfg, stressor_cfg, num_envs: int, condition=None, vector: str = "sync",
-                    randomize=None) -> gym.vector.VectorEnv:
+                    randomize=None, prev_action: bool = False) -> gym.vector.VectorEnv:
     fns = [partial(_make_agent_env, _plain(env_cfg), _plain(stressor_cfg), condition,
-                   None if randomize is None else (_plain(randomize[0]), int(randomize[1])), i)
+                   None if randomize is None else (_plain(randomize[0]), int(randomize[1])), i, bool(prev_action))
            for i in range(int(num_envs))]
     cls = gym.vector.AsyncVectorEnv if vector == "async" else gym.vector.SyncVectorEnv
     return cls(fns, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
@@ -71,7 +96,8 @@ def make_train_env(env_cfg, stressor_cfg, agent_cfg, primers=None, seed: int = 0
     ``randomize`` = (RandomizeConfig, sampler seed): every env draws its stressor per episode."""
     if isinstance(agent_cfg, dict):
         agent_cfg = OmegaConf.create(agent_cfg)
-    venv = make_vector_env(env_cfg, stressor_cfg, agent_cfg.num_envs, condition, agent_cfg.vector, randomize)
+    venv = make_vector_env(env_cfg, stressor_cfg, agent_cfg.num_envs, condition, agent_cfg.vector, randomize,
+                           bool(agent_cfg.get("prev_action", False)))
     base = GymWrapper(venv, device="cpu")
     transforms = [InitTracker(), DoubleToFloat(), StepCounter(), RewardSum()]
     env = TransformedEnv(base, Compose(*transforms))
