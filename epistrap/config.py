@@ -268,6 +268,8 @@ class EvaluateConfig:
     stressor: Optional[StressorConfig] = None
     #: a shipped agent by name (nominal, robust_single, robust_joint) or a checkpoint.pt path (default nominal)
     checkpoint: Optional[str] = None
+    #: the name written to the agent column (default: the shipped name, or ckpt-<sha1 prefix> of a file)
+    agent_label: Optional[str] = None
     #: conditions to run, paired episode seeds across them
     conditions: List[str] = field(default_factory=lambda: ["C1", "C2", "C3", "C4"])
     episodes: int = 10

@@ -240,6 +240,11 @@ def evaluate_frames(cfg: DictConfig, run_dir: Path) -> tuple[dict, pd.DataFrame,
     if int(cfg.episodes) < 1:
         raise EpistrapError(f"episodes={cfg.episodes}: must be >= 1")
     ckpt_path, agent_id = resolve_checkpoint(cfg.checkpoint)
+    label = cfg.get("agent_label")
+    if label is not None:
+        if not str(label).strip() or any(ch in str(label) for ch in ",/ "):
+            raise EpistrapError(f"agent_label={label!r}: expected a non-empty name without commas, slashes or spaces")
+        agent_id = str(label)
     probe = make_env(cfg.env, None)
     obs_dim, act_dim = probe.observation_space.shape[0], probe.action_space.shape[0]
     probe.close()

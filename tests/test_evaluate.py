@@ -236,3 +236,16 @@ def test_a_damaged_kappa_cache_entry_is_refitted(checkpoint, tmp_path):
     again = evaluate(cfg, tmp_path / "b")
     assert again["timing"]["kappa_cache"] == "miss" and again["mu0"] == first["mu0"]
     assert entry.stat().st_size > 100  # rewritten
+
+
+def test_agent_label_names_the_agent_column_and_bad_labels_fail(checkpoint, tmp_path):
+    cfg = _compose("evaluate", [f"checkpoint={checkpoint}", "+stressor=combined", "stressor.onset=20",
+                                "agent_label=gru_robust", "conditions=[C1]", *TINY_EVAL])
+    s = evaluate(cfg, tmp_path / "a")
+    assert s["agent"] == "gru_robust"
+    assert set(pd.read_csv(tmp_path / "a" / "episodes.csv").agent) == {"gru_robust"}
+    assert set(pd.read_csv(tmp_path / "a" / "trace.csv").agent) == {"gru_robust"}
+    bad = _compose("evaluate", [f"checkpoint={checkpoint}", "+stressor=combined", "agent_label='a b'", *TINY_EVAL])
+    with pytest.raises(Exception, match="agent_label"):
+        evaluate(bad, tmp_path / "b")
+    assert not (tmp_path / "b" / "episodes.csv").exists()

@@ -1,0 +1,4 @@
+- experiment=learning_curve
+- agent.total_frames=1000000
+- seed=1
+- agent=lru_ppo
