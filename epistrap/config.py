@@ -181,8 +181,8 @@ class AgentConfig:
     #: total environment frames to train for
     total_frames: int = 1_000_000
     #: parallel envs in the vectorised env; frames per batch = num_envs * rollout_len
-    num_envs: int = 16
-    rollout_len: int = 128
+    num_envs: int = 32
+    rollout_len: int = 64
     #: PPO epochs over each batch and minibatches per epoch
     #: training sequences are chunks of seq_len steps (LSTM state at a chunk start = the stored one)
     seq_len: int = 16

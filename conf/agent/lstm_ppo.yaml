@@ -5,8 +5,8 @@ recurrent: true
 lstm_hidden: 64
 mlp_hidden: [64, 64]
 total_frames: 1000000
-num_envs: 16
-rollout_len: 128
+num_envs: 32   # x rollout_len 64 = 2048 frames per batch; 2x the envs per policy step halves its overhead
+rollout_len: 64
 seq_len: 16
 epochs: 10
 num_minibatches: 8

@@ -9,6 +9,8 @@ experiment:
   name: robust_joint
 agent:
   total_frames: 3000000
+  num_envs: 16      # as the shipped agent was trained (the defaults are now 32 x 64)
+  rollout_len: 128
   collector: async
   checkpoint_interval: 100000
 seed: 0
