@@ -125,6 +125,10 @@ class KappaConfig:
     clip_c: float = 5.0
     #: delay scaling coefficient c_tau
     c_tau: float = 0.3
+    #: what σ_θ standardises (kappa/estimator.py::per_dim_score): paper (squared error, the
+    #: default) | nll (Gaussian NLL of Δo under mean/log-variance members trained with NLL: noise
+    #: the members predict is not surprise) | epistemic (member disagreement, MaxInfoRL's IG)
+    sigma_theta: str = "paper"
     #: dims entering MSE_t: observed (masked dims excluded) | all (paper's literal formula)
     mse_dims: str = "observed"
     #: how mu0/sigma0 are measured on the buffer: oob (out-of-bag members, default) | in_bag (literal)

@@ -226,7 +226,7 @@ def test_streaming_features_match_episode_features():
 
 
 @pytest.mark.parametrize("field,value", [("members", 0), ("t_pre", 2), ("clip_c", 0.0), ("mse_dims", "bogus"),
-                                         ("clip_c", -1.0), ("name", "gp")])
+                                         ("clip_c", -1.0), ("name", "gp"), ("sigma_theta", "bogus")])
 def test_validation_errors_name_the_bad_value(field, value):
     cfg = KappaConfig(**{field: value})
     with pytest.raises(EpistrapError, match=f"kappa.{field}.*{value}"):
@@ -276,3 +276,77 @@ def test_mask_active_drops_masked_dims_from_the_transition_into_onset():
     est.reset(1)
     without = est.step(obs, act, nxt_v, np.array([False]), masked_dims=[1])  # default: mask follows active
     assert without["mse"][0] > outs[1]["mse"][0]
+
+
+# ------------------------------------------------------------- σ_θ variants (kappa.sigma_theta)
+def test_per_dim_score_of_each_variant_by_hand():
+    from epistrap.kappa.estimator import per_dim_score
+
+    mean = np.array([[[0.0]], [[2.0]]])  # two members, one transition, one dim
+    var = np.array([[[1.0]], [[3.0]]])
+    yn = np.array([[1.0]])  # μ̄ = 1, σ̄²_ale = 2, σ²_epi = 1
+    assert per_dim_score(mean, var, yn, "paper")[0, 0] == pytest.approx(1.0)
+    assert per_dim_score(mean, var, yn, "nll")[0, 0] == pytest.approx(0.5 * np.log(2 * np.pi * 3.0))
+    assert per_dim_score(mean, var, yn, "epistemic")[0, 0] == pytest.approx(np.log(1.5))
+    w = np.array([[[1.0]], [[0.0]]])  # only member 0: no disagreement, its own Gaussian
+    assert per_dim_score(mean, var, yn, "nll", w)[0, 0] == pytest.approx(0.5 * (np.log(2 * np.pi) + 1.0))
+
+
+def noisy_episodes(n_eps, T, noise, offset=0.0, seed=0):
+    """The synthetic system of ``episodes`` with heavy observation-increment noise and an
+    optional constant shift of Δo (a changed θ)."""
+    rng = np.random.default_rng(seed)
+    W = np.random.default_rng(123).normal(0, 0.3, (ACT, OBS))
+    obs_eps, act_eps = [], []
+    for _ in range(n_eps):
+        o = np.zeros((T + 1, OBS))
+        a = rng.uniform(-1, 1, (T, ACT))
+        for t in range(T):
+            o[t + 1] = 0.9 * o[t] + a[t] @ W + offset + noise * rng.normal(size=OBS)
+        obs_eps.append(o)
+        act_eps.append(a)
+    return obs_eps, act_eps
+
+
+def stream_sigma_theta(est, eps):
+    (o1, o2), (a1, a2) = eps
+    est.reset(2)
+    out = [est.step(np.stack([o1[t], o2[t]]), np.stack([a1[t], a2[t]]), np.stack([o1[t + 1], o2[t + 1]]),
+                    active=np.array([True, True]))["sigma_theta"] for t in range(len(a1))]
+    return float(np.mean(out))
+
+
+def test_nll_sigma_theta_is_near_zero_on_nominal_noise_and_rises_under_a_shifted_mean():
+    cfg = KappaConfig(name="ensemble", sigma_theta="nll", members=3, hidden=32, t_pre=600, epochs=60,
+                      batch_size=64, seed=0)
+    est = make_estimator(cfg, OBS, ACT)
+    est.pretrain(*noisy_episodes(6, 100, noise=0.2))
+    assert est.ensemble.probabilistic
+    nominal = stream_sigma_theta(est, noisy_episodes(2, 150, noise=0.2, seed=9))
+    shifted = stream_sigma_theta(est, noisy_episodes(2, 150, noise=0.2, offset=0.3, seed=9))
+    assert nominal < 0.1 < 0.5 < shifted
+
+
+def test_epistemic_sigma_theta_ignores_the_outcome():
+    est = make(sigma_theta="epistemic")
+    a = run(est, gain=1.0)
+    b = run(est, gain=1.0)
+    np.testing.assert_array_equal(a["sigma_theta"], b["sigma_theta"])
+    x = est.history  # same inputs, a different next observation: epistemic σ_θ unchanged
+    est.reset(1)
+    (o,), (u,) = episodes(1, 5)
+    s1 = est.step(o[0][None], u[0][None], o[1][None], active=np.array([True]))["sigma_theta"]
+    est.reset(1)
+    s2 = est.step(o[0][None], u[0][None], o[1][None] + 5.0, active=np.array([True]))["sigma_theta"]
+    assert x is not None and s1 == pytest.approx(s2)
+
+
+@pytest.mark.parametrize("variant", ["nll", "epistemic"])
+def test_sigma_theta_variant_round_trips_through_saved_state(tmp_path, variant):
+    est = make(sigma_theta=variant)
+    torch.save(est.state_dict(), tmp_path / "k.pt")
+    again = KappaEstimator.from_state_dict(torch.load(tmp_path / "k.pt", weights_only=True))
+    assert again.cfg.sigma_theta == variant and again.ensemble.probabilistic
+    a, b = run(est), run(again)
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k])

@@ -42,9 +42,11 @@ class BatchedEnsemble(nn.Module):
     After ``fit``, ``bootstrap_indices`` ([M, N] long) holds the rows each member was trained on.
     """
 
-    def __init__(self, in_dim: int, out_dim: int, members: int = 5, hidden: int = 64, seed: int = 0):
+    def __init__(self, in_dim: int, out_dim: int, members: int = 5, hidden: int = 64, seed: int = 0,
+                 probabilistic: bool = False):
         super().__init__()
         self.in_dim, self.out_dim, self.members, self.hidden = int(in_dim), int(out_dim), int(members), int(hidden)
+        self.probabilistic = bool(probabilistic)
         g = torch.Generator().manual_seed(int(seed))
 
         def uniform(shape, fan_in):  # nn.Linear's default init, drawn per member
@@ -54,8 +56,12 @@ class BatchedEnsemble(nn.Module):
         M, H = self.members, self.hidden
         self.w1 = uniform((M, self.in_dim, H), self.in_dim)
         self.b1 = uniform((M, 1, H), self.in_dim)
-        self.w2 = uniform((M, H, self.out_dim), H)
-        self.b2 = uniform((M, 1, self.out_dim), H)
+        width = 2 * self.out_dim if self.probabilistic else self.out_dim  # [mean; log-variance]
+        self.w2 = uniform((M, H, width), H)
+        self.b2 = uniform((M, 1, width), H)
+        if self.probabilistic:  # PETS / mbrl-lib GaussianMLP: learned soft bounds on the log-variance
+            self.max_logvar = nn.Parameter(torch.full((M, 1, self.out_dim), 0.5))
+            self.min_logvar = nn.Parameter(torch.full((M, 1, self.out_dim), -10.0))
         self.register_buffer("in_mean", torch.zeros(self.in_dim))
         self.register_buffer("in_std", torch.ones(self.in_dim))
         self.register_buffer("out_mean", torch.zeros(self.out_dim))
@@ -81,13 +87,29 @@ class BatchedEnsemble(nn.Module):
         return yn * self.out_std + self.out_mean
 
     # ----------------------------------------------------------------------- forward
-    def forward(self, xn: torch.Tensor) -> torch.Tensor:
-        """Normalised inputs ``[B, in]`` (shared by all members) or ``[M, B, in]`` (one batch per
-        member) -> normalised predictions ``[M, B, out]``."""
+    def forward_dist(self, xn: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """Normalised inputs -> (means ``[M, B, out]``, log-variances ``[M, B, out]`` or None)."""
         if xn.dim() == 2:
             xn = xn.unsqueeze(0).expand(self.members, -1, -1)
         h = torch.nn.functional.silu(torch.baddbmm(self.b1, xn, self.w1))
-        return torch.baddbmm(self.b2, h, self.w2)
+        out = torch.baddbmm(self.b2, h, self.w2)
+        if not self.probabilistic:
+            return out, None
+        mean, raw = out[..., :self.out_dim], out[..., self.out_dim:]
+        logvar = self.max_logvar - torch.nn.functional.softplus(self.max_logvar - raw)
+        return mean, self.min_logvar + torch.nn.functional.softplus(logvar - self.min_logvar)
+
+    def forward(self, xn: torch.Tensor) -> torch.Tensor:
+        """Normalised inputs ``[B, in]`` (shared by all members) or ``[M, B, in]`` (one batch per
+        member) -> normalised predictions (means) ``[M, B, out]``."""
+        return self.forward_dist(xn)[0]
+
+    @torch.no_grad()
+    def predict_dist_normalised(self, x) -> tuple[torch.Tensor, torch.Tensor]:
+        """Raw inputs -> (means, variances) ``[M, B, out]`` in normalised target units (variance 1
+        for a deterministic ensemble, which predicts none)."""
+        mean, logvar = self.forward_dist(self.normalise_inputs(_as_tensor(x)))
+        return mean, torch.ones_like(mean) if logvar is None else logvar.exp()
 
     @torch.no_grad()
     def predict_normalised(self, x) -> torch.Tensor:
@@ -104,7 +126,8 @@ class BatchedEnsemble(nn.Module):
             batch_size: int = 64, seed: int = 0) -> List[float]:
         """Fit the normalisers on the whole buffer, then train member m on its own bootstrap
         resample (N rows drawn with replacement) with minibatch AdamW, all members in one batched
-        optimisation. Returns the mean training loss (normalised MSE) per epoch."""
+        optimisation. Loss: normalised MSE, or Gaussian NLL for a probabilistic ensemble. Returns
+        the mean training loss per epoch."""
         if self.frozen:
             raise RuntimeError("BatchedEnsemble is frozen; fit a fresh one")
         x, y = _as_tensor(inputs), _as_tensor(targets)
@@ -124,9 +147,13 @@ class BatchedEnsemble(nn.Module):
             total = 0.0
             for start in range(0, n, bs):
                 rows = order[:, start:start + bs]  # [M, b]
-                pred = self(xn[rows])
+                pred, logvar = self.forward_dist(xn[rows])
                 # per-member mean, summed: member m's gradient is that of its own loss
-                loss = ((pred - yn[rows]) ** 2).mean(dim=(1, 2)).sum()
+                if logvar is None:
+                    loss = ((pred - yn[rows]) ** 2).mean(dim=(1, 2)).sum()
+                else:  # Gaussian NLL (constant dropped) + PETS's pull on the log-variance bounds
+                    nll = ((pred - yn[rows]) ** 2 * torch.exp(-logvar) + logvar).mean(dim=(1, 2)).sum()
+                    loss = nll + 0.01 * (self.max_logvar.sum() - self.min_logvar.sum()) / self.out_dim
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
                 opt.step()

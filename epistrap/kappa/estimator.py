@@ -37,6 +37,8 @@ from epistrap.kappa.registry import estimator_class, estimator_from_state_dict, 
 from epistrap.utils import EpistrapError
 
 MSE_DIMS = ("observed", "all")
+#: σ_θ variants (``kappa.sigma_theta``): what per-dim quantity is standardised against the buffer
+SIGMA_THETA_VARIANTS = ("paper", "nll", "epistemic")
 NOISE_FLOORS = ("oob", "in_bag")
 _EPS = 1e-12
 
@@ -99,6 +101,8 @@ def validate_kappa_config(cfg: Any) -> KappaConfig:
         (cfg.t_pre >= 3, f"kappa.t_pre must be >= 3 (acc_t needs two past steps), got {cfg.t_pre}"),
         (cfg.clip_c > 0, f"kappa.clip_c (clip ceiling C) must be > 0, got {cfg.clip_c}"),
         (cfg.c_tau >= 0, f"kappa.c_tau must be >= 0, got {cfg.c_tau}"),
+        (cfg.sigma_theta in SIGMA_THETA_VARIANTS,
+         f"kappa.sigma_theta must be one of {'|'.join(SIGMA_THETA_VARIANTS)}, got {cfg.sigma_theta!r}"),
         (cfg.mse_dims in MSE_DIMS, f"kappa.mse_dims must be one of {'|'.join(MSE_DIMS)}, got {cfg.mse_dims!r}"),
         (cfg.noise_floor in NOISE_FLOORS, f"kappa.noise_floor must be one of {'|'.join(NOISE_FLOORS)}, got {cfg.noise_floor!r}"),
         (cfg.epochs >= 1, f"kappa.epochs must be >= 1, got {cfg.epochs}"),
@@ -113,6 +117,32 @@ def validate_kappa_config(cfg: Any) -> KappaConfig:
         if not ok:
             raise EpistrapError(msg)
     return cfg
+
+
+def per_dim_score(mean, var, yn, variant: str = "paper", weights=None):
+    """Per-transition per-dim surprise ``[B, d]`` from member means and variances ``[M, B, d]``
+    (normalised units) and the observed ``yn [B, d]``; ``weights [M, B, 1]`` average the members
+    (default uniform). σ_θ standardises its sum over the selected dims against the buffer.
+
+    - ``paper``: squared error, member mean (Eq. MSE_ensemble).
+    - ``nll``: negative log-likelihood of yn under the ensemble's moment-matched Gaussian
+      N(μ̄, σ̄²_ale + σ²_epi) — noise within the predicted variance is not surprise.
+    - ``epistemic``: ``log(1 + σ²_epi / σ̄²_ale)``, MaxInfoRL's information gain per dim: member
+      disagreement relative to the predicted noise; yn does not enter.
+    """
+    mean, var, yn = np.asarray(mean, float), np.asarray(var, float), np.asarray(yn, float)
+    w = np.full(mean.shape[:2] + (1,), 1.0 / mean.shape[0]) if weights is None else np.asarray(weights, float)
+    if variant == "paper":
+        return (((mean - yn) ** 2) * w).sum(0)
+    mu = (mean * w).sum(0)
+    ale = np.maximum((var * w).sum(0), 1e-8)
+    epi = (((mean - mu) ** 2) * w).sum(0)
+    if variant == "nll":
+        total = ale + epi
+        return 0.5 * (np.log(2 * np.pi * total) + (yn - mu) ** 2 / total)
+    if variant == "epistemic":
+        return np.log1p(epi / ale)
+    raise EpistrapError(f"kappa.sigma_theta must be one of {'|'.join(SIGMA_THETA_VARIANTS)}, got {variant!r}")
 
 
 # ------------------------------------------------------------------------ estimator
@@ -132,7 +162,8 @@ class KappaEstimator:
         self.cfg = validate_kappa_config(cfg)
         self.obs_dim, self.act_dim = int(obs_dim), int(act_dim)
         self.in_dim = 2 * self.obs_dim + self.act_dim
-        self.ensemble = BatchedEnsemble(self.in_dim, self.obs_dim, self.cfg.members, self.cfg.hidden, self.cfg.seed)
+        self.ensemble = BatchedEnsemble(self.in_dim, self.obs_dim, self.cfg.members, self.cfg.hidden, self.cfg.seed,
+                                        probabilistic=self.cfg.sigma_theta != "paper")
         self.mu0: float | None = None
         self.sigma0: float | None = None
         self.err_mean = np.zeros(self.obs_dim)  # e̅: per-dim baseline error (module doc)
@@ -165,24 +196,26 @@ class KappaEstimator:
         return {"mu0": self.mu0, "sigma0": self.sigma0, "n": int(len(x)), "final_loss": float(losses[-1])}
 
     def _per_dim_errors(self, x, y, oob: bool = False):
-        """Per-transition per-dim member-mean squared error and ensemble-mean residual (normalised).
-        ``oob``: average only over members that did not train on the transition (rows with no
-        such member are dropped)."""
-        pred = self.ensemble.predict_normalised(x).double().numpy()  # [M, B, d]
+        """Per-transition per-dim score (``per_dim_score`` of ``kappa.sigma_theta``) and
+        ensemble-mean residual, normalised units. ``oob``: only members that did not train on
+        the transition count (rows with no such member are dropped); the epistemic variant
+        always uses every member (disagreement needs them all)."""
+        mean, var = (t.double().numpy() for t in self.ensemble.predict_dist_normalised(x))  # [M, B, d]
         yn = self.ensemble.normalise_targets(torch.as_tensor(y, dtype=torch.float32)).double().numpy()
-        sq = (pred - yn) ** 2
-        if not oob or self.ensemble.bootstrap_indices is None:
-            return sq.mean(0), pred.mean(0) - yn
-        m, b = pred.shape[:2]
-        out_of_bag = np.ones((m, b), dtype=bool)
-        for k, idx in enumerate(self.ensemble.bootstrap_indices.numpy()):
-            out_of_bag[k, idx] = False
-        n_oob = out_of_bag.sum(0)
-        keep = n_oob > 0
-        w = out_of_bag[:, keep, None] / n_oob[keep, None]
-        err = (sq[:, keep] * w).sum(0)
-        resid = (pred[:, keep] * w).sum(0) - yn[keep]
-        return err, resid
+        m, b = mean.shape[:2]
+        weights = np.full((m, b), 1.0 / m)
+        keep = np.ones(b, dtype=bool)
+        if oob and self.ensemble.bootstrap_indices is not None and self.cfg.sigma_theta != "epistemic":
+            out_of_bag = np.ones((m, b), dtype=bool)
+            for k, idx in enumerate(self.ensemble.bootstrap_indices.numpy()):
+                out_of_bag[k, idx] = False
+            n_oob = out_of_bag.sum(0)
+            keep = n_oob > 0
+            weights = out_of_bag / np.maximum(n_oob, 1)
+        w = weights[:, keep, None]
+        score = per_dim_score(mean[:, keep], var[:, keep], yn[keep], self.cfg.sigma_theta, w)
+        resid = (mean[:, keep] * w).sum(0) - yn[keep]
+        return score, resid
 
     # ------------------------------------------------------------------- streaming
     def reset(self, n_envs: int) -> None:
@@ -244,8 +277,12 @@ class KappaEstimator:
         return out
 
     def _score(self, x, yn, sel, active, masked_dims, delay_steps, po) -> Dict[str, np.ndarray]:
-        pred = self.ensemble.predict_normalised(x)
-        err = ((pred - yn) ** 2).mean(0).double().numpy()  # [N, d], member mean
+        if self.cfg.sigma_theta == "paper":
+            pred = self.ensemble.predict_normalised(x)
+            err = ((pred - yn) ** 2).mean(0).double().numpy()  # [N, d], member mean
+        else:
+            mean, var = (t.double() for t in self.ensemble.predict_dist_normalised(x))
+            err = per_dim_score(mean.numpy(), var.numpy(), yn.double().numpy(), self.cfg.sigma_theta)
         w = sel.astype(np.float64)
         mse = (err * w).sum(1)
         mu0 = w @ self.err_mean  # μ0, σ0 of the same selection (module doc)
