@@ -121,9 +121,12 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     res = {"command": "python benchmarks/scaling.py " + " ".join(argv if argv is not None else sys.argv[1:]),
            "machine": machine(), "results": {}}
-    r = res["results"]
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
+    if out.with_suffix(".json").exists():  # parts skipped this time keep their last figures
+        res["results"] = json.loads(out.with_suffix(".json").read_text()).get("results", {})
+        res["command"] += f" (parts {', '.join(args.skip)} from the previous run)" if args.skip else ""
+    r = res["results"]
 
     def save():
         out.with_suffix(".json").write_text(json.dumps(res, indent=2))
