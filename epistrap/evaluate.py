@@ -166,7 +166,7 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
                 fell[i] = bool(term)
         t2 = time.perf_counter()
         s_theta, s_s, kap = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
-        info_gain = np.full(n, np.nan)
+        info_gain, z_theta = np.full(n, np.nan), np.full(n, np.nan)
         for idx, est_c, masked, delays in groups:
             # stressor in force at step t (sigma_s); masked dims leave MSE once o_{t+1} is masked;
             # envs that already ended feed no transition (the dual ensemble must not learn Δo = 0)
@@ -174,6 +174,7 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
                              masked_dims=masked, delay_steps=delays,
                              mask_active=(t + 1 >= onset) & was_alive[idx])
             s_theta[idx], s_s[idx], kap[idx] = out["sigma_theta"], out["sigma_s"], out["kappa"]
+            z_theta[idx] = out["z_theta"]
             if "info_gain" in out:  # estimators with gives_info_gain: online disagreement (Sec. 5.1)
                 info_gain[idx] = out["info_gain"]
         t3 = time.perf_counter()
@@ -192,7 +193,7 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
                 "condition": c, "episode": e, "t": t, "vx": vx[i], "reward": reward[i],
                 "sigma_theta": s_theta[i], "sigma_s": s_s[i], "kappa": kap[i],
                 "regime": REGIME_NAMES[regime[i]] if groups else "", "onset_active": t >= onset,
-                "info_gain": info_gain[i],
+                "info_gain": info_gain[i], "z_theta": z_theta[i],
             })
         obs = next_obs
         t_policy, t_env, t_kappa = t_policy + t1 - t0, t_env + t2 - t1, t_kappa + t3 - t2
@@ -309,10 +310,11 @@ def _validity(trace: pd.DataFrame, cid: str, onset: int, tau_low: float, tau_hig
     v = kappa_validity(trace.assign(configuration_id=cid), meta)
     if v.empty:
         return {}
-    out = {r.condition: {"auroc": r.auroc, "median_delay": r.median_delay, "detection_rate": r.detection_rate}
-           for r in v.itertuples()}
+    cols = ["auroc", "median_delay", "detection_rate"] + [c for c in ("cusum_auroc", "cusum_median_delay") if c in v]
+    out = {r["condition"]: {c: float(r[c]) for c in cols} for _, r in v.iterrows()}
     first = v.iloc[0]
-    out["C1_false_alarms"] = {k: float(first[k]) for k in ("c1_frac_above_low", "c1_frac_above_high", "c1_alarms_per_1000")}
+    out["C1_false_alarms"] = {k: float(first[k]) for k in ("c1_frac_above_low", "c1_frac_above_high", "c1_alarms_per_1000",
+                                                          "c1_cusum_alarms_per_1000") if k in v}
     return out
 
 

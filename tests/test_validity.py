@@ -81,3 +81,34 @@ def test_analyze_writes_kappa_validity(tmp_path):
     md = (out / "summary.md").read_text()
     assert "## κ validity" in md and "κ ≥ τ_low for 3 steps" in md
     assert (out / "kappa_vs_loss.png").read_bytes()[:4] == b"\x89PNG"
+
+
+# ---- change-point baseline: CUSUM on the unclipped z-score stream ----
+def test_cusum_statistic_alarm_and_restart_by_hand():
+    from epistrap.analysis.validity import cusum
+
+    g, alarm = cusum([0.0, 0.0, 6.0, 0.0, np.nan, 1.0], drift=0.5, threshold=5.0)
+    assert g.tolist() == [0.0, 0.0, 5.5, 0.0, 0.0, 0.5]  # 6 - 0.5 = 5.5 > 5: alarm, then restart
+    assert alarm.tolist() == [False, False, True, False, False, False]
+    g, alarm = cusum(np.ones(12), drift=0.5, threshold=5.0)  # +0.5 per step: 5.5 after 11 steps
+    assert np.flatnonzero(alarm).tolist() == [10]
+
+
+def test_kappa_validity_adds_cusum_columns_from_z_theta():
+    onset, rows = 10, []
+    for cond, z_post in (("C1", 0.0), ("C3", 2.0)):
+        for t in range(30):
+            z = z_post if t >= onset else 0.0
+            rows.append(dict(configuration_id="cfg", condition=cond, episode=0, t=t, kappa=0.0, z_theta=z))
+    trace = pd.DataFrame(rows)
+    trace = pd.concat([trace, trace[trace.condition == "C1"].assign(condition="C2"),
+                       trace[trace.condition == "C1"].assign(condition="C4")])
+    meta = pd.DataFrame([dict(configuration_id="cfg", onset=onset, tau_low=0.2, tau_high=0.5)])
+    v = kappa_validity(trace, meta).set_index("condition")
+    # C3: g = 1.5, 3, 4.5, 6 > 5 on the 4th post-onset step -> delay 3; detected in the one episode
+    assert v.loc["C3", "cusum_median_delay"] == 3.0 and v.loc["C3", "cusum_detection_rate"] == 1.0
+    assert v.loc["C3", "cusum_auroc"] > 0.9 and v.loc["C2", "cusum_auroc"] == pytest.approx(0.5)
+    assert v.loc["C3", "c1_cusum_alarms_per_1000"] == 0.0 and np.isnan(v.loc["C2", "cusum_median_delay"])
+    # without z_theta (older traces) the columns are absent, the rest unchanged
+    old = kappa_validity(trace.drop(columns="z_theta"), meta)
+    assert "cusum_auroc" not in old.columns and len(old) == 3

@@ -168,6 +168,13 @@ def validity_markdown(summary: pd.DataFrame, harm: dict, k: int) -> List[str]:
             "per 1000 steps. Harm: Spearman ρ of configuration-mean κ vs loss fraction over "
             f"{harm['n']} (configuration, condition) pairs = {num(harm['spearman_rho'])} "
             f"(p {pval(harm['spearman_p'])}).", ""]
+    if "cusum_auroc_median" in summary.columns:
+        rows = [[r["condition"], num(r["cusum_auroc_median"]), num(r["cusum_median_delay"], 0),
+                 pct(r["cusum_detection_rate"])] for _, r in summary.iterrows()]
+        out += ["Change-point baseline: one-sided CUSUM on the unclipped z-score of MSE_t (drift 0.5, "
+                "threshold 5; `epistrap.analysis.validity.cusum`):", "",
+                md_table(["condition", "AUROC vs C1 (median)", "median delay to first alarm (steps)", "detection rate"], rows),
+                "", f"CUSUM false alarms in C1: {num(first['c1_cusum_alarms_per_1000'], 1)} per 1000 post-onset steps.", ""]
     return out
 
 

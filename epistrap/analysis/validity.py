@@ -11,6 +11,14 @@ from the post-onset steps of the traced episodes (``trace.csv``):
 - C1 false alarms: ``c1_frac_above_low`` / ``c1_frac_above_high`` (share of post-onset C1 steps
   with κ ≥ τ_low / > τ_high) and ``c1_alarms_per_1000`` (rising edges into ≥ τ_low per 1000 steps).
 
+Change-point baseline (issue #11): a one-sided CUSUM on the same residual stream, the
+unclipped z-score ``z_theta = (MSE_t − μ0)/σ0`` in ``trace.csv`` (:func:`cusum`: g_t =
+max(0, g_{t−1} + z_t − drift), an alarm when g_t > threshold, then g restarts at 0; fed from
+t = 0 like κ). Columns ``cusum_auroc`` (post-onset g_t of Ck vs C1), ``cusum_median_delay``,
+``cusum_detection_rate`` (first alarm at or after onset) and ``c1_cusum_alarms_per_1000``,
+``c1_cusum_frac_alarm`` (share of post-onset C1 steps with g_t above the threshold), when the
+trace has ``z_theta``.
+
 Sweep level (:func:`harm_correlation`): Spearman ρ between configuration-level mean post-onset κ
 and the agent's loss fraction, across configurations and stressed conditions.
 """
@@ -25,6 +33,35 @@ import pandas as pd
 VALIDITY_COLUMNS = ["configuration_id", "condition", "n_steps", "n_c1_steps", "auroc", "median_delay",
                     "detection_rate", "n_episodes", "c1_frac_above_low", "c1_frac_above_high",
                     "c1_alarms_per_1000", "tau_low", "tau_high", "k"]
+CUSUM_COLUMNS = ["cusum_auroc", "cusum_median_delay", "cusum_detection_rate", "c1_cusum_alarms_per_1000",
+                 "c1_cusum_frac_alarm"]
+#: CUSUM defaults: detect a mean shift of ≈ 1 σ0 (drift = half of it) with a threshold of 5
+CUSUM_DRIFT, CUSUM_THRESHOLD = 0.5, 5.0
+
+
+def cusum(z, drift: float = CUSUM_DRIFT, threshold: float = CUSUM_THRESHOLD):
+    """One-sided upper CUSUM of the stream ``z`` (NaN = no observation, g unchanged): returns
+    (g [T] — the statistic after each step, alarm [T] bool — steps where g crossed the threshold;
+    g restarts at 0 after each alarm)."""
+    z = np.asarray(z, float)
+    g, alarm = np.zeros(len(z)), np.zeros(len(z), dtype=bool)
+    cur = 0.0
+    for i, v in enumerate(z):
+        if np.isfinite(v):
+            cur = max(0.0, cur + v - drift)
+        g[i] = cur
+        if cur > threshold:
+            alarm[i], cur = True, 0.0
+    return g, alarm
+
+
+def _cusum_episode(ep: pd.DataFrame, onset: float, drift: float, threshold: float):
+    ep = ep.sort_values("t")
+    g, alarm = cusum(ep["z_theta"].to_numpy(), drift, threshold)
+    t = ep["t"].to_numpy()
+    post = t >= onset
+    hits = np.flatnonzero(alarm & post)
+    return g[post], alarm[post], (float(t[hits[0]] - onset) if hits.size else np.nan)
 
 
 def auroc(pos, neg) -> float:
@@ -72,8 +109,10 @@ def false_alarms(kappa, tau_low: float, tau_high: float) -> Dict[str, float]:
     return {"c1_frac_above_low": low / n, "c1_frac_above_high": high / n, "c1_alarms_per_1000": 1000.0 * edges / n}
 
 
-def kappa_validity(trace: pd.DataFrame, meta: pd.DataFrame, k: int = 5) -> pd.DataFrame:
-    """One row per (configuration, C2..C4) of :data:`VALIDITY_COLUMNS` (see module docstring)."""
+def kappa_validity(trace: pd.DataFrame, meta: pd.DataFrame, k: int = 5, drift: float = CUSUM_DRIFT,
+                   threshold: float = CUSUM_THRESHOLD) -> pd.DataFrame:
+    """One row per (configuration, C2..C4) of :data:`VALIDITY_COLUMNS` (+ :data:`CUSUM_COLUMNS`
+    when the trace has ``z_theta``; see module docstring)."""
     rows = []
     if trace is None or trace.empty:
         return pd.DataFrame(columns=VALIDITY_COLUMNS)
@@ -87,15 +126,30 @@ def kappa_validity(trace: pd.DataFrame, meta: pd.DataFrame, k: int = 5) -> pd.Da
         post = tr[tr["t"] >= onset]
         c1 = post[post["condition"] == "C1"].sort_values(["episode", "t"])
         fa = false_alarms([g["kappa"].to_numpy() for _, g in c1.groupby("episode")], lo, hi)
+        has_z = "z_theta" in tr.columns and tr["z_theta"].notna().any()
+        if has_z:
+            c1_cs = [_cusum_episode(g, onset, drift, threshold) for _, g in tr[tr["condition"] == "C1"].groupby("episode")]
+            c1_g = np.concatenate([c[0] for c in c1_cs]) if c1_cs else np.array([])
+            n_c1 = sum(len(c[0]) for c in c1_cs)
+            c1_fa = {"c1_cusum_alarms_per_1000": 1000.0 * sum(int(c[1].sum()) for c in c1_cs) / n_c1 if n_c1 else np.nan,
+                     "c1_cusum_frac_alarm": float((c1_g > threshold).mean()) if n_c1 else np.nan}
         for cond in ("C2", "C3", "C4"):
             ck = tr[tr["condition"] == cond]
             delays = [detection_delay(g["kappa"], g["t"], onset, lo, k) for _, g in ck.groupby("episode")]
-            rows.append(dict(configuration_id=cid, condition=cond, n_steps=int((ck["t"] >= onset).sum()),
-                             n_c1_steps=len(c1), auroc=auroc(ck.loc[ck["t"] >= onset, "kappa"], c1["kappa"]),
-                             median_delay=float(np.nanmedian(delays)) if np.isfinite(delays).any() else np.nan,
-                             detection_rate=float(np.mean(np.isfinite(delays))) if delays else np.nan,
-                             n_episodes=len(delays), **fa, tau_low=lo, tau_high=hi, k=int(k)))
-    return pd.DataFrame(rows, columns=VALIDITY_COLUMNS)
+            row = dict(configuration_id=cid, condition=cond, n_steps=int((ck["t"] >= onset).sum()),
+                       n_c1_steps=len(c1), auroc=auroc(ck.loc[ck["t"] >= onset, "kappa"], c1["kappa"]),
+                       median_delay=float(np.nanmedian(delays)) if np.isfinite(delays).any() else np.nan,
+                       detection_rate=float(np.mean(np.isfinite(delays))) if delays else np.nan,
+                       n_episodes=len(delays), **fa, tau_low=lo, tau_high=hi, k=int(k))
+            if has_z:
+                cs = [_cusum_episode(g, onset, drift, threshold) for _, g in ck.groupby("episode")]
+                cd = [c[2] for c in cs]
+                row.update(cusum_auroc=auroc(np.concatenate([c[0] for c in cs]) if cs else [], c1_g),
+                           cusum_median_delay=float(np.nanmedian(cd)) if np.isfinite(cd).any() else np.nan,
+                           cusum_detection_rate=float(np.mean(np.isfinite(cd))) if cd else np.nan, **c1_fa)
+            rows.append(row)
+    cols = VALIDITY_COLUMNS + (CUSUM_COLUMNS if any("cusum_auroc" in r for r in rows) else [])
+    return pd.DataFrame(rows, columns=cols)
 
 
 def harm_correlation(effects: pd.DataFrame, by_configuration: pd.DataFrame) -> Dict[str, float]:
@@ -126,6 +180,11 @@ def validity_summary(validity: pd.DataFrame, harm: Optional[dict]) -> pd.DataFra
     out["c1_frac_above_low"] = float(c1["c1_frac_above_low"].mean())
     out["c1_frac_above_high"] = float(c1["c1_frac_above_high"].mean())
     out["c1_alarms_per_1000"] = float(c1["c1_alarms_per_1000"].mean())
+    if "cusum_auroc" in validity.columns:
+        out["cusum_auroc_median"] = g["cusum_auroc"].median().to_numpy()
+        out["cusum_median_delay"] = g["cusum_median_delay"].median().to_numpy()
+        out["cusum_detection_rate"] = g["cusum_detection_rate"].mean().to_numpy()
+        out["c1_cusum_alarms_per_1000"] = float(c1["c1_cusum_alarms_per_1000"].mean())
     if harm:
         out["harm_spearman_rho"] = harm["spearman_rho"]
     return out

@@ -288,12 +288,14 @@ class KappaEstimator:
         mu0 = w @ self.err_mean  # μ0, σ0 of the same selection (module doc)
         sigma0 = np.sqrt(np.maximum(((w @ self.err_cov) * w).sum(1), 0.0))
         s_theta = sigma_theta(mse, mu0, sigma0, self.cfg.clip_c)
+        ok = sigma0 > _EPS
+        z_theta = (mse - mu0) / np.where(ok, sigma0, 1.0) * ok  # unclipped: the change-point baselines' stream
         if po is None:
             po = masked_dims.sum(1) / self.obs_dim  # masked_dims: the [N, d] matrix from step()
         s_s = sigma_s(np.broadcast_to(np.asarray(po, float), active.shape),
                       np.broadcast_to(np.asarray(delay_steps, float), active.shape), self.cfg.c_tau, active)
         s_theta, s_s = np.asarray(s_theta), np.asarray(s_s)
-        return {"sigma_theta": s_theta, "sigma_s": s_s, "kappa": kappa(s_theta, s_s), "mse": mse}
+        return {"sigma_theta": s_theta, "sigma_s": s_s, "kappa": kappa(s_theta, s_s), "mse": mse, "z_theta": z_theta}
 
     def _after_step(self, x, yn, sel, active, out) -> None:
         """Hook for the dual ensemble's online update; the frozen estimator learns nothing."""

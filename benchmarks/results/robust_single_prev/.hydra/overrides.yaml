@@ -1,0 +1,3 @@
+- experiment=robust_single
+- agent.prev_action=true
+- progress=false
