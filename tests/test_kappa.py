@@ -350,3 +350,20 @@ def test_sigma_theta_variant_round_trips_through_saved_state(tmp_path, variant):
     a, b = run(est), run(again)
     for k in a:
         np.testing.assert_array_equal(a[k], b[k])
+
+
+def test_dual_ring_buffer_write_equals_a_row_by_row_ring():
+    est = make("dual_ensemble", online_buffer=7)
+    M = est.cfg.members
+    gen_state = est._gen.get_state()
+    x, y, w = torch.randn(10, est.in_dim), torch.randn(10, OBS), torch.ones(10, OBS)
+    est.add_transitions(x[:4], y[:4], w[:4])
+    est.add_transitions(x[4:], y[4:], w[4:])  # wraps around the 7-row ring
+    g = torch.Generator()
+    g.set_state(gen_state)
+    ref_x, ref_m, pos = torch.zeros(7, est.in_dim), torch.zeros(7, M), 0
+    for i in range(10):  # the obvious ring: one row at a time
+        ref_x[pos], ref_m[pos] = x[i], (torch.rand(M, generator=g) < est.cfg.online_mask_prob).float()
+        pos = (pos + 1) % 7
+    assert torch.equal(est.buf_x, ref_x) and torch.equal(est.buf_mask, ref_m)
+    assert est.buf_pos == 10 % 7 and est.buf_n == 7

@@ -72,14 +72,16 @@ class DualEnsembleEstimator(KappaEstimator):
         self.reset_online()
 
     def add_transitions(self, x: torch.Tensor, yn: torch.Tensor, w: torch.Tensor) -> None:
-        """Append rows (normalised targets) to the ring buffer with fresh bootstrap masks."""
-        B = self.buf_x.shape[0]
-        for i in range(x.shape[0]):  # N is small (envs per step); a ring index per row is clearest
-            p = self.buf_pos
-            self.buf_x[p], self.buf_y[p], self.buf_w[p] = x[i], yn[i], w[i]
-            self.buf_mask[p] = (torch.rand(self.cfg.members, generator=self._gen) < self.cfg.online_mask_prob).float()
-            self.buf_pos = (p + 1) % B
-            self.buf_n = min(self.buf_n + 1, B)
+        """Append rows (normalised targets) to the ring buffer with fresh bootstrap masks, in one
+        indexed write (the masks are drawn row by row from the same stream as before)."""
+        B, n = self.buf_x.shape[0], x.shape[0]
+        masks = (torch.rand(n, self.cfg.members, generator=self._gen) < self.cfg.online_mask_prob).float()
+        pos = (self.buf_pos + torch.arange(n)) % B
+        keep = slice(max(0, n - B), n)  # more rows than the buffer holds: the last B win
+        self.buf_x[pos[keep]], self.buf_y[pos[keep]], self.buf_w[pos[keep]] = x[keep], yn[keep], w[keep]
+        self.buf_mask[pos[keep]] = masks[keep]
+        self.buf_pos = int((self.buf_pos + n) % B)
+        self.buf_n = min(self.buf_n + n, B)
 
     def update_online(self) -> float:
         """``online_steps`` AdamW steps on random buffer minibatches; returns the last loss."""
