@@ -1,0 +1,4 @@
+- checkpoint=benchmarks/results/robust_single_prev
+- +stressor=combined
+- episodes=10
+- progress=false
