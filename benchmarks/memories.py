@@ -54,13 +54,21 @@ def main(argv=None) -> None:
     ap.add_argument("--analysis", required=True, help="epistrap analyze output dir (interaction_effects.csv)")
     ap.add_argument("--runs", required=True, help="dir holding one training run dir per agent label")
     ap.add_argument("--out", required=True, help="output stem (.md, .csv, .png)")
+    ap.add_argument("--scaling", default=None, help="scaling.json: take training frames/s per memory from its "
+                                                    "side-by-side measurement instead of each run's own log")
     args = ap.parse_args(argv)
+    side = {}
+    if args.scaling:
+        for x in json.loads(Path(args.scaling).read_text())["results"].get("memory", []):
+            side[x["agent"].replace("_ppo", "")] = x["frames_per_s"]
     fx = pd.read_csv(Path(args.analysis) / "interaction_effects.csv")
     kappa = pd.read_csv(Path(args.analysis) / "kappa_by_condition.csv")
     rows = []
     for agent, g in fx.groupby("agent", sort=False):
         facts = run_facts(Path(args.runs) / agent) if (Path(args.runs) / agent / "summary.json").exists() else {}
         row = {"agent": agent, **facts, "R_C1": float(g.R_C1.mean()), "configs": len(g)}
+        if side and row.get("memory") in side:
+            row["train_fps_run"], row["train_fps"] = row.get("train_fps"), side[row["memory"]]
         for d in (1, 2, 3):
             x = g[g.dynamics_stressor == f"action_delay:{d}"].loss_frac_C3.to_numpy()
             lo, hi = boot_ci(x) if len(x) else (np.nan, np.nan)

@@ -131,7 +131,8 @@ class PPOTrainer:
         """The loss the update runs (``agent.impl=fused``, same numbers as ``loss_module``);
         None = run ``loss_module`` itself (also for a variant that overrides ``make_loss``)."""
         a = self.a
-        if a.get("impl", "fused") != "fused" or type(self).make_loss is not PPOTrainer.make_loss:
+        if (a.get("impl", "fused") != "fused" or type(self).make_loss is not PPOTrainer.make_loss
+                or self.agent.loc_net is None):  # a custom loss, or an agent built without the plain pieces
             return None
         return FusedPPOLoss(self.agent, a.clip_epsilon, a.critic_coeff, a.entropy_coeff)
 
