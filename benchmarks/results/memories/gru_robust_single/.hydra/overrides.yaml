@@ -1,0 +1,5 @@
+- experiment=robust_single
+- agent=gru_ppo
+- agent.num_envs=32
+- agent.rollout_len=64
+- progress=false
