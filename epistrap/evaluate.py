@@ -30,7 +30,7 @@ from epistrap.envs import configuration_id, half_names, make_env, stressor_summa
 from epistrap.kappa import make_estimator
 from epistrap.kappa.estimator import validate_kappa_config
 from epistrap.kappa.registry import estimator_from_state_dict
-from epistrap.paths import resolve_checkpoint
+from epistrap.paths import file_sha1, resolve_checkpoint
 from epistrap.regime import resolve_thresholds, select_regime, validate_regime_config
 from epistrap.utils import EpistrapError, atomic_torch_save, atomic_write_csv, atomic_write_text
 
@@ -89,7 +89,7 @@ def cached_pretrain_kappa(cfg, ckpt_path: Path, runner_factory, obs_dim: int, ac
     cache = kappa_cache_dir(cfg.get("kappa_cache", "auto"))
     if cache is None or cfg.kappa.name == "none":
         return pretrain_kappa(cfg.kappa, cfg.env, runner_factory, obs_dim, act_dim, int(cfg.seed)), "off"
-    key_src = json.dumps({"v": KAPPA_CACHE_VERSION, "ckpt": hashlib.sha1(Path(ckpt_path).read_bytes()).hexdigest(),
+    key_src = json.dumps({"v": KAPPA_CACHE_VERSION, "ckpt": file_sha1(ckpt_path),
                           "env": OmegaConf.to_container(cfg.env, resolve=True),
                           "kappa": OmegaConf.to_container(cfg.kappa, resolve=True), "seed": int(cfg.seed),
                           "deterministic": bool(cfg.deterministic), "rng": torch.get_rng_state().sum().item()},

@@ -69,10 +69,14 @@ def resolve_checkpoint(value: Optional[str]) -> Tuple[Path, str]:
     return path, checkpoint_id(path)
 
 
+def file_sha1(path: Path) -> str:
+    """Hex sha1 of a file's bytes (agent ids, the κ pre-training cache key)."""
+    return hashlib.sha1(Path(path).read_bytes()).hexdigest()
+
+
 def checkpoint_id(path: Path) -> str:
     """Short content hash of an unnamed checkpoint (``ckpt-`` + 8 hex), '?' if unreadable."""
     try:
-        digest = hashlib.sha1(Path(path).read_bytes()).hexdigest()
+        return f"ckpt-{file_sha1(path)[:8]}"
     except OSError:
         return "ckpt-?"
-    return f"ckpt-{digest[:8]}"

@@ -32,7 +32,8 @@ OBS, ACT = 4, 2
 SMALL = dict(members=3, hidden=16, t_pre=80, epochs=15, batch_size=32, seed=0)
 
 
-def episodes(n_eps=2, T=60, gain=1.0, seed=0):
+def episodes(n_eps=2, T=60, gain=1.0, seed=0, noise=0.01, offset=0.0):
+    """Synthetic linear dynamics o' = 0.9 o + gain·a W + offset + noise·ε (offset: a changed θ)."""
     rng = np.random.default_rng(seed)
     W = np.random.default_rng(123).normal(0, 0.3, (ACT, OBS))
     obs_eps, act_eps = [], []
@@ -40,7 +41,7 @@ def episodes(n_eps=2, T=60, gain=1.0, seed=0):
         o = np.zeros((T + 1, OBS))
         a = rng.uniform(-1, 1, (T, ACT))
         for t in range(T):
-            o[t + 1] = 0.9 * o[t] + gain * a[t] @ W + 0.01 * rng.normal(size=OBS)
+            o[t + 1] = 0.9 * o[t] + gain * a[t] @ W + offset + noise * rng.normal(size=OBS)
         obs_eps.append(o)
         act_eps.append(a)
     return obs_eps, act_eps
@@ -292,22 +293,6 @@ def test_per_dim_score_of_each_variant_by_hand():
     assert per_dim_score(mean, var, yn, "nll", w)[0, 0] == pytest.approx(0.5 * (np.log(2 * np.pi) + 1.0))
 
 
-def noisy_episodes(n_eps, T, noise, offset=0.0, seed=0):
-    """The synthetic system of ``episodes`` with heavy observation-increment noise and an
-    optional constant shift of Δo (a changed θ)."""
-    rng = np.random.default_rng(seed)
-    W = np.random.default_rng(123).normal(0, 0.3, (ACT, OBS))
-    obs_eps, act_eps = [], []
-    for _ in range(n_eps):
-        o = np.zeros((T + 1, OBS))
-        a = rng.uniform(-1, 1, (T, ACT))
-        for t in range(T):
-            o[t + 1] = 0.9 * o[t] + a[t] @ W + offset + noise * rng.normal(size=OBS)
-        obs_eps.append(o)
-        act_eps.append(a)
-    return obs_eps, act_eps
-
-
 def stream_sigma_theta(est, eps):
     (o1, o2), (a1, a2) = eps
     est.reset(2)
@@ -320,10 +305,10 @@ def test_nll_sigma_theta_is_near_zero_on_nominal_noise_and_rises_under_a_shifted
     cfg = KappaConfig(name="ensemble", sigma_theta="nll", members=3, hidden=32, t_pre=600, epochs=60,
                       batch_size=64, seed=0)
     est = make_estimator(cfg, OBS, ACT)
-    est.pretrain(*noisy_episodes(6, 100, noise=0.2))
+    est.pretrain(*episodes(6, 100, noise=0.2))
     assert est.ensemble.probabilistic
-    nominal = stream_sigma_theta(est, noisy_episodes(2, 150, noise=0.2, seed=9))
-    shifted = stream_sigma_theta(est, noisy_episodes(2, 150, noise=0.2, offset=0.3, seed=9))
+    nominal = stream_sigma_theta(est, episodes(2, 150, noise=0.2, seed=9))
+    shifted = stream_sigma_theta(est, episodes(2, 150, noise=0.2, offset=0.3, seed=9))
     assert nominal < 0.1 < 0.5 < shifted
 
 

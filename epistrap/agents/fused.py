@@ -133,7 +133,7 @@ class FusedPPOLoss(nn.Module):
         clipped = log_weight.clamp(self.clip_low, self.clip_high)
         gain = torch.minimum(log_weight.exp() * advantage, clipped.exp() * advantage)
         out = {
-            "loss_objective": _masked_mean(-gain, _mask_like(valid, gain)),
+            "loss_objective": _masked_mean(-gain, mask),
             "clip_fraction": (clipped != log_weight).to(log_weight.dtype).mean(),
             "kl_approx": (prev - log_prob).detach().mean(),
         }
@@ -144,7 +144,7 @@ class FusedPPOLoss(nn.Module):
         value = a.value_net(embed_critic)
         target = mb["value_target"]
         sq = (value - target).pow(2)
-        out["loss_critic"] = _masked_mean(self.critic_coeff * sq, _mask_like(valid, sq))
+        out["loss_critic"] = _masked_mean(self.critic_coeff * sq, mask)  # sq, gain: advantage's shape
         with torch.no_grad():
             resid = torch.var(target - value, correction=0, dim=0)
             total = torch.var(target, correction=0, dim=0)
