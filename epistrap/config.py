@@ -20,6 +20,26 @@ from epistrap.contracts import DEFAULT_TAU_HIGH, DEFAULT_TAU_LOW
 
 
 @dataclass
+class RiskConfig:
+    """Risk cost R_risk for the safety-constrained agent (#10), read by the trainer and the
+    evaluator from the privileged channel (true qpos), never by the policy. Per step
+    ``c = max over (height, angle) of clip(1 - distance_to_nearest_bound / margin, 0, 1)``; a fall
+    (termination) costs ``fall_cost`` instead (default 1/(1-0.99): never cheaper than staying at
+    the bound for the rest of a discounted horizon). Index -1 = the env has no such bound."""
+
+    #: qpos index of the torso height and its healthy range (Walker2d-v5: z in (0.8, 2.0))
+    z_index: int = 1
+    z_range: List[float] = field(default_factory=lambda: [0.8, 2.0])
+    #: margin width below/above a bound where cost rises from 0 to 1 (metres)
+    z_margin: float = 0.2
+    #: qpos index of the torso pitch angle and its healthy range (Walker2d-v5: |angle| < 1)
+    angle_index: int = 2
+    angle_range: List[float] = field(default_factory=lambda: [-1.0, 1.0])
+    angle_margin: float = 0.3
+    fall_cost: float = 100.0
+
+
+@dataclass
 class EnvConfig:
     name: str = "walker2d"
     #: gymnasium id of the nominal MuJoCo env
@@ -35,6 +55,8 @@ class EnvConfig:
     tau_high: float = DEFAULT_TAU_HIGH
     #: extra kwargs for gymnasium.make
     make_kwargs: dict = field(default_factory=dict)
+    #: risk cost of the safety-constrained agent (privileged; #10)
+    risk: RiskConfig = field(default_factory=RiskConfig)
 
 
 # ---------------------------------------------------------------------- stressor
@@ -153,19 +175,63 @@ class KappaConfig:
 class RegimeConfig:
     """Regime selector (paper Table 1): Low kappa < tau_low <= Transition <= tau_high < High."""
 
-    #: passive: regimes are computed and logged, not acted on (the only mode implemented so far)
+    #: passive: regimes are computed and logged, not acted on | adaptive: at run time High ->
+    #: Dynamics Information-Seeking in limp mode, Transition -> a milder DIS, Low -> the policy
     name: str = "passive"
     #: null = take the env's calibrated thresholds
     tau_low: Optional[float] = None
     tau_high: Optional[float] = None
-    #: MaxInfoRL weight alpha(kappa): 0 in Low, alpha_max in High, linear in Transition
+    #: MaxInfoRL weight alpha(kappa) (MaxInfo-PPO's training reward): linear | sigmoid ramp
+    #: from 0 at tau_low to alpha_max at tau_high, or auto (kappa-free, tuned to alpha_target)
+    alpha_schedule: str = "linear"
     alpha_max: float = 1.0
-    #: safety budget delta(kappa): delta_max in Low, delta_min in High
-    delta_max: float = 1.0
-    delta_min: float = 0.1
+    #: auto only: target mean normalised IG per step and the log-alpha step size
+    alpha_target: float = 0.5
+    alpha_lr: float = 0.05
+    #: per-step safety budget delta(kappa) of E[R_risk - delta(kappa)] <= 0: delta_max in Low,
+    #: delta_min in High, the same ramp in between (cost units of env.risk)
+    delta_max: float = 0.2
+    delta_min: float = 0.05
+    #: adaptive only: K candidate actions (the policy's + K-1 Gaussian perturbations of std
+    #: dis_noise) scored by the online ensemble's expected IG; High scales the chosen action by
+    #: limp_scale; Transition uses noise dis_noise/2 and full scale
+    dis_candidates: int = 8
+    dis_noise: float = 0.3
+    limp_scale: float = 0.8
 
 
 # ------------------------------------------------------------------------- agent
+
+
+@dataclass
+class MaxInfoConfig:
+    """MaxInfo-PPO (#10): PPO on R_task + alpha(kappa) IG under E[R_risk - delta(kappa)] <= 0."""
+
+    #: online probabilistic ensemble (MaxInfoRL's IG): members, width, AdamW lr, gradient steps
+    #: per batch, minibatch rows, replay rows
+    ig_members: int = 5
+    ig_hidden: int = 128
+    ig_lr: float = 1.0e-3
+    ig_steps: int = 20
+    ig_batch: int = 256
+    ig_buffer: int = 50000
+    #: training-time kappa: re-fit the frozen ensemble every N batches on the latest nominal
+    #: (pre-onset or stressor-free) transitions, T_pre = kappa.t_pre of them
+    kappa_refit_every: int = 25
+    #: cost critic (an MLP on the normalised observation; its own GAE with the agent's gamma, lmbda)
+    cost_critic_coeff: float = 0.5
+    #: PID Lagrangian (Stooke et al. 2020; OmniSafe CPPOPID defaults). The error is the batch's
+    #: mean of (c_t - delta(kappa_t)) per cost_horizon steps (per-episode units, as OmniSafe's)
+    #: batches per lambda update (10 x 2048 frames ~ OmniSafe's 20k-step epoch)
+    pid_every: int = 10
+    pid_kp: float = 0.1
+    pid_ki: float = 0.01
+    pid_kd: float = 0.01
+    pid_d_delay: int = 10
+    pid_ema: float = 0.95
+    lambda_init: float = 0.001
+    lambda_max: float = 100.0
+    cost_horizon: int = 1000
 
 
 @dataclass
@@ -224,6 +290,8 @@ class AgentConfig:
     device: str = "cpu"
     #: torch intra-op threads (0 = torch default)
     torch_threads: int = 1
+    #: MaxInfo-PPO only (agent=maxinfo_ppo)
+    maxinfo: MaxInfoConfig = field(default_factory=lambda: MaxInfoConfig())
 
 
 @dataclass

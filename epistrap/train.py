@@ -12,6 +12,7 @@ from omegaconf import DictConfig
 
 from epistrap.agents.checkpoint import load_checkpoint
 from epistrap.agents.trainer import PPOTrainer, seed_everything, trainer_class, validate_agent  # noqa: F401
+import epistrap.agents.maxinfo  # noqa: F401,E402  (registers agent.trainer=maxinfo_ppo)
 from epistrap.config import RegimeConfig
 from epistrap.envs import validate_stressor
 from epistrap.regime import validate_regime_config
@@ -20,13 +21,17 @@ from epistrap.utils import EpistrapError
 
 def check_train_config(cfg: DictConfig) -> None:
     """One-line errors for config that train accepts but does not use (yet)."""
-    if cfg.kappa is not None and cfg.kappa.name != "none":
+    validate_regime_config(cfg.regime)
+    if (cfg.agent.get("trainer") or "ppo") == "maxinfo_ppo":  # acts on κ, α(κ), δ(κ) while it learns
+        from epistrap.agents.maxinfo import validate_maxinfo
+
+        validate_maxinfo(cfg)
+    elif cfg.kappa is not None and cfg.kappa.name != "none":
         raise EpistrapError(f"kappa={cfg.kappa.name}: epistrap train runs no kappa estimator "
                             "(kappa is measured by evaluate/calibrate); drop the override")
-    validate_regime_config(cfg.regime)
     defaults = RegimeConfig()
     for key in ("tau_low", "tau_high", "alpha_max", "delta_max", "delta_min"):
-        if cfg.regime.get(key) != getattr(defaults, key):
+        if (cfg.agent.get("trainer") or "ppo") != "maxinfo_ppo" and cfg.regime.get(key) != getattr(defaults, key):
             raise EpistrapError(f"regime.{key}={cfg.regime.get(key)}: the passive regime of train acts on "
                                 "nothing; set regime thresholds for evaluate/calibrate instead")
     validate_stressor(cfg.stressor, cfg.env)

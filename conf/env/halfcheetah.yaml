@@ -7,3 +7,8 @@ torso_body: torso
 max_episode_steps: 1000
 tau_low: 0.2   # not calibrated
 tau_high: 0.5
+risk:   # HalfCheetah-v5 never terminates: cost on the pitch approaching a flip only
+  z_index: -1
+  angle_range: [-1.0, 1.0]
+  angle_margin: 0.3
+  fall_cost: 0.0

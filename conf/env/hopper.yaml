@@ -7,3 +7,8 @@ torso_body: torso
 max_episode_steps: 1000
 tau_low: 0.2   # not calibrated: run `epistrap calibrate env=hopper ...`
 tau_high: 0.5
+risk:   # Hopper-v5 healthy range: z > 0.7, |angle| < 0.2
+  z_range: [0.7, 100.0]
+  z_margin: 0.15
+  angle_range: [-0.2, 0.2]
+  angle_margin: 0.08

@@ -7,3 +7,11 @@ torso_body: torso
 max_episode_steps: 1000
 tau_low: 0.2   # paper App. B
 tau_high: 0.5
+risk:   # Walker2d-v5 healthy range: z in (0.8, 2.0), |angle| < 1 (qpos[1], qpos[2])
+  z_index: 1
+  z_range: [0.8, 2.0]
+  z_margin: 0.2
+  angle_index: 2
+  angle_range: [-1.0, 1.0]
+  angle_margin: 0.3
+  fall_cost: 100.0

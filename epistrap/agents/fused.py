@@ -100,9 +100,10 @@ class FusedPPOLoss(nn.Module):
     """``forward(minibatch) -> {loss_objective, loss_critic[, loss_entropy, entropy], kl_approx,
     clip_fraction, explained_variance}``, the keys and reductions of ClipPPOLoss."""
 
-    def __init__(self, agent: Agent, clip_epsilon: float, critic_coeff: float, entropy_coeff: float = 0.0):
+    def __init__(self, agent: Agent, clip_epsilon: float, critic_coeff: float, entropy_coeff: float = 0.0,
+                 normalize_advantage: bool = True):
         super().__init__()
-        self.agent = agent
+        self.agent, self.normalize_advantage = agent, bool(normalize_advantage)
         self.clip_low, self.clip_high = math.log1p(-clip_epsilon), math.log1p(clip_epsilon)
         self.critic_coeff, self.entropy_coeff = float(critic_coeff), float(entropy_coeff)
 
@@ -125,9 +126,10 @@ class FusedPPOLoss(nn.Module):
         mask = _mask_like(valid, advantage)
         count = advantage.numel() if mask is None else mask.sum().clamp_min(1)
         m = torch.ones_like(advantage) if mask is None else mask.to(advantage.dtype)
-        loc_adv = (advantage * m).sum() / count
-        scale_adv = (((advantage - loc_adv).pow(2) * m).sum() / count).sqrt().clamp_min(1e-4)
-        advantage = (advantage - loc_adv) / scale_adv
+        if self.normalize_advantage:  # off for MaxInfo-PPO: its (A_R - λ A_C)/(1 + λ) is standardised per part
+            loc_adv = (advantage * m).sum() / count
+            scale_adv = (((advantage - loc_adv).pow(2) * m).sum() / count).sqrt().clamp_min(1e-4)
+            advantage = (advantage - loc_adv) / scale_adv
 
         log_weight = (log_prob - prev).unsqueeze(-1)
         clipped = log_weight.clamp(self.clip_low, self.clip_high)

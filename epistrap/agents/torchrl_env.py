@@ -11,6 +11,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import torch
 from omegaconf import DictConfig, OmegaConf
 from torchrl.envs import (
     Compose,
@@ -25,17 +26,30 @@ from torchrl.envs import (
 from epistrap.envs import make_env
 
 
+#: trainer-only scalars a :class:`~epistrap.envs.risk.RiskCost` adds (the safety-constrained agent)
+TRAINER_INFO_KEYS = ("cost", "nominal")
+
+
 class StripPrivileged(gym.Wrapper):
-    """Drop ``info`` entirely on the agent side: the evaluator-only channel (and the base env's
-    ground-truth extras such as x_velocity) never enter the agent's tensordict."""
+    """Drop ``info`` on the agent side: the evaluator-only channel (and the base env's
+    ground-truth extras such as x_velocity) never enter the agent's tensordict. ``keep`` lets
+    trainer-only scalars through (``cost``, ``nominal``): they land next to the reward as
+    training signals and are never policy inputs (the policy reads ``observation`` only)."""
+
+    def __init__(self, env: gym.Env, keep: tuple = ()):
+        super().__init__(env)
+        self.keep = tuple(keep)
+
+    def _kept(self, info: dict) -> dict:
+        return {k: info[k] for k in self.keep}
 
     def reset(self, **kwargs):
-        obs, _ = self.env.reset(**kwargs)
-        return obs, {}
+        obs, info = self.env.reset(**kwargs)
+        return obs, self._kept(info)
 
     def step(self, action):
-        obs, reward, terminated, truncated, _ = self.env.step(action)
-        return obs, reward, terminated, truncated, {}
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return obs, reward, terminated, truncated, self._kept(info)
 
 
 class PreviousAction(gym.Wrapper):
@@ -64,25 +78,32 @@ def _plain(cfg: Any) -> Any:
     return OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
 
 
-def _make_agent_env(env_cfg, stressor_cfg, condition, randomize=None, env_index: int = 0, prev_action: bool = False):
+def _make_agent_env(env_cfg, stressor_cfg, condition, randomize=None, env_index: int = 0, prev_action: bool = False,
+                    risk: bool = False):
     """One agent-side env: a fixed stressor, or (``randomize`` = (config, sampler seed)) one
-    redrawn per episode for env ``env_index``; ``prev_action`` appends the last action."""
+    redrawn per episode for env ``env_index``; ``prev_action`` appends the last action;
+    ``risk`` adds the trainer-only ``cost`` / ``nominal`` info (:mod:`epistrap.envs.risk`)."""
     if randomize is None:
-        env = StripPrivileged(make_env(env_cfg, stressor_cfg, condition))
+        env = make_env(env_cfg, stressor_cfg, condition)
     else:
         from epistrap.envs.make import make_base_env
         from epistrap.envs.randomize import RandomizedStressorEnv, StressorSampler
 
         rcfg, sampler_seed = randomize
-        env = StripPrivileged(RandomizedStressorEnv(make_base_env(env_cfg), env_cfg,
-                                                    StressorSampler(rcfg, env_cfg, sampler_seed), env_index))
+        env = RandomizedStressorEnv(make_base_env(env_cfg), env_cfg, StressorSampler(rcfg, env_cfg, sampler_seed), env_index)
+    if risk:
+        from epistrap.envs.risk import RiskCost
+
+        env = RiskCost(env, env_cfg["risk"])
+    env = StripPrivileged(env, TRAINER_INFO_KEYS if risk else ())
     return PreviousAction(env) if prev_action else env
 
 
 def make_vector_env(env_cfg, stressor_cfg, num_envs: int, condition=None, vector: str = "sync",
-                    randomize=None, prev_action: bool = False) -> gym.vector.VectorEnv:
+                    randomize=None, prev_action: bool = False, risk: bool = False) -> gym.vector.VectorEnv:
     fns = [partial(_make_agent_env, _plain(env_cfg), _plain(stressor_cfg), condition,
-                   None if randomize is None else (_plain(randomize[0]), int(randomize[1])), i, bool(prev_action))
+                   None if randomize is None else (_plain(randomize[0]), int(randomize[1])), i, bool(prev_action),
+                   bool(risk))
            for i in range(int(num_envs))]
     cls = gym.vector.AsyncVectorEnv if vector == "async" else gym.vector.SyncVectorEnv
     return cls(fns, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
@@ -96,9 +117,17 @@ def make_train_env(env_cfg, stressor_cfg, agent_cfg, primers=None, seed: int = 0
     ``randomize`` = (RandomizeConfig, sampler seed): every env draws its stressor per episode."""
     if isinstance(agent_cfg, dict):
         agent_cfg = OmegaConf.create(agent_cfg)
+    risk = (agent_cfg.get("trainer") or "ppo") == "maxinfo_ppo"  # the only trainer that reads a cost
     venv = make_vector_env(env_cfg, stressor_cfg, agent_cfg.num_envs, condition, agent_cfg.vector, randomize,
-                           bool(agent_cfg.get("prev_action", False)))
+                           bool(agent_cfg.get("prev_action", False)), risk)
     base = GymWrapper(venv, device="cpu")
+    if risk:
+        from torchrl.data import Unbounded
+        from torchrl.envs import default_info_dict_reader
+
+        n = int(agent_cfg.num_envs)
+        base.set_info_dict_reader(default_info_dict_reader(
+            list(TRAINER_INFO_KEYS), spec=[Unbounded((n,), dtype=torch.float32) for _ in TRAINER_INFO_KEYS]))
     transforms = [InitTracker(), DoubleToFloat(), StepCounter(), RewardSum()]
     env = TransformedEnv(base, Compose(*transforms))
     if primers is not None:

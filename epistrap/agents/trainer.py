@@ -185,10 +185,15 @@ class PPOTrainer:
         for idx in perm.chunk(int(self.a.num_minibatches)):
             yield items[idx]
 
-    def update(self, batch: TensorDictBase) -> Dict[str, float]:
-        """GAE over the whole batch, then E epochs of minibatch PPO steps; mean loss metrics."""
+    def estimate_advantages(self, batch: TensorDictBase) -> None:
+        """Writes ``advantage`` / ``value_target`` into the batch. Default: shifted GAE over the
+        (recurrent) critic; variants add their own (e.g. a cost critic's)."""
         with torch.no_grad(), set_recurrent_mode(True):
             self.adv_module(batch)
+
+    def update(self, batch: TensorDictBase) -> Dict[str, float]:
+        """GAE over the whole batch, then E epochs of minibatch PPO steps; mean loss metrics."""
+        self.estimate_advantages(batch)
         params, values = self.parameters(), {}
         for _ in range(int(self.a.epochs)):
             for mb in self.minibatches(batch):
