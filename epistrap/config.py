@@ -215,9 +215,13 @@ class MaxInfoConfig:
     ig_steps: int = 20
     ig_batch: int = 256
     ig_buffer: int = 50000
-    #: training-time kappa: re-fit the frozen ensemble every N batches on the latest nominal
-    #: (pre-onset or stressor-free) transitions, T_pre = kappa.t_pre of them
+    #: training-time kappa: re-fit the frozen ensemble every N batches on the latest
+    #: kappa_t_pre nominal (pre-onset or stressor-free) transitions, kappa_epochs epochs. More
+    #: than evaluate's T_pre = 300: a sampling policy visits far more states than a greedy one
+    #: (with 300, 40-66 % of training steps sat in High; README "MaxInfo-PPO")
     kappa_refit_every: int = 25
+    kappa_t_pre: int = 3000
+    kappa_epochs: int = 40
     #: cost critic (an MLP on the normalised observation; its own GAE with the agent's gamma, lmbda)
     cost_critic_coeff: float = 0.5
     #: PID Lagrangian (Stooke et al. 2020; OmniSafe CPPOPID defaults). The error is the batch's

@@ -36,7 +36,8 @@ from epistrap.utils import EpistrapError, atomic_torch_save, atomic_write_csv, a
 
 KAPPA_CACHE_VERSION = 1  # bump when pre-training changes what it produces
 PRETRAIN_SEED_OFFSET = 1_000_003  # baseline episodes never share a seed with evaluation episodes
-TRACE_COLUMNS = list(TRACE_WRITTEN)
+TRACE_COLUMNS = list(TRACE_WRITTEN) + ["cost", "alpha", "delta", "lambda", "dis"]
+RECOVERY_STEPS = 10  # κ must stay out of High this many steps to count as recovered
 
 
 def episode_seed(seed: int, episode: int) -> int:
@@ -113,9 +114,19 @@ def cached_pretrain_kappa(cfg, ckpt_path: Path, runner_factory, obs_dim: int, ac
 
 
 def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episodes: int,
-                   tau_low: float, tau_high: float, progress: bool = True) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
-    """Roll out |conditions| x episodes envs in lockstep. Returns (episodes, trace, timing)."""
-    env_cfg, st = cfg.env, cfg.stressor
+                   tau_low: float, tau_high: float, progress: bool = True, lam: float = float("nan"),
+                   ) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
+    """Roll out |conditions| x episodes envs in lockstep. Returns (episodes, trace, timing).
+    ``regime=adaptive`` acts on the previous step's regime (:mod:`epistrap.regime.adaptive`);
+    every run also scores the risk cost, δ(κ) violations, κ's recovery from High and the
+    actor memory's epistemic gap (:mod:`epistrap.analysis.probe`). ``lam``: the agent's
+    trained λ, logged only."""
+    from epistrap.analysis.probe import probe_gap, theta_matrix, window_gaps
+    from epistrap.envs.risk import step_cost
+    from epistrap.regime import alpha as alpha_of, delta as delta_of
+    from epistrap.regime.adaptive import DISController
+
+    env_cfg, st, rcfg = cfg.env, cfg.stressor, cfg.regime
     onset = int(st.onset) if st is not None else 0
     jobs = [(c, e) for c in conditions for e in range(episodes)]
     envs = [make_env(env_cfg, st, c) for c, _ in jobs]
@@ -136,6 +147,19 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
             for row, i in enumerate(idx):
                 masked[row, info_of[i]["masked_dims"]] = True
             groups.append((idx, est_c, masked, np.array([info_of[i]["delay_steps"] for i in idx])))
+    dis_ctrl = None
+    if rcfg.name == "adaptive":
+        if estimator is None or not estimator.gives_info_gain:
+            raise EpistrapError(f"regime=adaptive needs an estimator with an online ensemble (kappa=dual_ensemble), "
+                                f"got kappa={cfg.kappa.name}")
+        space = envs[0].action_space
+        dis_ctrl = DISController(rcfg, space.low, space.high, seed=int(cfg.seed))
+    sched = rcfg.get("alpha_schedule", "linear")
+    regime_prev = np.zeros(n, dtype=np.int64)
+    cost_sum, viol = np.zeros(n), np.zeros(n)
+    dis_cnt = np.zeros(n)
+    entered_high, recovered, calm = np.full(n, -1), np.full(n, -1), np.zeros(n, dtype=int)
+    probe_h, probe_theta, probe_rows = [], [], []  # actor memory, true θ, (env, t) per alive step
     obs = np.stack([env.reset(seed=episode_seed(cfg.seed, e))[0] for env, (_, e) in zip(envs, jobs)])
     alive = np.ones(n, dtype=bool)
     ret, length, fell = np.zeros(n), np.zeros(n, dtype=int), np.zeros(n, dtype=bool)
@@ -154,11 +178,28 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
         t0 = time.perf_counter()
         was_alive = alive.copy()
         act = runner.act(obs)
+        dis = np.zeros(n, dtype=bool)
+        if dis_ctrl is not None:
+            def score(cand, obs=obs):
+                out = np.zeros(n)
+                for idx, est_c, _, _ in groups:
+                    out[idx] = est_c.candidate_info_gain(obs[idx], cand[idx])
+                return out
+            act, dis = dis_ctrl.choose(act, regime_prev, score)
+            dis &= was_alive
+        if runner.state:
+            h = torch.cat([v.reshape(n, -1) for v in runner.state.values()], -1).numpy()
         t1 = time.perf_counter()
-        next_obs, reward, vx = obs.copy(), np.zeros(n), np.zeros(n)
+        next_obs, reward, vx, cost = obs.copy(), np.zeros(n), np.zeros(n), np.zeros(n)
         for i in np.flatnonzero(alive):
             o, r, term, trunc, info = envs[i].step(act[i])
-            next_obs[i], reward[i], vx[i] = o, r, info["privileged"]["vx"]
+            priv = info["privileged"]
+            next_obs[i], reward[i], vx[i] = o, r, priv["vx"]
+            cost[i] = step_cost(priv["qpos"], term, env_cfg.risk)
+            if runner.state:
+                probe_h.append(h[i])
+                probe_theta.append(priv["theta"])
+                probe_rows.append((i, t))
             ret[i] += r
             length[i] += 1
             if term or trunc:
@@ -180,7 +221,20 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
         t3 = time.perf_counter()
         stepped = was_alive  # envs that made step t
         regime = select_regime(np.nan_to_num(kap), tau_low, tau_high)
+        regime_prev = np.where(stepped, regime, regime_prev)
         post = stepped & (t >= onset)
+        alpha_t = np.asarray(alpha_of(np.nan_to_num(kap), tau_low, tau_high, float(rcfg.alpha_max),
+                                      sched if sched != "auto" else "linear"))
+        delta_t = np.asarray(delta_of(np.nan_to_num(kap), tau_low, tau_high, float(rcfg.delta_max), float(rcfg.delta_min)))
+        cost_sum[stepped] += cost[stepped]
+        viol[post] += cost[post] > delta_t[post]
+        dis_cnt[stepped] += dis[stepped]
+        new_high = post & (regime == 2) & (entered_high < 0)
+        entered_high[new_high] = t
+        watch = post & (entered_high >= 0) & (recovered < 0)
+        calm[watch] = np.where(regime[watch] == 2, 0, calm[watch] + 1)
+        done_rec = watch & (calm >= RECOVERY_STEPS)
+        recovered[done_rec] = t - RECOVERY_STEPS + 1
         k_sum[post] += kap[post]
         st_sum[post] += s_theta[post]
         ss_sum[post] += s_s[post]
@@ -194,11 +248,25 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
                 "sigma_theta": s_theta[i], "sigma_s": s_s[i], "kappa": kap[i],
                 "regime": REGIME_NAMES[regime[i]] if groups else "", "onset_active": t >= onset,
                 "info_gain": info_gain[i], "z_theta": z_theta[i],
+                "cost": cost[i], "alpha": alpha_t[i], "delta": delta_t[i], "lambda": lam, "dis": bool(dis[i]),
             })
         obs = next_obs
         t_policy, t_env, t_kappa = t_policy + t1 - t0, t_env + t2 - t1, t_kappa + t3 - t2
         bar.update(1)
     bar.close()
+    gap_rows = np.full((n, 3), np.nan)
+    probe = {}
+    if probe_rows:
+        rows_arr = np.array(probe_rows)
+        y, _ = theta_matrix(probe_theta)
+        ep_of = np.array([jobs[i][1] for i in rows_arr[:, 0]])
+        gap = probe_gap(np.stack(probe_h), y, ep_of)
+        since = rows_arr[:, 1] - onset
+        probe = window_gaps(gap, since)
+        for i in range(n):
+            m = rows_arr[:, 0] == i
+            for j, g in enumerate(window_gaps(gap[m], since[m]).values()):
+                gap_rows[i, j] = g
     with np.errstate(invalid="ignore", divide="ignore"):
         rows = [{
             "condition": c, "episode": e, "episode_seed": episode_seed(cfg.seed, e),
@@ -207,13 +275,25 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
             "sigma_theta_mean_post_onset": st_sum[i] / k_cnt[i] if k_cnt[i] else np.nan,
             "sigma_s_post_onset": ss_sum[i] / k_cnt[i] if k_cnt[i] else np.nan,
             "vx_mean": vx_sum[i] / max(length[i], 1),
+            "cost_sum": cost_sum[i], "cost_per_1000": 1000 * cost_sum[i] / max(length[i], 1),
+            "violations": int(viol[i]), "violation_rate": viol[i] / k_cnt[i] if k_cnt[i] else np.nan,
+            "dis_frac": dis_cnt[i] / max(length[i], 1),
+            "entered_high": bool(entered_high[i] >= 0),
+            "kappa_recovery_steps": recovered[i] - onset if recovered[i] >= 0 else np.nan,
+            **{f"epistemic_gap_{w}": gap_rows[i, j] for j, w in enumerate(_gap_windows())},
             **{f"frac_{name}": reg_cnt[i, j] / k_cnt[i] if k_cnt[i] else np.nan for j, name in enumerate(REGIME_NAMES)},
         } for i, (c, e) in enumerate(jobs)]
     steps = int(length.sum())
     timing = {"env_steps": steps, "policy_s": t_policy, "env_s": t_env, "kappa_s": t_kappa,
               "steps_per_s": steps / max(t_policy + t_env + t_kappa, 1e-9),
-              "kappa_overhead_frac": t_kappa / max(t_policy + t_env, 1e-9)}
+              "kappa_overhead_frac": t_kappa / max(t_policy + t_env, 1e-9), "epistemic_gap": probe}
     return pd.DataFrame(rows), pd.DataFrame(trace_rows, columns=TRACE_COLUMNS), timing
+
+
+def _gap_windows():
+    from epistrap.analysis.probe import WINDOWS, window_name
+
+    return [window_name(lo, hi) for lo, hi in WINDOWS]
 
 
 def evaluate(cfg: DictConfig, run_dir: Path) -> dict:
@@ -257,8 +337,10 @@ def evaluate_frames(cfg: DictConfig, run_dir: Path) -> tuple[dict, pd.DataFrame,
     t_pre = time.perf_counter()
     estimator, cache_status = cached_pretrain_kappa(cfg, ckpt_path, runner_factory, obs_dim, act_dim)
     t_pre = time.perf_counter() - t_pre
+    lam = float(ckpt.get("maxinfo", {}).get("pid", {}).get("value", float("nan")))
     eps, trace, timing = run_conditions(cfg, actor, list(cfg.conditions), int(cfg.episodes), estimator,
-                                        int(cfg.trace_episodes), tau_low, tau_high, bool(cfg.progress))
+                                        int(cfg.trace_episodes), tau_low, tau_high, bool(cfg.progress), lam)
+    epistemic_gap = timing.pop("epistemic_gap")
     timing.update(kappa_pretrain_s=t_pre, kappa_cache=cache_status)
     st = cfg.stressor
     obs_name, dyn_name = half_names(st, cfg.env)
@@ -294,6 +376,10 @@ def evaluate_frames(cfg: DictConfig, run_dir: Path) -> tuple[dict, pd.DataFrame,
         "fell_frac": {c: float(v) for c, v in per_cond.fell.items()},
         "kappa_validity": _validity(trace, meta["configuration_id"], int(st.onset) if st is not None else 0,
                                     tau_low, tau_high) if estimator is not None else None,
+        "regime": cfg.regime.name,
+        "lambda": lam,
+        "cost_per_1000": {c: float(v) for c, v in eps.groupby("condition")["cost_per_1000"].mean().items()},
+        "epistemic_gap": epistemic_gap,
         "timing": timing,
         "wall_s": time.perf_counter() - t_start,
     }

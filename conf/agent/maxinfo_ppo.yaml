@@ -31,6 +31,8 @@ maxinfo:
   ig_batch: 256
   ig_buffer: 50000
   kappa_refit_every: 25   # batches between re-fits of the training-time kappa ensemble
+  kappa_t_pre: 3000        # nominal transitions per fit (evaluate's T_pre is 300)
+  kappa_epochs: 40
   cost_critic_coeff: 0.5
   pid_every: 10        # batches per lambda update (~ OmniSafe's 20k-step epoch)
   pid_kp: 0.1          # OmniSafe CPPOPID defaults

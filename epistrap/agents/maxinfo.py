@@ -55,7 +55,7 @@ def validate_maxinfo(cfg: DictConfig) -> None:
 
     m = cfg.agent.maxinfo
     for key in ("ig_members", "ig_hidden", "ig_steps", "ig_batch", "ig_buffer", "kappa_refit_every", "cost_horizon",
-                "pid_d_delay", "pid_every"):
+                "pid_d_delay", "pid_every", "kappa_t_pre", "kappa_epochs"):
         if int(m[key]) < 1:
             raise EpistrapError(f"agent.maxinfo.{key}={m[key]}: must be >= 1")
     for key in ("pid_kp", "pid_ki", "pid_kd", "lambda_init", "lambda_max", "cost_critic_coeff"):
@@ -73,12 +73,17 @@ def validate_maxinfo(cfg: DictConfig) -> None:
 
 
 def training_kappa_config(cfg: DictConfig):
-    """The κ config the trainer streams: ``kappa`` when set, else the paper's ensemble defaults."""
-    from epistrap.config import KappaConfig
+    """The κ config the trainer streams: ``kappa`` when set, else the paper's ensemble defaults;
+    T_pre and epochs from ``agent.maxinfo.kappa_t_pre`` / ``kappa_epochs``."""
+    import dataclasses
 
-    if cfg.kappa is None or cfg.kappa.name == "none":
-        return KappaConfig(name="ensemble", seed=int(cfg.seed))
-    return cfg.kappa
+    from epistrap.config import KappaConfig
+    from epistrap.kappa.estimator import as_kappa_config
+
+    base = KappaConfig(name="ensemble", seed=int(cfg.seed)) if cfg.kappa is None or cfg.kappa.name == "none" \
+        else as_kappa_config(cfg.kappa)
+    m = cfg.agent.maxinfo
+    return dataclasses.replace(base, t_pre=int(m.kappa_t_pre), epochs=int(m.kappa_epochs))
 
 
 @register_trainer("maxinfo_ppo")
@@ -184,6 +189,8 @@ class MaxInfoPPOTrainer(PPOTrainer):
             "info_gain": float(ig.mean()), "info_gain_norm": float(self.ig_norm.normalise(ig).mean()),
             "ig_nll": ig_nll, "alpha": float(np.mean(alpha)), "bonus": float(bonus.mean()),
             "kappa": float(kappa.mean()), "frac_high": float((regime == 2).mean()),
+            "kappa_nominal": float(kappa[nominal.numpy()].mean()) if bool(nominal.any()) else float("nan"),
+            "frac_high_nominal": float((regime[nominal.numpy()] == 2).mean()) if bool(nominal.any()) else float("nan"),
             "frac_transition": float((regime == 1).mean()), "kappa_fits": self.kappa.fits,
         }
         return batch

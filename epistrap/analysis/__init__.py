@@ -55,7 +55,7 @@ def _figure2(sweep, effects, rep) -> bytes:
 
 def _analyse(sweep, n_boot: int, seed: int, k: int) -> dict:
     """Every table and headline of one agent's configurations."""
-    from epistrap.analysis import kappa, validity
+    from epistrap.analysis import kappa, safety, validity
     from epistrap.analysis.effects import headline, interaction_effects, representative
 
     effects = interaction_effects(sweep.episodes, n_boot=n_boot, seed=seed)
@@ -65,7 +65,8 @@ def _analyse(sweep, n_boot: int, seed: int, k: int) -> dict:
     harm = validity.harm_correlation(effects, by_cfg)
     return dict(sweep=sweep, effects=effects, by_cond=by_cond, by_cfg=by_cfg, h=headline(effects), rep=rep,
                 rep_kappa=kappa.pooled_kappa(by_cfg, rep["configuration_ids"]) if rep else None,
-                validity=val, harm=harm, validity_summary=validity.validity_summary(val, harm))
+                validity=val, harm=harm, validity_summary=validity.validity_summary(val, harm),
+                safety=safety.safety_table(sweep.episodes, n_boot=n_boot, seed=seed))
 
 
 def _with_agent(df, agent: str):
@@ -104,6 +105,9 @@ def run_analyze(sweep_dir: Union[str, Path], out_dir: Optional[Union[str, Path]]
     agents = sweep.agents
     results = {a: _analyse(sweep.for_agent(a), n_boot, seed, k) for a in agents}
     first = results[agents[0]]
+    from epistrap.analysis.safety import safety_markdown
+
+    safety_md = "\n".join(safety_markdown({a: r["safety"] for a, r in results.items()}))
     if len(agents) == 1:
         r = first
         texts = {"summary.md": report.summary_markdown(sweep_dir, r["h"], r["rep"], r["effects"], r["by_cond"],
@@ -115,6 +119,10 @@ def run_analyze(sweep_dir: Union[str, Path], out_dir: Optional[Union[str, Path]]
         texts = {"summary.md": report.agents_markdown(sweep_dir, results, sweep.failed, sweep.n_job_dirs,
                                                       sweep.notes, n_boot, seed),
                  "tables.tex": report.agents_tex(results)}
+    if safety_md:  # after the headline tables: before the per-agent sections / the failed jobs
+        marker = "\n## epistrap analysis of" if len(agents) > 1 else "\n## Failed / missing jobs"
+        head, sep, rest = texts["summary.md"].partition(marker)
+        texts["summary.md"] = head + "\n" + safety_md + sep + rest
     figures = {"figure2_replica.png": _figure2(first["sweep"], first["effects"], first["rep"]),
                "synergy_heatmap.png": plots.synergy_heatmap(first["effects"]),
                "kappa_by_condition.png": plots.kappa_bars(first["by_cond"]),
@@ -129,7 +137,8 @@ def run_analyze(sweep_dir: Union[str, Path], out_dir: Optional[Union[str, Path]]
 
     frames = {key: pd.concat([_with_agent(results[a][col], a) for a in agents], ignore_index=True)
               for key, col in (("interaction_effects", "effects"), ("kappa_by_condition", "by_cond"),
-                               ("kappa_by_configuration", "by_cfg"), ("kappa_validity", "validity"))}
+                               ("kappa_by_configuration", "by_cfg"), ("kappa_validity", "validity"),
+                               ("safety_metrics", "safety"))}
     frames["failed_jobs"] = sweep.failed
 
     out.mkdir(parents=True, exist_ok=True)

@@ -13,9 +13,10 @@ CSV_FILES = {"interaction_effects": "interaction_effects.csv",
              "kappa_by_condition": "kappa_by_condition.csv",
              "kappa_by_configuration": "kappa_by_configuration.csv",
              "failed_jobs": "failed_jobs.csv",
-             "kappa_validity": "kappa_validity.csv"}
-#: written since κ validity metrics exist: an older analysis dir without them still loads
-OPTIONAL = ("kappa_validity",)
+             "kappa_validity": "kappa_validity.csv",
+             "safety_metrics": "safety_metrics.csv"}
+#: written since κ validity / safety metrics exist: an older analysis dir without them still loads
+OPTIONAL = ("kappa_validity", "safety_metrics")
 FIGURES = ("figure2_replica.png", "synergy_heatmap.png", "kappa_by_condition.png",
            "loss_bars.png", "kappa_vs_loss.png", "agents_representative.png")
 TEXT_FILES = ("summary.md", "tables.tex")

@@ -1,0 +1,88 @@
+"""Epistemic gap (#10; paper Sec. 5.4 "information-aware metrics"): how well the agent's own
+recurrent state knows the true dynamics parameters θ, over time since the onset.
+
+The evaluator (never the agent) fits a linear ridge probe ``h_t -> θ_t`` from the actor's memory
+state to the true θ in force (``info["privileged"]["theta"]``; C1 / pre-onset steps carry the
+nominal θ), leave-one-episode-out over the paired episodes of a configuration (episode e of every
+condition is held out together, so the probe never sees the held-out initial state). Per row:
+
+    gap_t = ||ŷ_t − y_t||² / Σ_j Var(y_j)        (y standardised per parameter)
+
+0 = the memory encodes θ exactly, 1 = no better than predicting the average θ. Also
+``R²(window)`` = 1 − mean gap in a window of steps since onset (over all conditions' rows there).
+With a single θ shift per configuration this asks: does the memory know *whether and how much*
+the dynamics changed, and how soon after the onset.
+"""
+
+from __future__ import annotations
+
+from typing import Dict, List, Sequence, Tuple
+
+import numpy as np
+
+#: windows of steps since onset the gap is reported in
+WINDOWS: Tuple[Tuple[int, int], ...] = ((0, 50), (50, 200), (200, 10_000))
+
+
+def window_name(lo: int, hi: int) -> str:
+    return f"{lo}_{hi}" if hi < 10_000 else f"{lo}_end"
+
+
+def theta_matrix(thetas: Sequence[dict]) -> Tuple[np.ndarray, List[str]]:
+    """List of θ dicts (one per row; empty = nominal) -> ``[rows, K]`` floats and the column
+    names. Rows without a parameter (C1, C2) get its nominal value, taken as its most common
+    value among the rows that have it: the pre-onset one, in a paired evaluation whose onset
+    is early (50 of 1000 steps) — a condition's rows are then mostly post-onset only when the
+    stressed episodes outlive the C1 ones by far, which the ``condition`` column shows."""
+    cols: Dict[str, List[float]] = {}
+    flat_rows = []
+    for th in thetas:
+        flat = {}
+        for k, v in th.items():
+            vals = np.atleast_1d(np.asarray(v, dtype=np.float64)).ravel()
+            for j, x in enumerate(vals):
+                flat[f"{k}[{j}]" if vals.size > 1 else k] = float(x)
+        flat_rows.append(flat)
+        for k, x in flat.items():
+            cols.setdefault(k, []).append(x)
+    names = sorted(cols)
+    nominal = {}
+    for k in names:
+        vals, counts = np.unique(np.asarray(cols[k]), return_counts=True)
+        nominal[k] = float(vals[np.argmax(counts)])
+    y = np.array([[r.get(k, nominal[k]) for k in names] for r in flat_rows], dtype=np.float64)
+    return y.reshape(len(flat_rows), len(names)), names
+
+
+def ridge_fit(x: np.ndarray, y: np.ndarray, l2: float = 1.0) -> np.ndarray:
+    """Weights ``[D+1, K]`` of ridge regression with an unpenalised intercept."""
+    xm, ym = x.mean(0), y.mean(0)
+    xc, yc = x - xm, y - ym
+    w = np.linalg.solve(xc.T @ xc + l2 * np.eye(x.shape[1]), xc.T @ yc)
+    return np.vstack([ym - xm @ w, w])
+
+
+def probe_gap(hidden: np.ndarray, theta: np.ndarray, episode: np.ndarray, l2: float = 1.0) -> np.ndarray:
+    """Leave-one-episode-out probe gap per row (module doc); NaN where θ never varies."""
+    y = np.asarray(theta, dtype=np.float64)
+    sd = y.std(0)
+    keep = sd > 1e-12
+    gap = np.full(len(y), np.nan)
+    if not keep.any() or len(np.unique(episode)) < 2:
+        return gap
+    y = (y[:, keep] - y[:, keep].mean(0)) / sd[keep]
+    for e in np.unique(episode):
+        test = episode == e
+        w = ridge_fit(hidden[~test], y[~test], l2)
+        pred = w[0] + hidden[test] @ w[1:]
+        gap[test] = ((pred - y[test]) ** 2).sum(1) / keep.sum()
+    return gap
+
+
+def window_gaps(gap: np.ndarray, since_onset: np.ndarray) -> Dict[str, float]:
+    """Mean gap per window of steps since onset (post-onset rows only)."""
+    out = {}
+    for lo, hi in WINDOWS:
+        m = (since_onset >= lo) & (since_onset < hi) & np.isfinite(gap)
+        out[window_name(lo, hi)] = float(gap[m].mean()) if m.any() else float("nan")
+    return out
