@@ -150,8 +150,8 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
     dis_ctrl = None
     if rcfg.name == "adaptive":
         if estimator is None or not estimator.gives_info_gain:
-            raise EpistrapError(f"regime=adaptive needs an estimator with an online ensemble (kappa=dual_ensemble), "
-                                f"got kappa={cfg.kappa.name}")
+            raise EpistrapError(f"regime=adaptive scores its candidate actions with an online ensemble: kappa={cfg.kappa.name} "
+                                "has none (give a kappa estimator with info gain, README: Adaptive agent)")
         space = envs[0].action_space
         dis_ctrl = DISController(rcfg, space.low, space.high, seed=int(cfg.seed))
     sched = rcfg.get("alpha_schedule", "linear")

@@ -26,6 +26,9 @@ def check_train_config(cfg: DictConfig) -> None:
         from epistrap.agents.maxinfo import validate_maxinfo
 
         validate_maxinfo(cfg)
+    elif cfg.regime.name != "passive":
+        raise EpistrapError(f"regime.name={cfg.regime.name!r}: a plain PPO agent does not act on regimes while it "
+                            "learns; use regime=adaptive with evaluate, or train agent=maxinfo_ppo")
     elif cfg.kappa is not None and cfg.kappa.name != "none":
         raise EpistrapError(f"kappa={cfg.kappa.name}: epistrap train runs no kappa estimator "
                             "(kappa is measured by evaluate/calibrate); drop the override")

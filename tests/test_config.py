@@ -13,7 +13,7 @@ from epistrap.paths import conf_dir
 
 register_configs()
 GROUPS = ["env", "stressor", "randomize", "kappa", "regime", "agent", "experiment"]
-TRAIN_PRESETS = ("learning_curve", "robust_single", "robust_joint")
+TRAIN_PRESETS = ("learning_curve", "robust_single", "robust_joint", "adaptive")
 
 
 def options(group):

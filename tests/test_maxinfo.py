@@ -240,3 +240,52 @@ def test_cli_bad_adaptive_value_exits_2_and_writes_nothing(tmp_path):
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "regime.dis_candidates=0" in r.stderr.strip().splitlines()[-1]
     assert not (run_dir / "train_log.csv").exists() and not (run_dir / "checkpoint.pt").exists()
+
+
+# ------------------------------------------------------------------------------ evaluate
+@pytest.fixture(scope="module")
+def maxinfo_checkpoint(tmp_path_factory):
+    from epistrap.train import train
+
+    d = tmp_path_factory.mktemp("maxinfo_ckpt")
+    train(cfg_of("agent.total_frames=128"), d)
+    return d / "checkpoint.pt"
+
+
+def _eval_cfg(*overrides):
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        return compose(config_name="evaluate", overrides=["episodes=2", "trace_episodes=2", "kappa.t_pre=60",
+                                                          "kappa.epochs=5", "env.max_episode_steps=80",
+                                                          "kappa_cache=none", "progress=false", *overrides])
+
+
+def test_adaptive_evaluation_logs_regime_alpha_lambda_delta_and_dis_per_step(maxinfo_checkpoint, tmp_path):
+    from epistrap.agents.checkpoint import load_checkpoint
+    from epistrap.evaluate import evaluate
+
+    cfg = _eval_cfg(f"checkpoint={maxinfo_checkpoint}", "+stressor=combined", "stressor.onset=10",
+                    "regime=adaptive", "kappa=dual_ensemble", "regime.tau_low=0.05", "regime.tau_high=0.1")
+    s = evaluate(cfg, tmp_path)
+    tr = pd.read_csv(tmp_path / "trace.csv")
+    eps = pd.read_csv(tmp_path / "episodes.csv")
+    lam = load_checkpoint(maxinfo_checkpoint)["maxinfo"]["pid"]["value"]
+    assert s["regime"] == "adaptive" and s["lambda"] == pytest.approx(lam) and np.allclose(tr["lambda"], lam)
+    np.testing.assert_allclose(tr["alpha"], alpha(tr["kappa"].to_numpy(), 0.05, 0.1, 1.0), atol=1e-9)
+    np.testing.assert_allclose(tr["delta"], delta(tr["kappa"].to_numpy(), 0.05, 0.1, 0.2, 0.05), atol=1e-9)
+    for _, g in tr.groupby(["condition", "episode"]):  # DIS at t exactly where regime(t-1) was not low
+        prev_not_low = (g["regime"].shift(1).fillna("low") != "low").to_numpy()
+        np.testing.assert_array_equal(g["dis"].to_numpy(), prev_not_low)
+    assert tr["dis"].any()  # the low thresholds make it act
+    for col in ("cost_sum", "cost_per_1000", "violations", "dis_frac", "kappa_recovery_steps", "epistemic_gap_0_50"):
+        assert col in eps
+    assert (eps["cost_sum"] >= 0).all()
+
+
+def test_adaptive_regime_without_an_online_ensemble_is_a_one_line_error(maxinfo_checkpoint, tmp_path):
+    r = subprocess.run([sys.executable, "-m", "epistrap.cli", "evaluate", f"checkpoint={maxinfo_checkpoint}",
+                        "regime=adaptive", "kappa=ensemble", "episodes=1", "kappa.t_pre=60", "kappa.epochs=2",
+                        "kappa_cache=none", "progress=false", f"hydra.run.dir={tmp_path}"],
+                       capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "regime=adaptive scores its candidate actions with an online ensemble" in r.stderr.strip().splitlines()[-1]
+    assert not (tmp_path / "episodes.csv").exists()

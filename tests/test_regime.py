@@ -67,8 +67,7 @@ def test_bad_thresholds_raise(lo, hi, match):
 
 def test_validate_regime_config():
     validate_regime_config(RegimeConfig(name="passive"))
-    with pytest.raises(EpistrapError, match="not implemented yet"):  # accepted-but-ignored fails instead
-        validate_regime_config(RegimeConfig(name="adaptive"))
+    validate_regime_config(RegimeConfig(name="adaptive"))  # acts at run time (regime.adaptive)
     with pytest.raises(EpistrapError, match="'greedy'"):
         validate_regime_config(RegimeConfig(name="greedy"))
     with pytest.raises(EpistrapError, match="alpha_max"):

@@ -113,7 +113,7 @@ def test_train_log_has_the_ppo_diagnostics(tmp_path):
 
 @pytest.mark.parametrize("override, needle", [
     ("kappa=ensemble", "kappa=ensemble: epistrap train runs no kappa estimator"),
-    ("regime.name=adaptive", "not implemented yet"),
+    ("regime=adaptive", "a plain PPO agent does not act on regimes while it learns"),
     ("regime.tau_low=0.3", "regime.tau_low=0.3"),
     ("agent.trainer=nope", "agent.trainer='nope'"),
     ("agent.memory=tape", "agent.memory='tape'"),
