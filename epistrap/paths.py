@@ -14,6 +14,7 @@ AGENTS = {
     "nominal": "walker2d_lstm_ppo",
     "robust_single": "walker2d_robust_single",
     "robust_joint": "walker2d_robust_joint",
+    "adaptive": "walker2d_adaptive",
 }
 DEFAULT_AGENT = "nominal"
 REFERENCE_AGENT = AGENTS[DEFAULT_AGENT]

@@ -289,3 +289,17 @@ def test_adaptive_regime_without_an_online_ensemble_is_a_one_line_error(maxinfo_
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "regime=adaptive scores its candidate actions with an online ensemble" in r.stderr.strip().splitlines()[-1]
     assert not (tmp_path / "episodes.csv").exists()
+
+
+def test_auto_alpha_is_kappa_free_and_falls_while_realised_ig_exceeds_its_target(tmp_path):
+    from epistrap.agents.checkpoint import load_checkpoint
+    from epistrap.train import train
+
+    train(cfg_of("agent.total_frames=192", "regime.alpha_schedule=auto", "regime.alpha_max=2.0",
+                 "regime.alpha_target=0.5"), tmp_path)
+    log = pd.read_csv(tmp_path / "train_log.csv")
+    # batch 1 only fits the IG model; batch 2 scores IG = its own reference (ratio 1 > target 0.5)
+    assert log["alpha"].iloc[0] == pytest.approx(2.0) and log["alpha"].iloc[1] == pytest.approx(2.0)
+    assert log["alpha"].iloc[2] == pytest.approx(2.0 * np.exp(0.05 * (0.5 - 1.0)), rel=1e-6)
+    ck = load_checkpoint(tmp_path / "checkpoint.pt")
+    assert ck["maxinfo"]["log_alpha"] < np.log(2.0)
