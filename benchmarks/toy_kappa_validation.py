@@ -25,6 +25,7 @@ import torch
 from scipy.stats import spearmanr
 
 from epistrap.config import KappaConfig
+from epistrap.envs.toy_belief import truth_nll
 from epistrap.envs.toy_robot import ToyRobotEnv
 from epistrap.kappa import KappaEstimator, entropies
 from epistrap.utils import atomic_write_csv, atomic_write_text
@@ -90,7 +91,7 @@ def run_configuration(args, est: KappaEstimator, p_drop: float, delay: int, shif
         obs[i] = o
         f.reset(info["reading"])
     est.reset(n)
-    rec = {k: [] for k in ("kappa", "sigma_theta", "sigma_s", "mse", "I", "H_s", "H_theta", "dropped")}
+    rec = {k: [] for k in ("kappa", "sigma_theta", "sigma_s", "mse", "I", "H_s", "H_theta", "dropped", "nll")}
     for t in range(args.steps):
         cmd = policy(t)
         nxt, ent = np.zeros((n, 2)), []
@@ -98,7 +99,10 @@ def run_configuration(args, est: KappaEstimator, p_drop: float, delay: int, shif
         for i, (e, f) in enumerate(zip(envs, filters)):
             o, _, _, _, info = e.step(cmd + e.max_speed)
             nxt[i] = o
-            ent.append(entropies(f.step(cmd, info["reading"])))
+            joint = f.step(cmd, info["reading"])
+            ent.append(entropies(joint))
+            th = info["privileged"]["theta"]
+            ent[-1]["nll"] = truth_nll(joint, f.theta_index(th["eta"], th["action_delay"]))
             dropped.append(info["reading"] is None)
         out = est.step(obs, np.full((n, 1), float(cmd)), nxt, active=np.full(n, t >= args.onset),
                        masked_dims=[], delay_steps=int(delay), po=p_drop)
@@ -110,6 +114,7 @@ def run_configuration(args, est: KappaEstimator, p_drop: float, delay: int, shif
             rec["H_s"].append([x["H_s"] for x in ent])
             rec["H_theta"].append([x["H_theta"] for x in ent])
             rec["dropped"].append(dropped)
+            rec["nll"].append([x["nll"] for x in ent])
     m = {k: float(np.mean(v)) for k, v in rec.items()}
     cond = {(False, False): "C1", (True, False): "C2", (False, True): "C3", (True, True): "C4"}[
         (p_drop > 0, delay > 0 or shift > 0)]
@@ -117,7 +122,9 @@ def run_configuration(args, est: KappaEstimator, p_drop: float, delay: int, shif
             "kappa_mean": m["kappa"], "sigma_theta_mean": m["sigma_theta"], "sigma_s_mean": m["sigma_s"],
             "mse_mean": m["mse"], "kappa_p95": float(np.quantile(rec["kappa"], 0.95)),
             "I_exact_mean": m["I"], "I_exact_max": float(np.max(rec["I"])),
-            "H_s_mean": m["H_s"], "H_theta_mean": m["H_theta"], "drop_rate": m["dropped"]}
+            "H_s_mean": m["H_s"], "H_theta_mean": m["H_theta"], "drop_rate": m["dropped"],
+            # exact belief vs truth (#10 epistemic gap): −log b(θ_true), early / late after onset
+            **{f"belief_truth_nll_{lo}_{hi or 'end'}": float(np.mean(rec["nll"][lo:hi])) for lo, hi in ((0, 10), (10, 50), (50, None))}}
 
 
 def md_table(df: pd.DataFrame) -> str:
@@ -170,6 +177,10 @@ def report(df: pd.DataFrame, args, est: KappaEstimator, seconds: float, cmd: str
         f"| σ_s alone | {rs:.3f} | {ps:.2g} |", "",
         "Within condition class (ρ of κ vs I): " + ", ".join(f"{c}: {v:.2f}" for c, v in rows_c.items()), "",
         "## Means by condition class", "", fmt(by_cond), "",
+        "## Epistemic gap of the exact belief (#10): −log b_t(θ_true) after onset, nats", "",
+        "0 = the exact filter is certain of the true θ; log 12 = 2.48 = uniform over the θ grid. Mean over "
+        "configurations of each class, by steps since onset:", "",
+        fmt(df.groupby("condition")[[c for c in df.columns if c.startswith("belief_truth_nll")]].mean()), "",
         "## Where the proxy breaks", "",
         f"Judged on excess over C1 (κ_C1 = {base['kappa_mean']:.3f}, I_C1 = {base['I_exact_mean']:.3f} nats).", "",
         f"- Without sensor loss (p_drop = 0, {len(clean)} configurations) ρ(κ, I) = {r_clean:.2f}; with sensor loss "

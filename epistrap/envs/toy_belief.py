@@ -140,3 +140,12 @@ class ToyBeliefFilter:
         self.predict(command)
         self.update(reading)
         return self.joint
+
+
+def truth_nll(joint: np.ndarray, theta_index: int) -> float:
+    """Epistemic gap of the exact belief (#10): −log b_t(θ_true), the KL divergence from the
+    point mass at the true θ to the belief's θ-marginal (``joint`` is ``[S, Θ]``). 0 = the
+    belief is certain of the truth; log |Θ| = uniform over the grid."""
+    p = float(np.asarray(joint).sum(0)[int(theta_index)])
+    return float(-np.log(max(p, 1e-300)))
+
