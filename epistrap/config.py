@@ -342,7 +342,7 @@ class EvaluateConfig:
     regime: RegimeConfig = field(default_factory=RegimeConfig)
     experiment: ExperimentConfig = field(default_factory=ExperimentConfig)
     stressor: Optional[StressorConfig] = None
-    #: a shipped agent by name (nominal, robust_single, robust_joint) or a checkpoint.pt path (default nominal)
+    #: a shipped agent by name (nominal, robust_single, robust_joint, adaptive) or a checkpoint.pt path (default nominal)
     checkpoint: Optional[str] = None
     #: the name written to the agent column (default: the shipped name, or ckpt-<sha1 prefix> of a file)
     agent_label: Optional[str] = None

@@ -1,5 +1,5 @@
 """Where the Hydra conf tree and shipped assets live (relative to the package, not the cwd), and
-the shipped reference agents by name (``checkpoint=nominal|robust_single|robust_joint``)."""
+the shipped reference agents by name (``checkpoint=nominal|robust_single|robust_joint|adaptive``)."""
 
 from __future__ import annotations
 
