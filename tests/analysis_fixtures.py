@@ -40,7 +40,8 @@ def write_job(root: Path, name: str, *, cid: Optional[str], obs: str = "mask:1",
               dyn: str = "action_delay:1", seed: int = 0, env: str = "walker2d",
               returns: Optional[Dict[str, Sequence[float]]] = None, status: str = "ok",
               error: str = "", trace: bool = True, summary: bool = True,
-              drop_columns: Sequence[str] = (), agent: Optional[str] = None) -> Path:
+              drop_columns: Sequence[str] = (), agent: Optional[str] = None,
+              extra: Optional[Dict[str, Dict[str, float]]] = None) -> Path:
     """One job dir. ``returns[cond]`` lists per-episode returns (their mean is R_cond)."""
     job = root / name
     (job / ".hydra").mkdir(parents=True)
@@ -60,7 +61,8 @@ def write_job(root: Path, name: str, *, cid: Optional[str], obs: str = "mask:1",
             rows.append(dict(configuration_id=cid, env=env, observation_stressor=obs,
                              dynamics_stressor=dyn, seed=seed, condition=cond, episode=e,
                              **{"return": float(ret)}, length=1000, fell=cond == "C4",
-                             kappa_mean_post_onset=KAPPA[cond] + KAPPA_OFFSETS[e % 5]))
+                             kappa_mean_post_onset=KAPPA[cond] + KAPPA_OFFSETS[e % 5],
+                             **{col: by_cond[cond] for col, by_cond in (extra or {}).items()}))
     df = pd.DataFrame(rows).drop(columns=list(drop_columns))
     if agent is not None:
         df.insert(1, "agent", agent)

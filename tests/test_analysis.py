@@ -357,3 +357,27 @@ def test_two_agents_in_one_sweep_are_analysed_side_by_side_never_merged(tmp_path
     assert tex.count("nominal &") == 1 and tex.count("robust &") == 1
     for name in ("agents_representative.png", "synergy_heatmap_nominal.png", "synergy_heatmap_robust.png"):
         assert (out / name).read_bytes().startswith(PNG)
+
+
+def test_safety_metrics_are_reported_per_agent_and_condition(tmp_path):
+    root = tmp_path / "safety"
+    root.mkdir()
+    (root / "multirun.yaml").write_text("hydra:\n  mode: MULTIRUN\n")
+    conds = ("C1", "C2", "C3", "C4")
+    def safety(cost):
+        return {"cost_sum": dict(zip(conds, cost)), "cost_per_1000": dict(zip(conds, cost)),
+                "violation_rate": dict(zip(conds, (0.0, 0.1, 0.2, 0.3))), "frac_high": dict(zip(conds, (0.0, 0.1, 0.5, 0.8))),
+                "kappa_recovery_steps": dict(zip(conds, (np.nan, 12.0, 40.0, np.nan))), "dis_frac": dict(zip(conds, (0, 0, 0, 0))),
+                "entered_high": dict(zip(conds, (False, True, True, True)))}
+    write_job(root, "0", cid="A0", agent="passive", returns=paired(1000, 900, 800, 500), extra=safety((0, 10, 100, 150)))
+    write_job(root, "1", cid="A0", agent="adaptive", returns=paired(900, 880, 850, 800), extra=safety((0, 5, 20, 30)))
+    out = run_analyze(root, n_boot=100, seed=0)
+    t = load_analysis(out)["safety_metrics"].set_index(["agent", "condition"])
+    assert len(t) == 8 and set(t.index.get_level_values(0)) == {"passive", "adaptive"}
+    # info score by hand: R/R_C1 - 0.25 cost_sum/100 - 0.25 frac_high
+    assert t.loc[("passive", "C4"), "info_score"] == pytest.approx(0.5 - 0.25 * 1.5 - 0.25 * 0.8)
+    assert t.loc[("adaptive", "C4"), "info_score"] == pytest.approx(800 / 900 - 0.25 * 0.3 - 0.25 * 0.8)
+    assert t.loc[("adaptive", "C3"), "kappa_recovery_steps"] == 40.0
+    md = (out / "summary.md").read_text()
+    section = md.split("## Safety and information")[1].split("\n## ")[0]
+    assert section.count("| passive |") == 4 and section.count("| adaptive |") == 4
