@@ -303,3 +303,13 @@ def test_auto_alpha_is_kappa_free_and_falls_while_realised_ig_exceeds_its_target
     assert log["alpha"].iloc[2] == pytest.approx(2.0 * np.exp(0.05 * (0.5 - 1.0)), rel=1e-6)
     ck = load_checkpoint(tmp_path / "checkpoint.pt")
     assert ck["maxinfo"]["log_alpha"] < np.log(2.0)
+
+
+def test_constraint_warmup_keeps_lambda_at_its_initial_value(tmp_path):
+    from epistrap.train import train
+
+    train(cfg_of("agent.total_frames=192", "agent.maxinfo.constraint_warmup_frames=128",
+                 "agent.maxinfo.lambda_init=0.002"), tmp_path)
+    log = pd.read_csv(tmp_path / "train_log.csv")
+    assert log["lambda"].iloc[:2].tolist() == [0.002, 0.002]  # batches starting at 0 and 64 frames
+    assert log["lambda"].iloc[2] != 0.002  # the batch starting at 128 updates the PID (pid_every=1)

@@ -35,6 +35,7 @@ maxinfo:
   kappa_epochs: 40
   cost_critic_coeff: 0.5
   pid_every: 10        # batches per lambda update (~ OmniSafe's 20k-step epoch)
+  constraint_warmup_frames: 0   # frames before the first lambda update
   pid_kp: 0.1          # OmniSafe CPPOPID defaults
   pid_ki: 0.01
   pid_kd: 0.01

@@ -15,7 +15,9 @@ PPO on the reward ``R_task + α(κ_t)·IG_t`` under the constraint ``E[R_risk,t 
    - the task reward gets ``α·IG_norm`` added, then the usual return scaling;
    - λ: a PID-Lagrangian update every ``maxinfo.pid_every`` batches (10 × 2048 ≈ OmniSafe's
      20k-step epoch, so its CPPOPID gains keep their meaning) on cost = H·mean_t c_t vs budget =
-     H·mean_t δ(κ_t) over those batches (H = ``maxinfo.cost_horizon``: per-episode units).
+     H·mean_t δ(κ_t) over those batches (H = ``maxinfo.cost_horizon``: per-episode units);
+     none before ``maxinfo.constraint_warmup_frames`` (default 0), so λ stays at λ₀ while the
+     agent first learns to move.
 2. ``estimate_advantages``: the reward GAE, and a second GAE of the (return-scaled) cost over a
    cost critic (an MLP on the normalised observation); each advantage standardised over the
    valid steps, then ``A = (A_R − λ A_C) / (1 + λ)`` (no further standardisation in the loss).
@@ -58,7 +60,8 @@ def validate_maxinfo(cfg: DictConfig) -> None:
                 "pid_d_delay", "pid_every", "kappa_t_pre", "kappa_epochs"):
         if int(m[key]) < 1:
             raise EpistrapError(f"agent.maxinfo.{key}={m[key]}: must be >= 1")
-    for key in ("pid_kp", "pid_ki", "pid_kd", "lambda_init", "lambda_max", "cost_critic_coeff"):
+    for key in ("pid_kp", "pid_ki", "pid_kd", "lambda_init", "lambda_max", "cost_critic_coeff",
+                "constraint_warmup_frames"):
         if float(m[key]) < 0:
             raise EpistrapError(f"agent.maxinfo.{key}={m[key]}: must be >= 0")
     if not 0 <= float(m.pid_ema) < 1:
@@ -173,7 +176,8 @@ class MaxInfoPPOTrainer(PPOTrainer):
         budget = np.asarray(delta_of(kappa, self.tau_low, self.tau_high, float(r.delta_max), float(r.delta_min)))
         horizon = int(self.a.maxinfo.cost_horizon)
         mean_cost, mean_budget = float(cost.mean()), float(budget.mean())
-        self.pending.append((mean_cost, mean_budget))
+        if self.frames >= int(self.a.maxinfo.constraint_warmup_frames):  # before: λ stays at λ₀
+            self.pending.append((mean_cost, mean_budget))
         if len(self.pending) >= int(self.a.maxinfo.pid_every):  # OmniSafe updates λ once per epoch
             c, b = np.mean(self.pending, axis=0)
             self.pid.update(horizon * c, horizon * b)
