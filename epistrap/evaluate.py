@@ -258,7 +258,7 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
     probe = {}
     if probe_rows:
         rows_arr = np.array(probe_rows)
-        y, _ = theta_matrix(probe_theta)
+        y, _ = theta_matrix(probe_theta, rows_arr[:, 1] < onset)
         ep_of = np.array([jobs[i][1] for i in rows_arr[:, 0]])
         gap = probe_gap(np.stack(probe_h), y, ep_of)
         since = rows_arr[:, 1] - onset

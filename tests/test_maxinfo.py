@@ -177,8 +177,10 @@ def test_probe_gap_is_near_zero_when_memory_encodes_theta_and_near_one_when_not(
     h_bad = rng.standard_normal((len(theta), 4))
     assert np.nanmean(probe_gap(h_good, theta, episode)) < 0.01
     assert np.nanmean(probe_gap(h_bad, theta, episode)) > 0.9
-    y, names = theta_matrix([{}, {"mass_torso": 3.5}, {"mass_torso": 3.5}, {"mass_torso": 7.0}])
-    assert names == ["mass_torso"] and y[:, 0].tolist() == [3.5, 3.5, 3.5, 7.0]
+    # C1 rows carry no θ: they get the pre-onset (nominal) value, even when shifted rows outnumber it
+    rows = [{}, {"action_delay": 0}, {"action_delay": 1}, {"action_delay": 1}, {"action_delay": 1}, {}]
+    y, names = theta_matrix(rows, nominal_rows=[True, True, False, False, False, False])
+    assert names == ["action_delay"] and y[:, 0].tolist() == [0, 0, 1, 1, 1, 0]
 
 
 def test_info_score_and_safety_table_by_hand():

@@ -28,15 +28,15 @@ def window_name(lo: int, hi: int) -> str:
     return f"{lo}_{hi}" if hi < 10_000 else f"{lo}_end"
 
 
-def theta_matrix(thetas: Sequence[dict]) -> Tuple[np.ndarray, List[str]]:
+def theta_matrix(thetas: Sequence[dict], nominal_rows: Sequence[bool] | None = None) -> Tuple[np.ndarray, List[str]]:
     """List of θ dicts (one per row; empty = nominal) -> ``[rows, K]`` floats and the column
-    names. Rows without a parameter (C1, C2) get its nominal value, taken as its most common
-    value among the rows that have it: the pre-onset one, in a paired evaluation whose onset
-    is early (50 of 1000 steps) — a condition's rows are then mostly post-onset only when the
-    stressed episodes outlive the C1 ones by far, which the ``condition`` column shows."""
-    cols: Dict[str, List[float]] = {}
+    names. Rows without a parameter (C1, C2) get its nominal value: its mean over the
+    ``nominal_rows`` (pre-onset steps, where every dynamics stressor reports the nominal θ)
+    that carry it, or, when there are none (onset 0), its smallest-deviation guess — the value
+    of the first row that has it."""
+    cols: Dict[str, List[Tuple[int, float]]] = {}
     flat_rows = []
-    for th in thetas:
+    for r, th in enumerate(thetas):
         flat = {}
         for k, v in th.items():
             vals = np.atleast_1d(np.asarray(v, dtype=np.float64)).ravel()
@@ -44,12 +44,13 @@ def theta_matrix(thetas: Sequence[dict]) -> Tuple[np.ndarray, List[str]]:
                 flat[f"{k}[{j}]" if vals.size > 1 else k] = float(x)
         flat_rows.append(flat)
         for k, x in flat.items():
-            cols.setdefault(k, []).append(x)
+            cols.setdefault(k, []).append((r, x))
     names = sorted(cols)
+    nom = np.zeros(len(thetas), dtype=bool) if nominal_rows is None else np.asarray(nominal_rows, dtype=bool)
     nominal = {}
     for k in names:
-        vals, counts = np.unique(np.asarray(cols[k]), return_counts=True)
-        nominal[k] = float(vals[np.argmax(counts)])
+        pre = [x for r, x in cols[k] if nom[r]]
+        nominal[k] = float(np.mean(pre)) if pre else cols[k][0][1]
     y = np.array([[r.get(k, nominal[k]) for k in names] for r in flat_rows], dtype=np.float64)
     return y.reshape(len(flat_rows), len(names)), names
 
