@@ -189,7 +189,7 @@ def test_each_condition_runs_its_own_halves_and_diverges_from_c1_after_onset(tmp
         assert not np.allclose(vx[c][21:n], vx["C1"][21:n]), c  # the stressor acts after onset
 
 
-@pytest.mark.parametrize("name", ["robust_single", "robust_joint"])
+@pytest.mark.parametrize("name", ["robust_single", "robust_joint", "adaptive"])
 def test_shipped_robust_agents_load_by_name_with_their_files(name, tmp_path):
     from epistrap.paths import agent_dir, shipped_agents
 
@@ -198,7 +198,9 @@ def test_shipped_robust_agents_load_by_name_with_their_files(name, tmp_path):
     for f in ("checkpoint.pt", "train_log.csv", "train_episodes.csv.gz", "summary.json", ".hydra/config.yaml",
               "regime/calibrated.yaml", "calibration.csv"):
         assert (d / f).is_file(), f
-    assert name.split("_")[1] in json.loads((d / "summary.json").read_text())["randomize"]
+    trained = json.loads((d / "summary.json").read_text())
+    assert trained["randomize"] == ("single" if name == "adaptive" else name.split("_")[1])
+    assert trained.get("trainer", "ppo") == ("maxinfo_ppo" if name == "adaptive" else "ppo")
     eps = pd.read_csv(d / "train_episodes.csv.gz")
     assert eps.frames.max() <= json.loads((d / "summary.json").read_text())["frames"] and len(eps) > 1000
     cfg = _compose("evaluate", [f"checkpoint={name}", "+stressor=combined", "stressor.onset=20", "conditions=[C1,C3]",
