@@ -70,6 +70,7 @@ agent:
     kappa_epochs: 40
     cost_critic_coeff: 0.5
     pid_every: 10
+    constraint_warmup_frames: 500000
     pid_kp: 0.1
     pid_ki: 0.01
     pid_kd: 0.01

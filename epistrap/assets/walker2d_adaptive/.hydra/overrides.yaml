@@ -1,2 +1,3 @@
 - experiment=adaptive
+- agent.maxinfo.constraint_warmup_frames=500000
 - progress=false

@@ -2,5 +2,5 @@
 #   epistrap evaluate -cd /work/main/epistrap/assets/walker2d_adaptive/calibrate_run regime=calibrated
 defaults: [schema, _self_]
 name: passive
-tau_low: 1.05
+tau_low: 0.65
 tau_high: 1.35

@@ -1,0 +1,2 @@
+- experiment=adaptive
+- progress=false

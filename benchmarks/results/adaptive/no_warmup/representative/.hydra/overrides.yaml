@@ -1,0 +1,8 @@
+- checkpoint=benchmarks/results/adaptive/no_warmup/checkpoint.pt
+- agent_label=adaptive_no_warmup
+- +stressor=combined
+- regime=adaptive
+- kappa=dual_ensemble
+- episodes=10
+- trace_episodes=10
+- progress=false
