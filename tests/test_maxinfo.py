@@ -176,7 +176,12 @@ def test_probe_gap_is_near_zero_when_memory_encodes_theta_and_near_one_when_not(
     h_good = np.concatenate([theta + 0.01 * rng.standard_normal((len(theta), 1)), rng.standard_normal((len(theta), 3))], 1)
     h_bad = rng.standard_normal((len(theta), 4))
     assert np.nanmean(probe_gap(h_good, theta, episode)) < 0.01
-    assert np.nanmean(probe_gap(h_bad, theta, episode)) > 0.9
+    bad = probe_gap(h_bad, theta, episode)  # no information: the probe predicts the midpoint
+    assert np.nanmean(bad) == pytest.approx(0.25, abs=0.03)
+    # a memory that always believes "nominal": gap 1 on shifted rows, 0 on nominal ones
+    rare = np.where(np.arange(len(episode)) % 10 == 0, 2.0, 1.0)[:, None]
+    blind = probe_gap(np.zeros((len(rare), 2)) + 1e-3 * rng.standard_normal((len(rare), 2)), rare, episode)
+    assert blind[rare[:, 0] == 2.0].mean() == pytest.approx(0.81, abs=0.05)  # predicts ≈ 1.1 for 2.0
     # C1 rows carry no θ: they get the pre-onset (nominal) value, even when shifted rows outnumber it
     rows = [{}, {"action_delay": 0}, {"action_delay": 1}, {"action_delay": 1}, {"action_delay": 1}, {}]
     y, names = theta_matrix(rows, nominal_rows=[True, True, False, False, False, False])

@@ -6,12 +6,14 @@ state to the true θ in force (``info["privileged"]["theta"]``; C1 / pre-onset s
 nominal θ), leave-one-episode-out over the paired episodes of a configuration (episode e of every
 condition is held out together, so the probe never sees the held-out initial state). Per row:
 
-    gap_t = ||ŷ_t − y_t||² / Σ_j Var(y_j)        (y standardised per parameter)
+    gap_t = mean_j ((ŷ_tj − y_tj) / range_j)²        (range_j = max − min of parameter j)
 
-0 = the memory encodes θ exactly, 1 = no better than predicting the average θ. Also
-``R²(window)`` = 1 − mean gap in a window of steps since onset (over all conditions' rows there).
-With a single θ shift per configuration this asks: does the memory know *whether and how much*
-the dynamics changed, and how soon after the onset.
+With a single θ shift per configuration (θ nominal or shifted), 0 = the memory encodes θ
+exactly and 1 = it believes the other value (on a shifted row: "nothing changed"); predicting
+the midpoint gives 0.25. Normalising by the range, not the variance, keeps the scale the same
+in every condition (a variance-normalised error grows with how rare the shifted rows are).
+This asks: does the memory know *whether and how much* the dynamics changed, and how soon
+after the onset.
 """
 
 from __future__ import annotations
@@ -66,12 +68,12 @@ def ridge_fit(x: np.ndarray, y: np.ndarray, l2: float = 1.0) -> np.ndarray:
 def probe_gap(hidden: np.ndarray, theta: np.ndarray, episode: np.ndarray, l2: float = 1.0) -> np.ndarray:
     """Leave-one-episode-out probe gap per row (module doc); NaN where θ never varies."""
     y = np.asarray(theta, dtype=np.float64)
-    sd = y.std(0)
-    keep = sd > 1e-12
+    rng = y.max(0) - y.min(0) if len(y) else np.zeros(y.shape[1:])
+    keep = rng > 1e-12
     gap = np.full(len(y), np.nan)
     if not keep.any() or len(np.unique(episode)) < 2:
         return gap
-    y = (y[:, keep] - y[:, keep].mean(0)) / sd[keep]
+    y = (y[:, keep] - y[:, keep].min(0)) / rng[keep]
     for e in np.unique(episode):
         test = episode == e
         w = ridge_fit(hidden[~test], y[~test], l2)
