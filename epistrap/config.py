@@ -218,7 +218,7 @@ class MaxInfoConfig:
     #: training-time kappa: re-fit the frozen ensemble every N batches on the latest
     #: kappa_t_pre nominal (pre-onset or stressor-free) transitions, kappa_epochs epochs. More
     #: than evaluate's T_pre = 300: a sampling policy visits far more states than a greedy one
-    #: (with 300, 40-66 % of training steps sat in High; README "MaxInfo-PPO")
+    #: (with 300, a third of training steps sat in High; README, Adaptive Safety Architecture)
     kappa_refit_every: int = 25
     kappa_t_pre: int = 3000
     kappa_epochs: int = 40
