@@ -1,0 +1,95 @@
+"""κ pre-training for ``evaluate`` (paper Sec. 2.2, App. B step 1) and its disk cache.
+
+The estimator is fitted on T_pre nominal (C1) transitions of the agent being evaluated, then
+frozen. It depends on the agent, the env, the κ config, the seed and greedy/sampled actions only
+— not on the stressor — so the jobs of a sweep that share a seed share one fit.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import torch
+from omegaconf import OmegaConf
+
+from epistrap.envs import make_env
+from epistrap.kappa import make_estimator
+from epistrap.kappa.registry import estimator_from_state_dict
+from epistrap.paths import file_sha1
+from epistrap.utils import atomic_torch_save
+
+KAPPA_CACHE_VERSION = 1  # bump when pre-training changes what it produces
+PRETRAIN_SEED_OFFSET = 1_000_003  # baseline episodes never share a seed with evaluation episodes
+
+
+def pretrain_kappa(kappa_cfg, env_cfg, runner_factory, obs_dim: int, act_dim: int, seed: int):
+    """Fit and freeze the ensemble on T_pre nominal transitions of the agent being evaluated."""
+    est = make_estimator(kappa_cfg, obs_dim, act_dim)
+    if est is None:
+        return None
+    t_pre = int(kappa_cfg.t_pre)
+    obs_eps, act_eps, n, k = [], [], 0, 0
+    env, runner = make_env(env_cfg, None), runner_factory(1)
+    while n < t_pre:
+        runner.reset()
+        obs, _ = env.reset(seed=PRETRAIN_SEED_OFFSET + seed * 101 + k)
+        o, a = [obs], []
+        done = False
+        while not done and n + len(a) < t_pre:
+            act = runner.act(obs[None])[0]
+            obs, _, term, trunc, _ = env.step(act)
+            o.append(obs)
+            a.append(act)
+            done = term or trunc
+        obs_eps.append(np.array(o))
+        act_eps.append(np.array(a))
+        n += len(a)
+        k += 1
+    env.close()
+    est.pretrain(obs_eps, act_eps)
+    return est
+
+
+def kappa_cache_dir(setting: str | None) -> Path | None:
+    """``kappa_cache``: auto = $EPISTRAP_CACHE_DIR/kappa or ~/.cache/epistrap/kappa; none = off."""
+    if setting in (None, "", "none"):
+        return None
+    if setting == "auto":
+        return Path(os.environ.get("EPISTRAP_CACHE_DIR", Path.home() / ".cache" / "epistrap")) / "kappa"
+    return Path(setting)
+
+
+def cached_pretrain_kappa(cfg, ckpt_path: Path, runner_factory, obs_dim: int, act_dim: int):
+    """:func:`pretrain_kappa`, cached on disk. The pre-trained estimator depends on the agent,
+    the env, the κ config, the seed and greedy/sampled actions only — not on the stressor — so
+    the jobs of a sweep that share a seed share one fit (a paper sweep fits 4 per agent, not 120).
+    A hit also restores torch's RNG state as the fit left it, so what follows is unchanged.
+    Returns (estimator, "hit" | "miss" | "off")."""
+    cache = kappa_cache_dir(cfg.get("kappa_cache", "auto"))
+    if cache is None or cfg.kappa.name == "none":
+        return pretrain_kappa(cfg.kappa, cfg.env, runner_factory, obs_dim, act_dim, int(cfg.seed)), "off"
+    key_src = json.dumps({"v": KAPPA_CACHE_VERSION, "ckpt": file_sha1(ckpt_path),
+                          "env": OmegaConf.to_container(cfg.env, resolve=True),
+                          "kappa": OmegaConf.to_container(cfg.kappa, resolve=True), "seed": int(cfg.seed),
+                          "deterministic": bool(cfg.deterministic), "rng": torch.get_rng_state().sum().item()},
+                         sort_keys=True)
+    path = cache / f"{hashlib.sha1(key_src.encode()).hexdigest()[:20]}.pt"
+    if path.exists():
+        try:
+            entry = torch.load(path, weights_only=True)
+            est = estimator_from_state_dict(entry["estimator"])
+            torch.set_rng_state(entry["rng_after"])
+            return est, "hit"
+        except Exception:  # a damaged or foreign file: fit again and overwrite it
+            pass
+    est = pretrain_kappa(cfg.kappa, cfg.env, runner_factory, obs_dim, act_dim, int(cfg.seed))
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+        atomic_torch_save({"estimator": est.state_dict(), "rng_after": torch.get_rng_state(), "key": key_src}, path)
+    except OSError:  # a read-only home must not fail an evaluation
+        pass
+    return est, "miss"
