@@ -240,12 +240,16 @@ def test_bad_adaptive_values_are_one_line_errors(override, needle):
     assert "\n" not in str(e.value)
 
 
-def test_cli_bad_adaptive_value_exits_2_and_writes_nothing(tmp_path):
+@pytest.mark.parametrize("override, needle", [
+    ("regime.alpha_max=-1", "regime.alpha_max must be >= 0"), ("regime.delta_min=0.5", "delta_min=0.5"),
+    ("regime.alpha_schedule=cubic", "alpha_schedule='cubic'"), ("regime.dis_candidates=0", "regime.dis_candidates=0"),
+])
+def test_cli_bad_adaptive_value_exits_2_and_writes_nothing(tmp_path, override, needle):
     run_dir = tmp_path / "run"
     r = subprocess.run([sys.executable, "-m", "epistrap.cli", "train", "agent=maxinfo_ppo", "regime=adaptive", *TINY,
-                        "regime.dis_candidates=0", f"hydra.run.dir={run_dir}"], capture_output=True, text=True, cwd=tmp_path)
+                        override, f"hydra.run.dir={run_dir}"], capture_output=True, text=True, cwd=tmp_path)
     assert r.returncode == 2 and "Traceback" not in r.stderr
-    assert "regime.dis_candidates=0" in r.stderr.strip().splitlines()[-1]
+    assert needle in r.stderr.strip().splitlines()[-1]
     assert not (run_dir / "train_log.csv").exists() and not (run_dir / "checkpoint.pt").exists()
 
 
