@@ -41,12 +41,13 @@ def episode_seed(seed: int, episode: int) -> int:
 
 def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episodes: int,
                    tau_low: float, tau_high: float, progress: bool = True, lam: float = float("nan"),
-                   ) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
+                   alpha_auto: float = float("nan")) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
     """Roll out |conditions| x episodes envs in lockstep. Returns (episodes, trace, timing).
     ``regime=adaptive`` acts on the previous step's regime (:mod:`epistrap.regime.adaptive`);
     every run also scores the risk cost, δ(κ) violations, κ's recovery from High and the
     actor memory's epistemic gap (:mod:`epistrap.analysis.probe`). ``lam``: the agent's
-    trained λ, logged only."""
+    trained λ, logged only; ``alpha_auto``: its tuned α under ``alpha_schedule=auto`` (logged
+    instead of α(κ))."""
     from epistrap.analysis.probe import probe_gap, theta_matrix, window_gaps
     from epistrap.envs.risk import step_cost
     from epistrap.regime import alpha as alpha_of, delta as delta_of
@@ -149,8 +150,8 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
         regime = select_regime(np.nan_to_num(kap), tau_low, tau_high)
         regime_prev = np.where(stepped, regime, regime_prev)
         post = stepped & (t >= onset)
-        alpha_t = np.asarray(alpha_of(np.nan_to_num(kap), tau_low, tau_high, float(rcfg.alpha_max),
-                                      sched if sched != "auto" else "linear"))
+        alpha_t = np.full(n, alpha_auto) if sched == "auto" else np.asarray(
+            alpha_of(np.nan_to_num(kap), tau_low, tau_high, float(rcfg.alpha_max), sched))
         delta_t = np.asarray(delta_of(np.nan_to_num(kap), tau_low, tau_high, float(rcfg.delta_max), float(rcfg.delta_min)))
         cost_sum[stepped] += cost[stepped]
         viol[post] += cost[post] > delta_t[post]
@@ -263,9 +264,12 @@ def evaluate_frames(cfg: DictConfig, run_dir: Path) -> tuple[dict, pd.DataFrame,
     t_pre = time.perf_counter()
     estimator, cache_status = cached_pretrain_kappa(cfg, ckpt_path, runner_factory, obs_dim, act_dim)
     t_pre = time.perf_counter() - t_pre
-    lam = float(ckpt.get("maxinfo", {}).get("pid", {}).get("value", float("nan")))
+    trained = ckpt.get("maxinfo", {})
+    lam = float(trained.get("pid", {}).get("value", float("nan")))
+    alpha_auto = float(np.exp(trained["log_alpha"])) if "log_alpha" in trained else float("nan")
     eps, trace, timing = run_conditions(cfg, actor, list(cfg.conditions), int(cfg.episodes), estimator,
-                                        int(cfg.trace_episodes), tau_low, tau_high, bool(cfg.progress), lam)
+                                        int(cfg.trace_episodes), tau_low, tau_high, bool(cfg.progress), lam,
+                                        alpha_auto)
     epistemic_gap = timing.pop("epistemic_gap")
     timing.update(kappa_pretrain_s=t_pre, kappa_cache=cache_status)
     st = cfg.stressor
