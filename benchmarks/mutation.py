@@ -1,0 +1,85 @@
+"""Mutation testing of the core modules with mutmut 3 (#13; not part of CI: it is slow).
+
+    pip install mutmut==3.8.1
+    python benchmarks/mutation.py                       # every module in MODULES
+    python benchmarks/mutation.py epistrap/analysis/stats.py
+    python benchmarks/mutation.py --out benchmarks/results/mutation.json
+
+For each module: a scratch ``git clone`` of this repository (committed state) gets a
+``[tool.mutmut]`` section that mutates only that file and selects only its test files, then
+``mutmut run``; the per-mutant exit codes in ``mutants/<module>.meta`` give killed (tests failed),
+survived (tests passed), timeout and the rest. Merged into ``mutation.json`` as
+``{module: {killed, survived, timeout, other, total, score, tests, seconds, survivors}}``
+(an existing file keeps the modules not rerun). About 0.7 mutants/s on the 2-core machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+#: core module -> the test files that exercise it
+MODULES = {
+    "epistrap/analysis/stats.py": ["tests/test_analysis.py", "tests/test_expectations.py"],
+    "epistrap/analysis/effects.py": ["tests/test_analysis.py", "tests/test_expectations.py"],
+    "epistrap/kappa/estimator.py": ["tests/test_kappa.py", "tests/test_expectations.py"],
+    "epistrap/kappa/features.py": ["tests/test_kappa.py"],
+    "epistrap/envs/stressors.py": ["tests/test_envs.py", "tests/test_expectations.py"],
+    "epistrap/agents/checkpoint.py": ["tests/test_train.py", "tests/test_expectations.py"],
+}
+
+
+def run_module(module: str, tests: list[str]) -> dict:
+    with tempfile.TemporaryDirectory(prefix="epistrap_mutation_") as tmp:
+        work = Path(tmp) / "repo"
+        subprocess.run(["git", "clone", "-q", str(ROOT), str(work)], check=True)
+        with open(work / "pyproject.toml", "a") as f:
+            f.write("\n[tool.mutmut]\nsource_paths = [\"epistrap\"]\n"
+                    f"only_mutate = [\"{module}\"]\n"
+                    f"pytest_add_cli_args_test_selection = {json.dumps(tests)}\n"
+                    "also_copy = [\"conf\", \"tests\"]\n")
+        t0 = time.time()
+        subprocess.run([sys.executable, "-m", "mutmut", "run"], cwd=work, check=True,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        meta = json.loads((work / "mutants" / f"{module}.meta").read_text())
+    from mutmut.stats import status_by_exit_code  # mutmut's own exit-code -> status table
+
+    status = {k: status_by_exit_code[c] for k, c in meta["exit_code_by_key"].items()}
+    killed = sum(1 for v in status.values() if v == "killed")
+    survived = [k for k, v in status.items() if v == "survived"]
+    timeout = sum(1 for v in status.values() if v == "timeout")
+    total = len(status)
+    other = total - killed - len(survived) - timeout
+    return {"killed": killed, "survived": len(survived), "timeout": timeout, "other": other, "total": total,
+            "score": killed / total if total else float("nan"), "tests": tests,
+            "seconds": round(time.time() - t0, 1), "survivors": sorted(survived)}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("modules", nargs="*", help="module paths (default: every key of MODULES)")
+    p.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "mutation.json")
+    a = p.parse_args(argv)
+    bad = [m for m in a.modules if m not in MODULES]
+    if bad:
+        print(f"mutation.py: error: unknown module {bad[0]!r}; expected one of {', '.join(MODULES)}", file=sys.stderr)
+        return 2
+    results = json.loads(a.out.read_text()) if a.out.is_file() else {}
+    for module in a.modules or list(MODULES):
+        r = run_module(module, MODULES[module])
+        results[module] = r
+        print(f"{module}: {r['killed']}/{r['total']} killed (score {r['score']:.0%}), {r['survived']} survived, "
+              f"{r['timeout']} timeout, {r['seconds']:.0f} s")
+        a.out.parent.mkdir(parents=True, exist_ok=True)
+        a.out.write_text(json.dumps(results, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
