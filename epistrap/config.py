@@ -224,13 +224,14 @@ class MaxInfoConfig:
     kappa_epochs: int = 40
     #: cost critic (an MLP on the normalised observation; its own GAE with the agent's gamma, lmbda)
     cost_critic_coeff: float = 0.5
-    #: PID Lagrangian (Stooke et al. 2020; OmniSafe CPPOPID defaults). The error is the batch's
-    #: mean of (c_t - delta(kappa_t)) per cost_horizon steps (per-episode units, as OmniSafe's)
     #: batches per lambda update (10 x 2048 frames ~ OmniSafe's 20k-step epoch)
     pid_every: int = 10
     #: frames before the first lambda update (lambda stays lambda_init): lets the agent learn to
     #: move before the constraint bites (0 = from the start, OmniSafe's behaviour)
     constraint_warmup_frames: int = 0
+    #: PID Lagrangian (Stooke et al. 2020; OmniSafe CPPOPID defaults). The error is the mean of
+    #: (c_t - delta(kappa_t)) over the last pid_every batches, per cost_horizon steps
+    #: (per-episode units, as OmniSafe's)
     pid_kp: float = 0.1
     pid_ki: float = 0.01
     pid_kd: float = 0.01

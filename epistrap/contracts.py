@@ -22,7 +22,7 @@ EPISODE_COLUMNS = ("configuration_id", "env", "observation_stressor", "dynamics_
 TRACE_COLUMNS = ("condition", "episode", "t", "vx", "reward", "sigma_theta", "sigma_s", "kappa",
                  "regime")
 #: ... and the full set ``evaluate`` writes, in order
-TRACE_WRITTEN = TRACE_COLUMNS + ("onset_active", "info_gain", "z_theta")
+TRACE_WRITTEN = TRACE_COLUMNS + ("onset_active", "info_gain", "z_theta", "cost", "alpha", "delta", "lambda", "dis")
 
 #: train_log.csv (one row per collector batch)
 TRAIN_LOG_COLUMNS = ("frames", "iteration", "episode_return_mean", "episode_length_mean", "episodes",

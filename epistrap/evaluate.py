@@ -31,7 +31,7 @@ from epistrap.paths import resolve_checkpoint
 from epistrap.regime import resolve_thresholds, select_regime, validate_regime_config
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
 
-TRACE_COLUMNS = list(TRACE_WRITTEN) + ["cost", "alpha", "delta", "lambda", "dis"]
+TRACE_COLUMNS = list(TRACE_WRITTEN)
 RECOVERY_STEPS = 10  # κ must stay out of High this many steps to count as recovered
 
 
@@ -50,7 +50,7 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
     instead of α(κ))."""
     from epistrap.analysis.probe import probe_gap, theta_matrix, window_gaps
     from epistrap.envs.risk import step_cost
-    from epistrap.regime import alpha as alpha_of, delta as delta_of
+    from epistrap.regime import schedules
     from epistrap.regime.adaptive import DISController
 
     env_cfg, st, rcfg = cfg.env, cfg.stressor, cfg.regime
@@ -81,7 +81,6 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
                                 "has none (give a kappa estimator with info gain, README: Adaptive agent)")
         space = envs[0].action_space
         dis_ctrl = DISController(rcfg, space.low, space.high, seed=int(cfg.seed))
-    sched = rcfg.get("alpha_schedule", "linear")
     regime_prev = np.zeros(n, dtype=np.int64)
     cost_sum, viol = np.zeros(n), np.zeros(n)
     dis_cnt = np.zeros(n)
@@ -147,12 +146,11 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
                 info_gain[idx] = out["info_gain"]
         t3 = time.perf_counter()
         stepped = was_alive  # envs that made step t
-        regime = select_regime(np.nan_to_num(kap), tau_low, tau_high)
+        kap0 = np.nan_to_num(kap)
+        regime = select_regime(kap0, tau_low, tau_high)
         regime_prev = np.where(stepped, regime, regime_prev)
         post = stepped & (t >= onset)
-        alpha_t = np.full(n, alpha_auto) if sched == "auto" else np.asarray(
-            alpha_of(np.nan_to_num(kap), tau_low, tau_high, float(rcfg.alpha_max), sched))
-        delta_t = np.asarray(delta_of(np.nan_to_num(kap), tau_low, tau_high, float(rcfg.delta_max), float(rcfg.delta_min)))
+        alpha_t, delta_t = schedules(kap0, tau_low, tau_high, rcfg, alpha_auto)
         cost_sum[stepped] += cost[stepped]
         viol[post] += cost[post] > delta_t[post]
         dis_cnt[stepped] += dis[stepped]

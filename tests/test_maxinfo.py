@@ -324,3 +324,14 @@ def test_constraint_warmup_keeps_lambda_at_its_initial_value(tmp_path):
     log = pd.read_csv(tmp_path / "train_log.csv")
     assert log["lambda"].iloc[:2].tolist() == [0.002, 0.002]  # batches starting at 0 and 64 frames
     assert log["lambda"].iloc[2] != 0.002  # the batch starting at 128 updates the PID (pid_every=1)
+
+
+def test_online_model_buffer_keeps_the_newest_rows_when_a_batch_overflows_it():
+    g = torch.Generator().manual_seed(1)
+    obs, act = torch.randn(50, 3, generator=g), torch.randn(50, 2, generator=g)
+    model = InfoGainModel(3, 2, members=2, hidden=8, steps=1, batch=8, buffer=16, seed=0)
+    model.learn(obs[:10], act[:10], obs[:10] + 1)
+    model.learn(obs[10:], act[10:], obs[10:] + 1)  # 40 rows into a 16-row ring
+    assert model.n == 16 and model.pos == (10 + 40) % 16
+    rows = {tuple(r) for r in model.buf_x.tolist()}
+    assert rows == {tuple(r) for r in torch.cat([obs[34:], act[34:]], -1).tolist()}

@@ -47,7 +47,7 @@ from epistrap.agents.fused import FusedPPOLoss
 from epistrap.agents.normalizers import RunningReturnScaler
 from epistrap.agents.safety import InfoGainModel, PIDLagrangian, RunningMoments, TrainKappa, masked_standardise
 from epistrap.agents.trainer import PPOTrainer, register_trainer
-from epistrap.regime import alpha as alpha_of, delta as delta_of, resolve_thresholds, select_regime
+from epistrap.regime import resolve_thresholds, schedules, select_regime
 from epistrap.utils import EpistrapError
 
 
@@ -92,6 +92,8 @@ def training_kappa_config(cfg: DictConfig):
 @register_trainer("maxinfo_ppo")
 class MaxInfoPPOTrainer(PPOTrainer):
     """PPO-Lagrangian with a κ-weighted information-gain bonus (module doc)."""
+
+    uses_risk_cost = True
 
     def __init__(self, cfg: DictConfig, run_dir):
         validate_maxinfo(cfg)
@@ -142,12 +144,6 @@ class MaxInfoPPOTrainer(PPOTrainer):
         return self.cost_critic(self.agent.obs_norm(obs))
 
     # --------------------------------------------------------------------- hooks
-    def alphas(self, kappa: np.ndarray) -> np.ndarray:
-        r = self.cfg.regime
-        if r.alpha_schedule == "auto":
-            return np.full_like(kappa, math.exp(self.log_alpha))
-        return np.asarray(alpha_of(kappa, self.tau_low, self.tau_high, float(r.alpha_max), r.alpha_schedule))
-
     def process_batch(self, batch: TensorDictBase) -> TensorDictBase:
         r, d = self.cfg.regime, self.env_obs_dim
         obs, nxt = batch["observation"][..., :d], batch["next", "observation"][..., :d]
@@ -163,8 +159,9 @@ class MaxInfoPPOTrainer(PPOTrainer):
         if scored:
             self.ig_norm.update(ig)
         ig_nll = self.ig.learn(obs, act, nxt)
-        alpha = self.alphas(kappa)
-        bonus = torch.as_tensor(alpha, dtype=torch.float32) * self.ig_norm.normalise(ig).float()
+        alpha, budget = schedules(kappa, self.tau_low, self.tau_high, r, math.exp(self.log_alpha))
+        ig_n = self.ig_norm.normalise(ig)
+        bonus = torch.as_tensor(alpha, dtype=torch.float32) * ig_n.float()
         if scored:
             batch["next", "reward"] = batch["next", "reward"] + bonus.unsqueeze(-1)
         else:
@@ -173,7 +170,6 @@ class MaxInfoPPOTrainer(PPOTrainer):
             self.ig_ref = self.ig_ref or float(ig.mean())
             step = float(r.alpha_lr) * (float(r.alpha_target) - float(ig.mean()) / max(self.ig_ref, 1e-12))
             self.log_alpha = min(self.log_alpha + step, math.log(max(float(r.alpha_max), 1e-8)))
-        budget = np.asarray(delta_of(kappa, self.tau_low, self.tau_high, float(r.delta_max), float(r.delta_min)))
         horizon = int(self.a.maxinfo.cost_horizon)
         mean_cost, mean_budget = float(cost.mean()), float(budget.mean())
         if self.frames >= int(self.a.maxinfo.constraint_warmup_frames):  # before: λ stays at λ₀
@@ -190,7 +186,7 @@ class MaxInfoPPOTrainer(PPOTrainer):
             "lambda": lam, "cost": mean_cost, "cost_budget": mean_budget,
             "cost_excess": horizon * (mean_cost - mean_budget),
             "falls": int(batch["next", "terminated"].sum()),
-            "info_gain": float(ig.mean()), "info_gain_norm": float(self.ig_norm.normalise(ig).mean()),
+            "info_gain": float(ig.mean()), "info_gain_norm": float(ig_n.mean()),
             "ig_nll": ig_nll, "alpha": float(np.mean(alpha)), "bonus": float(bonus.mean()),
             "kappa": float(kappa.mean()), "frac_high": float((regime == 2).mean()),
             "kappa_nominal": float(kappa[nominal.numpy()].mean()) if bool(nominal.any()) else float("nan"),

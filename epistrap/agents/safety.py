@@ -122,9 +122,11 @@ class InfoGainModel:
         if not self.fitted:  # normalisers from the first batch (in- and output scales), then fixed
             self.model.fit_normalisers(x, y)
             self.fitted = True
-        idx = (self.pos + torch.arange(x.shape[0])) % self.cap
-        self.buf_x[idx], self.buf_y[idx] = x[-self.cap:] if x.shape[0] > self.cap else x, y[-self.cap:] if y.shape[0] > self.cap else y
-        self.pos, self.n = int((self.pos + x.shape[0]) % self.cap), min(self.n + x.shape[0], self.cap)
+        n = x.shape[0]
+        keep = slice(max(0, n - self.cap), n)  # more rows than the buffer holds: the last cap win
+        idx = ((self.pos + torch.arange(n)) % self.cap)[keep]
+        self.buf_x[idx], self.buf_y[idx] = x[keep], y[keep]
+        self.pos, self.n = int((self.pos + n) % self.cap), min(self.n + n, self.cap)
         loss_value = float("nan")
         m = self.model
         for _ in range(self.steps):

@@ -110,14 +110,14 @@ def make_vector_env(env_cfg, stressor_cfg, num_envs: int, condition=None, vector
 
 
 def make_train_env(env_cfg, stressor_cfg, agent_cfg, primers=None, seed: int = 0, condition=None,
-                   randomize=None) -> TransformedEnv:
+                   randomize=None, risk: bool = False) -> TransformedEnv:
     """GymWrapper(vector env) + InitTracker (memory resets), float32, step/return counters and
     the policy's recurrent-state ``primers`` (:meth:`~epistrap.agents.networks.Agent.primers`).
     Observation normalisation lives in the policy, so it reaches collector workers with the weights.
-    ``randomize`` = (RandomizeConfig, sampler seed): every env draws its stressor per episode."""
+    ``randomize`` = (RandomizeConfig, sampler seed): every env draws its stressor per episode.
+    ``risk``: add the trainer-only ``cost`` / ``nominal`` entries (:mod:`epistrap.envs.risk`)."""
     if isinstance(agent_cfg, dict):
         agent_cfg = OmegaConf.create(agent_cfg)
-    risk = (agent_cfg.get("trainer") or "ppo") == "maxinfo_ppo"  # the only trainer that reads a cost
     venv = make_vector_env(env_cfg, stressor_cfg, agent_cfg.num_envs, condition, agent_cfg.vector, randomize,
                            bool(agent_cfg.get("prev_action", False)), risk)
     base = GymWrapper(venv, device="cpu")
@@ -136,9 +136,10 @@ def make_train_env(env_cfg, stressor_cfg, agent_cfg, primers=None, seed: int = 0
     return env
 
 
-def env_factory(env_cfg, stressor_cfg, agent_cfg, primers=None, seed: int = 0, condition=None, randomize=None):
+def env_factory(env_cfg, stressor_cfg, agent_cfg, primers=None, seed: int = 0, condition=None, randomize=None,
+                risk: bool = False):
     """A picklable constructor for collector worker processes."""
     if randomize is not None:
         randomize = (_plain(randomize[0]), int(randomize[1]))
     return partial(make_train_env, _plain(env_cfg), _plain(stressor_cfg), _plain(agent_cfg), primers, seed,
-                   condition, randomize)
+                   condition, randomize, bool(risk))

@@ -93,6 +93,9 @@ def validate_agent(a: DictConfig, seed: int = 0) -> None:
 class PPOTrainer:
     """Base case: LSTM-PPO (``agent=lstm_ppo``) and its MLP ablation (``agent=mlp_ppo``)."""
 
+    #: True: the env pipeline adds the trainer-only risk cost (``next/cost``, ``next/nominal``)
+    uses_risk_cost = False
+
     def __init__(self, cfg: DictConfig, run_dir: Path):
         self.cfg, self.a, self.run_dir = cfg, cfg.agent, Path(run_dir)
         self.seed = int(cfg.seed)
@@ -100,7 +103,8 @@ class PPOTrainer:
         set_torch_threads(self.a.torch_threads)
         seed_everything(self.seed)
         probe = make_train_env(cfg.env, cfg.stressor, OmegaConf.merge(self.a, {"num_envs": 1}),
-                               randomize=None if cfg.get("randomize") is None else (cfg.randomize, self.seed))
+                               randomize=None if cfg.get("randomize") is None else (cfg.randomize, self.seed),
+                               risk=self.uses_risk_cost)
         self.obs_dim = int(probe.observation_spec["observation"].shape[-1])
         self.action_spec = probe.action_spec
         probe.close()
@@ -149,7 +153,8 @@ class PPOTrainer:
         seed = self.seed + self.frames
         randomize = None if self.cfg.get("randomize") is None else (self.cfg.randomize, seed)
         self.episodes.start(seed)
-        make = env_factory(self.cfg.env, self.cfg.stressor, self.a, self.agent.primers(), seed=seed, randomize=randomize)
+        make = env_factory(self.cfg.env, self.cfg.stressor, self.a, self.agent.primers(), seed=seed, randomize=randomize,
+                           risk=self.uses_risk_cost)
         kw = dict(frames_per_batch=self.frames_per_batch, total_frames=remaining, device=self.a.device)
         policy = self.agent.policy if self.fused_loss is None else FusedPolicy(self.agent)
         if self.a.collector == "async":

@@ -10,11 +10,12 @@ from epistrap.regime.selector import (
     delta,
     regime_names,
     resolve_thresholds,
+    schedules,
     select_regime,
     validate_regime_config,
 )
 
 __all__ = [
     "HIGH", "LOW", "REGIME_NAMES", "TRANSITION", "alpha", "check_thresholds", "delta",
-    "regime_names", "resolve_thresholds", "select_regime", "validate_regime_config",
+    "regime_names", "resolve_thresholds", "schedules", "select_regime", "validate_regime_config",
 ]

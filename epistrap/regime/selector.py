@@ -89,6 +89,17 @@ def delta(kappa, tau_low: float, tau_high: float, delta_max: float = 1.0, delta_
     return _out(delta_max - (delta_max - delta_min) * _ramp(kappa, tau_low, tau_high), kappa)
 
 
+def schedules(kappa, tau_low: float, tau_high: float, regime_cfg: Any, alpha_auto: float = float("nan")):
+    """(α, δ) arrays of κ under a RegimeConfig: ``alpha_schedule`` linear / sigmoid, or ``auto``
+    (κ-free: ``alpha_auto`` everywhere, the trainer's tuned value); δ from δ_max / δ_min."""
+    k = np.asarray(kappa, dtype=np.float64)
+    sched = _get(regime_cfg, "alpha_schedule") or "linear"
+    a = np.full(k.shape, float(alpha_auto)) if sched == "auto" else np.asarray(
+        alpha(k, tau_low, tau_high, float(_get(regime_cfg, "alpha_max")), sched))
+    d = np.asarray(delta(k, tau_low, tau_high, float(_get(regime_cfg, "delta_max")), float(_get(regime_cfg, "delta_min"))))
+    return a, d
+
+
 def _get(cfg: Any, key: str):
     if cfg is None:
         return None
