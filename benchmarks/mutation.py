@@ -5,7 +5,8 @@
     python benchmarks/mutation.py epistrap/analysis/stats.py
     python benchmarks/mutation.py --out benchmarks/results/mutation.json
 
-For each module: a scratch ``git clone`` of this repository (committed state) gets a
+For each module: a scratch copy of this repository's working tree (``git ls-files``: tracked
+and untracked-but-not-ignored files, so uncommitted tests count) gets a
 ``[tool.mutmut]`` section that mutates only that file and selects only its test files, then
 ``mutmut run``; the per-mutant exit codes in ``mutants/<module>.meta`` give killed (tests failed),
 survived (tests passed), timeout and the rest. Merged into ``mutation.json`` as
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -24,10 +26,12 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+#: triaged survivors kept on purpose: {module: {"-old | +new": one-line reason}}
+REASONS = json.loads((Path(__file__).with_name("mutation_survivors.json")).read_text())
 #: core module -> the test files that exercise it
 MODULES = {
-    "epistrap/analysis/stats.py": ["tests/test_analysis.py", "tests/test_expectations.py"],
-    "epistrap/analysis/effects.py": ["tests/test_analysis.py", "tests/test_expectations.py"],
+    "epistrap/analysis/stats.py": ["tests/test_stats.py", "tests/test_expectations.py"],
+    "epistrap/analysis/effects.py": ["tests/test_effects.py", "tests/test_expectations.py"],
     "epistrap/kappa/estimator.py": ["tests/test_kappa.py", "tests/test_expectations.py"],
     "epistrap/kappa/features.py": ["tests/test_kappa.py"],
     "epistrap/envs/stressors.py": ["tests/test_envs.py", "tests/test_expectations.py"],
@@ -35,10 +39,25 @@ MODULES = {
 }
 
 
-def run_module(module: str, tests: list[str]) -> dict:
+def _copy_tree(dest: Path) -> None:
+    files = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"], cwd=ROOT,
+                           check=True, capture_output=True).stdout.decode().split("\0")
+    for rel in filter(None, files):
+        src, out = ROOT / rel, dest / rel
+        out.parent.mkdir(parents=True, exist_ok=True)
+        if src.is_symlink():  # epistrap/conf -> ../conf
+            out.symlink_to(src.readlink())
+        elif src.is_file():
+            shutil.copy2(src, out)
+
+
+def run_module(module: str, tests: list[str], keep: Path | None = None) -> dict:
     with tempfile.TemporaryDirectory(prefix="epistrap_mutation_") as tmp:
-        work = Path(tmp) / "repo"
-        subprocess.run(["git", "clone", "-q", str(ROOT), str(work)], check=True)
+        work = (keep / module.replace("/", "_")) if keep else Path(tmp) / "repo"
+        if work.exists():
+            shutil.rmtree(work)
+        work.mkdir(parents=True)
+        _copy_tree(work)
         with open(work / "pyproject.toml", "a") as f:
             f.write("\n[tool.mutmut]\nsource_paths = [\"epistrap\"]\n"
                     f"only_mutate = [\"{module}\"]\n"
@@ -48,23 +67,36 @@ def run_module(module: str, tests: list[str]) -> dict:
         subprocess.run([sys.executable, "-m", "mutmut", "run"], cwd=work, check=True,
                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         meta = json.loads((work / "mutants" / f"{module}.meta").read_text())
-    from mutmut.stats import status_by_exit_code  # mutmut's own exit-code -> status table
+        from mutmut.stats import status_by_exit_code  # mutmut's own exit-code -> status table
 
-    status = {k: status_by_exit_code[c] for k, c in meta["exit_code_by_key"].items()}
+        status = {k: status_by_exit_code[c] for k, c in meta["exit_code_by_key"].items()}
+        survived = sorted(k for k, v in status.items() if v == "survived")
+        diffs = {k: mutant_change(work, k) for k in survived}
     killed = sum(1 for v in status.values() if v == "killed")
-    survived = [k for k, v in status.items() if v == "survived"]
     timeout = sum(1 for v in status.values() if v == "timeout")
     total = len(status)
     other = total - killed - len(survived) - timeout
     return {"killed": killed, "survived": len(survived), "timeout": timeout, "other": other, "total": total,
             "score": killed / total if total else float("nan"), "tests": tests,
-            "seconds": round(time.time() - t0, 1), "survivors": sorted(survived)}
+            "seconds": round(time.time() - t0, 1),
+            "survivors": [{"name": k, "change": diffs[k], "reason": REASONS.get(module, {}).get(diffs[k])}
+                          for k in survived]}
+
+
+def mutant_change(work: Path, name: str) -> str:
+    """``-old | +new``: the mutated source line(s) of one mutant (from ``mutmut show``)."""
+    out = subprocess.run([sys.executable, "-m", "mutmut", "show", name], cwd=work, capture_output=True,
+                         text=True).stdout
+    lines = [ln for ln in out.splitlines() if ln[:1] in "+-" and not ln.startswith(("+++", "---"))]
+    return " | ".join(ln[0] + ln[1:].strip() for ln in lines)
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("modules", nargs="*", help="module paths (default: every key of MODULES)")
     p.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "mutation.json")
+    p.add_argument("--keep", type=Path, default=None,
+                   help="keep each module's mutmut directory under KEEP (then `cd KEEP/<module> && mutmut show NAME`)")
     a = p.parse_args(argv)
     bad = [m for m in a.modules if m not in MODULES]
     if bad:
@@ -72,7 +104,7 @@ def main(argv=None) -> int:
         return 2
     results = json.loads(a.out.read_text()) if a.out.is_file() else {}
     for module in a.modules or list(MODULES):
-        r = run_module(module, MODULES[module])
+        r = run_module(module, MODULES[module], a.keep)
         results[module] = r
         print(f"{module}: {r['killed']}/{r['total']} killed (score {r['score']:.0%}), {r['survived']} survived, "
               f"{r['timeout']} timeout, {r['seconds']:.0f} s")
