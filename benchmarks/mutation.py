@@ -9,7 +9,8 @@ For each module: a scratch copy of this repository's working tree (``git ls-file
 and untracked-but-not-ignored files, so uncommitted tests count) gets a
 ``[tool.mutmut]`` section that mutates only that file and selects only its test files, then
 ``mutmut run``; the per-mutant exit codes in ``mutants/<module>.meta`` give killed (tests failed),
-survived (tests passed), timeout and the rest. Merged into ``mutation.json`` as
+survived (tests passed), timeout (tests ran past mutmut's CPU limit: detected, as mutmut's own
+score counts them) and the rest; score = (killed + timeout) / total. Merged into ``mutation.json`` as
 ``{module: {killed, survived, timeout, other, total, score, tests, seconds, survivors}}``
 (an existing file keeps the modules not rerun). About 0.7 mutants/s on the 2-core machine.
 """
@@ -32,10 +33,10 @@ REASONS = json.loads((Path(__file__).with_name("mutation_survivors.json")).read_
 MODULES = {
     "epistrap/analysis/stats.py": ["tests/test_stats.py", "tests/test_expectations.py"],
     "epistrap/analysis/effects.py": ["tests/test_effects.py", "tests/test_expectations.py"],
-    "epistrap/kappa/estimator.py": ["tests/test_kappa.py", "tests/test_expectations.py"],
-    "epistrap/kappa/features.py": ["tests/test_kappa.py"],
-    "epistrap/envs/stressors.py": ["tests/test_envs.py", "tests/test_expectations.py"],
-    "epistrap/agents/checkpoint.py": ["tests/test_train.py", "tests/test_expectations.py"],
+    "epistrap/kappa/estimator.py": ["tests/test_estimator.py", "tests/test_expectations.py"],
+    "epistrap/kappa/features.py": ["tests/test_features.py"],
+    "epistrap/envs/stressors.py": ["tests/test_stressors.py", "tests/test_envs.py"],
+    "epistrap/agents/checkpoint.py": ["tests/test_checkpoint.py"],
 }
 
 
@@ -77,7 +78,10 @@ def run_module(module: str, tests: list[str], keep: Path | None = None) -> dict:
     total = len(status)
     other = total - killed - len(survived) - timeout
     return {"killed": killed, "survived": len(survived), "timeout": timeout, "other": other, "total": total,
-            "score": killed / total if total else float("nan"), "tests": tests,
+            # mutmut's own score (its `badge` command): a mutant whose tests hang past the CPU
+            # limit counts as detected; the strict share is kept beside it
+            "score": (killed + timeout) / total if total else float("nan"),
+            "score_killed_only": killed / total if total else float("nan"), "tests": tests,
             "seconds": round(time.time() - t0, 1),
             "survivors": [{"name": k, "change": diffs[k], "reason": REASONS.get(module, {}).get(diffs[k])}
                           for k in survived]}

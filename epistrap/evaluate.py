@@ -60,7 +60,8 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
     n = len(envs)
     obs_dim = envs[0].observation_space.shape[0]
     info_of = [stressor_summary(st, env_cfg, obs_dim, c) for c, _ in jobs]
-    runner = PolicyRunner(actor, n, deterministic=bool(cfg.deterministic))
+    runner = PolicyRunner(actor, n, deterministic=bool(cfg.deterministic),
+                          seeds=[episode_seed(cfg.seed, e) for _, e in jobs])  # paired action noise too
     groups: list[tuple] = []  # (env indices, estimator copy, masked-dims matrix, delays)
     if estimator is not None:
         # a frozen estimator: one streaming copy for all envs (per-env stressor description);

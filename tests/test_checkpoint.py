@@ -14,12 +14,16 @@ REQUIRED = {"actor": {"w": torch.ones(2)}, "critic": {"w": torch.zeros(3)}, "con
 
 
 def test_round_trip_marks_the_format_and_leaves_no_temporary_file(tmp_path):
-    path = save_checkpoint(tmp_path / "run" / "checkpoint.pt", **REQUIRED, extra=[1, 2])
+    import numpy as np
+
+    # numpy values (e.g. in a config or a log) need the full unpickler, not weights_only
+    path = save_checkpoint(tmp_path / "run" / "checkpoint.pt", **REQUIRED, extra=[1, 2], stats=np.arange(3))
     assert path == tmp_path / "run" / "checkpoint.pt"
     assert sorted(p.name for p in path.parent.iterdir()) == ["checkpoint.pt"]
     state = load_checkpoint(path)
     assert state["format"] == FORMAT == "epistrap.checkpoint.v1"
     assert state["frames"] == 1024 and state["obs_dim"] == 17 and state["extra"] == [1, 2]
+    assert state["stats"].tolist() == [0, 1, 2]
     assert torch.equal(state["actor"]["w"], torch.ones(2))
     assert load_checkpoint(str(path))["critic"]["w"].shape == (3,)  # a str path works too
 
@@ -42,7 +46,7 @@ def test_missing_unreadable_and_foreign_files_are_refused_in_one_line(tmp_path):
     assert _error(tmp_path / "nope.pt").endswith("does not exist")
     assert _error(tmp_path).endswith("does not exist")  # a directory is not a checkpoint
     (tmp_path / "junk.pt").write_bytes(b"not a torch file")
-    assert "is not a readable checkpoint (" in _error(tmp_path / "junk.pt")
+    assert _error(tmp_path / "junk.pt").endswith("is not a readable checkpoint (UnpicklingError)")
     torch.save([1, 2, 3], tmp_path / "list.pt")
     assert "is not an epistrap checkpoint (no 'epistrap.checkpoint.v1' marker)" in _error(tmp_path / "list.pt")
     torch.save({**REQUIRED, "format": "other.v0"}, tmp_path / "other.pt")

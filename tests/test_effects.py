@@ -99,13 +99,15 @@ def test_interaction_effects_rows_use_paired_episodes_and_the_configuration_stre
     complete = _episodes("b", {k: v for k, v in RETURNS.items() if k != 3})
     assert b["p_value_anova"] == pytest.approx(anova_interaction_p(complete))
     assert b["class"] == "meaningful"
+    default = fx.interaction_effects(eps).set_index("configuration_id").loc["b"]  # n_boot 2000, seed 0
+    assert (default["ci_low"], default["ci_high"]) == bootstrap_mean_ci(s_e, 2000, fx.config_rng(0, "b"))
     a = out.set_index("configuration_id").loc["a"]
     assert a["synergy"] == pytest.approx(np.mean([0.0, 1.0])) and a["class"] == "marginal"
 
 
 def test_progress_bar_for_many_configurations_only(capsys):
     many = pd.concat([_episodes(f"c{i:02d}", {0: _ret(10, 9, 8, 7), 1: _ret(11, 9, 8, 7)}) for i in range(21)])
-    fx.interaction_effects(many.iloc[:16], n_boot=50)
+    fx.interaction_effects(many[many.configuration_id != "c20"], n_boot=50)  # 20: no bar
     assert "interaction effects" not in capsys.readouterr().err
     fx.interaction_effects(many, n_boot=50)
     assert "interaction effects" in capsys.readouterr().err
@@ -127,14 +129,17 @@ def test_headline_counts_shares_and_worst():
         ["d2", "w", "mask:2", "action_delay:2", 0, True, 100, 90, 80, 68, 2.0, 0.02, "marginal"],
         ["m1", "w", "mask:1", "mass:1.5", 0, False, 100, 90, 80, 60, 10.0, 0.10, "meaningful"],
         ["m2", "w", "mask:2", "mass:2.0", 0, False, 100, 90, 80, 80, -10.0, -0.10, "none"],
-        ["m3", "w", "mask:3", "gear:0.6", 0, False, -5, -6, -7, -9, 1.0, np.nan, "none"]])
+        ["m3", "w", "mask:3", "gear:0.6", 0, False, -5, -6, -7, -9, 1.0, np.nan, "none"],
+        ["z0", "w", "mask:4", "gear:0.6", 0, False, 0, -1, -1, -2, 0.0, np.nan, "none"],
+        ["h1", "w", "mask:6", "gear:0.6", 0, False, 0.5, 0.4, 0.3, 0.2, 0.0, 0.0, "none"],
+        ["big", "w", "mask:6", "mass:2.0", 0, False, 1000, 990, 980, 940, 30.0, 0.03, "marginal"]])
     h = fx.headline(eff)
-    assert (h["n_configurations"], h["n_meaningful"], h["n_marginal"], h["n_none"]) == (5, 2, 1, 2)
-    assert (h["n_delay"], h["n_non_delay"], h["n_r1_nonpositive"]) == (2, 3, 1)
-    assert h["frac_meaningful"] == pytest.approx(0.4) and h["frac_marginal"] == pytest.approx(0.2)
+    assert (h["n_configurations"], h["n_meaningful"], h["n_marginal"], h["n_none"]) == (8, 2, 2, 4)
+    assert (h["n_delay"], h["n_non_delay"], h["n_r1_nonpositive"]) == (2, 6, 2)  # R_1 = -5 and 0
+    assert h["frac_meaningful"] == pytest.approx(2 / 8) and h["frac_marginal"] == pytest.approx(2 / 8)
     assert h["frac_meaningful_delay"] == pytest.approx(0.5)
-    assert h["frac_meaningful_non_delay"] == pytest.approx(1 / 3)
-    assert h["worst"] == {"configuration_id": "d1", "synergy": 20.0, "synergy_frac": 0.20}
+    assert h["frac_meaningful_non_delay"] == pytest.approx(1 / 6)
+    assert h["worst"] == {"configuration_id": "d1", "synergy": 20.0, "synergy_frac": 0.20}  # by share, not units
 
 
 def test_headline_worst_falls_back_to_synergy_and_shares_are_nan_without_rows():
@@ -151,22 +156,40 @@ def test_representative_averages_seeds_and_pools_their_episodes():
     s0 = {0: _ret(1000, 900, 800, 500), 1: _ret(1000, 950, 850, 600)}  # S_e 200, 200
     s1 = {0: _ret(800, 700, 600, 300), 1: _ret(900, 800, 800, 500)}   # S_e 200, 200
     other = {0: _ret(10, 10, 10, 10), 1: _ret(10, 10, 10, 10)}
-    eps = pd.concat([_episodes("r0", s0, seed=0), _episodes("r1", s1, seed=1),
-                     _episodes("h0", other, env="hopper", seed=0),
+    eps = pd.concat([_episodes("r0", s0, env="Walker2d", seed=0), _episodes("r1", s1, env="Walker2d", seed=1),
+                     *[_episodes(f"h{i}", other, env="hopper", seed=i) for i in range(3)],
                      _episodes("x", other, obs="mask:2", seed=0)])
     eff = fx.interaction_effects(eps, n_boot=50)
     rep = fx.representative(eff, eps)
-    assert rep["env"] == "walker2d" and rep["configuration_ids"] == ["r0", "r1"] and rep["seeds"] == [0, 1]
+    assert rep["env"] == "Walker2d" and rep["configuration_ids"] == ["r0", "r1"] and rep["seeds"] == [0, 1]
     r = {"C1": 925.0, "C2": 837.5, "C3": 762.5, "C4": 475.0}
     for c in r:
         assert rep[f"R_{c}"] == pytest.approx(r[c])
     assert rep["loss_frac_C4"] == pytest.approx(450 / 925)
+    assert rep["loss_frac_C2"] == pytest.approx(87.5 / 925) and rep["loss_frac_C3"] == pytest.approx(162.5 / 925)
     assert rep["additive_frac"] == pytest.approx((87.5 + 162.5) / 925)
     assert rep["synergy"] == pytest.approx(200) and rep["synergy_frac"] == pytest.approx(200 / 925)
     assert rep["n_episodes"] == 4
     assert rep["p_value"] == pytest.approx(sign_flip_pvalue([200.0] * 4))
     long = pd.concat([_episodes("r0", s0), _episodes("r1", s1)])
     assert rep["p_value_anova"] == pytest.approx(anova_interaction_p(long, block="configuration_id"))
+
+
+def test_representative_p_pools_seeds_and_uses_its_own_stream_beyond_exact_enumeration():
+    rng = np.random.default_rng(9)
+    per_seed = []
+    for seed in range(2):  # 2 x 9 = 18 pooled episodes: Monte Carlo sign flips
+        r1 = rng.normal(1000, 30, 9)
+        per_seed.append({e: _ret(r1[e], r1[e] - 50, r1[e] - 80, r1[e] - 130 - rng.normal(0, 60)) for e in range(9)})
+    eps = pd.concat([_episodes(f"r{s}", per_seed[s], seed=s) for s in range(2)])
+    eff = fx.interaction_effects(eps, n_boot=50)
+    s_all = np.concatenate([fx.synergy_per_episode(fx.paired_returns(_episodes("x", p))).to_numpy() for p in per_seed])
+    rep = fx.representative(eff, eps)
+    assert rep["n_episodes"] == 18
+    assert rep["p_value"] == sign_flip_pvalue(s_all, rng=fx.config_rng(0, "representative"))
+    assert 0.01 < rep["p_value"] < 0.9
+    assert fx.representative(eff, eps, seed=1)["p_value"] == sign_flip_pvalue(s_all, rng=fx.config_rng(1, "representative"))
+    assert fx.representative(eff, eps, seed=1)["p_value"] != rep["p_value"]
 
 
 def test_representative_without_walker_takes_the_env_with_most_seeds_and_none_when_absent():

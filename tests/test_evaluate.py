@@ -84,13 +84,16 @@ def test_paired_episode_seeds_give_identical_initial_states():
     assert not np.array_equal(a, b)
 
 
-def test_c1_and_c2_before_onset_are_identical_episodes(evaluated):
-    """Same seed, same policy: the trace only diverges once the stressor starts."""
+def test_every_condition_before_onset_is_the_c1_episode(evaluated):
+    """Same seed, same policy: the trace only diverges once the stressor starts (that it does
+    diverge after onset: test_each_condition_runs_its_own_halves_and_diverges_from_c1_after_onset)."""
     _, d = evaluated
     trace = pd.read_csv(d / "trace.csv")
     c1 = trace[(trace.condition == "C1") & (trace.episode == 0) & (trace.t < 20)]
-    c3 = trace[(trace.condition == "C3") & (trace.episode == 0) & (trace.t < 20)]
-    np.testing.assert_array_equal(c1.vx.to_numpy(), c3.vx.to_numpy())
+    for c in ("C2", "C3", "C4"):
+        ck = trace[(trace.condition == c) & (trace.episode == 0) & (trace.t < 20)]
+        assert len(ck) == len(c1) > 0
+        np.testing.assert_array_equal(c1.vx.to_numpy(), ck.vx.to_numpy())
 
 
 def test_checkpoint_from_other_env_is_a_one_line_error(checkpoint, tmp_path):
@@ -187,6 +190,26 @@ def test_each_condition_runs_its_own_halves_and_diverges_from_c1_after_onset(tmp
     for c in ("C2", "C3", "C4"):
         assert np.array_equal(vx[c][:20], vx["C1"][:20]), c  # identical before onset (paired seeds)
         assert not np.allclose(vx[c][21:n], vx["C1"][21:n]), c  # the stressor acts after onset
+
+
+def test_stochastic_evaluation_pairs_the_action_noise_of_an_episode_across_conditions(tmp_path):
+    """deterministic=false: C1..C4 of episode e draw the same action noise, so they are the same
+    episode until the stressor starts; another episode seed gives another trajectory."""
+    cfg = _compose("evaluate", ["checkpoint=nominal", "+stressor=combined", "stressor.onset=20", "episodes=2",
+                                "trace_episodes=2", "env.max_episode_steps=40", "kappa=none", "progress=false",
+                                "deterministic=false"])
+    evaluate(cfg, tmp_path)
+    tr = pd.read_csv(tmp_path / "trace.csv")
+    vx = {(c, e): g.sort_values("t").vx.to_numpy() for (c, e), g in tr.groupby(["condition", "episode"])}
+    for e in (0, 1):
+        for c in ("C2", "C3", "C4"):
+            assert np.array_equal(vx[c, e][:20], vx["C1", e][:20]), (c, e)
+    assert not np.allclose(vx["C1", 0][:20], vx["C1", 1][:20])
+    greedy = _compose("evaluate", ["checkpoint=nominal", "episodes=1", "trace_episodes=1", "env.max_episode_steps=40",
+                                   "kappa=none", "progress=false"])
+    evaluate(greedy, tmp_path / "greedy")
+    g = pd.read_csv(tmp_path / "greedy" / "trace.csv").sort_values("t").vx.to_numpy()
+    assert not np.allclose(g[5:20], vx["C1", 0][5:20])  # the noise is really sampled
 
 
 @pytest.mark.parametrize("name", ["robust_single", "robust_joint", "adaptive"])

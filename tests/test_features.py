@@ -46,6 +46,14 @@ def test_episode_features_shapes_and_degenerate_inputs():
     x1, y1 = episode_features(obs[:, 0], act[:, 0])  # 1-D inputs are one-dimensional signals
     assert x1.shape == (6, 3) and y1.shape == (6, 1)
     np.testing.assert_allclose(y1[:, 0], np.diff(obs[:, 0]))
+    x2, y2 = episode_features(obs[:2], act[:1])  # one transition is one row
+    np.testing.assert_allclose(x2, _by_hand(obs[:2], act[:1])[0])
+    np.testing.assert_allclose(y2, obs[1:2] - obs[:1])
+    xl, yl = episode_features(obs, act[:3])  # more observations than actions + 1: T = #actions
+    np.testing.assert_allclose(xl, _by_hand(obs[:4], act[:3])[0])
+    np.testing.assert_allclose(yl, np.diff(obs[:4], axis=0))
+    xi, yi = episode_features(np.arange(8).reshape(4, 2), np.ones((3, 1), dtype=int))  # integer inputs
+    assert xi.dtype == yi.dtype == np.float64
     x0, y0 = episode_features(obs[:1], act)  # no successor for any action
     assert x0.shape == (0, 5) and y0.shape == (0, 2)
     xe, ye = episode_features(obs, act[:0])
@@ -68,7 +76,7 @@ def test_buffer_features_concatenates_in_order_and_keeps_the_first_limit_rows():
 
 
 def test_streaming_history_matches_the_batch_rule_per_env_and_resets():
-    (o1, a1), (o2, a2) = _episode(6, seed=4), _episode(6, seed=5)
+    (o1, a1), (o2, a2) = _episode(6, d_a=2, seed=4), _episode(6, d_a=2, seed=5)
     hist = FeatureHistory(2, 2)
     assert hist.n_envs == 2 and hist.obs_dim == 2 and hist.fresh.all()
     ref1, ref2 = _by_hand(o1, a1)[0], _by_hand(o2, a2)[0]

@@ -94,6 +94,24 @@ def test_resume_restores_every_piece_of_trainer_state(tmp_path):
     assert state["frames"] == 128 and state["log_rows"] == saved["log_rows"]
 
 
+def test_first_update_after_a_resume_equals_the_uninterrupted_one_on_the_same_batch(tmp_path):
+    """Weights, Adam moments, the reward scaler and the minibatch generator all shape the next
+    update: a resume that dropped any of them gives other losses or other weights here."""
+    first = make_trainer(cfg_of("seed=3"), tmp_path / "a")
+    first.train()
+    resumed = make_trainer(cfg_of("seed=3", f"resume={tmp_path / 'a' / 'checkpoint.pt'}"), tmp_path / "b")
+    collector = first.make_collector(first.frames_per_batch)
+    batch = next(iter(collector)).clone()
+    collector.shutdown()
+    out = []
+    for trainer in (first, resumed):
+        torch.manual_seed(0)  # the same entropy draws for both (the torch RNG state is checked above)
+        metrics = trainer.update(trainer.process_batch(batch.clone()))
+        out.append((metrics, [p.detach().clone() for p in trainer.parameters()]))
+    assert out[0][0] == out[1][0] and out[0][0]["loss_objective"] != 0.0
+    assert all(torch.equal(a, b) for a, b in zip(out[0][1], out[1][1]))
+
+
 def test_resume_with_another_trainer_is_a_one_line_error(tmp_path):
     train(cfg_of(), tmp_path / "a")
     with pytest.raises(EpistrapError, match="trainer 'ppo'") as e:

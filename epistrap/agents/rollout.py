@@ -78,10 +78,17 @@ class GreedyLSTMActor:
 class PolicyRunner:
     """``act(obs [N, obs_dim]) -> actions [N, act_dim]``, carrying each env's recurrent state.
     ``reset()`` starts new episodes in all envs, ``reset(envs)`` in some (they get ``is_init``,
-    which makes the memory restart from zeros at their next step)."""
+    which makes the memory restart from zeros at their next step).
 
-    def __init__(self, actor, n_envs: int, deterministic: bool = True):
+    ``seeds`` (one int per env; stochastic runs only): each env samples its action noise from its
+    own generator, so envs given the same seed (one episode under C1..C4) draw the same noise
+    at every step and stay paired until their observations differ. Without seeds the whole
+    batch samples from torch's global RNG."""
+
+    def __init__(self, actor, n_envs: int, deterministic: bool = True, seeds=None):
         self.actor, self.n = actor, int(n_envs)
+        self.generators = None if deterministic or seeds is None else [
+            torch.Generator().manual_seed(int(s)) for s in np.broadcast_to(np.asarray(seeds), (self.n,))]
         # agent.prev_action: the policy also reads its previous action (set by load_actor)
         self.prev_action_dim = int(getattr(actor, "prev_action_dim", 0))
         self.last_action = torch.zeros(self.n, self.prev_action_dim)
@@ -111,14 +118,25 @@ class PolicyRunner:
             action, self.state = self.fast(obs_t, self.is_init, self.state)
         else:
             td = TensorDict({"observation": obs_t, "is_init": self.is_init.clone(), **self.state}, batch_size=[self.n])
-            with set_exploration_type(self.mode):
+            with set_exploration_type(self.mode if self.generators is None else ExplorationType.DETERMINISTIC):
                 td = self.actor(td)
             self.state = {k: td["next", k] for k in self.state}
-            action = td["action"]
+            action = td["action"] if self.generators is None else self._paired_sample(td)
         self.is_init[:] = False
         if self.prev_action_dim:
             self.last_action = action.clone()
         return action.numpy()
+
+
+    def _paired_sample(self, td) -> torch.Tensor:
+        """The actor's distribution sampled with each env's own standard-normal draw (what
+        ``rsample`` computes: the base Normal's loc + scale·ε through the Tanh transforms)."""
+        dist = self.actor.get_dist(td)
+        eps = torch.stack([torch.randn(td["loc"].shape[-1], generator=g) for g in self.generators])
+        x = td["loc"] + td["scale"] * eps
+        for transform in dist.transforms:
+            x = transform(x)
+        return x
 
 
 def load_actor(path, obs_dim: int | None = None, env_name: str | None = None):
