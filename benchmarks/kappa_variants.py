@@ -1,6 +1,8 @@
 """σ_θ variants and the CUSUM baseline on the configurations of issue #11, and the T_pre study.
 
     python benchmarks/kappa_variants.py --out benchmarks/results/kappa_variants
+    python benchmarks/kappa_variants.py --variants nll+robust,epistemic+robust,paper+robust --no-t-pre \
+        --out benchmarks/results/kappa_variants_robust
 
 For each ``kappa.sigma_theta`` in paper | nll | epistemic and each configuration (the paper's
 representative `+stressor=combined`, and it with the observation half replaced by i.i.d. noise
@@ -55,14 +57,19 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", default="benchmarks/results/kappa_variants")
     ap.add_argument("--episodes", type=int, default=10)
+    ap.add_argument("--variants", default="paper,nll,epistemic",
+                    help="comma-separated σ_θ variants; VARIANT+robust adds kappa.standardise=robust")
+    ap.add_argument("--no-t-pre", action="store_true", help="skip the T_pre study")
     args = ap.parse_args(argv)
     rows = []
-    for variant in ("paper", "nll", "epistemic"):
+    for variant in args.variants.split(","):
+        sigma, _, std = variant.partition("+")
+        extra = [f"kappa.standardise={std}"] if std else []
         for name, ov in CONFIGS.items():
-            for r in run([*ov, f"kappa.sigma_theta={variant}"], args.episodes):
+            for r in run([*ov, f"kappa.sigma_theta={sigma}", *extra], args.episodes):
                 rows.append(dict(study="variant", variant=variant, t_pre=300, configuration=name, **r))
             print(variant, name, flush=True)
-    for t_pre in (1000, 3000):
+    for t_pre in () if args.no_t_pre else (1000, 3000):
         for r in run([f"kappa.t_pre={t_pre}"], args.episodes):
             rows.append(dict(study="t_pre", variant="paper", t_pre=t_pre, configuration="combined (mask 1 + delay 1)", **r))
         print("t_pre", t_pre, flush=True)
@@ -75,7 +82,8 @@ def main(argv=None) -> None:
     def f(x, d=2):
         return "n/a" if x is None or x != x else f"{x:.{d}f}"
 
-    lines = [f"Measured by `python benchmarks/kappa_variants.py --out {args.out}` at commit {m['commit']} "
+    cmd = " ".join(["python benchmarks/kappa_variants.py", *(argv if argv is not None else sys.argv[1:])])
+    lines = [f"Measured by `{cmd}` at commit {m['commit']} "
              f"(shipped nominal agent, {args.episodes} paired episodes per condition, all traced).", "",
              "| σ_θ | T_pre | configuration | condition | stressor in force | agent's loss | post-onset κ | AUROC vs C1 | "
              "median delay | detected | CUSUM AUROC | CUSUM delay | C1 > τ_low | C1 > τ_high | C1 CUSUM alarms /1000 | pre-training s |",

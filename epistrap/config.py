@@ -155,6 +155,9 @@ class KappaConfig:
     mse_dims: str = "observed"
     #: how mu0/sigma0 are measured on the buffer: oob (out-of-bag members, default) | in_bag (literal)
     noise_floor: str = "oob"
+    #: how σ_θ's z-score is formed from the buffer's scores: moments (mean / std, Eq. sigma_theta,
+    #: the default) | robust (median / 1.4826·MAD: heavy-tailed scores such as the NLL's)
+    standardise: str = "moments"
     epochs: int = 300
     lr: float = 1e-3
     weight_decay: float = 1e-5

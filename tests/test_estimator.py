@@ -107,6 +107,7 @@ BAD = [("name", "kalman", "kappa.name must be one of "),
        ("sigma_theta", "mse", "kappa.sigma_theta must be one of paper|nll|epistemic, got 'mse'"),
        ("mse_dims", "some", "kappa.mse_dims must be one of observed|all, got 'some'"),
        ("noise_floor", "bag", "kappa.noise_floor must be one of oob|in_bag, got 'bag'"),
+       ("standardise", "mad", "kappa.standardise must be one of moments|robust, got 'mad'"),
        ("epochs", 0, "kappa.epochs must be >= 1, got 0"),
        ("lr", 0.0, "kappa.lr must be > 0, got 0.0"),
        ("batch_size", 0, "kappa.batch_size must be >= 1, got 0"),
@@ -304,3 +305,38 @@ def test_from_state_dict_dispatches_on_the_saved_kind():
     dual.pretrain(*_episodes())
     back = KappaEstimator.from_state_dict(dual.state_dict())
     assert type(back) is DualEnsembleEstimator
+
+
+def test_robust_standardisation_is_the_median_and_mad_of_the_selected_buffer_scores():
+    est = _pretrained(standardise="robust", sigma_theta="nll")
+    buf = est.err_buffer
+    assert buf.shape == (est.err_buffer.shape[0], 3) and len(buf) > 20
+    (o1, o2), (a1, a2) = _episodes(n=2, T=4, seed=8)
+    obs, act = np.stack([o1, o2]), np.stack([a1, a2])
+    masked = np.array([[False, True, False], [False, False, False]])
+    outs = _stream(est, obs, act, active=np.array([True, True]), masked_dims=masked)
+    for i, cols in enumerate(([0, 2], [0, 1, 2])):
+        scores = buf[:, cols].sum(1)
+        med = np.median(scores)
+        mad = 1.4826 * np.median(np.abs(scores - med))
+        for out in outs:
+            z = (out["mse"][i] - med) / mad
+            assert out["z_theta"][i] == pytest.approx(z, rel=1e-6, abs=1e-9)
+            assert out["sigma_theta"][i] == pytest.approx(np.clip(z, 0, 5) / 5, abs=1e-9)
+    moments = _pretrained(standardise="moments", sigma_theta="nll")
+    assert not np.allclose(
+        _stream(moments, obs, act, active=True)[0]["z_theta"], outs[0]["z_theta"])
+    back = KappaEstimator.from_state_dict(est.state_dict())  # the buffer scores travel with the state
+    assert back.cfg.standardise == "robust"
+    np.testing.assert_array_equal(back.err_buffer, buf)
+    np.testing.assert_allclose(_stream(back, obs, act, active=np.array([True, True]), masked_dims=masked)[-1]["z_theta"],
+                               outs[-1]["z_theta"])
+
+
+def test_robust_standardisation_refuses_a_state_without_buffer_scores():
+    est = _pretrained(standardise="robust")
+    sd = est.state_dict()
+    del sd["err_buffer"]  # a state written before the option existed
+    old = KappaEstimator.from_state_dict(sd)
+    with pytest.raises(EpistrapError, match="^kappa.standardise=robust needs the buffer scores of pre-training"):
+        old.step(np.zeros((1, 3)), np.zeros((1, 2)), np.zeros((1, 3)), active=True)

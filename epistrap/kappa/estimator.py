@@ -20,6 +20,11 @@ reading), those transitions look easier than any new nominal transition, so σ_�
 upward on fresh C1 data. ``oob`` (default) scores each buffer transition only with the members
 whose bootstrap resample left it out (out-of-bag, ~37 % of members each): the same buffer, an
 honest estimate of the nominal error, so that σ_θ ≈ 0 on nominal data as the paper intends.
+
+Standardisation (``kappa.standardise``). ``moments`` (default) is Eq. sigma_theta's mean/std.
+``robust`` uses the median and 1.4826·MAD of the same buffer scores (per selection of dims):
+a few heavy-tailed buffer scores (the NLL's, on transitions the members fit badly) inflate σ0
+and silence σ_θ under ``moments``; median/MAD ignore them.
 """
 
 from __future__ import annotations
@@ -40,6 +45,8 @@ MSE_DIMS = ("observed", "all")
 #: σ_θ variants (``kappa.sigma_theta``): what per-dim quantity is standardised against the buffer
 SIGMA_THETA_VARIANTS = ("paper", "nll", "epistemic")
 NOISE_FLOORS = ("oob", "in_bag")
+STANDARDISE = ("moments", "robust")
+MAD_TO_SD = 1.4826  # 1 / Φ⁻¹(3/4): the MAD of a Gaussian times this is its standard deviation
 _EPS = 1e-12
 
 
@@ -105,6 +112,7 @@ def validate_kappa_config(cfg: Any) -> KappaConfig:
          f"kappa.sigma_theta must be one of {'|'.join(SIGMA_THETA_VARIANTS)}, got {cfg.sigma_theta!r}"),
         (cfg.mse_dims in MSE_DIMS, f"kappa.mse_dims must be one of {'|'.join(MSE_DIMS)}, got {cfg.mse_dims!r}"),
         (cfg.noise_floor in NOISE_FLOORS, f"kappa.noise_floor must be one of {'|'.join(NOISE_FLOORS)}, got {cfg.noise_floor!r}"),
+        (cfg.standardise in STANDARDISE, f"kappa.standardise must be one of {'|'.join(STANDARDISE)}, got {cfg.standardise!r}"),
         (cfg.epochs >= 1, f"kappa.epochs must be >= 1, got {cfg.epochs}"),
         (cfg.lr > 0, f"kappa.lr must be > 0, got {cfg.lr}"),
         (cfg.batch_size >= 1, f"kappa.batch_size must be >= 1, got {cfg.batch_size}"),
@@ -169,6 +177,8 @@ class KappaEstimator:
         self.err_mean = np.zeros(self.obs_dim)  # e̅: per-dim baseline error (module doc)
         self.err_cov = np.zeros((self.obs_dim, self.obs_dim))  # Σ of per-dim errors
         self.ale_var = np.ones(self.obs_dim)  # per-dim baseline residual variance (normalised)
+        self.err_buffer = np.zeros((0, self.obs_dim))  # per-transition per-dim buffer scores (robust)
+        self._robust_cache: Dict[bytes, tuple] = {}
         self.history: FeatureHistory | None = None
 
     @property
@@ -191,6 +201,7 @@ class KappaEstimator:
         self.err_mean = err.mean(0)
         self.err_cov = np.atleast_2d(np.cov(err, rowvar=False, bias=True))
         self.ale_var = np.maximum(resid.var(0), 1e-8)
+        self.err_buffer, self._robust_cache = err, {}
         mse = err.sum(1)
         self.mu0, self.sigma0 = float(mse.mean()), float(mse.std())
         return {"mu0": self.mu0, "sigma0": self.sigma0, "n": int(len(x)), "final_loss": float(losses[-1])}
@@ -285,8 +296,11 @@ class KappaEstimator:
             err = per_dim_score(mean.numpy(), var.numpy(), yn.double().numpy(), self.cfg.sigma_theta)
         w = sel.astype(np.float64)
         mse = (err * w).sum(1)
-        mu0 = w @ self.err_mean  # μ0, σ0 of the same selection (module doc)
-        sigma0 = np.sqrt(np.maximum(((w @ self.err_cov) * w).sum(1), 0.0))
+        if self.cfg.standardise == "robust":
+            mu0, sigma0 = self.robust_baseline(sel)
+        else:
+            mu0 = w @ self.err_mean  # μ0, σ0 of the same selection (module doc)
+            sigma0 = np.sqrt(np.maximum(((w @ self.err_cov) * w).sum(1), 0.0))
         s_theta = sigma_theta(mse, mu0, sigma0, self.cfg.clip_c)
         ok = sigma0 > _EPS
         z_theta = (mse - mu0) / np.where(ok, sigma0, 1.0) * ok  # unclipped: the change-point baselines' stream
@@ -296,6 +310,22 @@ class KappaEstimator:
                       np.broadcast_to(np.asarray(delay_steps, float), active.shape), self.cfg.c_tau, active)
         s_theta, s_s = np.asarray(s_theta), np.asarray(s_s)
         return {"sigma_theta": s_theta, "sigma_s": s_s, "kappa": kappa(s_theta, s_s), "mse": mse, "z_theta": z_theta}
+
+    def robust_baseline(self, sel: np.ndarray) -> tuple:
+        """``kappa.standardise=robust``: per env, the median and 1.4826·MAD of the buffer's
+        scores summed over that env's selected dims (``[N]`` each; cached per selection)."""
+        if len(self.err_buffer) == 0:
+            raise EpistrapError("kappa.standardise=robust needs the buffer scores of pre-training "
+                                "(this state was saved without them: pre-train again)")
+        mu0, sigma0 = np.empty(len(sel)), np.empty(len(sel))
+        for i, row in enumerate(sel):
+            key = row.tobytes()
+            if key not in self._robust_cache:
+                scores = self.err_buffer[:, row].sum(1)
+                med = float(np.median(scores))
+                self._robust_cache[key] = (med, MAD_TO_SD * float(np.median(np.abs(scores - med))))
+            mu0[i], sigma0[i] = self._robust_cache[key]
+        return mu0, sigma0
 
     def _after_step(self, x, yn, sel, active, out) -> None:
         """Hook for the dual ensemble's online update; the frozen estimator learns nothing."""
@@ -309,7 +339,7 @@ class KappaEstimator:
             "ensemble": {k: v.clone() for k, v in self.ensemble.state_dict().items()},
             "mu0": self.mu0, "sigma0": self.sigma0,
             "err_mean": torch.as_tensor(self.err_mean), "err_cov": torch.as_tensor(self.err_cov),
-            "ale_var": torch.as_tensor(self.ale_var),
+            "ale_var": torch.as_tensor(self.ale_var), "err_buffer": torch.as_tensor(self.err_buffer),
         }
 
     def load_state_dict(self, sd: Mapping[str, Any]) -> None:
@@ -322,6 +352,9 @@ class KappaEstimator:
         self.err_mean = np.asarray(sd["err_mean"], dtype=np.float64)
         self.err_cov = np.asarray(sd["err_cov"], dtype=np.float64)
         self.ale_var = np.asarray(sd["ale_var"], dtype=np.float64)
+        # states saved before kappa.standardise existed carry no buffer scores (moments only)
+        self.err_buffer = np.asarray(sd.get("err_buffer", np.zeros((0, self.obs_dim))), dtype=np.float64)
+        self._robust_cache = {}
 
     @classmethod
     def from_state_dict(cls, sd: Mapping[str, Any]) -> "KappaEstimator":
