@@ -114,7 +114,36 @@ def main(argv=None) -> int:
               f"{r['timeout']} timeout, {r['seconds']:.0f} s")
         a.out.parent.mkdir(parents=True, exist_ok=True)
         a.out.write_text(json.dumps(results, indent=2))
+        a.out.with_suffix(".md").write_text(report(results, " ".join(["python benchmarks/mutation.py", *(argv or sys.argv[1:])])))
+    untriaged = [(m, s["name"]) for m, r in results.items() for s in r["survivors"] if not s.get("reason")]
+    for m, name in untriaged:
+        print(f"untriaged survivor in {m}: {name} (add a reason to benchmarks/mutation_survivors.json or a test)")
     return 0
+
+
+def report(results: dict, cmd: str) -> str:
+    """mutation.md: the per-module table and every surviving mutant with its reason."""
+    lines = [f"Written by `{cmd}` (mutmut {_mutmut_version()}).", "",
+             "| module | mutants | killed | timeout | survived | score | killed only | tests | wall |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for m, r in results.items():
+        strict = r.get("score_killed_only", r["killed"] / r["total"])
+        lines.append(f"| `{m}` | {r['total']} | {r['killed']} | {r['timeout']} | {r['survived']} | "
+                     f"{r['score']:.1%} | {strict:.1%} | {', '.join(r['tests'])} | {r['seconds']:.0f} s |")
+    lines += ["", "score = (killed + timeout) / mutants, mutmut's own definition; a timeout is a mutant whose tests ran "
+              "past mutmut's CPU limit.", "", "## Surviving mutants kept, with the reason", ""]
+    for m, r in results.items():
+        lines += [f"### `{m}`", ""]
+        for s in r["survivors"]:
+            lines.append(f"- `{s['name'].rsplit('.', 1)[-1]}`: `{s['change']}` — {s.get('reason') or 'UNTRIAGED'}")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _mutmut_version() -> str:
+    from importlib.metadata import version
+
+    return version("mutmut")
 
 
 if __name__ == "__main__":
