@@ -3,6 +3,8 @@
     python benchmarks/kappa_variants.py --out benchmarks/results/kappa_variants
     python benchmarks/kappa_variants.py --variants nll+robust,epistemic+robust,paper+robust --no-t-pre \
         --out benchmarks/results/kappa_variants_robust
+    python benchmarks/kappa_variants.py --variants epistemic@holdout,nll@holdout,paper@holdout --no-t-pre \
+        --out benchmarks/results/kappa_variants_holdout
 
 For each ``kappa.sigma_theta`` in paper | nll | epistemic and each configuration (the paper's
 representative `+stressor=combined`, and it with the observation half replaced by i.i.d. noise
@@ -58,13 +60,15 @@ def main(argv=None) -> None:
     ap.add_argument("--out", default="benchmarks/results/kappa_variants")
     ap.add_argument("--episodes", type=int, default=10)
     ap.add_argument("--variants", default="paper,nll,epistemic",
-                    help="comma-separated σ_θ variants; VARIANT+robust adds kappa.standardise=robust")
+                    help="comma-separated σ_θ variants; VARIANT+robust adds kappa.standardise=robust, "
+                         "VARIANT@FLOOR sets kappa.noise_floor (e.g. epistemic@holdout)")
     ap.add_argument("--no-t-pre", action="store_true", help="skip the T_pre study")
     args = ap.parse_args(argv)
     rows = []
     for variant in args.variants.split(","):
-        sigma, _, std = variant.partition("+")
-        extra = [f"kappa.standardise={std}"] if std else []
+        rest, _, floor = variant.partition("@")
+        sigma, _, std = rest.partition("+")
+        extra = ([f"kappa.standardise={std}"] if std else []) + ([f"kappa.noise_floor={floor}"] if floor else [])
         for name, ov in CONFIGS.items():
             for r in run([*ov, f"kappa.sigma_theta={sigma}", *extra], args.episodes):
                 rows.append(dict(study="variant", variant=variant, t_pre=300, configuration=name, **r))

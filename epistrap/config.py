@@ -153,8 +153,11 @@ class KappaConfig:
     sigma_theta: str = "paper"
     #: dims entering MSE_t: observed (masked dims excluded) | all (paper's literal formula)
     mse_dims: str = "observed"
-    #: how mu0/sigma0 are measured on the buffer: oob (out-of-bag members, default) | in_bag (literal)
+    #: how mu0/sigma0 are measured on the buffer: oob (out-of-bag members, default) | in_bag
+    #: (literal) | holdout (members fit the first 1 - holdout_frac of the buffer, mu0/sigma0 come
+    #: from the rest, scored by every member: an honest floor for the epistemic variant too)
     noise_floor: str = "oob"
+    holdout_frac: float = 0.3
     #: how σ_θ's z-score is formed from the buffer's scores: moments (mean / std, Eq. sigma_theta,
     #: the default) | robust (median / 1.4826·MAD: heavy-tailed scores such as the NLL's)
     standardise: str = "moments"

@@ -106,7 +106,9 @@ BAD = [("name", "kalman", "kappa.name must be one of "),
        ("c_tau", -0.1, "kappa.c_tau must be >= 0, got -0.1"),
        ("sigma_theta", "mse", "kappa.sigma_theta must be one of paper|nll|epistemic, got 'mse'"),
        ("mse_dims", "some", "kappa.mse_dims must be one of observed|all, got 'some'"),
-       ("noise_floor", "bag", "kappa.noise_floor must be one of oob|in_bag, got 'bag'"),
+       ("noise_floor", "bag", "kappa.noise_floor must be one of oob|in_bag|holdout, got 'bag'"),
+       ("holdout_frac", 0.0, "kappa.holdout_frac must be in (0, 1), got 0.0"),
+       ("holdout_frac", 1.0, "kappa.holdout_frac must be in (0, 1), got 1.0"),
        ("standardise", "mad", "kappa.standardise must be one of moments|robust, got 'mad'"),
        ("epochs", 0, "kappa.epochs must be >= 1, got 0"),
        ("lr", 0.0, "kappa.lr must be > 0, got 0.0"),
@@ -189,7 +191,8 @@ def test_pretraining_needs_enough_transitions_of_the_right_width():
     with pytest.raises(EpistrapError, match="^kappa pre-training data has feature width 8, expected 9$"):
         wide.pretrain(*_episodes())
     info = KappaEstimator(KappaConfig(**TINY), obs_dim=3, act_dim=2).pretrain(*_episodes())
-    assert info["n"] == 40 and np.isfinite(info["final_loss"]) and set(info) == {"mu0", "sigma0", "n", "final_loss"}
+    assert info["n"] == 40 and np.isfinite(info["final_loss"])
+    assert set(info) == {"mu0", "sigma0", "n", "n_baseline", "final_loss"} and info["n_baseline"] == 40
     with pytest.raises(EpistrapError, match="before pretrain"):
         est.step(np.zeros((1, 3)), np.zeros((1, 2)), np.zeros((1, 3)), active=True)
 
@@ -340,3 +343,18 @@ def test_robust_standardisation_refuses_a_state_without_buffer_scores():
     old = KappaEstimator.from_state_dict(sd)
     with pytest.raises(EpistrapError, match="^kappa.standardise=robust needs the buffer scores of pre-training"):
         old.step(np.zeros((1, 3)), np.zeros((1, 2)), np.zeros((1, 3)), active=True)
+
+
+@pytest.mark.parametrize("variant", ["paper", "epistemic"])
+def test_holdout_floor_fits_the_first_rows_and_measures_the_baseline_on_the_rest(variant):
+    est = KappaEstimator(KappaConfig(**{**TINY, "noise_floor": "holdout", "holdout_frac": 0.25,
+                                        "sigma_theta": variant}), obs_dim=3, act_dim=2)
+    info = est.pretrain(*_episodes())
+    assert info["n"] == 40 and info["n_baseline"] == 10
+    assert est.ensemble.bootstrap_indices.shape == (3, 30)  # members saw only the first 30 rows
+    x, y = buffer_features(*_episodes(), limit=40)
+    mean, var, yn = _member_errors(est, x[30:], y[30:])
+    err = per_dim_score(mean, var, yn, variant)  # every member, uniform weights
+    assert est.mu0 == pytest.approx(err.sum(1).mean(), rel=1e-5)
+    assert est.sigma0 == pytest.approx(err.sum(1).std(), rel=1e-5)
+    np.testing.assert_allclose(est.err_mean, err.mean(0), rtol=1e-5)

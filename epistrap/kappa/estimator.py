@@ -20,6 +20,9 @@ reading), those transitions look easier than any new nominal transition, so σ_�
 upward on fresh C1 data. ``oob`` (default) scores each buffer transition only with the members
 whose bootstrap resample left it out (out-of-bag, ~37 % of members each): the same buffer, an
 honest estimate of the nominal error, so that σ_θ ≈ 0 on nominal data as the paper intends.
+``holdout`` fits the members on the first ``1 − holdout_frac`` of the buffer and measures μ0, σ0
+on the rest with every member — the only honest floor for ``sigma_theta=epistemic``, whose
+disagreement needs all members (so ``oob`` cannot apply to it).
 
 Standardisation (``kappa.standardise``). ``moments`` (default) is Eq. sigma_theta's mean/std.
 ``robust`` uses the median and 1.4826·MAD of the same buffer scores (per selection of dims):
@@ -44,7 +47,7 @@ from epistrap.utils import EpistrapError
 MSE_DIMS = ("observed", "all")
 #: σ_θ variants (``kappa.sigma_theta``): what per-dim quantity is standardised against the buffer
 SIGMA_THETA_VARIANTS = ("paper", "nll", "epistemic")
-NOISE_FLOORS = ("oob", "in_bag")
+NOISE_FLOORS = ("oob", "in_bag", "holdout")
 STANDARDISE = ("moments", "robust")
 MAD_TO_SD = 1.4826  # 1 / Φ⁻¹(3/4): the MAD of a Gaussian times this is its standard deviation
 _EPS = 1e-12
@@ -112,6 +115,7 @@ def validate_kappa_config(cfg: Any) -> KappaConfig:
          f"kappa.sigma_theta must be one of {'|'.join(SIGMA_THETA_VARIANTS)}, got {cfg.sigma_theta!r}"),
         (cfg.mse_dims in MSE_DIMS, f"kappa.mse_dims must be one of {'|'.join(MSE_DIMS)}, got {cfg.mse_dims!r}"),
         (cfg.noise_floor in NOISE_FLOORS, f"kappa.noise_floor must be one of {'|'.join(NOISE_FLOORS)}, got {cfg.noise_floor!r}"),
+        (0 < cfg.holdout_frac < 1, f"kappa.holdout_frac must be in (0, 1), got {cfg.holdout_frac}"),
         (cfg.standardise in STANDARDISE, f"kappa.standardise must be one of {'|'.join(STANDARDISE)}, got {cfg.standardise!r}"),
         (cfg.epochs >= 1, f"kappa.epochs must be >= 1, got {cfg.epochs}"),
         (cfg.lr > 0, f"kappa.lr must be > 0, got {cfg.lr}"),
@@ -195,16 +199,23 @@ class KappaEstimator:
             raise EpistrapError(f"kappa pre-training needs t_pre={c.t_pre} baseline transitions, got {len(x)}")
         if x.shape[1] != self.in_dim:
             raise EpistrapError(f"kappa pre-training data has feature width {x.shape[1]}, expected {self.in_dim}")
-        losses = self.ensemble.fit(x, y, c.epochs, c.lr, c.weight_decay, c.batch_size, c.seed)
+        fit_x, fit_y, base_x, base_y = x, y, x, y
+        if c.noise_floor == "holdout":  # the last rows (the latest episodes) are never fitted
+            n_fit = len(x) - max(1, int(round(c.holdout_frac * len(x))))
+            if n_fit < 1:
+                raise EpistrapError(f"kappa.holdout_frac={c.holdout_frac} leaves no transitions to fit of t_pre={c.t_pre}")
+            fit_x, fit_y, base_x, base_y = x[:n_fit], y[:n_fit], x[n_fit:], y[n_fit:]
+        losses = self.ensemble.fit(fit_x, fit_y, c.epochs, c.lr, c.weight_decay, c.batch_size, c.seed)
         self.ensemble.freeze()
-        err, resid = self._per_dim_errors(x, y, oob=c.noise_floor == "oob")
+        err, resid = self._per_dim_errors(base_x, base_y, oob=c.noise_floor == "oob")
         self.err_mean = err.mean(0)
         self.err_cov = np.atleast_2d(np.cov(err, rowvar=False, bias=True))
         self.ale_var = np.maximum(resid.var(0), 1e-8)
         self.err_buffer, self._robust_cache = err, {}
         mse = err.sum(1)
         self.mu0, self.sigma0 = float(mse.mean()), float(mse.std())
-        return {"mu0": self.mu0, "sigma0": self.sigma0, "n": int(len(x)), "final_loss": float(losses[-1])}
+        return {"mu0": self.mu0, "sigma0": self.sigma0, "n": int(len(x)), "n_baseline": int(len(base_x)),
+                "final_loss": float(losses[-1])}
 
     def _per_dim_errors(self, x, y, oob: bool = False):
         """Per-transition per-dim score (``per_dim_score`` of ``kappa.sigma_theta``) and
