@@ -53,6 +53,9 @@ def parse(argv=None) -> argparse.Namespace:
     p.add_argument("--sensor-std", type=float, default=1.0, help="position sensor noise (cells)")
     p.add_argument("--t-pre", type=int, default=300, help="baseline transitions for pre-training")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--kappa", action="append", default=[], metavar="KEY=VALUE",
+                   help="a KappaConfig field for the proxy, e.g. --kappa sigma_theta=nll --kappa noise_floor=holdout")
+    p.add_argument("--name", default="toy_kappa_validation", help="output file stem")
     p.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "results")
     return p.parse_args(argv)
 
@@ -64,7 +67,18 @@ def make_env(args, p_drop=0.0, delay=0, shift=0.0) -> ToyRobotEnv:
 
 def pretrain(args) -> KappaEstimator:
     """KappaEstimator (paper defaults) on the first t_pre transitions of stressor-free episodes."""
-    est = KappaEstimator(KappaConfig(name="ensemble", t_pre=args.t_pre, seed=args.seed), obs_dim=2, act_dim=1)
+    import dataclasses
+
+    fields = {f.name: f.type for f in dataclasses.fields(KappaConfig)}
+    extra = {}
+    for kv in args.kappa:
+        k, _, v = kv.partition("=")
+        if k not in fields:
+            raise SystemExit(f"toy_kappa_validation.py: error: unknown kappa field {k!r}")
+        default = getattr(KappaConfig(), k)
+        extra[k] = type(default)(v) if not isinstance(default, str) else v
+    est = KappaEstimator(KappaConfig(**{"name": "ensemble", "t_pre": args.t_pre, "seed": args.seed, **extra}),
+                         obs_dim=2, act_dim=1)
     obs_eps, act_eps, n, i = [], [], 0, 0
     while n < args.t_pre:
         env = make_env(args)
@@ -210,10 +224,10 @@ def main(argv=None) -> int:
             for p, d, s in itertools.product(args.p_drop, args.delays, args.shifts)]
     df = pd.DataFrame(rows)
     args.out.mkdir(parents=True, exist_ok=True)
-    atomic_write_csv(df, args.out / "toy_kappa_validation.csv", float_format="%.6g")
+    atomic_write_csv(df, args.out / f"{args.name}.csv", float_format="%.6g")
     cmd = "python benchmarks/toy_kappa_validation.py " + " ".join(sys.argv[1:] if argv is None else argv)
     md = report(df, args, est, time.time() - t0, cmd.strip())
-    atomic_write_text(args.out / "toy_kappa_validation.md", md)
+    atomic_write_text(args.out / f"{args.name}.md", md)
     print(md)
     return 0
 
