@@ -358,3 +358,9 @@ def test_holdout_floor_fits_the_first_rows_and_measures_the_baseline_on_the_rest
     assert est.mu0 == pytest.approx(err.sum(1).mean(), rel=1e-5)
     assert est.sigma0 == pytest.approx(err.sum(1).std(), rel=1e-5)
     np.testing.assert_allclose(est.err_mean, err.mean(0), rtol=1e-5)
+
+
+def test_holdout_that_leaves_nothing_to_fit_is_a_one_line_error():
+    est = KappaEstimator(KappaConfig(**{**TINY, "t_pre": 3, "noise_floor": "holdout", "holdout_frac": 0.9}), 3, 2)
+    with pytest.raises(EpistrapError, match="^kappa.holdout_frac=0.9 leaves no transitions to fit of t_pre=3$"):
+        est.pretrain(*_episodes())

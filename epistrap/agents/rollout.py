@@ -127,7 +127,6 @@ class PolicyRunner:
             self.last_action = action.clone()
         return action.numpy()
 
-
     def _paired_sample(self, td) -> torch.Tensor:
         """The actor's distribution sampled with each env's own standard-normal draw (what
         ``rsample`` computes: the base Normal's loc + scale·ε through the Tanh transforms)."""
