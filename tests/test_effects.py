@@ -99,8 +99,13 @@ def test_interaction_effects_rows_use_paired_episodes_and_the_configuration_stre
     complete = _episodes("b", {k: v for k, v in RETURNS.items() if k != 3})
     assert b["p_value_anova"] == pytest.approx(anova_interaction_p(complete))
     assert b["class"] == "meaningful"
-    default = fx.interaction_effects(eps).set_index("configuration_id").loc["b"]  # n_boot 2000, seed 0
-    assert (default["ci_low"], default["ci_high"]) == bootstrap_mean_ci(s_e, 2000, fx.config_rng(0, "b"))
+    spread = {e: _ret(1000 + 10 * e, 900, 800 + 37 * (e % 3), 600 - 23 * (e % 4)) for e in range(9)}
+    wide = _episodes("w", spread)
+    s_w = fx.synergy_per_episode(fx.paired_returns(wide)).to_numpy()
+    default = fx.interaction_effects(wide).iloc[0]  # n_boot 2000, seed 0
+    assert (default["ci_low"], default["ci_high"]) == bootstrap_mean_ci(s_w, 2000, fx.config_rng(0, "w"))
+    assert (default["ci_low"], default["ci_high"]) != bootstrap_mean_ci(s_w, 2001, fx.config_rng(0, "w"))
+    assert (default["ci_low"], default["ci_high"]) != bootstrap_mean_ci(s_w, 2000, fx.config_rng(1, "w"))
     a = out.set_index("configuration_id").loc["a"]
     assert a["synergy"] == pytest.approx(np.mean([0.0, 1.0])) and a["class"] == "marginal"
 
@@ -132,13 +137,14 @@ def test_headline_counts_shares_and_worst():
         ["m3", "w", "mask:3", "gear:0.6", 0, False, -5, -6, -7, -9, 1.0, np.nan, "none"],
         ["z0", "w", "mask:4", "gear:0.6", 0, False, 0, -1, -1, -2, 0.0, np.nan, "none"],
         ["h1", "w", "mask:6", "gear:0.6", 0, False, 0.5, 0.4, 0.3, 0.2, 0.0, 0.0, "none"],
-        ["big", "w", "mask:6", "mass:2.0", 0, False, 1000, 990, 980, 940, 30.0, 0.03, "marginal"]])
+        ["big", "w", "mask:6", "mass:2.0", 0, False, 1000, 990, 980, 940, 30.0, 0.03, "marginal"],
+        ["n9", "w", "mask:4", "mass:2.0", 0, False, 1000, 990, 980, 970, 0.0, 0.0, "none"]])
     h = fx.headline(eff)
-    assert (h["n_configurations"], h["n_meaningful"], h["n_marginal"], h["n_none"]) == (8, 2, 2, 4)
-    assert (h["n_delay"], h["n_non_delay"], h["n_r1_nonpositive"]) == (2, 6, 2)  # R_1 = -5 and 0
-    assert h["frac_meaningful"] == pytest.approx(2 / 8) and h["frac_marginal"] == pytest.approx(2 / 8)
+    assert (h["n_configurations"], h["n_meaningful"], h["n_marginal"], h["n_none"]) == (9, 2, 2, 5)
+    assert (h["n_delay"], h["n_non_delay"], h["n_r1_nonpositive"]) == (2, 7, 2)  # R_1 = -5 and 0
+    assert h["frac_meaningful"] == pytest.approx(2 / 9) and h["frac_marginal"] == pytest.approx(2 / 9)
     assert h["frac_meaningful_delay"] == pytest.approx(0.5)
-    assert h["frac_meaningful_non_delay"] == pytest.approx(1 / 6)
+    assert h["frac_meaningful_non_delay"] == pytest.approx(1 / 7)
     assert h["worst"] == {"configuration_id": "d1", "synergy": 20.0, "synergy_frac": 0.20}  # by share, not units
 
 
@@ -158,7 +164,8 @@ def test_representative_averages_seeds_and_pools_their_episodes():
     other = {0: _ret(10, 10, 10, 10), 1: _ret(10, 10, 10, 10)}
     eps = pd.concat([_episodes("r0", s0, env="Walker2d", seed=0), _episodes("r1", s1, env="Walker2d", seed=1),
                      *[_episodes(f"h{i}", other, env="hopper", seed=i) for i in range(3)],
-                     _episodes("x", other, obs="mask:2", seed=0)])
+                     _episodes("x", other, env="Walker2d", obs="mask:2", seed=0),  # one half only: not it
+                     _episodes("y", other, env="Walker2d", dyn="mass:1.5", seed=0)])
     eff = fx.interaction_effects(eps, n_boot=50)
     rep = fx.representative(eff, eps)
     assert rep["env"] == "Walker2d" and rep["configuration_ids"] == ["r0", "r1"] and rep["seeds"] == [0, 1]
