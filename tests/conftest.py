@@ -1,6 +1,12 @@
-"""Session-wide test settings: evaluate's κ pre-training cache goes to a throw-away dir, never ~/.cache."""
+"""Session-wide test settings: evaluate's κ pre-training cache goes to a throw-away dir, never ~/.cache;
+one intra-op thread per test process (the tests' tensors are tiny: threads only add start-up and
+contention, most of all under mutmut's parallel workers)."""
 
-import pytest
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")  # read when torch is first imported, after this file
+
+import pytest  # noqa: E402
 
 
 @pytest.fixture(autouse=True, scope="session")
