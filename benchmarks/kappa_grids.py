@@ -56,7 +56,8 @@ def summarise(analysis: Path, grid: str) -> list:
         rows.append(dict(grid=grid, variant=agent.removeprefix("k_"),
                          c1_above_low=float(c1.c1_frac_above_low.mean()), c1_above_high=float(c1.c1_frac_above_high.mean()),
                          costly_min_auroc=float(by_stressor.auroc.min()) if len(by_stressor) else np.nan,
-                         costly_max_delay=float(by_stressor.delay.max()) if len(by_stressor) else np.nan,
+                         # a stressor never detected counts as an infinite delay, not as a missing one
+                         costly_max_delay=float(by_stressor.delay.fillna(np.inf).max()) if len(by_stressor) else np.nan,
                          harmless_high=float(harmless.occupancy_high.max()) if len(harmless) else np.nan,
                          n_harmless=int(len(harmless)),
                          per_stressor="; ".join(f"{k} {r.auroc:.2f}/{r.delay:.0f}" for k, r in by_stressor.iterrows())))
@@ -66,12 +67,16 @@ def summarise(analysis: Path, grid: str) -> list:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("benchmarks/results/kappa_grids"))
-    ap.add_argument("--variants", default="paper,nll,epistemic,nll+robust,epistemic@holdout")
+    ap.add_argument("--variants", default="paper,nll+robust,epistemic@holdout")
     ap.add_argument("--episodes", type=int, default=4, help="paired episodes per condition and configuration")
     ap.add_argument("--grids", default="paper,mild")
+    ap.add_argument("--summary-only", action="store_true", help="re-read OUT/analysis_<grid> without running anything")
     a = ap.parse_args(argv)
     rows = []
     for grid in a.grids.split(","):
+        if a.summary_only:
+            rows += summarise(a.out / f"analysis_{grid}", grid)
+            continue
         for variant in a.variants.split(","):
             cmd = ["epistrap", "multirun", *GRIDS[grid], "checkpoint=nominal", f"agent_label={label(variant)}",
                    *overrides(variant), f"episodes={a.episodes}", f"hydra.sweep.dir={a.out / grid / variant}"]
@@ -90,7 +95,7 @@ def main(argv=None) -> int:
     for r in rows:
         lines.append(f"| {r['grid']} | {r['variant']} | {100 * r['c1_above_low']:.1f} % | {100 * r['c1_above_high']:.1f} % | "
                      f"{r['costly_min_auroc']:.2f} | {r['costly_max_delay']:.0f} | "
-                     f"{100 * r['harmless_high']:.1f} % ({r['n_harmless']}) | {r['per_stressor']} |")
+                     f"{100 * r['harmless_high']:.1f} % ({r['n_harmless']}) | {r['per_stressor'].replace('/nan', '/never')} |")
     (a.out / "summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
