@@ -33,7 +33,7 @@ REASONS = json.loads((Path(__file__).with_name("mutation_survivors.json")).read_
 MODULES = {
     "epistrap/analysis/stats.py": ["tests/test_stats.py", "tests/test_expectations.py"],
     "epistrap/analysis/effects.py": ["tests/test_effects.py", "tests/test_expectations.py"],
-    "epistrap/kappa/estimator.py": ["tests/test_estimator.py", "tests/test_expectations.py"],
+    "epistrap/kappa/estimator.py": ["tests/test_estimator.py", "tests/test_expectations.py", "tests/test_kappa.py"],
     "epistrap/kappa/features.py": ["tests/test_features.py"],
     "epistrap/envs/stressors.py": ["tests/test_stressors.py", "tests/test_envs.py"],
     "epistrap/agents/checkpoint.py": ["tests/test_checkpoint.py"],

@@ -67,15 +67,16 @@ def test_sigma_s_and_kappa_by_hand():
 def test_per_dim_score_of_every_variant_by_hand():
     mean = np.array([[[0.0, 1.0]], [[2.0, 1.0]]])  # [M=2, B=1, d=2]
     var = np.array([[[1.0, 0.5]], [[3.0, 0.5]]])
-    yn = np.array([[1.0, 3.0]])
-    assert per_dim_score(mean, var, yn, "paper").tolist() == [[1.0, 4.0]]  # mean over members of (f - y)^2
+    yn = np.array([[1.5, 3.0]])
+    assert per_dim_score(mean, var, yn, "paper").tolist() == [[1.25, 4.0]]  # mean over members of (f - y)^2
+    assert per_dim_score(mean, var, yn).tolist() == [[1.25, 4.0]]  # paper is the default
     mu, ale, epi = np.array([1.0, 1.0]), np.array([2.0, 0.5]), np.array([1.0, 0.0])
     total = ale + epi
     nll = 0.5 * (np.log(2 * np.pi * total) + (yn[0] - mu) ** 2 / total)
     np.testing.assert_allclose(per_dim_score(mean, var, yn, "nll")[0], nll)
     np.testing.assert_allclose(per_dim_score(mean, var, yn, "epistemic")[0], np.log1p(epi / ale))
     w = np.array([[[0.75]], [[0.25]]])  # member weights (out-of-bag)
-    np.testing.assert_allclose(per_dim_score(mean, var, yn, "paper", w)[0], [0.75 * 1 + 0.25 * 1, 4.0])
+    np.testing.assert_allclose(per_dim_score(mean, var, yn, "paper", w)[0], [0.75 * 2.25 + 0.25 * 0.25, 4.0])
     mu_w = np.array([0.5, 1.0])
     epi_w = 0.75 * (mean[0, 0] - mu_w) ** 2 + 0.25 * (mean[1, 0] - mu_w) ** 2
     ale_w = 0.75 * var[0, 0] + 0.25 * var[1, 0]
@@ -126,7 +127,9 @@ def test_each_bad_value_is_named(field, value, message):
         ke.validate_kappa_config({"name": "ensemble", field: value})
     assert str(e.value).startswith(message)
     if field == "name":
-        assert str(e.value).endswith("got 'kalman'") and "ensemble" in str(e.value)
+        from epistrap.kappa.registry import estimator_names
+
+        assert str(e.value) == f"kappa.name must be one of {'|'.join(estimator_names())}, got 'kalman'"
 
 
 def test_boundary_values_are_accepted():
@@ -193,7 +196,7 @@ def test_pretraining_needs_enough_transitions_of_the_right_width():
     info = KappaEstimator(KappaConfig(**TINY), obs_dim=3, act_dim=2).pretrain(*_episodes())
     assert info["n"] == 40 and np.isfinite(info["final_loss"])
     assert set(info) == {"mu0", "sigma0", "n", "n_baseline", "final_loss"} and info["n_baseline"] == 40
-    with pytest.raises(EpistrapError, match="before pretrain"):
+    with pytest.raises(EpistrapError, match=r"^kappa estimator used before pretrain\(\) or load_state_dict\(\)$"):
         est.step(np.zeros((1, 3)), np.zeros((1, 2)), np.zeros((1, 3)), active=True)
 
 
@@ -341,7 +344,8 @@ def test_robust_standardisation_refuses_a_state_without_buffer_scores():
     sd = est.state_dict()
     del sd["err_buffer"]  # a state written before the option existed
     old = KappaEstimator.from_state_dict(sd)
-    with pytest.raises(EpistrapError, match="^kappa.standardise=robust needs the buffer scores of pre-training"):
+    with pytest.raises(EpistrapError, match=r"^kappa.standardise=robust needs the buffer scores of pre-training "
+                                            r"\(this state was saved without them: pre-train again\)$"):
         old.step(np.zeros((1, 3)), np.zeros((1, 2)), np.zeros((1, 3)), active=True)
 
 
@@ -364,3 +368,58 @@ def test_holdout_that_leaves_nothing_to_fit_is_a_one_line_error():
     est = KappaEstimator(KappaConfig(**{**TINY, "t_pre": 3, "noise_floor": "holdout", "holdout_frac": 0.9}), 3, 2)
     with pytest.raises(EpistrapError, match="^kappa.holdout_frac=0.9 leaves no transitions to fit of t_pre=3$"):
         est.pretrain(*_episodes())
+
+
+def test_pretraining_fits_the_ensemble_as_configured():
+    """The estimator's fit equals a BatchedEnsemble built and fitted here with the config's
+    seed, epochs, lr, weight decay and batch size (seed 3: not the default)."""
+    from epistrap.kappa.ensemble import BatchedEnsemble
+
+    cfg = KappaConfig(**{**TINY, "seed": 3, "batch_size": 8})
+    est = KappaEstimator(cfg, obs_dim=3, act_dim=2)
+    info = est.pretrain(*_episodes())
+    x, y = buffer_features(*_episodes(), limit=cfg.t_pre)
+    ref = BatchedEnsemble(8, 3, cfg.members, cfg.hidden, 3)
+    losses = ref.fit(x, y, cfg.epochs, cfg.lr, cfg.weight_decay, 8, 3)
+    assert torch.equal(est.ensemble.bootstrap_indices, ref.bootstrap_indices)
+    for k, v in ref.state_dict().items():
+        torch.testing.assert_close(est.ensemble.state_dict()[k], v)
+    assert info["final_loss"] == pytest.approx(losses[-1]) and losses[-1] != losses[-2]
+
+
+def test_sigma_0_below_one_and_zero_by_hand():
+    est = _pretrained()
+    est.err_mean, est.err_cov = np.array([0.1, 0.2, 0.3]), np.diag([0.01, 0.04, 0.09])  # σ0² = 0.14 for all dims
+    (o1,), (a1,) = _episodes(n=1, T=3, seed=9)
+    out = _stream(est, o1[None], a1[None], active=True)[-1]
+    z = (out["mse"][0] - 0.6) / np.sqrt(0.14)
+    assert out["z_theta"][0] == pytest.approx(z) and out["sigma_theta"][0] == pytest.approx(np.clip(z, 0, 5) / 5)
+    est.err_cov = np.zeros((3, 3))  # no spread: σ_θ and z are 0, not inf
+    out = _stream(est, o1[None], a1[None], active=True)[-1]
+    assert out["z_theta"][0] == 0.0 and out["sigma_theta"][0] == 0.0
+
+
+def test_nll_variant_streams_the_nll_of_the_observed_change():
+    est = _pretrained(sigma_theta="nll")
+    (o1,), (a1,) = _episodes(n=1, T=4, seed=10)
+    outs = _stream(est, o1[None], a1[None], active=True)
+    x, y = buffer_features([o1], [a1])
+    mean, var, yn = _member_errors(est, x, y)
+    nll = per_dim_score(mean, var, yn, "nll").sum(1)
+    assert [o["mse"][0] for o in outs] == pytest.approx(nll.tolist(), rel=1e-5)
+
+
+def test_robust_standardisation_with_every_dim_selected():
+    est = _pretrained(standardise="robust", mse_dims="all")
+    (o1,), (a1,) = _episodes(n=1, T=3, seed=11)
+    out = _stream(est, o1[None], a1[None], active=True, masked_dims=[1])[-1]
+    scores = est.err_buffer.sum(1)
+    med = np.median(scores)
+    assert out["z_theta"][0] == pytest.approx((out["mse"][0] - med) / (1.4826 * np.median(np.abs(scores - med))))
+
+
+def test_holdout_size_boundaries():
+    small = KappaEstimator(KappaConfig(**{**TINY, "noise_floor": "holdout", "holdout_frac": 0.01}), 3, 2)
+    assert small.pretrain(*_episodes())["n_baseline"] == 1  # at least one held-out transition
+    tiny = KappaEstimator(KappaConfig(**{**TINY, "t_pre": 4, "noise_floor": "holdout", "holdout_frac": 0.75}), 3, 2)
+    assert tiny.pretrain(*_episodes())["n_baseline"] == 3  # one transition left to fit is enough
