@@ -67,7 +67,7 @@ def summarise(analysis: Path, grid: str) -> list:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("benchmarks/results/kappa_grids"))
-    ap.add_argument("--variants", default="paper,nll+robust,epistemic@holdout")
+    ap.add_argument("--variants", default="paper,nll+robust,epistemic@holdout,nll,epistemic")
     ap.add_argument("--episodes", type=int, default=4, help="paired episodes per condition and configuration")
     ap.add_argument("--grids", default="paper,mild")
     ap.add_argument("--summary-only", action="store_true", help="re-read OUT/analysis_<grid> without running anything")

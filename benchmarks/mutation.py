@@ -9,8 +9,9 @@ For each module: a scratch copy of this repository's working tree (``git ls-file
 and untracked-but-not-ignored files, so uncommitted tests count) gets a
 ``[tool.mutmut]`` section that mutates only that file and selects only its test files, then
 ``mutmut run``; the per-mutant exit codes in ``mutants/<module>.meta`` give killed (tests failed),
-survived (tests passed), timeout (tests ran past mutmut's CPU limit: detected, as mutmut's own
-score counts them) and the rest; score = (killed + timeout) / total. Merged into ``mutation.json`` as
+survived (tests passed), timeout (tests ran past mutmut's CPU limit) and the rest;
+score = killed / total (a timeout is not a detection; mutmut's badge counts it as one:
+score_with_timeouts). Merged into ``mutation.json`` as
 ``{module: {killed, survived, timeout, other, total, score, tests, seconds, survivors}}``
 (an existing file keeps the modules not rerun). About 0.7 mutants/s on the 2-core machine.
 """
@@ -78,10 +79,11 @@ def run_module(module: str, tests: list[str], keep: Path | None = None) -> dict:
     total = len(status)
     other = total - killed - len(survived) - timeout
     return {"killed": killed, "survived": len(survived), "timeout": timeout, "other": other, "total": total,
-            # mutmut's own score (its `badge` command): a mutant whose tests hang past the CPU
-            # limit counts as detected; the strict share is kept beside it
-            "score": (killed + timeout) / total if total else float("nan"),
-            "score_killed_only": killed / total if total else float("nan"), "tests": tests,
+            # killed / total: a "timeout" is not counted as detected (run by hand, most of ours
+            # pass: mutmut's CPU limit, not the tests, stopped them); mutmut's own badge score,
+            # (killed + timeout) / total, is kept beside it
+            "score": killed / total if total else float("nan"),
+            "score_with_timeouts": (killed + timeout) / total if total else float("nan"), "tests": tests,
             "seconds": round(time.time() - t0, 1),
             "survivors": [{"name": k, "change": diffs[k], "reason": REASONS.get(module, {}).get(diffs[k])}
                           for k in survived]}
@@ -124,14 +126,14 @@ def main(argv=None) -> int:
 def report(results: dict, cmd: str) -> str:
     """mutation.md: the per-module table and every surviving mutant with its reason."""
     lines = [f"Written by `{cmd}` (mutmut {_mutmut_version()}).", "",
-             "| module | mutants | killed | timeout | survived | score | killed only | tests | wall |",
+             "| module | mutants | killed | timeout | survived | score (killed) | with timeouts | tests | wall |",
              "|---|---|---|---|---|---|---|---|---|"]
     for m, r in results.items():
-        strict = r.get("score_killed_only", r["killed"] / r["total"])
+        loose = r.get("score_with_timeouts", (r["killed"] + r["timeout"]) / r["total"])
         lines.append(f"| `{m}` | {r['total']} | {r['killed']} | {r['timeout']} | {r['survived']} | "
-                     f"{r['score']:.1%} | {strict:.1%} | {', '.join(r['tests'])} | {r['seconds']:.0f} s |")
-    lines += ["", "score = (killed + timeout) / mutants, mutmut's own definition; a timeout is a mutant whose tests ran "
-              "past mutmut's CPU limit.", "", "## Surviving mutants kept, with the reason", ""]
+                     f"{r['score']:.1%} | {loose:.1%} | {', '.join(r['tests'])} | {r['seconds']:.0f} s |")
+    lines += ["", "score = killed / mutants. A timeout is a mutant whose tests ran past mutmut's CPU limit; mutmut's "
+              "badge counts it as detected (second column), we do not.", "", "## Surviving mutants kept, with the reason", ""]
     for m, r in results.items():
         lines += [f"### `{m}`", ""]
         for s in r["survivors"]:

@@ -56,6 +56,12 @@ def test_classify_boundaries(s, r1, cls):
     assert fx.classify(s, r1) == cls
 
 
+def test_a_baseline_of_one_is_positive():
+    assert fx.classify(0.06, 1.0) == "meaningful" and fx.classify(0.01, 1.0) == "marginal"
+    out = fx.effect_numbers(fx.paired_returns(_episodes("x", {0: _ret(1.0, 0.5, 0.5, -0.2)})))
+    assert out["loss_frac_C2"] == pytest.approx(0.5) and out["synergy_frac"] == pytest.approx(0.2)
+
+
 def test_classify_threshold_is_an_argument():
     assert fx.MEANINGFUL_FRAC == 0.05
     assert fx.classify(60.0, 1000.0, threshold=0.1) == "marginal"
@@ -108,6 +114,19 @@ def test_interaction_effects_rows_use_paired_episodes_and_the_configuration_stre
     assert (default["ci_low"], default["ci_high"]) != bootstrap_mean_ci(s_w, 2000, fx.config_rng(1, "w"))
     a = out.set_index("configuration_id").loc["a"]
     assert a["synergy"] == pytest.approx(np.mean([0.0, 1.0])) and a["class"] == "marginal"
+    assert a["has_delay"] == True  # noqa: E712 (numpy bool) — its dynamics half is action_delay:1
+
+
+def test_a_long_configuration_gets_its_monte_carlo_p_from_the_configuration_stream():
+    rng = np.random.default_rng(4)
+    long_cfg = {e: _ret(1000.0, 950.0, 900.0, 850.0 - rng.normal(0, 80)) for e in range(18)}  # 18 > 16: Monte Carlo
+    eps = _episodes("long", long_cfg)
+    row = fx.interaction_effects(eps, n_boot=200, seed=2).iloc[0]
+    s_e = fx.synergy_per_episode(fx.paired_returns(eps)).to_numpy()
+    stream = fx.config_rng(2, "long")  # the CI draws first, then the sign flips, from one stream
+    assert (row["ci_low"], row["ci_high"]) == bootstrap_mean_ci(s_e, 200, stream)
+    assert row["p_value"] == sign_flip_pvalue(s_e, rng=stream)
+    assert row["p_value"] != sign_flip_pvalue(s_e)  # not the default stream
 
 
 def test_progress_bar_for_many_configurations_only(capsys):
@@ -115,7 +134,8 @@ def test_progress_bar_for_many_configurations_only(capsys):
     fx.interaction_effects(many[many.configuration_id != "c20"], n_boot=50)  # 20: no bar
     assert "interaction effects" not in capsys.readouterr().err
     fx.interaction_effects(many, n_boot=50)
-    assert "interaction effects" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "interaction effects" in err and "21/21" in err and ("cfg/s" in err or "s/cfg" in err)
     fx.interaction_effects(many.iloc[:16], n_boot=50, progress=True)
     assert "interaction effects" in capsys.readouterr().err
     fx.interaction_effects(many, n_boot=50, progress=False)
