@@ -8,7 +8,8 @@ For each variant (``SIGMA[+STANDARDISE][@NOISE_FLOOR]``, as in ``kappa_variants.
 ``epistrap analyze OUT/<grid>`` that reports the variants side by side (they are "agents" to
 it: never merged). Finally ``OUT/summary.md``: per variant and grid, the issue's bar — C1 steps
 above τ_low, AUROC and median detection delay of every single dynamics stressor that costs the
-agent > 20 % (C3 rows), and High entries (C1-normalised) for perturbations that cost < 5 %.
+agent > 20 % (C3 rows; a configuration that never detected counts as an infinite delay), and
+the largest share of post-onset steps in High among halves (C2/C3) that cost < 5 %.
 Jobs already complete are skipped by ``epistrap multirun`` (rerun the same command to resume).
 """
 
@@ -49,7 +50,9 @@ def summarise(analysis: Path, grid: str) -> list:
     for agent, g in v.groupby("agent"):
         c3 = g[g.condition == "C3"]
         costly = c3[c3.loss_frac_C3 > 0.2]
-        by_stressor = costly.groupby("dynamics_stressor").agg(auroc=("auroc", "median"), delay=("median_delay", "median"))
+        # a configuration whose traced episode never detected the change counts as an infinite delay
+        costly = costly.assign(delay_or_inf=costly.median_delay.fillna(np.inf))
+        by_stressor = costly.groupby("dynamics_stressor").agg(auroc=("auroc", "median"), delay=("delay_or_inf", "median"))
         c1 = g.drop_duplicates("configuration_id")
         occ = kbc[(kbc.agent == agent) & kbc.condition.isin(["C2", "C3"])]
         harmless = occ[occ.apply(lambda r: loss_of.get((agent, r.configuration_id, r.condition), np.nan) < 0.05, axis=1)]
@@ -57,7 +60,7 @@ def summarise(analysis: Path, grid: str) -> list:
                          c1_above_low=float(c1.c1_frac_above_low.mean()), c1_above_high=float(c1.c1_frac_above_high.mean()),
                          costly_min_auroc=float(by_stressor.auroc.min()) if len(by_stressor) else np.nan,
                          # a stressor never detected counts as an infinite delay, not as a missing one
-                         costly_max_delay=float(by_stressor.delay.fillna(np.inf).max()) if len(by_stressor) else np.nan,
+                         costly_max_delay=float(by_stressor.delay.max()) if len(by_stressor) else np.nan,
                          harmless_high=float(harmless.occupancy_high.max()) if len(harmless) else np.nan,
                          n_harmless=int(len(harmless)),
                          per_stressor="; ".join(f"{k} {r.auroc:.2f}/{r.delay:.0f}" for k, r in by_stressor.iterrows())))
@@ -95,7 +98,7 @@ def main(argv=None) -> int:
     for r in rows:
         lines.append(f"| {r['grid']} | {r['variant']} | {100 * r['c1_above_low']:.1f} % | {100 * r['c1_above_high']:.1f} % | "
                      f"{r['costly_min_auroc']:.2f} | {r['costly_max_delay']:.0f} | "
-                     f"{100 * r['harmless_high']:.1f} % ({r['n_harmless']}) | {r['per_stressor'].replace('/nan', '/never')} |")
+                     f"{100 * r['harmless_high']:.1f} % ({r['n_harmless']}) | {r['per_stressor'].replace('/inf', '/never')} |")
     (a.out / "summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0

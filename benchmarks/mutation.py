@@ -126,14 +126,14 @@ def main(argv=None) -> int:
 def report(results: dict, cmd: str) -> str:
     """mutation.md: the per-module table and every surviving mutant with its reason."""
     lines = [f"Written by `{cmd}` (mutmut {_mutmut_version()}).", "",
-             "| module | mutants | killed | timeout | survived | score (killed) | with timeouts | tests | wall |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "| module | mutants | killed | timeout | survived | other | score (killed) | with timeouts | tests | wall |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for m, r in results.items():
         loose = r.get("score_with_timeouts", (r["killed"] + r["timeout"]) / r["total"])
-        lines.append(f"| `{m}` | {r['total']} | {r['killed']} | {r['timeout']} | {r['survived']} | "
+        lines.append(f"| `{m}` | {r['total']} | {r['killed']} | {r['timeout']} | {r['survived']} | {r['other']} | "
                      f"{r['score']:.1%} | {loose:.1%} | {', '.join(r['tests'])} | {r['seconds']:.0f} s |")
     lines += ["", "score = killed / mutants. A timeout is a mutant whose tests ran past mutmut's CPU limit; mutmut's "
-              "badge counts it as detected (second column), we do not.", "", "## Surviving mutants kept, with the reason", ""]
+              "badge counts it as detected (the 'with timeouts' column), we do not.", "", "## Surviving mutants kept, with the reason", ""]
     for m, r in results.items():
         lines += [f"### `{m}`", ""]
         for s in r["survivors"]:

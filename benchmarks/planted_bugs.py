@@ -94,10 +94,11 @@ def run_bug(name: str) -> dict:
         if file:
             plant(work, file, edits)
         t0 = time.time()
-        res = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-rf", "-p", "no:cacheprovider", *tests],
+        res = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-rfE", "-p", "no:cacheprovider", *tests],
                              cwd=work, capture_output=True, text=True)
-    failed = re.findall(r"^FAILED (\S+)", res.stdout, flags=re.M)
-    return {"file": file, "tests": tests, "caught": res.returncode != 0 and bool(failed),
+    failed = re.findall(r"^(?:FAILED|ERROR) (\S+)", res.stdout, flags=re.M)
+    return {"file": file, "tests": tests, "returncode": res.returncode,
+            "caught": res.returncode != 0 and bool(failed),
             "failing_test": failed[0] if failed else None, "seconds": round(time.time() - t0, 1)}
 
 
@@ -116,7 +117,7 @@ def main(argv=None) -> int:
         return 2
     results = json.loads(a.out.read_text()) if a.out.is_file() and a.bugs else {}
     control = run_bug("control")  # the unmodified copy must pass, or a "caught" bug means nothing
-    if control["caught"]:
+    if control["returncode"] != 0:
         print(f"planted_bugs.py: error: the unmodified tests fail ({control['failing_test']})", file=sys.stderr)
         return 1
     print(f"control (nothing planted): {len(_all_tests())} test files pass ({control['seconds']:.0f} s)")

@@ -166,7 +166,6 @@ def test_baseline_statistics_by_hand(floor):
         keep = (~inbag).any(0)
         w = (~inbag / np.maximum((~inbag).sum(0), 1))[:, keep, None]
         mean, var, yn = mean[:, keep], var[:, keep], yn[keep]
-        assert 0 < keep.sum() < b or keep.all()
     else:
         w = np.full((m, b, 1), 1.0 / m)
     err = (((mean - yn) ** 2) * w).sum(0)
@@ -176,7 +175,8 @@ def test_baseline_statistics_by_hand(floor):
     np.testing.assert_allclose(est.err_cov, np.cov(err, rowvar=False, bias=True), rtol=1e-4, atol=1e-9)
     resid = (mean * w).sum(0) - yn
     np.testing.assert_allclose(est.ale_var, np.maximum(resid.var(0), 1e-8), rtol=1e-4)
-    assert est.summary() == {"mu0": est.mu0, "sigma0": est.sigma0}
+    np.testing.assert_allclose(est.err_buffer, err, rtol=1e-5, atol=1e-12)  # what robust standardises against
+    assert est.summary() == {"mu0": est.mu0, "sigma0": est.sigma0, "standardise": "moments"}
 
 
 def test_oob_and_in_bag_floors_differ_and_epistemic_uses_every_member():
@@ -315,8 +315,8 @@ def test_from_state_dict_dispatches_on_the_saved_kind():
 
 def test_robust_standardisation_is_the_median_and_mad_of_the_selected_buffer_scores():
     est = _pretrained(standardise="robust", sigma_theta="nll")
-    buf = est.err_buffer
-    assert buf.shape == (est.err_buffer.shape[0], 3) and len(buf) > 20
+    buf = est.err_buffer  # its contents are checked against the members in test_baseline_statistics_by_hand
+    assert buf.shape[1] == 3 and len(buf) > 20
     (o1, o2), (a1, a2) = _episodes(n=2, T=4, seed=8)
     obs, act = np.stack([o1, o2]), np.stack([a1, a2])
     masked = np.array([[False, True, False], [False, False, False]])
@@ -330,8 +330,8 @@ def test_robust_standardisation_is_the_median_and_mad_of_the_selected_buffer_sco
             assert out["z_theta"][i] == pytest.approx(z, rel=1e-6, abs=1e-9)
             assert out["sigma_theta"][i] == pytest.approx(np.clip(z, 0, 5) / 5, abs=1e-9)
     moments = _pretrained(standardise="moments", sigma_theta="nll")
-    assert not np.allclose(
-        _stream(moments, obs, act, active=True)[0]["z_theta"], outs[0]["z_theta"])
+    assert not np.allclose(  # the same transitions and masks, standardised by mean/std instead
+        _stream(moments, obs, act, active=np.array([True, True]), masked_dims=masked)[0]["z_theta"], outs[0]["z_theta"])
     back = KappaEstimator.from_state_dict(est.state_dict())  # the buffer scores travel with the state
     assert back.cfg.standardise == "robust"
     np.testing.assert_array_equal(back.err_buffer, buf)
@@ -359,6 +359,7 @@ def test_holdout_floor_fits_the_first_rows_and_measures_the_baseline_on_the_rest
     x, y = buffer_features(*_episodes(), limit=40)
     mean, var, yn = _member_errors(est, x[30:], y[30:])
     err = per_dim_score(mean, var, yn, variant)  # every member, uniform weights
+    np.testing.assert_allclose(est.err_buffer, err, rtol=1e-5, atol=1e-12)
     assert est.mu0 == pytest.approx(err.sum(1).mean(), rel=1e-5)
     assert est.sigma0 == pytest.approx(err.sum(1).std(), rel=1e-5)
     np.testing.assert_allclose(est.err_mean, err.mean(0), rtol=1e-5)
@@ -423,3 +424,15 @@ def test_holdout_size_boundaries():
     assert small.pretrain(*_episodes())["n_baseline"] == 1  # at least one held-out transition
     tiny = KappaEstimator(KappaConfig(**{**TINY, "t_pre": 4, "noise_floor": "holdout", "holdout_frac": 0.75}), 3, 2)
     assert tiny.pretrain(*_episodes())["n_baseline"] == 3  # one transition left to fit is enough
+
+
+def test_the_configured_clip_ceiling_reaches_the_stream():
+    est = _pretrained(clip_c=10.0)
+    est.err_mean, est.err_cov = np.zeros(3), np.diag([1e-6, 1e-6, 1e-6])  # any real error is a huge z
+    (o1,), (a1,) = _episodes(n=1, T=3, seed=12)
+    out = _stream(est, o1[None], a1[None], active=True)[-1]
+    z = out["z_theta"][0]
+    assert z > 10 and out["sigma_theta"][0] == 1.0
+    est.err_cov = np.diag([1.0, 1.0, 1.0]) * (out["mse"][0] / 7.0) ** 2 / 3  # z = 7: inside C = 10, above C = 5
+    out = _stream(est, o1[None], a1[None], active=True)[-1]
+    assert out["z_theta"][0] == pytest.approx(7.0) and out["sigma_theta"][0] == pytest.approx(0.7)

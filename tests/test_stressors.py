@@ -242,6 +242,7 @@ def test_dynamics_before_onset_are_exactly_nominal_and_then_diverge():
         np.testing.assert_array_equal(heavy[t][0], nominal[t])
         np.testing.assert_array_equal(rows[t][0], nominal[t])
     assert not np.allclose(heavy[-1][0], nominal[-1])
+    assert not np.allclose(rows[-1][0], nominal[-1])
 
 
 def test_action_delay_keeps_its_own_copy_of_each_action():
@@ -265,9 +266,8 @@ def test_drop_reports_nothing_before_onset_in_a_later_episode():
 @pytest.mark.parametrize("make", [lambda e: S.GaussianNoise(e, 0.1, None, 0), lambda e: S.DropSensors(e, 0.5, None, 0)])
 def test_random_stressors_work_without_a_reset_seed(make):
     env = make(_base(0))
-    env.reset()  # no seed: the wrapper's own unseeded generator
-    obs, *_ = env.step(np.zeros(6))
-    assert obs.shape == (17,)
+    obs0, info = env.reset()  # no seed: the wrapper's own unseeded generator
+    assert obs0.shape == (17,) and not np.array_equal(obs0, info["privileged"]["state"])  # perturbed all the same
 
 
 @pytest.mark.parametrize("cls", [S.MaskObservation, S.StuckSensors])

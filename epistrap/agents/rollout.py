@@ -130,7 +130,7 @@ class PolicyRunner:
     def _paired_sample(self, td) -> torch.Tensor:
         """The actor's distribution sampled with each env's own standard-normal draw (what
         ``rsample`` computes: the base Normal's loc + scale·ε through the Tanh transforms)."""
-        dist = self.actor.get_dist(td)
+        dist = self.actor.build_dist_from_params(td)  # from the loc/scale just computed: no second pass
         eps = torch.stack([torch.randn(td["loc"].shape[-1], generator=g) for g in self.generators])
         x = td["loc"] + td["scale"] * eps
         for transform in dist.transforms:

@@ -381,8 +381,9 @@ class KappaEstimator:
         return type(self).from_state_dict(self.state_dict())
 
     def summary(self) -> Dict[str, Any]:
-        """Baseline statistics for ``summary.json``."""
-        return {"mu0": self.mu0, "sigma0": self.sigma0}
+        """Baseline statistics for ``summary.json`` (μ0, σ0 of every dim; under
+        ``standardise=robust`` the z-score uses the median/MAD of the selection instead)."""
+        return {"mu0": self.mu0, "sigma0": self.sigma0, "standardise": self.cfg.standardise}
 
 
 def make_estimator(cfg: Any, obs_dim: int, act_dim: int):
