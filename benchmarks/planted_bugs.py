@@ -5,7 +5,7 @@
 
 Each bug is a text replacement in one source file, applied to a scratch copy of the working tree
 (``mutation._copy_tree``); the bug's test files run there with ``pytest -x``. A bug "is caught"
-when pytest fails; the first failing test is recorded. Not part of CI (about 5 minutes).
+when pytest fails; the first failing test is recorded. Not part of CI (about 2 minutes on the 2 cores).
 """
 
 from __future__ import annotations
