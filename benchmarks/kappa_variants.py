@@ -26,6 +26,7 @@ from pathlib import Path
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from kappa_grids import overrides  # noqa: E402  (the SIGMA[+STANDARDISE][@FLOOR] spec -> kappa overrides)
 from throughput import compose, machine  # noqa: E402
 
 CONFIGS = {"combined (mask 1 + delay 1)": [], "noise 0.05 + delay 1": ["+observation=noise0_05"],
@@ -66,11 +67,8 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     rows = []
     for variant in args.variants.split(","):
-        rest, _, floor = variant.partition("@")
-        sigma, _, std = rest.partition("+")
-        extra = ([f"kappa.standardise={std}"] if std else []) + ([f"kappa.noise_floor={floor}"] if floor else [])
         for name, ov in CONFIGS.items():
-            for r in run([*ov, f"kappa.sigma_theta={sigma}", *extra], args.episodes):
+            for r in run([*ov, *overrides(variant)], args.episodes):
                 rows.append(dict(study="variant", variant=variant, t_pre=300, configuration=name, **r))
             print(variant, name, flush=True)
     for t_pre in () if args.no_t_pre else (1000, 3000):
