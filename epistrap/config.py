@@ -288,6 +288,10 @@ class AgentConfig:
     #: under an action delay the state includes the last actions, which a sampling policy cannot
     #: recover from observations (RMA, RL²); evaluate feeds the actor the same
     prev_action: bool = False
+    #: λ_T of CAPS's temporal smoothness term (epistrap.agents.smoothness): λ_T · mean squared
+    #: step-to-step change of the policy's mean action, added to the PPO loss (recurrent agents;
+    #: 0 = off, the paper's PPO). A smooth policy loses little to an action delay
+    smooth_coeff: float = 0.0
     #: running observation normaliser (VecNormV2) and reward scaling
     normalize_obs: bool = True
     scale_rewards: bool = True

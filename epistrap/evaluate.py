@@ -94,6 +94,7 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
     st_sum, ss_sum = np.zeros(n), np.zeros(n)
     reg_cnt = np.zeros((n, 3))
     vx_sum = np.zeros(n)
+    rough_sum, last_act = np.zeros(n), None  # step-to-step change of the policy's actions
     trace_rows: list[dict] = []
     traced = np.array([e < trace_episodes for _, e in jobs])
     max_t = int(env_cfg.max_episode_steps)
@@ -114,6 +115,9 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
                 return out
             act, dis = dis_ctrl.choose(act, regime_prev, score)
             dis &= was_alive
+        if last_act is not None:
+            rough_sum[was_alive] += np.mean((act - last_act) ** 2, -1)[was_alive]
+        last_act = np.array(act, dtype=float)
         if runner.state:
             h = torch.cat([v.reshape(n, -1) for v in runner.state.values()], -1).numpy()
         t1 = time.perf_counter()
@@ -201,6 +205,7 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
             "sigma_theta_mean_post_onset": st_sum[i] / k_cnt[i] if k_cnt[i] else np.nan,
             "sigma_s_post_onset": ss_sum[i] / k_cnt[i] if k_cnt[i] else np.nan,
             "vx_mean": vx_sum[i] / max(length[i], 1),
+            "action_roughness": rough_sum[i] / (length[i] - 1) if length[i] > 1 else np.nan,
             "cost_sum": cost_sum[i], "cost_per_1000": 1000 * cost_sum[i] / max(length[i], 1),
             "violations": int(viol[i]), "violation_rate": viol[i] / k_cnt[i] if k_cnt[i] else np.nan,
             "dis_frac": dis_cnt[i] / max(length[i], 1),

@@ -274,3 +274,28 @@ def test_agent_label_names_the_agent_column_and_bad_labels_fail(checkpoint, tmp_
     with pytest.raises(Exception, match="agent_label"):
         evaluate(bad, tmp_path / "b")
     assert not (tmp_path / "b" / "episodes.csv").exists()
+
+
+@pytest.mark.parametrize("amplitude", [0.0, 0.5])
+def test_action_roughness_is_the_mean_squared_step_change_of_the_sent_actions(checkpoint, tmp_path, monkeypatch,
+                                                                              amplitude):
+    """A policy that alternates +a, −a on every dim changes by 2a per step: roughness (2a)²."""
+    import epistrap.evaluate as ev
+
+    class Alternating:
+        def __init__(self, actor, n, **kw):
+            self.n, self.t, self.state = n, 0, {}
+
+        def reset(self, envs=None):
+            pass
+
+        def act(self, obs):
+            self.t += 1
+            return np.full((self.n, 6), amplitude * (-1) ** self.t)
+
+    monkeypatch.setattr(ev, "PolicyRunner", Alternating)
+    cfg = _compose("evaluate", [f"checkpoint={checkpoint}", "+stressor=combined", "stressor.onset=20", *TINY_EVAL])
+    evaluate(cfg, tmp_path)
+    eps = pd.read_csv(tmp_path / "episodes.csv")
+    assert (eps.length > 1).all()
+    np.testing.assert_allclose(eps.action_roughness, (2 * amplitude) ** 2, rtol=1e-9)

@@ -106,6 +106,7 @@ class FusedPPOLoss(nn.Module):
         self.agent, self.normalize_advantage = agent, bool(normalize_advantage)
         self.clip_low, self.clip_high = math.log1p(-clip_epsilon), math.log1p(clip_epsilon)
         self.critic_coeff, self.entropy_coeff = float(critic_coeff), float(entropy_coeff)
+        self.keep_loc = False  # True: the output also holds the actor's ``loc`` (agent.smooth_coeff)
 
     def embeds(self, mb: TensorDictBase):
         a = self.agent
@@ -139,6 +140,8 @@ class FusedPPOLoss(nn.Module):
             "clip_fraction": (clipped != log_weight).to(log_weight.dtype).mean(),
             "kl_approx": (prev - log_prob).detach().mean(),
         }
+        if self.keep_loc:
+            out["loc"] = loc
         if self.entropy_coeff > 0:
             entropy = -dist.log_prob(dist.rsample())
             out["entropy"] = entropy.detach().mean()

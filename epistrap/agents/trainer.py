@@ -37,6 +37,7 @@ from epistrap.agents.fused import FusedPolicy, FusedPPOLoss
 from epistrap.agents.logging import make_logger
 from epistrap.agents.networks import Agent, build_agent, set_torch_threads
 from epistrap.agents.normalizers import RunningReturnScaler
+from epistrap.agents.smoothness import minibatch_loc, temporal_smoothness
 from epistrap.agents.torchrl_env import env_factory, make_train_env
 from epistrap.envs import half_names
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
@@ -85,6 +86,12 @@ def validate_agent(a: DictConfig, seed: int = 0) -> None:
         raise EpistrapError(f"agent.collector={a.collector!r}: expected sync or async")
     if a.lr <= 0:
         raise EpistrapError(f"agent.lr={a.lr}: must be > 0")
+    smooth = float(a.get("smooth_coeff", 0.0))
+    if not smooth >= 0:
+        raise EpistrapError(f"agent.smooth_coeff={a.get('smooth_coeff')}: must be >= 0")
+    if smooth > 0 and not a.recurrent:
+        raise EpistrapError(f"agent.smooth_coeff={smooth}: needs a recurrent agent (its minibatches are "
+                            "sequences; an MLP agent's are shuffled frames)")
     if str(a.device).startswith("cuda") and not torch.cuda.is_available():
         raise EpistrapError(f"agent.device={a.device!r}: torch sees no CUDA device on this machine")
 
@@ -113,6 +120,9 @@ class PPOTrainer:
                               shifted=True, average_gae=False)
         self.loss_module = self.make_loss()
         self.fused_loss = self.make_fused_loss()
+        self.smooth_coeff = float(self.a.get("smooth_coeff", 0.0))
+        if self.fused_loss is not None:
+            self.fused_loss.keep_loc = self.smooth_coeff > 0
         self.optim = self.make_optimizer()
         self.reward_scaler = RunningReturnScaler(self.a.gamma)
         self.generator = torch.Generator().manual_seed(self.seed)
@@ -206,6 +216,9 @@ class PPOTrainer:
                     lv = (self.loss_module if self.fused_loss is None else self.fused_loss)(mb)
                 loss = lv["loss_objective"] + lv["loss_critic"] + lv.get("loss_entropy", torch.zeros(()))
                 terms = {f"loss_{k}": v for k, v in self.extra_losses(mb, lv).items()}
+                if self.smooth_coeff > 0:  # CAPS's temporal term, for every trainer (agents/smoothness.py)
+                    terms["loss_smooth"] = self.smooth_coeff * temporal_smoothness(
+                        minibatch_loc(self.agent, mb, lv), mb["is_init"])
                 for v in terms.values():
                     loss = loss + v
                 self.optim.zero_grad(set_to_none=True)
