@@ -292,6 +292,9 @@ class AgentConfig:
     #: step-to-step change of the policy's mean action, added to the PPO loss (recurrent agents;
     #: 0 = off, the paper's PPO). A smooth policy loses little to an action delay
     smooth_coeff: float = 0.0
+    #: subtracted from the reward at every termination (a fall; never at a time-limit truncation),
+    #: before reward scaling; 0 = off (the paper's reward). Logged returns stay the env's own
+    fall_penalty: float = 0.0
     #: running observation normaliser (VecNormV2) and reward scaling
     normalize_obs: bool = True
     scale_rewards: bool = True

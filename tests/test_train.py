@@ -249,3 +249,26 @@ def test_prev_action_agent_trains_and_evaluates_with_its_last_actions(tmp_path):
     assert not runner.last_action[1].any() and runner.last_action[0].any()
     with pytest.raises(EpistrapError, match="obs dim 17"):
         load_actor(tmp_path / "checkpoint.pt", 11, "Hopper-v5")
+
+
+@pytest.mark.parametrize("scale", [False, True])
+def test_fall_penalty_is_subtracted_at_terminations_only_before_scaling(tmp_path, scale):
+    from epistrap.agents.trainer import PPOTrainer
+
+    base = ["agent.collector=sync", f"agent.scale_rewards={str(scale).lower()}"]
+    plain = PPOTrainer(cfg_of(*base), tmp_path / "plain")
+    col = plain.make_collector(plain.frames_per_batch)
+    batch = next(iter(col))
+    col.shutdown()
+    batch["next", "terminated"][0, 3] = True  # a fall
+    batch["next", "truncated"][1, 7] = True  # a time limit: no penalty
+    batch["next", "done"] = batch["next", "terminated"] | batch["next", "truncated"]
+    shaped = PPOTrainer(cfg_of(*base, "agent.fall_penalty=50"), tmp_path / "shaped")
+    r_plain = plain.process_batch(batch.clone())["next", "reward"]
+    r_shaped = shaped.process_batch(batch.clone())["next", "reward"]
+    if not scale:
+        expected = batch["next", "reward"] - 50.0 * batch["next", "terminated"].float()
+        torch.testing.assert_close(r_shaped, expected)
+        assert float(r_shaped[1, 7]) == float(r_plain[1, 7])  # the truncated step keeps its reward
+    else:  # the same running scaler, fed the shaped rewards: the fall step ends far lower
+        assert float(r_shaped[0, 3]) < float(r_plain[0, 3]) - 1.0

@@ -86,6 +86,10 @@ def validate_agent(a: DictConfig, seed: int = 0) -> None:
         raise EpistrapError(f"agent.collector={a.collector!r}: expected sync or async")
     if a.lr <= 0:
         raise EpistrapError(f"agent.lr={a.lr}: must be > 0")
+    if not float(a.get("fall_penalty", 0.0)) >= 0:
+        raise EpistrapError(f"agent.fall_penalty={a.get('fall_penalty')}: must be >= 0")
+    if not 0.0 < float(a.gamma) < 1.0:
+        raise EpistrapError(f"agent.gamma={a.gamma}: must be in (0, 1)")
     smooth = float(a.get("smooth_coeff", 0.0))
     if not smooth >= 0:
         raise EpistrapError(f"agent.smooth_coeff={a.get('smooth_coeff')}: must be >= 0")
@@ -173,7 +177,13 @@ class PPOTrainer:
 
     # --------------------------------------------------------------------- hooks
     def process_batch(self, batch: TensorDictBase) -> TensorDictBase:
-        """Before GAE. Default: scale rewards by the running std of the discounted return."""
+        """Before GAE. Default: ``agent.fall_penalty`` (subtracted at every termination: a fall,
+        never a time-limit truncation; 0 = off), then rewards scaled by the running std of the
+        discounted return. The logs keep the env's own returns (recorded before this)."""
+        penalty = float(self.a.get("fall_penalty", 0.0))
+        if penalty > 0:
+            batch["next", "reward"] = batch["next", "reward"] - penalty * batch["next", "terminated"].to(
+                batch["next", "reward"].dtype)
         if self.a.scale_rewards:
             batch["next", "reward"] = self.reward_scaler(batch["next", "reward"], batch["next", "done"])
         return batch
