@@ -1,0 +1,91 @@
+"""Pick one checkpoint of a training run on *validation* episodes, never on the reported ones.
+
+A PPO run's greedy policy swings from checkpoint to checkpoint (one 1-step-delay loss went
+31 % -> 73 % between two checkpoints 0.5M frames apart), so the last checkpoint is a draw.
+This scores every saved checkpoint on the representative configuration (``+stressor=combined``)
+with episode seeds from ``--seed`` (default 1000; the README's tables use seed 0), under
+C1-C3 only: the score is the worse single-half return, min(R_C2, R_C3), so selection rewards
+robustness to each stressor alone and strength (both are returns, not losses) and never sees C4,
+the compound outcome the thesis is about.
+
+    python benchmarks/select_checkpoint.py CKPT [CKPT ...] --out benchmarks/results/RUN/selection.csv
+
+Writes one row per checkpoint (frames, R_C1..R_C3, losses, score) and prints the best.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import warnings
+from pathlib import Path
+
+import pandas as pd
+from tqdm.auto import tqdm
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+warnings.filterwarnings("ignore")
+
+
+def score_checkpoint(path: Path, seed: int, episodes: int) -> dict:
+    from hydra import compose, initialize_config_dir
+
+    from epistrap.agents.checkpoint import load_checkpoint
+    from epistrap.evaluate import evaluate
+    from epistrap.paths import conf_dir
+
+    overrides = [f"checkpoint={path}", "+stressor=combined", "conditions=[C1,C2,C3]", "kappa=none",
+                 f"seed={seed}", f"episodes={episodes}", "trace_episodes=0", "progress=false"]
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        cfg = compose(config_name="evaluate", overrides=overrides)
+    with tempfile.TemporaryDirectory() as d:
+        evaluate(cfg, Path(d) / "eval")
+        eps = pd.read_csv(Path(d) / "eval" / "episodes.csv")
+    ret = eps.groupby("condition")["return"].mean()
+    fell = eps.groupby("condition")["fell"].mean()
+    return {"checkpoint": str(path), "frames": int(load_checkpoint(path)["frames"]),
+            **{f"R_{c}": float(ret[c]) for c in ("C1", "C2", "C3")},
+            "loss_C2": float(1 - ret["C2"] / ret["C1"]), "loss_C3": float(1 - ret["C3"] / ret["C1"]),
+            **{f"fell_{c}": float(fell[c]) for c in ("C1", "C2", "C3")},
+            "score": float(min(ret["C2"], ret["C3"]))}
+
+
+def main(argv=None) -> int:
+    from epistrap.config import register_configs
+    from epistrap.utils import EpistrapError
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("checkpoints", nargs="+", type=Path, help="checkpoint.pt files of one run")
+    ap.add_argument("--seed", type=int, default=1000, help="validation episode seeds (not the reported 0)")
+    ap.add_argument("--episodes", type=int, default=10)
+    ap.add_argument("--out", type=Path, required=True, help="CSV, one row per checkpoint")
+    args = ap.parse_args(argv)
+    missing = [str(p) for p in args.checkpoints if not p.is_file()]
+    if missing:
+        print(f"select_checkpoint: no such checkpoint: {missing[0]}", file=sys.stderr)
+        return 2
+    register_configs()
+    rows = []
+    try:
+        for p in tqdm(args.checkpoints, desc="checkpoints", unit="ckpt"):
+            rows.append(score_checkpoint(p, args.seed, args.episodes))
+    except EpistrapError as e:
+        print(f"select_checkpoint: {e}", file=sys.stderr)
+        return 2
+    df = pd.DataFrame(rows).sort_values("frames")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = args.out.with_suffix(".tmp")
+    df.to_csv(tmp, index=False)
+    tmp.replace(args.out)
+    best = df.loc[df.score.idxmax()]
+    print(df.drop(columns="checkpoint").round(3).to_string(index=False))
+    print(f"best (max min(R_C2, R_C3) on seed {args.seed}): {best.checkpoint}  frames {best.frames}  "
+          f"R_C1 {best.R_C1:.0f}  loss C2 {best.loss_C2:.0%}  loss C3 {best.loss_C3:.0%}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
