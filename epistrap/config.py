@@ -346,7 +346,7 @@ class TrainConfig:
     #: absent (None) = no randomisation; `+randomize=single|joint` draws a stressor per episode
     randomize: Optional[RandomizeConfig] = None
     seed: int = 0
-    #: path to a checkpoint.pt to continue from
+    #: checkpoint.pt to continue from: a path, or a shipped agent's name (resume=nominal)
     resume: Optional[str] = None
     #: show the tqdm progress bar
     progress: bool = True

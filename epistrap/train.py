@@ -47,12 +47,23 @@ def check_train_config(cfg: DictConfig) -> None:
         validate_randomize(cfg.randomize, cfg.env)
 
 
+def resume_path(value) -> str | None:
+    """``resume=`` value -> checkpoint path: a shipped agent's name (``resume=nominal``
+    fine-tunes the shipped nominal agent from any directory) or a path as given."""
+    from epistrap.paths import AGENTS, resolve_checkpoint
+
+    if not value:
+        return None
+    return str(resolve_checkpoint(value)[0]) if str(value) in AGENTS else str(value)
+
+
 def make_trainer(cfg: DictConfig, run_dir: Path) -> PPOTrainer:
     check_train_config(cfg)
-    resume = load_checkpoint(cfg.resume) if cfg.resume else None
+    source = resume_path(cfg.resume)
+    resume = load_checkpoint(source) if source else None
     trainer = trainer_class(cfg.agent)(cfg, Path(run_dir))
     if resume is not None:
-        trainer.load_state_dict(resume, source=str(cfg.resume))
+        trainer.load_state_dict(resume, source=source)
     return trainer
 
 

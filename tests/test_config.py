@@ -13,7 +13,7 @@ from epistrap.paths import conf_dir
 
 register_configs()
 GROUPS = ["env", "stressor", "randomize", "kappa", "regime", "agent", "experiment"]
-TRAIN_PRESETS = ("learning_curve", "robust_single", "robust_joint", "adaptive")
+TRAIN_PRESETS = ("learning_curve", "robust_single", "robust_joint", "robust_single_v1", "robust_joint_v1", "adaptive")
 
 
 def options(group):

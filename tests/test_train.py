@@ -272,3 +272,14 @@ def test_fall_penalty_is_subtracted_at_terminations_only_before_scaling(tmp_path
         assert float(r_shaped[1, 7]) == float(r_plain[1, 7])  # the truncated step keeps its reward
     else:  # the same running scaler, fed the shaped rewards: the fall step ends far lower
         assert float(r_shaped[0, 3]) < float(r_plain[0, 3]) - 1.0
+
+
+def test_resume_by_a_shipped_agents_name_loads_its_checkpoint(tmp_path):
+    from epistrap.paths import reference_checkpoint
+    from epistrap.train import make_trainer
+
+    tr = make_trainer(cfg_of("resume=nominal", "agent.num_envs=2"), tmp_path)
+    ref = load_checkpoint(reference_checkpoint("nominal"))
+    assert tr.frames == int(ref["frames"]) > 0
+    for k, v in ref["actor"].items():
+        torch.testing.assert_close(tr.agent.actor.state_dict()[k], v)

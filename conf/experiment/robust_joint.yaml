@@ -1,15 +1,18 @@
 # @package _global_
-# Reference agent `robust_joint`: LSTM-PPO on Walker2d-v5 under `randomize=joint` (each half on
-# independently with p 1/2, so both co-occur in 1/4 of the episodes), 3M frames, async collector.
+# Reference agent `robust_joint` (README "Reference agents"): the shipped `nominal` agent (3M
+# frames, C1 only) fine-tuned to 6M frames under `randomize=mild_joint` (each half on
+# independently with p 1/2, so both co-occur in 1/4 of the episodes); the shipped checkpoint is
+# the one benchmarks/select_checkpoint.py picked on validation seeds.
 defaults:
-  - /randomize: joint
+  - /randomize: mild_joint
   - override /env: walker2d
   - override /agent: lstm_ppo
 experiment:
   name: robust_joint
+resume: nominal
 agent:
-  total_frames: 3000000
-  num_envs: 16      # as the shipped agent was trained (the defaults are now 32 x 64)
+  total_frames: 6000000
+  num_envs: 16
   rollout_len: 128
   collector: async
   checkpoint_interval: 100000

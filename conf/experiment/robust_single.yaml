@@ -1,16 +1,23 @@
 # @package _global_
-# Reference agent `robust_single`: LSTM-PPO on Walker2d-v5 under `randomize=single` (each
-# episode nominal, observation half only or dynamics half only), 3M frames, async collector.
+# Reference agent `robust_single` (README "Reference agents"): LSTM-PPO on Walker2d-v5 under
+# `randomize=grid_single` (each episode nominal, observation half only or dynamics half only),
+# with its previous action as input, CAPS's temporal smoothness term, a fall penalty and a
+# longer horizon (gamma 0.995), 4M frames from scratch; the shipped checkpoint is the one
+# benchmarks/select_checkpoint.py picked on validation seeds (3.4M frames).
 defaults:
-  - /randomize: single
+  - /randomize: grid_single
   - override /env: walker2d
   - override /agent: lstm_ppo
 experiment:
   name: robust_single
 agent:
-  total_frames: 3000000
-  num_envs: 16      # as the shipped agent was trained (the defaults are now 32 x 64)
+  total_frames: 4000000
+  num_envs: 16
   rollout_len: 128
   collector: async
   checkpoint_interval: 100000
+  prev_action: true
+  smooth_coeff: 1.0
+  fall_penalty: 200.0
+  gamma: 0.995
 seed: 0
