@@ -1,4 +1,8 @@
 - experiment=robust_single
-- agent.total_frames=6000000
-- resume=/work/runs/robust_single/checkpoint.pt
+- randomize=grid_single
+- agent.prev_action=true
+- agent.smooth_coeff=1.0
+- agent.fall_penalty=200
+- agent.gamma=0.995
+- agent.total_frames=4000000
 - progress=false

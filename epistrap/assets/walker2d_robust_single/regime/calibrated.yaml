@@ -2,5 +2,5 @@
 #   epistrap evaluate -cd /work/main/epistrap/assets/walker2d_robust_single/calibrate_run regime=calibrated
 defaults: [schema, _self_]
 name: passive
-tau_low: 0.5
-tau_high: 1.35
+tau_low: 0.45
+tau_high: 0.65

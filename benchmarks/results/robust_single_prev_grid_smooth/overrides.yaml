@@ -1,0 +1,7 @@
+- experiment=robust_single
+- randomize=grid_single
+- agent.prev_action=true
+- agent.smooth_coeff=2.0
+- agent.total_frames=9000000
+- resume=benchmarks/results/robust_single_prev_grid/checkpoint.pt
+- progress=false
