@@ -222,10 +222,13 @@ def test_shipped_robust_agents_load_by_name_with_their_files(name, tmp_path):
               "regime/calibrated.yaml", "calibration.csv"):
         assert (d / f).is_file(), f
     trained = json.loads((d / "summary.json").read_text())
-    assert trained["randomize"] == ("single" if name == "adaptive" else name.split("_")[1])
+    assert trained["randomize"] == {"robust_single": "grid_single", "robust_joint": "mild_joint",
+                                    "adaptive": "single"}[name]
     assert trained.get("trainer", "ppo") == ("maxinfo_ppo" if name == "adaptive" else "ppo")
     eps = pd.read_csv(d / "train_episodes.csv.gz")
     assert eps.frames.max() <= json.loads((d / "summary.json").read_text())["frames"] and len(eps) > 1000
+    both = (eps.observation_stressor != "none") & (eps.dynamics_stressor != "none")
+    assert both.any() == (name == "robust_joint")  # single mode never turns both halves on
     cfg = _compose("evaluate", [f"checkpoint={name}", "+stressor=combined", "stressor.onset=20", "conditions=[C1,C3]",
                                 "episodes=1", "env.max_episode_steps=40", "kappa=none", "progress=false"])
     summary = evaluate(cfg, tmp_path)

@@ -13,6 +13,18 @@ env:
   tau_low: 0.2
   tau_high: 0.5
   make_kwargs: {}
+  risk:
+    z_index: 1
+    z_range:
+    - 0.8
+    - 2.0
+    z_margin: 0.2
+    angle_index: 2
+    angle_range:
+    - -1.0
+    - 1.0
+    angle_margin: 0.3
+    fall_cost: 100.0
 agent:
   name: lstm_ppo
   trainer: ppo
@@ -22,7 +34,7 @@ agent:
   mlp_hidden:
   - 64
   - 64
-  total_frames: 3000000
+  total_frames: 6000000
   num_envs: 16
   rollout_len: 128
   seq_len: 16
@@ -36,6 +48,10 @@ agent:
   entropy_coeff: 0.0
   critic_coeff: 0.5
   max_grad_norm: 0.5
+  impl: fused
+  prev_action: false
+  smooth_coeff: 0.0
+  fall_penalty: 0.0
   normalize_obs: true
   scale_rewards: true
   init_log_std: -0.5
@@ -44,6 +60,27 @@ agent:
   collector: async
   device: cpu
   torch_threads: 1
+  maxinfo:
+    ig_members: 5
+    ig_hidden: 128
+    ig_lr: 0.001
+    ig_steps: 20
+    ig_batch: 256
+    ig_buffer: 50000
+    kappa_refit_every: 25
+    kappa_t_pre: 3000
+    kappa_epochs: 40
+    cost_critic_coeff: 0.5
+    pid_every: 10
+    constraint_warmup_frames: 0
+    pid_kp: 0.1
+    pid_ki: 0.01
+    pid_kd: 0.01
+    pid_d_delay: 10
+    pid_ema: 0.95
+    lambda_init: 0.001
+    lambda_max: 100.0
+    cost_horizon: 1000
 kappa:
   name: none
   members: 5
@@ -51,8 +88,11 @@ kappa:
   t_pre: 300
   clip_c: 5.0
   c_tau: 0.3
+  sigma_theta: paper
   mse_dims: observed
   noise_floor: oob
+  holdout_frac: 0.3
+  standardise: moments
   epochs: 300
   lr: 0.001
   weight_decay: 1.0e-05
@@ -66,9 +106,15 @@ regime:
   name: passive
   tau_low: null
   tau_high: null
+  alpha_schedule: linear
   alpha_max: 1.0
-  delta_max: 1.0
-  delta_min: 0.1
+  alpha_target: 0.5
+  alpha_lr: 0.05
+  delta_max: 0.2
+  delta_min: 0.05
+  dis_candidates: 8
+  dis_noise: 0.3
+  limp_scale: 0.8
 experiment:
   name: robust_joint
   notes: ''
@@ -78,7 +124,7 @@ logger:
   log_interval: 1
 stressor: null
 randomize:
-  name: joint
+  name: mild_joint
   mode: joint
   p_observation: 0.5
   p_dynamics: 0.5
@@ -89,9 +135,9 @@ randomize:
   - kind: mask
     ranges:
       'n':
-      - 0.0
-      - 3.0
-    weight: 1.0
+      - 1.0
+      - 1.0
+    weight: 2.0
     dims: []
     body: ''
     actuators: []
@@ -108,17 +154,17 @@ randomize:
   - kind: action_delay
     ranges:
       steps:
-      - 0.0
-      - 3.0
-    weight: 1.0
+      - 1.0
+      - 1.0
+    weight: 2.0
     dims: []
     body: ''
     actuators: []
   - kind: mass
     ranges:
       scale:
-      - 0.5
-      - 2.0
+      - 1.0
+      - 1.5
     weight: 1.0
     dims: []
     body: ''
@@ -126,7 +172,7 @@ randomize:
   - kind: friction
     ranges:
       scale:
-      - 0.3
+      - 0.5
       - 1.5
     weight: 1.0
     dims: []
@@ -135,12 +181,12 @@ randomize:
   - kind: gear
     ranges:
       scale:
-      - 0.5
+      - 0.6
       - 1.0
     weight: 1.0
     dims: []
     body: ''
     actuators: []
 seed: 0
-resume: null
+resume: epistrap/assets/walker2d_lstm_ppo/checkpoint.pt
 progress: false

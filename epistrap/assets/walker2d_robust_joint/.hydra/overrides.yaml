@@ -1,2 +1,5 @@
 - experiment=robust_joint
+- randomize=mild_joint
+- agent.total_frames=6000000
+- resume=epistrap/assets/walker2d_lstm_ppo/checkpoint.pt
 - progress=false

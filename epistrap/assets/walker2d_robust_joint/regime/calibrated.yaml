@@ -2,5 +2,5 @@
 #   epistrap evaluate -cd /work/main/epistrap/assets/walker2d_robust_joint/calibrate_run regime=calibrated
 defaults: [schema, _self_]
 name: passive
-tau_low: 0.35
+tau_low: 0.1
 tau_high: 1.35
