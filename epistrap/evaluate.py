@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import torch
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 from tqdm.auto import tqdm
 
 from epistrap.agents.rollout import PolicyRunner, load_actor
@@ -95,6 +95,8 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
     reg_cnt = np.zeros((n, 3))
     vx_sum = np.zeros(n)
     rough_sum, last_act = np.zeros(n), None  # step-to-step change of the policy's actions
+    risk = OmegaConf.to_container(env_cfg.risk) if OmegaConf.is_config(env_cfg.risk) else env_cfg.risk
+    qpos, terminated = None, np.zeros(n, dtype=bool)  # true positions of this step (risk cost)
     trace_rows: list[dict] = []
     traced = np.array([e < trace_episodes for _, e in jobs])
     max_t = int(env_cfg.max_episode_steps)
@@ -122,11 +124,14 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
             h = torch.cat([v.reshape(n, -1) for v in runner.state.values()], -1).numpy()
         t1 = time.perf_counter()
         next_obs, reward, vx, cost = obs.copy(), np.zeros(n), np.zeros(n), np.zeros(n)
-        for i in np.flatnonzero(alive):
+        stepping = np.flatnonzero(alive)
+        for i in stepping:
             o, r, term, trunc, info = envs[i].step(act[i])
             priv = info["privileged"]
             next_obs[i], reward[i], vx[i] = o, r, priv["vx"]
-            cost[i] = step_cost(priv["qpos"], term, env_cfg.risk)
+            if qpos is None:
+                qpos = np.zeros((n, len(priv["qpos"])))
+            qpos[i], terminated[i] = priv["qpos"], term
             if runner.state:
                 probe_h.append(h[i])
                 probe_theta.append(priv["theta"])
@@ -136,6 +141,7 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
             if term or trunc:
                 alive[i] = False
                 fell[i] = bool(term)
+        cost[stepping] = step_cost(qpos[stepping], terminated[stepping], risk)  # one call for all envs
         t2 = time.perf_counter()
         s_theta, s_s, kap = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
         info_gain, z_theta = np.full(n, np.nan), np.full(n, np.nan)
