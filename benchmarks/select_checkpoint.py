@@ -1,7 +1,7 @@
 """Pick one checkpoint of a training run on *validation* episodes, never on the reported ones.
 
 A PPO run's greedy policy swings from checkpoint to checkpoint (one 1-step-delay loss went
-31 % -> 73 % between two checkpoints 0.5M frames apart), so the last checkpoint is a draw.
+31 % -> 70 % between two checkpoints 100k frames apart), so the last checkpoint is a draw.
 This scores every saved checkpoint on the representative configuration (``+stressor=combined``)
 with episode seeds from ``--seed`` (default 1000; the README's tables use seed 0), under
 C1-C3 only: the score is the worse single-half return, min(R_C2, R_C3), so selection rewards
