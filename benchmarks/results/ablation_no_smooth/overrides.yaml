@@ -1,0 +1,4 @@
+- experiment=robust_single
+- agent.smooth_coeff=0.0
+- agent.total_frames=3400000
+- progress=false
