@@ -290,7 +290,7 @@ class AgentConfig:
     prev_action: bool = False
     #: λ_T of CAPS's temporal smoothness term (epistrap.agents.smoothness): λ_T · mean squared
     #: step-to-step change of the policy's mean action, added to the PPO loss (recurrent agents;
-    #: 0 = off, the paper's PPO). A smooth policy loses little to an action delay
+    #: 0 = off, the paper's PPO). In robust_single's recipe it bought robustness to a masked angle
     smooth_coeff: float = 0.0
     #: subtracted from the reward at every termination (a fall; never at a time-limit truncation),
     #: before reward scaling; 0 = off (the paper's reward). Logged returns stay the env's own

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import torch
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 from tqdm.auto import tqdm
 
 from epistrap.agents.rollout import PolicyRunner, load_actor
@@ -49,7 +49,7 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
     trained λ, logged only; ``alpha_auto``: its tuned α under ``alpha_schedule=auto`` (logged
     instead of α(κ))."""
     from epistrap.analysis.probe import probe_gap, theta_matrix, window_gaps
-    from epistrap.envs.risk import step_cost
+    from epistrap.envs.risk import plain_risk, step_cost
     from epistrap.regime import schedules
     from epistrap.regime.adaptive import DISController
 
@@ -95,7 +95,7 @@ def run_conditions(cfg, actor, conditions, episodes: int, estimator, trace_episo
     reg_cnt = np.zeros((n, 3))
     vx_sum = np.zeros(n)
     rough_sum, last_act = np.zeros(n), None  # step-to-step change of the policy's actions
-    risk = OmegaConf.to_container(env_cfg.risk) if OmegaConf.is_config(env_cfg.risk) else env_cfg.risk
+    risk = plain_risk(env_cfg.risk)
     qpos, terminated = None, np.zeros(n, dtype=bool)  # true positions of this step (risk cost)
     trace_rows: list[dict] = []
     traced = np.array([e < trace_episodes for _, e in jobs])

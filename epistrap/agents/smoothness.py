@@ -1,9 +1,10 @@
 """Temporal action smoothness (``agent.smooth_coeff``), CAPS's temporal term (Mysore et al. 2021,
 "Regularizing Action Policies for Smooth Control with Reinforcement Learning").
 
-Why it is here (#9): a k-step action delay applies a_{t-k} at step t. A policy whose mean action
-changes little from one step to the next loses little to that, a bang-bang one loses its
-balance; none of our PPO agents trained without it walked well *and* survived a 1-step delay.
+Why it is here (#9): it was added on the hypothesis that a smooth policy loses little to an
+action delay (a_{t-k} applied at step t). Measured, that is not what it bought: the shipped
+``robust_single`` recipe without this term still loses nothing to a 1-step delay, but loses
+27 % to one masked joint angle instead of nothing (README "Reference agents").
 
     L_T = λ_T · mean over consecutive steps (t, t+1) of one episode of ||μ(h_{t+1}) − μ(h_t)||² / d
 

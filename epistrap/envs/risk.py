@@ -42,6 +42,14 @@ def validate_risk(risk: Any) -> None:
         raise EpistrapError(f"env.risk.fall_cost={_get(risk, 'fall_cost')}: must be >= 0")
 
 
+def plain_risk(risk: Any) -> Any:
+    """``env.risk`` as a plain dict (a DictConfig as is otherwise): the cost reads it every env
+    step, and each DictConfig read goes through omegaconf's value resolution."""
+    from omegaconf import OmegaConf
+
+    return OmegaConf.to_container(risk, resolve=True) if OmegaConf.is_config(risk) else risk
+
+
 def margin_cost(qpos: np.ndarray, risk: Any) -> np.ndarray:
     """Margin cost in [0, 1] of true positions ``qpos [..., nq]`` (module doc)."""
     qpos = np.asarray(qpos, dtype=np.float64)
@@ -76,7 +84,7 @@ class RiskCost(gym.Wrapper):
     def __init__(self, env: gym.Env, risk: Any):
         super().__init__(env)
         validate_risk(risk)
-        self.risk = risk
+        self.risk = plain_risk(risk)
         self._last = (0.0, 1.0)
 
     @staticmethod
