@@ -148,6 +148,9 @@ def run_cli(*args, cwd):
         (["+stressor=masked", "stressor.observation.0.dims=[17]"], "contains 17"),
         (["+stressor=combined", "stressor.onset=-5"], "onset=-5"),
         (["resume=/nonexistent/checkpoint.pt"], "does not exist"),
+        (["agent.fall_penalty=-1"], "agent.fall_penalty=-1.0: must be >= 0"),
+        (["agent.gamma=1.5"], "agent.gamma=1.5: must be in (0, 1)"),
+        (["agent.smooth_coeff=-0.5"], "agent.smooth_coeff=-0.5: must be >= 0"),
     ],
 )
 def test_cli_bad_input_one_line_nonzero_and_no_checkpoint(tmp_path, args, needle):
