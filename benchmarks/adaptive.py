@@ -27,10 +27,17 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 REP = ("mask:1", "action_delay:1")
-METRICS = [("return", "return", 0), ("fell", "falls", 2), ("cost_per_1000", "cost /1000", 0),
-           ("violation_rate", "violations", 3), ("kappa_recovery_steps", "κ recovery (steps)", 0),
-           ("epistemic_gap_0_50", "gap 0-50", 2), ("epistemic_gap_200_end", "gap 200+", 2),
-           ("dis_frac", "DIS share", 2), ("info_score", "info score", 2)]
+METRICS = [
+    ("return", "return", 0),
+    ("fell", "falls", 2),
+    ("cost_per_1000", "cost /1000", 0),
+    ("violation_rate", "violations", 3),
+    ("kappa_recovery_steps", "κ recovery (steps)", 0),
+    ("epistemic_gap_0_50", "gap 0-50", 2),
+    ("epistemic_gap_200_end", "gap 200+", 2),
+    ("dis_frac", "DIS share", 2),
+    ("info_score", "info score", 2),
+]
 
 
 def cell(r, k, d):
@@ -42,35 +49,63 @@ def cell(r, k, d):
 
 def comparison(analysis: Path) -> tuple[str, pd.DataFrame]:
     safety = pd.read_csv(analysis / "safety_metrics.csv")
-    effects = pd.read_csv(analysis / "interaction_effects.csv", keep_default_na=False, na_values=[""])
+    effects = pd.read_csv(
+        analysis / "interaction_effects.csv", keep_default_na=False, na_values=[""]
+    )
     rows = []
     for r in safety.to_dict("records"):
         rows.append([r["agent"], r["condition"], *[cell(r, k, d) for k, _, d in METRICS]])
     syn = []
     for agent, g in effects.groupby("agent"):
         rep = g[(g.observation_stressor == REP[0]) & (g.dynamics_stressor == REP[1])]
-        syn.append([agent, f"{(g['class'] == 'meaningful').mean():.0%}", f"{(g['class'] == 'marginal').mean():.0%}",
-                    f"{rep['synergy'].mean():+.0f}", f"{rep['loss_frac_C2'].mean():.0%}", f"{rep['loss_frac_C3'].mean():.0%}",
-                    f"{rep['loss_frac_C4'].mean():.0%}"])
+        syn.append(
+            [
+                agent,
+                f"{(g['class'] == 'meaningful').mean():.0%}",
+                f"{(g['class'] == 'marginal').mean():.0%}",
+                f"{rep['synergy'].mean():+.0f}",
+                f"{rep['loss_frac_C2'].mean():.0%}",
+                f"{rep['loss_frac_C3'].mean():.0%}",
+                f"{rep['loss_frac_C4'].mean():.0%}",
+            ]
+        )
 
     def table(header, body):
-        return "\n".join(["| " + " | ".join(header) + " |", "|" + "---|" * len(header),
-                          *["| " + " | ".join(map(str, b)) + " |" for b in body]])
+        return "\n".join(
+            [
+                "| " + " | ".join(header) + " |",
+                "|" + "---|" * len(header),
+                *["| " + " | ".join(map(str, b)) + " |" for b in body],
+            ]
+        )
 
-    md = ["### Safety and information per condition (means over the 120 configurations, 95 % bootstrap CIs)", "",
-          table(["agent", "cond", *[h for _, h, _ in METRICS]], rows), "",
-          "### Synergy per agent (paper grid; representative = mask:1 × action_delay:1, 4 seeds)", "",
-          table(["agent", "meaningful", "marginal", "rep. S (units)", "rep. L2", "rep. L3", "rep. L4"], syn), ""]
+    md = [
+        "### Safety and information per condition (means over the 120 configurations, 95 % bootstrap CIs)",
+        "",
+        table(["agent", "cond", *[h for _, h, _ in METRICS]], rows),
+        "",
+        "### Synergy per agent (paper grid; representative = mask:1 × action_delay:1, 4 seeds)",
+        "",
+        table(
+            ["agent", "meaningful", "marginal", "rep. S (units)", "rep. L2", "rep. L3", "rep. L4"],
+            syn,
+        ),
+        "",
+    ]
     return "\n".join(md), safety
 
 
 def rep_trace(sweep: Path) -> pd.DataFrame | None:
     for s in sorted(sweep.glob("*/summary.json")):
         meta = json.loads(s.read_text())
-        if (meta.get("observation_stressor"), meta.get("dynamics_stressor"), meta.get("seed")) == (*REP, 0):
+        if (meta.get("observation_stressor"), meta.get("dynamics_stressor"), meta.get("seed")) == (
+            *REP,
+            0,
+        ):
             tr = pd.read_csv(s.parent / "trace.csv")
-            return tr[(tr.condition == "C4") & (tr.episode == 0)].assign(tau_low=meta["tau_low"], tau_high=meta["tau_high"],
-                                                                        onset=meta["onset"])
+            return tr[(tr.condition == "C4") & (tr.episode == 0)].assign(
+                tau_low=meta["tau_low"], tau_high=meta["tau_high"], onset=meta["onset"]
+            )
     return None
 
 
@@ -81,7 +116,9 @@ def figure(sweeps: list[Path], train_log: Path | None, out: Path) -> None:
         if tr is not None and len(tr):
             traces[str(tr["agent"].iloc[0])] = tr
     n = len(traces)
-    fig, axes = plt.subplots(3, max(n, 1) + (train_log is not None), figsize=(5 * (n + 1), 8), squeeze=False)
+    fig, axes = plt.subplots(
+        3, max(n, 1) + (train_log is not None), figsize=(5 * (n + 1), 8), squeeze=False
+    )
     colours = {"low": "#d9f0d3", "transition": "#fee08b", "high": "#f4a582"}
     for j, (agent, tr) in enumerate(traces.items()):
         t = tr["t"].to_numpy()
@@ -114,11 +151,25 @@ def figure(sweeps: list[Path], train_log: Path | None, out: Path) -> None:
         ax.set_title("adaptive agent in training")
         ax.set_ylabel("λ (PID Lagrangian)")
         ax = axes[1, -1]
-        ax.plot(log["frames"] / 1e6, log["cost"].rolling(20, min_periods=1).mean(), lw=0.8, label="cost / step")
-        ax.plot(log["frames"] / 1e6, log["cost_budget"].rolling(20, min_periods=1).mean(), lw=0.8, label="budget δ(κ)")
+        ax.plot(
+            log["frames"] / 1e6,
+            log["cost"].rolling(20, min_periods=1).mean(),
+            lw=0.8,
+            label="cost / step",
+        )
+        ax.plot(
+            log["frames"] / 1e6,
+            log["cost_budget"].rolling(20, min_periods=1).mean(),
+            lw=0.8,
+            label="budget δ(κ)",
+        )
         ax.legend(fontsize=7)
         ax = axes[2, -1]
-        ax.plot(log["frames"] / 1e6, log["episode_return_mean"].rolling(20, min_periods=1).mean(), lw=0.8)
+        ax.plot(
+            log["frames"] / 1e6,
+            log["episode_return_mean"].rolling(20, min_periods=1).mean(),
+            lw=0.8,
+        )
         ax.set_xlabel("frames (M)")
         ax.set_ylabel("train return")
     fig.tight_layout()

@@ -25,22 +25,35 @@ def table(effects: pd.DataFrame) -> pd.DataFrame:
     for agent, g in effects.groupby("agent", sort=False):
         m = (g["class"] == "meaningful").to_numpy()
         small = ((g.loss_frac_C2 <= 0.3) & (g.loss_frac_C3 <= 0.3)).to_numpy()
-        rows.append({
-            "agent": agent, "configs": len(g), "meaningful": int(m.sum()),
-            "meaningful, CI > 0": int((m & (g.ci_low > 0).to_numpy()).sum()),
-            "meaningful, BH ANOVA": int((m & multipletests(g.p_value_anova, 0.05, "fdr_bh")[0]).sum()),
-            "meaningful, BH sign-flip": int((m & multipletests(g.p_value, 0.05, "fdr_bh")[0]).sum()),
-            "single halves <= 30 %": int(small.sum()), "of those meaningful": int((small & m).sum()),
-            "mean L2": g.loss_frac_C2.mean(), "mean L3": g.loss_frac_C3.mean(),
-            "mean L4": g.loss_frac_C4.mean(), "mean additive": g.additive_frac.mean(),
-        })
+        rows.append(
+            {
+                "agent": agent,
+                "configs": len(g),
+                "meaningful": int(m.sum()),
+                "meaningful, CI > 0": int((m & (g.ci_low > 0).to_numpy()).sum()),
+                "meaningful, BH ANOVA": int(
+                    (m & multipletests(g.p_value_anova, 0.05, "fdr_bh")[0]).sum()
+                ),
+                "meaningful, BH sign-flip": int(
+                    (m & multipletests(g.p_value, 0.05, "fdr_bh")[0]).sum()
+                ),
+                "single halves <= 30 %": int(small.sum()),
+                "of those meaningful": int((small & m).sum()),
+                "mean L2": g.loss_frac_C2.mean(),
+                "mean L3": g.loss_frac_C3.mean(),
+                "mean L4": g.loss_frac_C4.mean(),
+                "mean additive": g.additive_frac.mean(),
+            }
+        )
     return pd.DataFrame(rows)
 
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if len(argv) != 1 or not Path(argv[0]).is_file():
-        print(f"usage: agents_multiplicity.py INTERACTION_EFFECTS_CSV (got {argv})", file=sys.stderr)
+        print(
+            f"usage: agents_multiplicity.py INTERACTION_EFFECTS_CSV (got {argv})", file=sys.stderr
+        )
         return 2
     t = table(pd.read_csv(argv[0]))
     out = Path(argv[0]).with_name("multiplicity.md")

@@ -2,20 +2,33 @@
     git worktree add /tmp/oldtree 98c779b
     for t in /tmp/oldtree .; do PYTHONPATH=$t python benchmarks/evaluate_before_after.py; done
 Prints one JSON line per checkout (whole command incl. kappa pre-training, and the rollout loop)."""
-import sys, time, tempfile, warnings, json
+
+import json
+import tempfile
+import time
+import warnings
+
 warnings.filterwarnings("ignore")
 from pathlib import Path
+
 from hydra import compose, initialize_config_dir
+
 import epistrap
 from epistrap.config import register_configs
-from epistrap.paths import conf_dir
 from epistrap.evaluate import evaluate
+from epistrap.paths import conf_dir
+
 register_configs()
 out = {"epistrap": epistrap.__file__}
 for kappa in ("ensemble", "none"):
     with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        cfg = compose(config_name="evaluate", overrides=["+stressor=combined", f"kappa={kappa}", "episodes=10", "progress=false"])
+        cfg = compose(
+            config_name="evaluate",
+            overrides=["+stressor=combined", f"kappa={kappa}", "episodes=10", "progress=false"],
+        )
     with tempfile.TemporaryDirectory() as d:
-        t0 = time.perf_counter(); s = evaluate(cfg, Path(d)); wall = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        s = evaluate(cfg, Path(d))
+        wall = time.perf_counter() - t0
     out[kappa] = {"whole": s["timing"]["env_steps"] / wall, "loop": s["timing"]["steps_per_s"]}
 print(json.dumps(out))

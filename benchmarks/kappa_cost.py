@@ -20,9 +20,15 @@ import torch
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--checkpoint", default=None, help="checkpoint.pt (default: shipped reference agent)")
-    ap.add_argument("--episodes", type=int, default=10, help="paired episodes per condition (x4 envs)")
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument(
+        "--checkpoint", default=None, help="checkpoint.pt (default: shipped reference agent)"
+    )
+    ap.add_argument(
+        "--episodes", type=int, default=10, help="paired episodes per condition (x4 envs)"
+    )
     ap.add_argument("--repeats", type=int, default=3, help="timing repeats; the median is reported")
     ap.add_argument("--out", default="benchmarks/results/kappa_cost.json")
     args = ap.parse_args()
@@ -49,7 +55,9 @@ def main() -> None:
     for _ in range(args.repeats):
         for name, e in (("none", None), ("ensemble", est)):
             t0 = time.perf_counter()
-            eps, _, timing = run_conditions(cfg, actor, list(cfg.conditions), args.episodes, e, 0, 0.2, 0.5, False)
+            eps, _, timing = run_conditions(
+                cfg, actor, list(cfg.conditions), args.episodes, e, 0, 0.2, 0.5, False
+            )
             per_step[name].append((time.perf_counter() - t0) / timing["env_steps"])
             if e is not None:
                 overhead_internal.append(timing["kappa_overhead_frac"])

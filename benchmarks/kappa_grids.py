@@ -42,28 +42,49 @@ def label(variant: str) -> str:
 def summarise(analysis: Path, grid: str) -> list:
     v = pd.read_csv(analysis / "kappa_validity.csv")
     eff = pd.read_csv(analysis / "interaction_effects.csv")
-    loss = eff.set_index(["agent", "configuration_id"])[["loss_frac_C2", "loss_frac_C3", "dynamics_stressor"]]
+    loss = eff.set_index(["agent", "configuration_id"])[
+        ["loss_frac_C2", "loss_frac_C3", "dynamics_stressor"]
+    ]
     v = v.join(loss, on=["agent", "configuration_id"])
     kbc = pd.read_csv(analysis / "kappa_by_configuration.csv")
-    loss_of = {(r.agent, r.configuration_id, c): getattr(r, f"loss_frac_{c}") for r in eff.itertuples() for c in ("C2", "C3")}
+    loss_of = {
+        (r.agent, r.configuration_id, c): getattr(r, f"loss_frac_{c}")
+        for r in eff.itertuples()
+        for c in ("C2", "C3")
+    }
     rows = []
     for agent, g in v.groupby("agent"):
         c3 = g[g.condition == "C3"]
         costly = c3[c3.loss_frac_C3 > 0.2]
         # a configuration whose traced episode never detected the change counts as an infinite delay
         costly = costly.assign(delay_or_inf=costly.median_delay.fillna(np.inf))
-        by_stressor = costly.groupby("dynamics_stressor").agg(auroc=("auroc", "median"), delay=("delay_or_inf", "median"))
+        by_stressor = costly.groupby("dynamics_stressor").agg(
+            auroc=("auroc", "median"), delay=("delay_or_inf", "median")
+        )
         c1 = g.drop_duplicates("configuration_id")
         occ = kbc[(kbc.agent == agent) & kbc.condition.isin(["C2", "C3"])]
-        harmless = occ[occ.apply(lambda r: loss_of.get((agent, r.configuration_id, r.condition), np.nan) < 0.05, axis=1)]
-        rows.append(dict(grid=grid, variant=agent.removeprefix("k_"),
-                         c1_above_low=float(c1.c1_frac_above_low.mean()), c1_above_high=float(c1.c1_frac_above_high.mean()),
-                         costly_min_auroc=float(by_stressor.auroc.min()) if len(by_stressor) else np.nan,
-                         # a stressor never detected counts as an infinite delay, not as a missing one
-                         costly_max_delay=float(by_stressor.delay.max()) if len(by_stressor) else np.nan,
-                         harmless_high=float(harmless.occupancy_high.max()) if len(harmless) else np.nan,
-                         n_harmless=int(len(harmless)),
-                         per_stressor="; ".join(f"{k} {r.auroc:.2f}/{r.delay:.0f}" for k, r in by_stressor.iterrows())))
+        harmless = occ[
+            occ.apply(
+                lambda r: loss_of.get((agent, r.configuration_id, r.condition), np.nan) < 0.05,
+                axis=1,
+            )
+        ]
+        rows.append(
+            dict(
+                grid=grid,
+                variant=agent.removeprefix("k_"),
+                c1_above_low=float(c1.c1_frac_above_low.mean()),
+                c1_above_high=float(c1.c1_frac_above_high.mean()),
+                costly_min_auroc=float(by_stressor.auroc.min()) if len(by_stressor) else np.nan,
+                # a stressor never detected counts as an infinite delay, not as a missing one
+                costly_max_delay=float(by_stressor.delay.max()) if len(by_stressor) else np.nan,
+                harmless_high=float(harmless.occupancy_high.max()) if len(harmless) else np.nan,
+                n_harmless=int(len(harmless)),
+                per_stressor="; ".join(
+                    f"{k} {r.auroc:.2f}/{r.delay:.0f}" for k, r in by_stressor.iterrows()
+                ),
+            )
+        )
     return rows
 
 
@@ -71,9 +92,15 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("benchmarks/results/kappa_grids"))
     ap.add_argument("--variants", default="paper,nll+robust,epistemic@holdout,nll,epistemic")
-    ap.add_argument("--episodes", type=int, default=4, help="paired episodes per condition and configuration")
+    ap.add_argument(
+        "--episodes", type=int, default=4, help="paired episodes per condition and configuration"
+    )
     ap.add_argument("--grids", default="paper,mild")
-    ap.add_argument("--summary-only", action="store_true", help="re-read OUT/analysis_<grid> without running anything")
+    ap.add_argument(
+        "--summary-only",
+        action="store_true",
+        help="re-read OUT/analysis_<grid> without running anything",
+    )
     a = ap.parse_args(argv)
     rows = []
     for grid in a.grids.split(","):
@@ -81,24 +108,40 @@ def main(argv=None) -> int:
             rows += summarise(a.out / f"analysis_{grid}", grid)
             continue
         for variant in a.variants.split(","):
-            cmd = ["epistrap", "multirun", *GRIDS[grid], "checkpoint=nominal", f"agent_label={label(variant)}",
-                   *overrides(variant), f"episodes={a.episodes}", f"hydra.sweep.dir={a.out / grid / variant}"]
+            cmd = [
+                "epistrap",
+                "multirun",
+                *GRIDS[grid],
+                "checkpoint=nominal",
+                f"agent_label={label(variant)}",
+                *overrides(variant),
+                f"episodes={a.episodes}",
+                f"hydra.sweep.dir={a.out / grid / variant}",
+            ]
             print(" ".join(cmd), flush=True)
             subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
-        subprocess.run(["epistrap", "analyze", str(a.out / grid), "--out", str(a.out / f"analysis_{grid}")], check=True,
-                       stdout=subprocess.DEVNULL)
+        subprocess.run(
+            ["epistrap", "analyze", str(a.out / grid), "--out", str(a.out / f"analysis_{grid}")],
+            check=True,
+            stdout=subprocess.DEVNULL,
+        )
         rows += summarise(a.out / f"analysis_{grid}", grid)
     df = pd.DataFrame(rows)
     df.to_csv(a.out / "summary.csv", index=False)
-    lines = [f"Written by `python benchmarks/kappa_grids.py {' '.join(argv if argv is not None else sys.argv[1:])}` "
-             f"(shipped nominal agent, {a.episodes} paired episodes, one traced episode per condition and configuration).",
-             "", "| grid | σ_θ variant | C1 > τ_low | C1 > τ_high | min AUROC of costly (> 20 %) C3 stressors | "
-             "max median delay | High share, worst half costing < 5 % (n) | per costly C3 stressor: AUROC / delay |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"Written by `python benchmarks/kappa_grids.py {' '.join(argv if argv is not None else sys.argv[1:])}` "
+        f"(shipped nominal agent, {a.episodes} paired episodes, one traced episode per condition and configuration).",
+        "",
+        "| grid | σ_θ variant | C1 > τ_low | C1 > τ_high | min AUROC of costly (> 20 %) C3 stressors | "
+        "max median delay | High share, worst half costing < 5 % (n) | per costly C3 stressor: AUROC / delay |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        lines.append(f"| {r['grid']} | {r['variant']} | {100 * r['c1_above_low']:.1f} % | {100 * r['c1_above_high']:.1f} % | "
-                     f"{r['costly_min_auroc']:.2f} | {r['costly_max_delay']:.0f} | "
-                     f"{100 * r['harmless_high']:.1f} % ({r['n_harmless']}) | {r['per_stressor'].replace('/inf', '/never')} |")
+        lines.append(
+            f"| {r['grid']} | {r['variant']} | {100 * r['c1_above_low']:.1f} % | {100 * r['c1_above_high']:.1f} % | "
+            f"{r['costly_min_auroc']:.2f} | {r['costly_max_delay']:.0f} | "
+            f"{100 * r['harmless_high']:.1f} % ({r['n_harmless']}) | {r['per_stressor'].replace('/inf', '/never')} |"
+        )
     (a.out / "summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0

@@ -29,15 +29,28 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from kappa_grids import overrides  # noqa: E402  (the SIGMA[+STANDARDISE][@FLOOR] spec -> kappa overrides)
 from throughput import compose, machine  # noqa: E402
 
-CONFIGS = {"combined (mask 1 + delay 1)": [], "noise 0.05 + delay 1": ["+observation=noise0_05"],
-           "mask 1 + mass ×1.2": ["+dynamics=mass1_2"], "mask 1 + friction ×0.5": ["+dynamics=friction0_5"]}
+CONFIGS = {
+    "combined (mask 1 + delay 1)": [],
+    "noise 0.05 + delay 1": ["+observation=noise0_05"],
+    "mask 1 + mass ×1.2": ["+dynamics=mass1_2"],
+    "mask 1 + friction ×0.5": ["+dynamics=friction0_5"],
+}
 
 
 def run(overrides: list, episodes: int) -> list:
     from epistrap.evaluate import evaluate
 
-    cfg = compose("evaluate", ["+stressor=combined", *overrides, f"episodes={episodes}", f"trace_episodes={episodes}",
-                               "progress=false", "kappa_cache=none"])
+    cfg = compose(
+        "evaluate",
+        [
+            "+stressor=combined",
+            *overrides,
+            f"episodes={episodes}",
+            f"trace_episodes={episodes}",
+            "progress=false",
+            "kappa_cache=none",
+        ],
+    )
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
         s = evaluate(cfg, Path(d))
@@ -46,34 +59,66 @@ def run(overrides: list, episodes: int) -> list:
     fa = v.get("C1_false_alarms", {})
     rows = []
     for c in ("C2", "C3", "C4"):
-        rows.append(dict(condition=c, obs=s["observation_stressor"], dyn=s["dynamics_stressor"],
-                         loss_frac=1 - R[c] / R["C1"], kappa_post=s["kappa_mean_post_onset"][c],
-                         **{k: v.get(c, {}).get(k) for k in ("auroc", "median_delay", "detection_rate",
-                                                             "cusum_auroc", "cusum_median_delay")},
-                         c1_above_low=fa.get("c1_frac_above_low"), c1_above_high=fa.get("c1_frac_above_high"),
-                         c1_cusum_per_1000=fa.get("c1_cusum_alarms_per_1000"),
-                         pretrain_s=s["timing"]["kappa_pretrain_s"], wall_s=wall))
+        rows.append(
+            dict(
+                condition=c,
+                obs=s["observation_stressor"],
+                dyn=s["dynamics_stressor"],
+                loss_frac=1 - R[c] / R["C1"],
+                kappa_post=s["kappa_mean_post_onset"][c],
+                **{
+                    k: v.get(c, {}).get(k)
+                    for k in (
+                        "auroc",
+                        "median_delay",
+                        "detection_rate",
+                        "cusum_auroc",
+                        "cusum_median_delay",
+                    )
+                },
+                c1_above_low=fa.get("c1_frac_above_low"),
+                c1_above_high=fa.get("c1_frac_above_high"),
+                c1_cusum_per_1000=fa.get("c1_cusum_alarms_per_1000"),
+                pretrain_s=s["timing"]["kappa_pretrain_s"],
+                wall_s=wall,
+            )
+        )
     return rows
 
 
 def main(argv=None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--out", default="benchmarks/results/kappa_variants")
     ap.add_argument("--episodes", type=int, default=10)
-    ap.add_argument("--variants", default="paper,nll,epistemic",
-                    help="comma-separated σ_θ variants; VARIANT+robust adds kappa.standardise=robust, "
-                         "VARIANT@FLOOR sets kappa.noise_floor (e.g. epistemic@holdout)")
+    ap.add_argument(
+        "--variants",
+        default="paper,nll,epistemic",
+        help="comma-separated σ_θ variants; VARIANT+robust adds kappa.standardise=robust, "
+        "VARIANT@FLOOR sets kappa.noise_floor (e.g. epistemic@holdout)",
+    )
     ap.add_argument("--no-t-pre", action="store_true", help="skip the T_pre study")
     args = ap.parse_args(argv)
     rows = []
     for variant in args.variants.split(","):
         for name, ov in CONFIGS.items():
             for r in run([*ov, *overrides(variant)], args.episodes):
-                rows.append(dict(study="variant", variant=variant, t_pre=300, configuration=name, **r))
+                rows.append(
+                    dict(study="variant", variant=variant, t_pre=300, configuration=name, **r)
+                )
             print(variant, name, flush=True)
     for t_pre in () if args.no_t_pre else (1000, 3000):
         for r in run([f"kappa.t_pre={t_pre}"], args.episodes):
-            rows.append(dict(study="t_pre", variant="paper", t_pre=t_pre, configuration="combined (mask 1 + delay 1)", **r))
+            rows.append(
+                dict(
+                    study="t_pre",
+                    variant="paper",
+                    t_pre=t_pre,
+                    configuration="combined (mask 1 + delay 1)",
+                    **r,
+                )
+            )
         print("t_pre", t_pre, flush=True)
     df = pd.DataFrame(rows)
     out = Path(args.out)
@@ -84,20 +129,27 @@ def main(argv=None) -> None:
     def f(x, d=2):
         return "n/a" if x is None or x != x else f"{x:.{d}f}"
 
-    cmd = " ".join(["python benchmarks/kappa_variants.py", *(argv if argv is not None else sys.argv[1:])])
-    lines = [f"Measured by `{cmd}` at commit {m['commit']} "
-             f"(shipped nominal agent, {args.episodes} paired episodes per condition, all traced).", "",
-             "| σ_θ | T_pre | configuration | condition | stressor in force | agent's loss | post-onset κ | AUROC vs C1 | "
-             "median delay | detected | CUSUM AUROC | CUSUM delay | C1 > τ_low | C1 > τ_high | C1 CUSUM alarms /1000 | pre-training s |",
-             "|" + "---|" * 16]
+    cmd = " ".join(
+        ["python benchmarks/kappa_variants.py", *(argv if argv is not None else sys.argv[1:])]
+    )
+    lines = [
+        f"Measured by `{cmd}` at commit {m['commit']} "
+        f"(shipped nominal agent, {args.episodes} paired episodes per condition, all traced).",
+        "",
+        "| σ_θ | T_pre | configuration | condition | stressor in force | agent's loss | post-onset κ | AUROC vs C1 | "
+        "median delay | detected | CUSUM AUROC | CUSUM delay | C1 > τ_low | C1 > τ_high | C1 CUSUM alarms /1000 | pre-training s |",
+        "|" + "---|" * 16,
+    ]
     for r in rows:
         half = {"C2": r["obs"], "C3": r["dyn"], "C4": f"{r['obs']} + {r['dyn']}"}[r["condition"]]
-        lines.append(f"| {r['variant']} | {r['t_pre']} | {r['configuration']} | {r['condition']} | {half} | "
-                     f"{100 * r['loss_frac']:.0f} % | {f(r['kappa_post'], 3)} | {f(r['auroc'])} | {f(r['median_delay'], 0)} | "
-                     f"{f(r['detection_rate'])} | {f(r['cusum_auroc'])} | {f(r['cusum_median_delay'], 0)} | "
-                     f"{f(100 * r['c1_above_low'] if r['c1_above_low'] is not None else None, 1)} % | "
-                     f"{f(100 * r['c1_above_high'] if r['c1_above_high'] is not None else None, 1)} % | "
-                     f"{f(r['c1_cusum_per_1000'], 1)} | {f(r['pretrain_s'])} |")
+        lines.append(
+            f"| {r['variant']} | {r['t_pre']} | {r['configuration']} | {r['condition']} | {half} | "
+            f"{100 * r['loss_frac']:.0f} % | {f(r['kappa_post'], 3)} | {f(r['auroc'])} | {f(r['median_delay'], 0)} | "
+            f"{f(r['detection_rate'])} | {f(r['cusum_auroc'])} | {f(r['cusum_median_delay'], 0)} | "
+            f"{f(100 * r['c1_above_low'] if r['c1_above_low'] is not None else None, 1)} % | "
+            f"{f(100 * r['c1_above_high'] if r['c1_above_high'] is not None else None, 1)} % | "
+            f"{f(r['c1_cusum_per_1000'], 1)} | {f(r['pretrain_s'])} |"
+        )
     out.with_suffix(".md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -26,8 +26,12 @@ import pandas as pd  # noqa: E402
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", default="benchmarks/results/learning_curve", help="run dir (Hydra run dir)")
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument(
+        "--out", default="benchmarks/results/learning_curve", help="run dir (Hydra run dir)"
+    )
     ap.add_argument("--frames", type=int, default=1_000_000, help="total training frames")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--plot-only", action="store_true", help="only re-plot an existing run")
@@ -36,8 +40,17 @@ def main() -> None:
     out = Path(args.out).resolve()
 
     if not args.plot_only:
-        cmd = [sys.executable, "-m", "epistrap.cli", "train", "experiment=learning_curve",
-               f"agent.total_frames={args.frames}", f"seed={args.seed}", f"hydra.run.dir={out}", *args.overrides]
+        cmd = [
+            sys.executable,
+            "-m",
+            "epistrap.cli",
+            "train",
+            "experiment=learning_curve",
+            f"agent.total_frames={args.frames}",
+            f"seed={args.seed}",
+            f"hydra.run.dir={out}",
+            *args.overrides,
+        ]
         if (out / "checkpoint.pt").is_file():
             cmd.append(f"resume={out / 'checkpoint.pt'}")
         print("+", " ".join(cmd), flush=True)
@@ -57,7 +70,12 @@ def main() -> None:
     }
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))
     ax[0].plot(log.frames, log.episode_return_mean, lw=0.8, alpha=0.5, label="per batch")
-    ax[0].plot(log.frames, log.episode_return_mean.rolling(20, min_periods=1).mean(), lw=2, label="rolling mean (20)")
+    ax[0].plot(
+        log.frames,
+        log.episode_return_mean.rolling(20, min_periods=1).mean(),
+        lw=2,
+        label="rolling mean (20)",
+    )
     ax[0].axhline(2500, ls="--", c="gray", lw=1, label="target 2500")
     ax[0].set(xlabel="frames", ylabel="episode return", title="LSTM-PPO, Walker2d-v5 C1")
     ax[0].legend()

@@ -41,21 +41,40 @@ def boot_ci(x: np.ndarray, n: int = 2000, seed: int = 0) -> tuple[float, float]:
 def run_facts(run_dir: Path) -> dict:
     s = json.loads((run_dir / "summary.json").read_text())
     ckpt = torch.load(run_dir / "checkpoint.pt", map_location="cpu", weights_only=False)
-    params = sum(v.numel() for k, v in {**ckpt["actor"], **{f"c.{k}": v for k, v in ckpt["critic"].items()}}.items()
-                 if v.dtype.is_floating_point and "obs_norm" not in k and not k.endswith(("mean", "var", "count")))
+    params = sum(
+        v.numel()
+        for k, v in {**ckpt["actor"], **{f"c.{k}": v for k, v in ckpt["critic"].items()}}.items()
+        if v.dtype.is_floating_point
+        and "obs_norm" not in k
+        and not k.endswith(("mean", "var", "count"))
+    )
     log = pd.read_csv(run_dir / "train_log.csv")
-    return {"frames": int(s["frames"]), "train_fps": float(log.frames.iloc[-1] / log.wall_s.iloc[-1]),
-            "params": int(params), "memory": ckpt["config"]["agent"].get("memory", "lstm"),
-            "return_last10": s.get("final_return_mean_last10")}
+    return {
+        "frames": int(s["frames"]),
+        "train_fps": float(log.frames.iloc[-1] / log.wall_s.iloc[-1]),
+        "params": int(params),
+        "memory": ckpt["config"]["agent"].get("memory", "lstm"),
+        "return_last10": s.get("final_return_mean_last10"),
+    }
 
 
 def main(argv=None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--analysis", required=True, help="epistrap analyze output dir (interaction_effects.csv)")
-    ap.add_argument("--runs", required=True, help="dir holding one training run dir per agent label")
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument(
+        "--analysis", required=True, help="epistrap analyze output dir (interaction_effects.csv)"
+    )
+    ap.add_argument(
+        "--runs", required=True, help="dir holding one training run dir per agent label"
+    )
     ap.add_argument("--out", required=True, help="output stem (.md, .csv, .png)")
-    ap.add_argument("--scaling", default=None, help="scaling.json: take training frames/s per memory from its "
-                                                    "side-by-side measurement instead of each run's own log")
+    ap.add_argument(
+        "--scaling",
+        default=None,
+        help="scaling.json: take training frames/s per memory from its "
+        "side-by-side measurement instead of each run's own log",
+    )
     args = ap.parse_args(argv)
     side = {}
     if args.scaling:
@@ -65,20 +84,32 @@ def main(argv=None) -> None:
     kappa = pd.read_csv(Path(args.analysis) / "kappa_by_condition.csv")
     rows = []
     for agent, g in fx.groupby("agent", sort=False):
-        facts = run_facts(Path(args.runs) / agent) if (Path(args.runs) / agent / "summary.json").exists() else {}
+        facts = (
+            run_facts(Path(args.runs) / agent)
+            if (Path(args.runs) / agent / "summary.json").exists()
+            else {}
+        )
         row = {"agent": agent, **facts, "R_C1": float(g.R_C1.mean()), "configs": len(g)}
         if side and row.get("memory") in side:
             row["train_fps_run"], row["train_fps"] = row.get("train_fps"), side[row["memory"]]
         for d in (1, 2, 3):
             x = g[g.dynamics_stressor == f"action_delay:{d}"].loss_frac_C3.to_numpy()
             lo, hi = boot_ci(x) if len(x) else (np.nan, np.nan)
-            row.update({f"C3_delay{d}": float(x.mean()) if len(x) else np.nan, f"C3_delay{d}_lo": lo, f"C3_delay{d}_hi": hi})
+            row.update(
+                {
+                    f"C3_delay{d}": float(x.mean()) if len(x) else np.nan,
+                    f"C3_delay{d}_lo": lo,
+                    f"C3_delay{d}_hi": hi,
+                }
+            )
         row["meaningful"] = float((g["class"] == "meaningful").mean())
         row["synergy_frac_mean"] = float(g.synergy_frac.mean())
         kc = kappa[kappa.agent == agent] if "agent" in kappa.columns else kappa
         for c in ("C1", "C2", "C3", "C4"):
             k = kc[kc.condition == c]
-            row[f"kappa_{c}"] = float(k["kappa_mean"].mean()) if len(k) and "kappa_mean" in k else np.nan
+            row[f"kappa_{c}"] = (
+                float(k["kappa_mean"].mean()) if len(k) and "kappa_mean" in k else np.nan
+            )
         rows.append(row)
     df = pd.DataFrame(rows)
     out = Path(args.out)
@@ -88,23 +119,41 @@ def main(argv=None) -> None:
     def pct(v):
         return "n/a" if v != v else f"{100 * v:.0f} %"
 
-    lines = ["| agent | memory | frames | params | train frames/s | R_C1 | C3 loss, delay 1 | delay 2 | delay 3 | "
-             "C4 meaningful | mean synergy | κ C1 / C2 / C3 / C4 |", "|" + "---|" * 12]
+    lines = [
+        "| agent | memory | frames | params | train frames/s | R_C1 | C3 loss, delay 1 | delay 2 | delay 3 | "
+        "C4 meaningful | mean synergy | κ C1 / C2 / C3 / C4 |",
+        "|" + "---|" * 12,
+    ]
     for r in rows:
-        cis = [f"{pct(r[f'C3_delay{d}'])} [{pct(r[f'C3_delay{d}_lo'])}, {pct(r[f'C3_delay{d}_hi'])}]" for d in (1, 2, 3)]
-        lines.append(f"| {r['agent']} | {r.get('memory', '?')} | {r.get('frames', 0):,} | {r.get('params', 0):,} | "
-                     f"{r.get('train_fps', float('nan')):,.0f} | {r['R_C1']:.0f} | {' | '.join(cis)} | "
-                     f"{pct(r['meaningful'])} | {pct(r['synergy_frac_mean'])} | "
-                     + " / ".join(f"{r[f'kappa_{c}']:.3f}" for c in ("C1", "C2", "C3", "C4")) + " |")
+        cis = [
+            f"{pct(r[f'C3_delay{d}'])} [{pct(r[f'C3_delay{d}_lo'])}, {pct(r[f'C3_delay{d}_hi'])}]"
+            for d in (1, 2, 3)
+        ]
+        lines.append(
+            f"| {r['agent']} | {r.get('memory', '?')} | {r.get('frames', 0):,} | {r.get('params', 0):,} | "
+            f"{r.get('train_fps', float('nan')):,.0f} | {r['R_C1']:.0f} | {' | '.join(cis)} | "
+            f"{pct(r['meaningful'])} | {pct(r['synergy_frac_mean'])} | "
+            + " / ".join(f"{r[f'kappa_{c}']:.3f}" for c in ("C1", "C2", "C3", "C4"))
+            + " |"
+        )
     out.with_suffix(".md").write_text("\n".join(lines) + "\n")
 
     fig, ax = plt.subplots(figsize=(7, 3.6))
     w = 0.8 / max(len(rows), 1)
     for i, r in enumerate(rows):
         m = [r[f"C3_delay{d}"] for d in (1, 2, 3)]
-        err = [[m[j] - r[f"C3_delay{d}_lo"] for j, d in enumerate((1, 2, 3))],
-               [r[f"C3_delay{d}_hi"] - m[j] for j, d in enumerate((1, 2, 3))]]
-        ax.bar(np.arange(3) + i * w, np.multiply(m, 100), w, yerr=np.multiply(err, 100), capsize=3, label=r["agent"])
+        err = [
+            [m[j] - r[f"C3_delay{d}_lo"] for j, d in enumerate((1, 2, 3))],
+            [r[f"C3_delay{d}_hi"] - m[j] for j, d in enumerate((1, 2, 3))],
+        ]
+        ax.bar(
+            np.arange(3) + i * w,
+            np.multiply(m, 100),
+            w,
+            yerr=np.multiply(err, 100),
+            capsize=3,
+            label=r["agent"],
+        )
     ax.set_xticks(np.arange(3) + w * (len(rows) - 1) / 2, [f"delay {d}" for d in (1, 2, 3)])
     ax.set_ylabel("C3 loss (% of R_C1)")
     ax.set_title("Action delay alone, paper grid (95 % BCa CI over configurations)")

@@ -21,7 +21,9 @@ from throughput import compose, machine  # noqa: E402
 
 
 def main(argv=None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--out", default="benchmarks/results/profile_update.md")
     ap.add_argument("--repeats", type=int, default=3, help="timed updates per implementation")
     args = ap.parse_args(argv)
@@ -29,15 +31,25 @@ def main(argv=None) -> None:
 
     from epistrap.agents.trainer import PPOTrainer
 
-    trainers = {impl: PPOTrainer(compose("train", ["progress=false", "agent.checkpoint_interval=0", f"agent.impl={impl}"]),
-                                 Path(tempfile.mkdtemp())) for impl in ("torchrl", "fused")}
+    trainers = {
+        impl: PPOTrainer(
+            compose(
+                "train", ["progress=false", "agent.checkpoint_interval=0", f"agent.impl={impl}"]
+            ),
+            Path(tempfile.mkdtemp()),
+        )
+        for impl in ("torchrl", "fused")
+    }
     trainers["fused"].load_state_dict(trainers["torchrl"].state_dict())
     col = trainers["torchrl"].make_collector(trainers["torchrl"].frames_per_batch)
     batch = trainers["torchrl"].process_batch(next(iter(col)))
     col.shutdown()
     m = machine()
-    lines = [f"Measured by `python benchmarks/profile_update.py --out {args.out}` at commit {m['commit']} on "
-             f"{m['cores']} cores ({m['cpu']}), torch threads 1.", ""]
+    lines = [
+        f"Measured by `python benchmarks/profile_update.py --out {args.out}` at commit {m['commit']} on "
+        f"{m['cores']} cores ({m['cpu']}), torch threads 1.",
+        "",
+    ]
     for impl, tr in trainers.items():
         tr.update(batch.clone())  # warm-up
         times = []
@@ -50,9 +62,19 @@ def main(argv=None) -> None:
         tr.update(batch.clone())
         prof.stop()
         text = prof.output_text(unicode=False, color=False, show_all=False)
-        top = [ln for ln in text.splitlines() if ln.strip() and not ln.strip().startswith(("_", "/", "Recorded", "Profile"))]
-        lines += [f"## agent.impl={impl}: {min(times):.3f} s per update (best of {args.repeats})", "", "```",
-                  *top[:28], "```", ""]
+        top = [
+            ln
+            for ln in text.splitlines()
+            if ln.strip() and not ln.strip().startswith(("_", "/", "Recorded", "Profile"))
+        ]
+        lines += [
+            f"## agent.impl={impl}: {min(times):.3f} s per update (best of {args.repeats})",
+            "",
+            "```",
+            *top[:28],
+            "```",
+            "",
+        ]
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text("\n".join(lines))
     print("\n".join(lines))

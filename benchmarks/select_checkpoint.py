@@ -36,8 +36,16 @@ def score_checkpoint(path: Path, seed: int, episodes: int) -> dict:
     from epistrap.evaluate import evaluate
     from epistrap.paths import conf_dir
 
-    overrides = [f"checkpoint={path}", "+stressor=combined", "conditions=[C1,C2,C3]", "kappa=none",
-                 f"seed={seed}", f"episodes={episodes}", "trace_episodes=0", "progress=false"]
+    overrides = [
+        f"checkpoint={path}",
+        "+stressor=combined",
+        "conditions=[C1,C2,C3]",
+        "kappa=none",
+        f"seed={seed}",
+        f"episodes={episodes}",
+        "trace_episodes=0",
+        "progress=false",
+    ]
     with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
         cfg = compose(config_name="evaluate", overrides=overrides)
     with tempfile.TemporaryDirectory() as d:
@@ -45,21 +53,28 @@ def score_checkpoint(path: Path, seed: int, episodes: int) -> dict:
         eps = pd.read_csv(Path(d) / "eval" / "episodes.csv")
     ret = eps.groupby("condition")["return"].mean()
     fell = eps.groupby("condition")["fell"].mean()
-    return {"checkpoint": str(path), "frames": int(load_checkpoint(path)["frames"]),
-            **{f"R_{c}": float(ret[c]) for c in ("C1", "C2", "C3")},
-            "loss_C2": float(1 - ret["C2"] / ret["C1"]), "loss_C3": float(1 - ret["C3"] / ret["C1"]),
-            **{f"fell_{c}": float(fell[c]) for c in ("C1", "C2", "C3")},
-            "score": float(min(ret["C2"], ret["C3"]))}
+    return {
+        "checkpoint": str(path),
+        "frames": int(load_checkpoint(path)["frames"]),
+        **{f"R_{c}": float(ret[c]) for c in ("C1", "C2", "C3")},
+        "loss_C2": float(1 - ret["C2"] / ret["C1"]),
+        "loss_C3": float(1 - ret["C3"] / ret["C1"]),
+        **{f"fell_{c}": float(fell[c]) for c in ("C1", "C2", "C3")},
+        "score": float(min(ret["C2"], ret["C3"])),
+    }
 
 
 def main(argv=None) -> int:
     from epistrap.config import register_configs
     from epistrap.utils import EpistrapError
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("checkpoints", nargs="+", type=Path, help="checkpoint.pt files of one run")
-    ap.add_argument("--seed", type=int, default=1000, help="validation episode seeds (not the reported 0)")
+    ap.add_argument(
+        "--seed", type=int, default=1000, help="validation episode seeds (not the reported 0)"
+    )
     ap.add_argument("--episodes", type=int, default=10)
     ap.add_argument("--out", type=Path, required=True, help="CSV, one row per checkpoint")
     args = ap.parse_args(argv)
@@ -82,8 +97,10 @@ def main(argv=None) -> int:
     tmp.replace(args.out)
     best = df.loc[df.score.idxmax()]
     print(df.drop(columns="checkpoint").round(3).to_string(index=False))
-    print(f"best (max min(R_C2, R_C3) on seed {args.seed}): {best.checkpoint}  frames {best.frames}  "
-          f"R_C1 {best.R_C1:.0f}  loss C2 {best.loss_C2:.0%}  loss C3 {best.loss_C3:.0%}")
+    print(
+        f"best (max min(R_C2, R_C3) on seed {args.seed}): {best.checkpoint}  frames {best.frames}  "
+        f"R_C1 {best.R_C1:.0f}  loss C2 {best.loss_C2:.0%}  loss C3 {best.loss_C3:.0%}"
+    )
     return 0
 
 

@@ -58,7 +58,8 @@ def gym_step_rate(seconds: float) -> float:
 
 
 def compose(name: str, overrides: list):
-    from hydra import compose as _compose, initialize_config_dir
+    from hydra import compose as _compose
+    from hydra import initialize_config_dir
 
     from epistrap.config import register_configs
     from epistrap.paths import conf_dir
@@ -71,16 +72,30 @@ def compose(name: str, overrides: list):
 def evaluate_rate(kappa: str, episodes: int) -> dict:
     from epistrap.evaluate import evaluate
 
-    cfg = compose("evaluate", ["+stressor=combined", f"kappa={kappa}", f"episodes={episodes}", "progress=false",
-                               "kappa_cache=none"])  # the uncached cost: a lone evaluate pre-trains κ
+    cfg = compose(
+        "evaluate",
+        [
+            "+stressor=combined",
+            f"kappa={kappa}",
+            f"episodes={episodes}",
+            "progress=false",
+            "kappa_cache=none",
+        ],
+    )  # the uncached cost: a lone evaluate pre-trains κ
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
         s = evaluate(cfg, Path(d))
         wall = time.perf_counter() - t0
     tm = s["timing"]
-    return {"env_steps": tm["env_steps"], "wall_s": wall, "steps_per_s_total": tm["env_steps"] / wall,
-            "steps_per_s_loop": tm["steps_per_s"], "policy_s": tm["policy_s"], "env_s": tm["env_s"],
-            "kappa_s": tm["kappa_s"]}
+    return {
+        "env_steps": tm["env_steps"],
+        "wall_s": wall,
+        "steps_per_s_total": tm["env_steps"] / wall,
+        "steps_per_s_loop": tm["steps_per_s"],
+        "policy_s": tm["policy_s"],
+        "env_s": tm["env_s"],
+        "kappa_s": tm["kappa_s"],
+    }
 
 
 def train_rate(collector: str, batches: int, warmup: int, extra: list) -> dict:
@@ -89,16 +104,28 @@ def train_rate(collector: str, batches: int, warmup: int, extra: list) -> dict:
     from epistrap.train import train
 
     fpb = 16 * 128
-    cfg = compose("train", [f"agent.collector={collector}", f"agent.total_frames={fpb * batches}", "progress=false",
-                            "agent.checkpoint_interval=0", *extra])
+    cfg = compose(
+        "train",
+        [
+            f"agent.collector={collector}",
+            f"agent.total_frames={fpb * batches}",
+            "progress=false",
+            "agent.checkpoint_interval=0",
+            *extra,
+        ],
+    )
     with tempfile.TemporaryDirectory() as d:
         train(cfg, Path(d))
         log = pd.read_csv(Path(d) / "train_log.csv")
     steady = log.iloc[warmup:]
     frames = steady.frames.iloc[-1] - log.frames.iloc[warmup - 1]
     wall = steady.wall_s.iloc[-1] - log.wall_s.iloc[warmup - 1]
-    return {"frames_per_s": frames / wall, "batches": int(len(steady)), "collect_s_per_batch": float(steady.collect_s.mean()),
-            "update_s_per_batch": float(steady.update_s.mean())}
+    return {
+        "frames_per_s": frames / wall,
+        "batches": int(len(steady)),
+        "collect_s_per_batch": float(steady.collect_s.mean()),
+        "update_s_per_batch": float(steady.update_s.mean()),
+    }
 
 
 class _Clock:
@@ -130,7 +157,9 @@ def sb3_rate(recurrent: bool, cycles: int) -> dict:
     if recurrent:
         from sb3_contrib import RecurrentPPO
 
-        model = RecurrentPPO("MlpLstmPolicy", env, n_steps=512, batch_size=128, n_epochs=10, seed=0, verbose=0)
+        model = RecurrentPPO(
+            "MlpLstmPolicy", env, n_steps=512, batch_size=128, n_epochs=10, seed=0, verbose=0
+        )
         n_steps = 512
     else:
         from stable_baselines3 import PPO
@@ -140,7 +169,11 @@ def sb3_rate(recurrent: bool, cycles: int) -> dict:
     clock = _Clock()
     model.learn(total_timesteps=n_steps * (cycles + 1) + 1, callback=clock)
     (t1, f1), (t2, f2) = clock.starts[1], clock.starts[-1]
-    return {"frames_per_s": (f2 - f1) / (t2 - t1), "n_steps": n_steps, "cycles_timed": len(clock.starts) - 2}
+    return {
+        "frames_per_s": (f2 - f1) / (t2 - t1),
+        "n_steps": n_steps,
+        "cycles_timed": len(clock.starts) - 2,
+    }
 
 
 def machine() -> dict:
@@ -151,21 +184,41 @@ def machine() -> dict:
 
     cpu = ""
     try:
-        cpu = next(ln.split(":", 1)[1].strip() for ln in open("/proc/cpuinfo") if ln.startswith("model name"))
+        cpu = next(
+            ln.split(":", 1)[1].strip()
+            for ln in open("/proc/cpuinfo")
+            if ln.startswith("model name")
+        )
     except (OSError, StopIteration):
         pass
-    versions = {"python": platform.python_version(), "torch": torch.__version__, "torchrl": torchrl.__version__,
-                "gymnasium": gymnasium.__version__, "mujoco": mujoco.__version__}
+    versions = {
+        "python": platform.python_version(),
+        "torch": torch.__version__,
+        "torchrl": torchrl.__version__,
+        "gymnasium": gymnasium.__version__,
+        "mujoco": mujoco.__version__,
+    }
     try:
-        import stable_baselines3
         import sb3_contrib
+        import stable_baselines3
 
-        versions.update(stable_baselines3=stable_baselines3.__version__, sb3_contrib=sb3_contrib.__version__)
+        versions.update(
+            stable_baselines3=stable_baselines3.__version__, sb3_contrib=sb3_contrib.__version__
+        )
     except ImportError:
         pass
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
-    return {"cpu": cpu, "cores": os.cpu_count(), "torch_threads_train": 1, "torch_threads_evaluate": 1,
-            "platform": platform.platform(), "versions": versions, "commit": commit}
+    commit = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True
+    ).stdout.strip()
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "torch_threads_train": 1,
+        "torch_threads_evaluate": 1,
+        "platform": platform.platform(),
+        "versions": versions,
+        "commit": commit,
+    }
 
 
 def table(res: dict) -> str:
@@ -177,55 +230,120 @@ def table(res: dict) -> str:
     def ratio(x, base):
         return f"{x / base:.1f}×" if base else "n/a"
 
-    rows.append(("MuJoCo `mj_step` (Walker2d model, 1 process)", f"{r['mj_step']['steps_per_s']:,.0f} steps/s", ""))
-    rows.append(("gymnasium `Walker2d-v5.step`, random actions, no early termination", f"{gym_rate:,.0f} steps/s",
-                 "1.00× (reference)"))
+    rows.append(
+        (
+            "MuJoCo `mj_step` (Walker2d model, 1 process)",
+            f"{r['mj_step']['steps_per_s']:,.0f} steps/s",
+            "",
+        )
+    )
+    rows.append(
+        (
+            "gymnasium `Walker2d-v5.step`, random actions, no early termination",
+            f"{gym_rate:,.0f} steps/s",
+            "1.00× (reference)",
+        )
+    )
     for k in ("on", "off") if "evaluate_kappa_on" in r else ():
         e = r[f"evaluate_kappa_{k}"]
-        rows.append((f"`epistrap evaluate +stressor=combined` κ {k} (whole command)",
-                     f"{e['steps_per_s_total']:,.0f} env steps/s", f"{e['steps_per_s_total'] / gym_rate:.2f}× gym"))
-        rows.append((f"  same, rollout loop only (κ {k})", f"{e['steps_per_s_loop']:,.0f} env steps/s",
-                     f"{e['steps_per_s_loop'] / gym_rate:.2f}× gym"))
+        rows.append(
+            (
+                f"`epistrap evaluate +stressor=combined` κ {k} (whole command)",
+                f"{e['steps_per_s_total']:,.0f} env steps/s",
+                f"{e['steps_per_s_total'] / gym_rate:.2f}× gym",
+            )
+        )
+        rows.append(
+            (
+                f"  same, rollout loop only (κ {k})",
+                f"{e['steps_per_s_loop']:,.0f} env steps/s",
+                f"{e['steps_per_s_loop'] / gym_rate:.2f}× gym",
+            )
+        )
     for k in ("async", "async_torchrl", "sync", "sync_torchrl"):
         if f"train_{k}" not in r:
             continue
         t, collector = r[f"train_{k}"], k.split("_")[0]
-        what = (f"`epistrap train agent.collector={collector}` (LSTM-PPO defaults, incl. updates)" if "_" not in k else
-                f"  same, `agent.impl=torchrl` (ClipPPOLoss and TorchRL policy modules)")
-        rows.append((what, f"{t['frames_per_s']:,.0f} frames/s ({t['update_s_per_batch']:.2f} s update, "
-                           f"{t['collect_s_per_batch']:.2f} s collect per batch)",
-                     f"{ratio(t['frames_per_s'], ref)} RecurrentPPO, {ratio(t['frames_per_s'], ppo)} SB3 PPO"))
+        what = (
+            f"`epistrap train agent.collector={collector}` (LSTM-PPO defaults, incl. updates)"
+            if "_" not in k
+            else "  same, `agent.impl=torchrl` (ClipPPOLoss and TorchRL policy modules)"
+        )
+        rows.append(
+            (
+                what,
+                f"{t['frames_per_s']:,.0f} frames/s ({t['update_s_per_batch']:.2f} s update, "
+                f"{t['collect_s_per_batch']:.2f} s collect per batch)",
+                f"{ratio(t['frames_per_s'], ref)} RecurrentPPO, {ratio(t['frames_per_s'], ppo)} SB3 PPO",
+            )
+        )
     if ppo:
-        rows.append(("SB3 PPO MlpPolicy (n_steps 2048, batch 64, 10 epochs)", f"{ppo:,.0f} frames/s", ""))
+        rows.append(
+            ("SB3 PPO MlpPolicy (n_steps 2048, batch 64, 10 epochs)", f"{ppo:,.0f} frames/s", "")
+        )
     if ref:
-        rows.append(("sb3-contrib RecurrentPPO MlpLstmPolicy (batch 128, 10 epochs)", f"{ref:,.0f} frames/s", ""))
+        rows.append(
+            (
+                "sb3-contrib RecurrentPPO MlpLstmPolicy (batch 128, 10 epochs)",
+                f"{ref:,.0f} frames/s",
+                "",
+            )
+        )
     m = res["machine"]
-    lines = ["| what | figure | ratio |", "|---|---|---|"] + [f"| {a} | {b} | {c} |" for a, b, c in rows]
-    return "\n".join([f"Measured by `{res['command']}` at commit {m['commit']} on {m['cores']} cores ({m['cpu']}), "
-                      f"torch threads 1; versions: " + ", ".join(f"{k} {v}" for k, v in m["versions"].items()) + ".",
-                      "", *lines, ""])
+    lines = ["| what | figure | ratio |", "|---|---|---|"] + [
+        f"| {a} | {b} | {c} |" for a, b, c in rows
+    ]
+    return "\n".join(
+        [
+            f"Measured by `{res['command']}` at commit {m['commit']} on {m['cores']} cores ({m['cpu']}), "
+            f"torch threads 1; versions: "
+            + ", ".join(f"{k} {v}" for k, v in m["versions"].items())
+            + ".",
+            "",
+            *lines,
+            "",
+        ]
+    )
 
 
 def main(argv=None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", default="benchmarks/results/throughput", help="output path stem (.json and .md)")
-    ap.add_argument("--seconds", type=float, default=5.0, help="seconds per raw step-rate measurement")
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument(
+        "--out", default="benchmarks/results/throughput", help="output path stem (.json and .md)"
+    )
+    ap.add_argument(
+        "--seconds", type=float, default=5.0, help="seconds per raw step-rate measurement"
+    )
     ap.add_argument("--episodes", type=int, default=10, help="evaluate episodes per condition")
-    ap.add_argument("--batches", type=int, default=30, help="training batches (2048 frames each) per run")
+    ap.add_argument(
+        "--batches", type=int, default=30, help="training batches (2048 frames each) per run"
+    )
     ap.add_argument("--warmup", type=int, default=3, help="training batches excluded as start-up")
     ap.add_argument("--sb3-cycles", type=int, default=3, help="SB3 rollout+update cycles timed")
     ap.add_argument("--skip", nargs="*", default=[], help="parts to skip: evaluate train sb3")
     args = ap.parse_args(argv)
-    res = {"command": "python benchmarks/throughput.py " + " ".join(argv if argv is not None else sys.argv[1:]),
-           "machine": machine(), "results": {}}
+    res = {
+        "command": "python benchmarks/throughput.py "
+        + " ".join(argv if argv is not None else sys.argv[1:]),
+        "machine": machine(),
+        "results": {},
+    }
     r = res["results"]
     r["mj_step"] = {"steps_per_s": mj_step_rate(args.seconds)}
     r["gym_step"] = {"steps_per_s": gym_step_rate(args.seconds)}
-    print(f"mj_step {r['mj_step']['steps_per_s']:,.0f}/s, gym {r['gym_step']['steps_per_s']:,.0f}/s", flush=True)
+    print(
+        f"mj_step {r['mj_step']['steps_per_s']:,.0f}/s, gym {r['gym_step']['steps_per_s']:,.0f}/s",
+        flush=True,
+    )
     if "evaluate" not in args.skip:
         for k, kappa in (("on", "ensemble"), ("off", "none")):
             r[f"evaluate_kappa_{k}"] = evaluate_rate(kappa, args.episodes)
-            print(f"evaluate kappa {k}: {r[f'evaluate_kappa_{k}']['steps_per_s_total']:,.0f} steps/s", flush=True)
+            print(
+                f"evaluate kappa {k}: {r[f'evaluate_kappa_{k}']['steps_per_s_total']:,.0f} steps/s",
+                flush=True,
+            )
     if "train" not in args.skip:
         for k in ("async", "sync"):
             for impl in ("fused", "torchrl"):
@@ -236,9 +354,13 @@ def main(argv=None) -> None:
         try:
             r["sb3_ppo"] = sb3_rate(False, args.sb3_cycles)
             r["sb3_recurrent_ppo"] = sb3_rate(True, args.sb3_cycles)
-            print(f"sb3 ppo {r['sb3_ppo']['frames_per_s']:,.0f}, recurrent {r['sb3_recurrent_ppo']['frames_per_s']:,.0f}")
+            print(
+                f"sb3 ppo {r['sb3_ppo']['frames_per_s']:,.0f}, recurrent {r['sb3_recurrent_ppo']['frames_per_s']:,.0f}"
+            )
         except ImportError:
-            print("stable-baselines3 / sb3-contrib not installed (pip install -e '.[bench]'): SB3 rows skipped")
+            print(
+                "stable-baselines3 / sb3-contrib not installed (pip install -e '.[bench]'): SB3 rows skipped"
+            )
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.with_suffix(".json").write_text(json.dumps(res, indent=2))

@@ -43,26 +43,47 @@ def floats(text: str):
 
 
 def parse(argv=None) -> argparse.Namespace:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--episodes", type=int, default=16, help="episodes per configuration (paired seeds)")
+    p = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument(
+        "--episodes", type=int, default=16, help="episodes per configuration (paired seeds)"
+    )
     p.add_argument("--steps", type=int, default=150, help="steps per episode")
-    p.add_argument("--onset", type=int, default=40, help="step index at which both stressor halves start")
-    p.add_argument("--p-drop", type=floats, default=[0.0, 0.3, 0.6, 0.9], help="sensor drop probabilities")
+    p.add_argument(
+        "--onset", type=int, default=40, help="step index at which both stressor halves start"
+    )
+    p.add_argument(
+        "--p-drop", type=floats, default=[0.0, 0.3, 0.6, 0.9], help="sensor drop probabilities"
+    )
     p.add_argument("--delays", type=floats, default=[0, 1, 2, 3], help="action delays τ (steps)")
-    p.add_argument("--shifts", type=floats, default=[0.0, 0.25, 0.5], help="wheel-efficiency shifts")
+    p.add_argument(
+        "--shifts", type=floats, default=[0.0, 0.25, 0.5], help="wheel-efficiency shifts"
+    )
     p.add_argument("--sensor-std", type=float, default=1.0, help="position sensor noise (cells)")
     p.add_argument("--t-pre", type=int, default=300, help="baseline transitions for pre-training")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--kappa", action="append", default=[], metavar="KEY=VALUE",
-                   help="a KappaConfig field for the proxy, e.g. --kappa sigma_theta=nll --kappa noise_floor=holdout")
+    p.add_argument(
+        "--kappa",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a KappaConfig field for the proxy, e.g. --kappa sigma_theta=nll --kappa noise_floor=holdout",
+    )
     p.add_argument("--name", default="toy_kappa_validation", help="output file stem")
     p.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "results")
     return p.parse_args(argv)
 
 
 def make_env(args, p_drop=0.0, delay=0, shift=0.0) -> ToyRobotEnv:
-    return ToyRobotEnv(onset=args.onset, max_steps=args.steps, p_drop=p_drop, delay=int(delay), shift=shift,
-                       sensor_std=args.sensor_std)
+    return ToyRobotEnv(
+        onset=args.onset,
+        max_steps=args.steps,
+        p_drop=p_drop,
+        delay=int(delay),
+        shift=shift,
+        sensor_std=args.sensor_std,
+    )
 
 
 def pretrain(args) -> KappaEstimator:
@@ -77,8 +98,11 @@ def pretrain(args) -> KappaEstimator:
             raise SystemExit(f"toy_kappa_validation.py: error: unknown kappa field {k!r}")
         default = getattr(KappaConfig(), k)
         extra[k] = type(default)(v) if not isinstance(default, str) else v
-    est = KappaEstimator(KappaConfig(**{"name": "ensemble", "t_pre": args.t_pre, "seed": args.seed, **extra}),
-                         obs_dim=2, act_dim=1)
+    est = KappaEstimator(
+        KappaConfig(**{"name": "ensemble", "t_pre": args.t_pre, "seed": args.seed, **extra}),
+        obs_dim=2,
+        act_dim=1,
+    )
     obs_eps, act_eps, n, i = [], [], 0, 0
     while n < args.t_pre:
         env = make_env(args)
@@ -100,17 +124,20 @@ def run_configuration(args, est: KappaEstimator, p_drop: float, delay: int, shif
     envs = [make_env(args, p_drop, delay, shift) for _ in range(n)]
     filters = [e.make_filter() for e in envs]
     obs = np.zeros((n, 2))
-    for i, (e, f) in enumerate(zip(envs, filters)):
+    for i, (e, f) in enumerate(zip(envs, filters, strict=False)):
         o, info = e.reset(seed=args.seed * 100_000 + i)  # paired across configurations
         obs[i] = o
         f.reset(info["reading"])
     est.reset(n)
-    rec = {k: [] for k in ("kappa", "sigma_theta", "sigma_s", "mse", "I", "H_s", "H_theta", "dropped", "nll")}
+    rec = {
+        k: []
+        for k in ("kappa", "sigma_theta", "sigma_s", "mse", "I", "H_s", "H_theta", "dropped", "nll")
+    }
     for t in range(args.steps):
         cmd = policy(t)
         nxt, ent = np.zeros((n, 2)), []
         dropped = []
-        for i, (e, f) in enumerate(zip(envs, filters)):
+        for i, (e, f) in enumerate(zip(envs, filters, strict=False)):
             o, _, _, _, info = e.step(cmd + e.max_speed)
             nxt[i] = o
             joint = f.step(cmd, info["reading"])
@@ -118,8 +145,15 @@ def run_configuration(args, est: KappaEstimator, p_drop: float, delay: int, shif
             th = info["privileged"]["theta"]
             ent[-1]["nll"] = truth_nll(joint, f.theta_index(th["eta"], th["action_delay"]))
             dropped.append(info["reading"] is None)
-        out = est.step(obs, np.full((n, 1), float(cmd)), nxt, active=np.full(n, t >= args.onset),
-                       masked_dims=[], delay_steps=int(delay), po=p_drop)
+        out = est.step(
+            obs,
+            np.full((n, 1), float(cmd)),
+            nxt,
+            active=np.full(n, t >= args.onset),
+            masked_dims=[],
+            delay_steps=int(delay),
+            po=p_drop,
+        )
         obs = nxt
         if t >= args.onset:  # post-onset: transition t and the belief after o_{t+1}
             for k in ("kappa", "sigma_theta", "sigma_s", "mse"):
@@ -131,14 +165,29 @@ def run_configuration(args, est: KappaEstimator, p_drop: float, delay: int, shif
             rec["nll"].append([x["nll"] for x in ent])
     m = {k: float(np.mean(v)) for k, v in rec.items()}
     cond = {(False, False): "C1", (True, False): "C2", (False, True): "C3", (True, True): "C4"}[
-        (p_drop > 0, delay > 0 or shift > 0)]
-    return {"condition": cond, "p_drop": p_drop, "delay": int(delay), "shift": shift,
-            "kappa_mean": m["kappa"], "sigma_theta_mean": m["sigma_theta"], "sigma_s_mean": m["sigma_s"],
-            "mse_mean": m["mse"], "kappa_p95": float(np.quantile(rec["kappa"], 0.95)),
-            "I_exact_mean": m["I"], "I_exact_max": float(np.max(rec["I"])),
-            "H_s_mean": m["H_s"], "H_theta_mean": m["H_theta"], "drop_rate": m["dropped"],
-            # exact belief vs truth (#10 epistemic gap): −log b(θ_true), early / late after onset
-            **{f"belief_truth_nll_{lo}_{hi or 'end'}": float(np.mean(rec["nll"][lo:hi])) for lo, hi in ((0, 10), (10, 50), (50, None))}}
+        (p_drop > 0, delay > 0 or shift > 0)
+    ]
+    return {
+        "condition": cond,
+        "p_drop": p_drop,
+        "delay": int(delay),
+        "shift": shift,
+        "kappa_mean": m["kappa"],
+        "sigma_theta_mean": m["sigma_theta"],
+        "sigma_s_mean": m["sigma_s"],
+        "mse_mean": m["mse"],
+        "kappa_p95": float(np.quantile(rec["kappa"], 0.95)),
+        "I_exact_mean": m["I"],
+        "I_exact_max": float(np.max(rec["I"])),
+        "H_s_mean": m["H_s"],
+        "H_theta_mean": m["H_theta"],
+        "drop_rate": m["dropped"],
+        # exact belief vs truth (#10 epistemic gap): −log b(θ_true), early / late after onset
+        **{
+            f"belief_truth_nll_{lo}_{hi or 'end'}": float(np.mean(rec["nll"][lo:hi]))
+            for lo, hi in ((0, 10), (10, 50), (50, None))
+        },
+    }
 
 
 def md_table(df: pd.DataFrame) -> str:
@@ -172,45 +221,101 @@ def report(df: pd.DataFrame, args, est: KappaEstimator, seconds: float, cmd: str
     r_lossy = spearmanr(lossy["kappa_mean"], lossy["I_exact_mean"]).statistic
     theta_by_shift = lossy.groupby("shift")["sigma_theta_mean"].mean()
     i_by_delay = df[df["p_drop"] > 0].groupby("delay")["I_exact_mean"].mean()
-    by_cond = df.groupby("condition")[["kappa_mean", "sigma_theta_mean", "sigma_s_mean", "I_exact_mean"]].mean()
-    rows_c = df.groupby("condition").apply(lambda g: spearmanr(g["kappa_mean"], g["I_exact_mean"]).statistic
-                                           if len(g) > 2 else float("nan"), include_groups=False)
+    by_cond = df.groupby("condition")[
+        ["kappa_mean", "sigma_theta_mean", "sigma_s_mean", "I_exact_mean"]
+    ].mean()
+    rows_c = df.groupby("condition").apply(
+        lambda g: (
+            spearmanr(g["kappa_mean"], g["I_exact_mean"]).statistic if len(g) > 2 else float("nan")
+        ),
+        include_groups=False,
+    )
     fmt = md_table
     lines = [
-        "# κ proxy vs exact I(s; θ | b) on the toy robot", "",
+        "# κ proxy vs exact I(s; θ | b) on the toy robot",
+        "",
         f"Command: `{cmd}`  ({seconds:.0f} s, {len(df)} configurations x {args.episodes} episodes x "
         f"{args.steps} steps, onset {args.onset}; pre-training μ0={est.mu0:.3f}, σ0={est.sigma0:.3f} on "
-        f"T_pre={args.t_pre} stressor-free transitions)", "",
+        f"T_pre={args.t_pre} stressor-free transitions)",
+        "",
         "Post-onset means per configuration; PO := p_drop, delay := τ for σ_s; masked_dims = [] "
         "(the toy's sensor loss is a stochastic drop, not a fixed mask). Policy: open-loop command pattern "
         f"{PATTERN[::5]} x5 steps each. Exact filter: knows the model and the onset, and that θ = (η, τ) is "
-        "redrawn uniformly over {1, 0.75, 0.5} x {0..3} at onset; not the true shift or delay. I in nats.", "",
-        "## Spearman rank correlation with exact post-onset I (over configurations)", "",
-        "| proxy | ρ | p |", "|---|---|---|",
-        f"| κ = σ_θ + σ_s | {rk:.3f} | {pk:.2g} |", f"| σ_θ alone | {rt:.3f} | {pt:.2g} |",
-        f"| σ_s alone | {rs:.3f} | {ps:.2g} |", "",
-        "Within condition class (ρ of κ vs I): " + ", ".join(f"{c}: {v:.2f}" for c, v in rows_c.items()), "",
-        "## Means by condition class", "", fmt(by_cond), "",
-        "## Epistemic gap of the exact belief (#10): −log b_t(θ_true) after onset, nats", "",
+        "redrawn uniformly over {1, 0.75, 0.5} x {0..3} at onset; not the true shift or delay. I in nats.",
+        "",
+        "## Spearman rank correlation with exact post-onset I (over configurations)",
+        "",
+        "| proxy | ρ | p |",
+        "|---|---|---|",
+        f"| κ = σ_θ + σ_s | {rk:.3f} | {pk:.2g} |",
+        f"| σ_θ alone | {rt:.3f} | {pt:.2g} |",
+        f"| σ_s alone | {rs:.3f} | {ps:.2g} |",
+        "",
+        "Within condition class (ρ of κ vs I): "
+        + ", ".join(f"{c}: {v:.2f}" for c, v in rows_c.items()),
+        "",
+        "## Means by condition class",
+        "",
+        fmt(by_cond),
+        "",
+        "## Epistemic gap of the exact belief (#10): −log b_t(θ_true) after onset, nats",
+        "",
         "0 = the exact filter is certain of the true θ; log 12 = 2.48 = uniform over the θ grid. Mean over "
-        "configurations of each class, by steps since onset:", "",
-        fmt(df.groupby("condition")[[c for c in df.columns if c.startswith("belief_truth_nll")]].mean()), "",
-        "## Where the proxy breaks", "",
-        f"Judged on excess over C1 (κ_C1 = {base['kappa_mean']:.3f}, I_C1 = {base['I_exact_mean']:.3f} nats).", "",
+        "configurations of each class, by steps since onset:",
+        "",
+        fmt(
+            df.groupby("condition")[
+                [c for c in df.columns if c.startswith("belief_truth_nll")]
+            ].mean()
+        ),
+        "",
+        "## Where the proxy breaks",
+        "",
+        f"Judged on excess over C1 (κ_C1 = {base['kappa_mean']:.3f}, I_C1 = {base['I_exact_mean']:.3f} nats).",
+        "",
         f"- Without sensor loss (p_drop = 0, {len(clean)} configurations) ρ(κ, I) = {r_clean:.2f}; with sensor loss "
         f"({len(lossy)}) ρ = {r_lossy:.2f}. The overall ρ is carried by p_drop, which raises both.",
-        "- σ_θ with sensor loss, mean by shift: " + ", ".join(f"{k:g}: {v:.3f}" for k, v in theta_by_shift.items())
+        "- σ_θ with sensor loss, mean by shift: "
+        + ", ".join(f"{k:g}: {v:.3f}" for k, v in theta_by_shift.items())
         + " (a dropped reading becomes 0, so Δo outliers saturate σ_θ whatever the dynamics).",
-        "- exact I with sensor loss, mean by delay τ: " + ", ".join(f"{k}: {v:.3f}" for k, v in i_by_delay.items())
-        + " (σ_s grows linearly in τ; the exact coupling does not).", "",
+        "- exact I with sensor loss, mean by delay τ: "
+        + ", ".join(f"{k}: {v:.3f}" for k, v in i_by_delay.items())
+        + " (σ_s grows linearly in τ; the exact coupling does not).",
+        "",
         f"False alarms, Δκ ≥ 0.2 (a regime step at Walker's τ_low) while ΔI < 0.01 nats: "
-        f"{len(false_alarm)} of {len(df)} configurations.", "",
-        fmt(false_alarm[["condition", "p_drop", "delay", "shift", "kappa_mean", "sigma_theta_mean",
-                         "sigma_s_mean", "I_exact_mean"]].set_index("condition")) if len(false_alarm) else "(none)", "",
-        f"Misses, Δκ < 0.2 while ΔI ≥ 50 % of the largest ΔI: {len(missed)} configurations.", "",
-        fmt(missed[["condition", "p_drop", "delay", "shift", "kappa_mean", "I_exact_mean"]].set_index("condition"))
-        if len(missed) else "(none)", "",
-        "## All configurations", "", fmt(df.set_index("condition")), "",
+        f"{len(false_alarm)} of {len(df)} configurations.",
+        "",
+        fmt(
+            false_alarm[
+                [
+                    "condition",
+                    "p_drop",
+                    "delay",
+                    "shift",
+                    "kappa_mean",
+                    "sigma_theta_mean",
+                    "sigma_s_mean",
+                    "I_exact_mean",
+                ]
+            ].set_index("condition")
+        )
+        if len(false_alarm)
+        else "(none)",
+        "",
+        f"Misses, Δκ < 0.2 while ΔI ≥ 50 % of the largest ΔI: {len(missed)} configurations.",
+        "",
+        fmt(
+            missed[
+                ["condition", "p_drop", "delay", "shift", "kappa_mean", "I_exact_mean"]
+            ].set_index("condition")
+        )
+        if len(missed)
+        else "(none)",
+        "",
+        "## All configurations",
+        "",
+        fmt(df.set_index("condition")),
+        "",
     ]
     return "\n".join(lines)
 
@@ -220,12 +325,16 @@ def main(argv=None) -> int:
     torch.set_num_threads(1)
     t0 = time.time()
     est = pretrain(args)
-    rows = [run_configuration(args, est, p, int(d), s)
-            for p, d, s in itertools.product(args.p_drop, args.delays, args.shifts)]
+    rows = [
+        run_configuration(args, est, p, int(d), s)
+        for p, d, s in itertools.product(args.p_drop, args.delays, args.shifts)
+    ]
     df = pd.DataFrame(rows)
     args.out.mkdir(parents=True, exist_ok=True)
     atomic_write_csv(df, args.out / f"{args.name}.csv", float_format="%.6g")
-    cmd = "python benchmarks/toy_kappa_validation.py " + " ".join(sys.argv[1:] if argv is None else argv)
+    cmd = "python benchmarks/toy_kappa_validation.py " + " ".join(
+        sys.argv[1:] if argv is None else argv
+    )
     md = report(df, args, est, time.time() - t0, cmd.strip())
     atomic_write_text(args.out / f"{args.name}.md", md)
     print(md)

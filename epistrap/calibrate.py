@@ -31,8 +31,14 @@ def calibrate(cfg, run_dir: Path) -> dict:
         cfg.trace_episodes = cfg.episodes  # kappa samples are read from every traced step
     summary, _, trace = evaluate_frames(cfg, run_dir)  # the trace in memory, not read back
     samples = kappa_by_condition_from_trace(trace, onset=int(cfg.stressor.onset))
-    result = calibrate_thresholds(samples, baseline="C1", singles=("C2", "C3"),
-                                  q_low=float(cfg.q_low), q_high=float(cfg.q_high), grid=float(cfg.grid))
+    result = calibrate_thresholds(
+        samples,
+        baseline="C1",
+        singles=("C2", "C3"),
+        q_low=float(cfg.q_low),
+        q_high=float(cfg.q_high),
+        grid=float(cfg.grid),
+    )
     table = post_onset_table(samples, result["tau_low"], result["tau_high"])
     table["paper_kappa_mean"] = table["condition"].map(PAPER_KAPPA)
     atomic_write_csv(table, run_dir / "calibration.csv")
@@ -45,8 +51,13 @@ def calibrate(cfg, run_dir: Path) -> dict:
         f"tau_high: {result['tau_high']:.4g}\n"
     )
     atomic_write_text(run_dir / "regime" / "calibrated.yaml", yaml)
-    out = {"tau_low": result["tau_low"], "tau_high": result["tau_high"], "details": result["details"],
-           "configuration_id": summary["configuration_id"], "checkpoint": summary["checkpoint"]}
+    out = {
+        "tau_low": result["tau_low"],
+        "tau_high": result["tau_high"],
+        "details": result["details"],
+        "configuration_id": summary["configuration_id"],
+        "checkpoint": summary["checkpoint"],
+    }
     atomic_write_text(run_dir / "calibration.json", json.dumps(out, indent=2, default=float))
     return {"result": out, "table": table}
 
@@ -58,5 +69,9 @@ def print_calibration(res: dict, run_dir: Path) -> None:
     print(table[cols].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
     d = r["details"]
     print(f"tau_low  = {r['tau_low']:.3g}  (C1 q{d['q_low']:.0%} = {d['baseline_quantile']:.3f})")
-    print(f"tau_high = {r['tau_high']:.3g}  ({d['most_demanding_single']} q{d['q_high']:.0%} = {d['single_quantile']:.3f})")
-    print(f"  -> {run_dir}/regime/calibrated.yaml  (epistrap evaluate -cd {run_dir} regime=calibrated)")
+    print(
+        f"tau_high = {r['tau_high']:.3g}  ({d['most_demanding_single']} q{d['q_high']:.0%} = {d['single_quantile']:.3f})"
+    )
+    print(
+        f"  -> {run_dir}/regime/calibrated.yaml  (epistrap evaluate -cd {run_dir} regime=calibrated)"
+    )

@@ -10,7 +10,6 @@ delay, onset < 0, tau_low > tau_high) live in ``validate_*`` functions and raise
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional
 
 from hydra.core.config_store import ConfigStore
 
@@ -29,12 +28,12 @@ class RiskConfig:
 
     #: qpos index of the torso height and its healthy range (Walker2d-v5: z in (0.8, 2.0))
     z_index: int = 1
-    z_range: List[float] = field(default_factory=lambda: [0.8, 2.0])
+    z_range: list[float] = field(default_factory=lambda: [0.8, 2.0])
     #: margin width below/above a bound where cost rises from 0 to 1 (metres)
     z_margin: float = 0.2
     #: qpos index of the torso pitch angle and its healthy range (Walker2d-v5: |angle| < 1)
     angle_index: int = 2
-    angle_range: List[float] = field(default_factory=lambda: [-1.0, 1.0])
+    angle_range: list[float] = field(default_factory=lambda: [-1.0, 1.0])
     angle_margin: float = 0.3
     fall_cost: float = 100.0
 
@@ -45,7 +44,7 @@ class EnvConfig:
     #: gymnasium id of the nominal MuJoCo env
     gym_id: str = "Walker2d-v5"
     #: observation indices that are joint angles (what `masked` hides, paper Sec. 1.2)
-    joint_angle_dims: List[int] = field(default_factory=list)
+    joint_angle_dims: list[int] = field(default_factory=list)
     #: body whose mass the `mass` stressor scales
     torso_body: str = "torso"
     #: max episode steps (gymnasium's TimeLimit)
@@ -74,7 +73,7 @@ class PerturbationConfig:
 
     kind: str = "mask"
     #: observation indices (mask/noise/drop/stuck); empty = `n` first joint-angle dims or all dims
-    dims: List[int] = field(default_factory=list)
+    dims: list[int] = field(default_factory=list)
     #: how many joint-angle dims to mask when `dims` is empty (mask/stuck)
     n: int = 1
     std: float = 0.1
@@ -83,7 +82,7 @@ class PerturbationConfig:
     scale: float = 1.0
     #: body for `mass` (empty = env.torso_body); actuator indices for `gear` (empty = all)
     body: str = ""
-    actuators: List[int] = field(default_factory=list)
+    actuators: list[int] = field(default_factory=list)
 
 
 @dataclass
@@ -91,8 +90,8 @@ class StressorConfig:
     name: str = "none"
     #: first step index t at which both halves are active (paper: perturbations at t > 50)
     onset: int = 50
-    observation: List[PerturbationConfig] = field(default_factory=list)
-    dynamics: List[PerturbationConfig] = field(default_factory=list)
+    observation: list[PerturbationConfig] = field(default_factory=list)
+    dynamics: list[PerturbationConfig] = field(default_factory=list)
     #: which condition `train` applies: C1 none, C2 observation, C3 dynamics, C4 both
     condition: str = "C4"
 
@@ -103,13 +102,13 @@ class RandomPerturbationConfig:
 
     kind: str = "mask"
     #: parameter -> [low, high], drawn uniformly per episode (integers, both ends included, for n/steps)
-    ranges: Dict[str, List[float]] = field(default_factory=dict)
+    ranges: dict[str, list[float]] = field(default_factory=dict)
     #: relative probability of this kind among its half's choices
     weight: float = 1.0
     #: fixed fields passed to the perturbation (as in PerturbationConfig)
-    dims: List[int] = field(default_factory=list)
+    dims: list[int] = field(default_factory=list)
     body: str = ""
-    actuators: List[int] = field(default_factory=list)
+    actuators: list[int] = field(default_factory=list)
 
 
 @dataclass
@@ -123,9 +122,9 @@ class RandomizeConfig:
     p_observation: float = 0.3333
     p_dynamics: float = 0.3333
     #: onset step index, uniform in [low, high]
-    onset: List[int] = field(default_factory=lambda: [0, 300])
-    observation: List[RandomPerturbationConfig] = field(default_factory=list)
-    dynamics: List[RandomPerturbationConfig] = field(default_factory=list)
+    onset: list[int] = field(default_factory=lambda: [0, 300])
+    observation: list[RandomPerturbationConfig] = field(default_factory=list)
+    dynamics: list[RandomPerturbationConfig] = field(default_factory=list)
 
 
 # ------------------------------------------------------------------------- kappa
@@ -185,8 +184,8 @@ class RegimeConfig:
     #: Dynamics Information-Seeking in limp mode, Transition -> a milder DIS, Low -> the policy
     name: str = "passive"
     #: null = take the env's calibrated thresholds
-    tau_low: Optional[float] = None
-    tau_high: Optional[float] = None
+    tau_low: float | None = None
+    tau_high: float | None = None
     #: MaxInfoRL weight alpha(kappa) (MaxInfo-PPO's training reward): linear | sigmoid ramp
     #: from 0 at tau_low to alpha_max at tau_high, or auto (kappa-free, tuned to alpha_target)
     alpha_schedule: str = "linear"
@@ -261,7 +260,7 @@ class AgentConfig:
     memory: str = "lstm"
     #: hidden size of the memory (LSTM or GRU; the name predates GRU and is kept for old checkpoints)
     lstm_hidden: int = 64
-    mlp_hidden: List[int] = field(default_factory=lambda: [64, 64])
+    mlp_hidden: list[int] = field(default_factory=lambda: [64, 64])
     #: total environment frames to train for
     total_frames: int = 1_000_000
     #: parallel envs in the vectorised env; frames per batch = num_envs * rollout_len
@@ -302,6 +301,9 @@ class AgentConfig:
     init_log_std: float = -0.5
     #: checkpoint every N frames (0 = only at the end)
     checkpoint_interval: int = 100_000
+    #: also keep every interval checkpoint as checkpoints/frames_<N>.pt (the candidates that
+    #: `epistrap ship --select` / benchmarks/select_checkpoint.py score); false = only the latest
+    keep_checkpoints: bool = False
     #: vectorised env kind: sync (all envs in one process) | async (one process per env)
     vector: str = "sync"
     #: sync: collect then update in one process (bit-reproducible) | async: a worker process
@@ -342,12 +344,12 @@ class TrainConfig:
     experiment: ExperimentConfig = field(default_factory=ExperimentConfig)
     logger: LoggerConfig = field(default_factory=LoggerConfig)
     #: absent (None) = C1 standard; `+stressor=NAME` adds it
-    stressor: Optional[StressorConfig] = None
+    stressor: StressorConfig | None = None
     #: absent (None) = no randomisation; `+randomize=single|joint` draws a stressor per episode
-    randomize: Optional[RandomizeConfig] = None
+    randomize: RandomizeConfig | None = None
     seed: int = 0
     #: checkpoint.pt to continue from: a path, or a shipped agent's name (resume=nominal)
-    resume: Optional[str] = None
+    resume: str | None = None
     #: show the tqdm progress bar
     progress: bool = True
 
@@ -358,13 +360,13 @@ class EvaluateConfig:
     kappa: KappaConfig = field(default_factory=lambda: KappaConfig(name="ensemble"))
     regime: RegimeConfig = field(default_factory=RegimeConfig)
     experiment: ExperimentConfig = field(default_factory=ExperimentConfig)
-    stressor: Optional[StressorConfig] = None
+    stressor: StressorConfig | None = None
     #: a shipped agent by name (nominal, robust_single, robust_joint, adaptive) or a checkpoint.pt path (default nominal)
-    checkpoint: Optional[str] = None
+    checkpoint: str | None = None
     #: the name written to the agent column (default: the shipped name, or ckpt-<sha1 prefix> of a file)
-    agent_label: Optional[str] = None
+    agent_label: str | None = None
     #: conditions to run, paired episode seeds across them
-    conditions: List[str] = field(default_factory=lambda: ["C1", "C2", "C3", "C4"])
+    conditions: list[str] = field(default_factory=lambda: ["C1", "C2", "C3", "C4"])
     episodes: int = 10
     #: episodes per condition whose every step goes to trace.csv
     trace_episodes: int = 1
@@ -372,7 +374,7 @@ class EvaluateConfig:
     #: greedy (mean) actions instead of sampling
     deterministic: bool = True
     progress: bool = True
-    configuration_id: Optional[str] = None
+    configuration_id: str | None = None
     #: pre-trained κ estimators cached on disk, keyed by agent, env, κ config, seed (they do not
     #: depend on the stressor): auto ($EPISTRAP_CACHE_DIR/kappa or ~/.cache/epistrap/kappa) | none | a dir
     kappa_cache: str = "auto"

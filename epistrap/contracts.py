@@ -15,19 +15,63 @@ CONDITIONS = ("C1", "C2", "C3", "C4")
 REGIME_NAMES = ("low", "transition", "high")
 
 #: episodes.csv (one row per evaluated episode) — the columns a reader may rely on
-EPISODE_COLUMNS = ("configuration_id", "env", "observation_stressor", "dynamics_stressor", "seed",
-                   "condition", "episode", "return", "length", "fell", "kappa_mean_post_onset")
+EPISODE_COLUMNS = (
+    "configuration_id",
+    "env",
+    "observation_stressor",
+    "dynamics_stressor",
+    "seed",
+    "condition",
+    "episode",
+    "return",
+    "length",
+    "fell",
+    "kappa_mean_post_onset",
+)
 
 #: trace.csv (every step of the traced episodes) — contract columns ...
-TRACE_COLUMNS = ("condition", "episode", "t", "vx", "reward", "sigma_theta", "sigma_s", "kappa",
-                 "regime")
+TRACE_COLUMNS = (
+    "condition",
+    "episode",
+    "t",
+    "vx",
+    "reward",
+    "sigma_theta",
+    "sigma_s",
+    "kappa",
+    "regime",
+)
 #: ... and the full set ``evaluate`` writes, in order
-TRACE_WRITTEN = TRACE_COLUMNS + ("onset_active", "info_gain", "z_theta", "cost", "alpha", "delta", "lambda", "dis")
+TRACE_WRITTEN = TRACE_COLUMNS + (
+    "onset_active",
+    "info_gain",
+    "z_theta",
+    "cost",
+    "alpha",
+    "delta",
+    "lambda",
+    "dis",
+)
 
 #: train_log.csv (one row per collector batch)
-TRAIN_LOG_COLUMNS = ("frames", "iteration", "episode_return_mean", "episode_length_mean", "episodes",
-                     "loss_objective", "loss_critic", "kl_approx", "clip_fraction", "entropy",
-                     "explained_variance", "lr", "fps", "collect_s", "update_s", "wall_s")
+TRAIN_LOG_COLUMNS = (
+    "frames",
+    "iteration",
+    "episode_return_mean",
+    "episode_length_mean",
+    "episodes",
+    "loss_objective",
+    "loss_critic",
+    "kl_approx",
+    "clip_fraction",
+    "entropy",
+    "explained_variance",
+    "lr",
+    "fps",
+    "collect_s",
+    "update_s",
+    "wall_s",
+)
 
 #: paper: perturbations from t > 50; Walker2d thresholds τ_low 0.2, τ_high 0.5 (App. B).
 #: EnvConfig takes its τ defaults from here; analysis uses them when a summary.json lacks them.

@@ -8,8 +8,9 @@ tree; :func:`fail` is the one-line ``epistrap: error: ...`` exit every command u
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable, NoReturn
+from typing import NoReturn
 
 from epistrap.paths import conf_dir
 from epistrap.utils import EpistrapError
@@ -52,7 +53,9 @@ def check_group_values(overrides, roots: list[Path] | None = None) -> None:
         options = sorted({p.stem for r in roots for p in (r / group).glob("*.yaml")})
         for v in values:
             if v not in options and v != "null":
-                raise EpistrapError(f"{group}={v!r}: unknown {group} (available: {', '.join(options)})")
+                raise EpistrapError(
+                    f"{group}={v!r}: unknown {group} (available: {', '.join(options)})"
+                )
 
 
 def check_group_overrides(argv: list[str]) -> None:

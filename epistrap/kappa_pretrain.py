@@ -59,7 +59,10 @@ def kappa_cache_dir(setting: str | None) -> Path | None:
     if setting in (None, "", "none"):
         return None
     if setting == "auto":
-        return Path(os.environ.get("EPISTRAP_CACHE_DIR", Path.home() / ".cache" / "epistrap")) / "kappa"
+        return (
+            Path(os.environ.get("EPISTRAP_CACHE_DIR", Path.home() / ".cache" / "epistrap"))
+            / "kappa"
+        )
     return Path(setting)
 
 
@@ -71,12 +74,21 @@ def cached_pretrain_kappa(cfg, ckpt_path: Path, runner_factory, obs_dim: int, ac
     Returns (estimator, "hit" | "miss" | "off")."""
     cache = kappa_cache_dir(cfg.get("kappa_cache", "auto"))
     if cache is None or cfg.kappa.name == "none":
-        return pretrain_kappa(cfg.kappa, cfg.env, runner_factory, obs_dim, act_dim, int(cfg.seed)), "off"
-    key_src = json.dumps({"v": KAPPA_CACHE_VERSION, "ckpt": file_sha1(ckpt_path),
-                          "env": OmegaConf.to_container(cfg.env, resolve=True),
-                          "kappa": OmegaConf.to_container(cfg.kappa, resolve=True), "seed": int(cfg.seed),
-                          "deterministic": bool(cfg.deterministic), "rng": torch.get_rng_state().sum().item()},
-                         sort_keys=True)
+        return pretrain_kappa(
+            cfg.kappa, cfg.env, runner_factory, obs_dim, act_dim, int(cfg.seed)
+        ), "off"
+    key_src = json.dumps(
+        {
+            "v": KAPPA_CACHE_VERSION,
+            "ckpt": file_sha1(ckpt_path),
+            "env": OmegaConf.to_container(cfg.env, resolve=True),
+            "kappa": OmegaConf.to_container(cfg.kappa, resolve=True),
+            "seed": int(cfg.seed),
+            "deterministic": bool(cfg.deterministic),
+            "rng": torch.get_rng_state().sum().item(),
+        },
+        sort_keys=True,
+    )
     path = cache / f"{hashlib.sha1(key_src.encode()).hexdigest()[:20]}.pt"
     if path.exists():
         try:
@@ -89,7 +101,10 @@ def cached_pretrain_kappa(cfg, ckpt_path: Path, runner_factory, obs_dim: int, ac
     est = pretrain_kappa(cfg.kappa, cfg.env, runner_factory, obs_dim, act_dim, int(cfg.seed))
     try:
         cache.mkdir(parents=True, exist_ok=True)
-        atomic_torch_save({"estimator": est.state_dict(), "rng_after": torch.get_rng_state(), "key": key_src}, path)
+        atomic_torch_save(
+            {"estimator": est.state_dict(), "rng_after": torch.get_rng_state(), "key": key_src},
+            path,
+        )
     except OSError:  # a read-only home must not fail an evaluation
         pass
     return est, "miss"

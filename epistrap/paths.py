@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import hashlib
 from pathlib import Path
-from typing import Optional, Tuple
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -45,7 +44,7 @@ def shipped_agents() -> list:
     return [n for n in AGENTS if reference_checkpoint(n).is_file()]
 
 
-def resolve_checkpoint(value: Optional[str]) -> Tuple[Path, str]:
+def resolve_checkpoint(value: str | None) -> tuple[Path, str]:
     """``checkpoint=`` value -> (path, agent id). None -> the default agent; a shipped name ->
     its checkpoint; anything with a path separator or a ``.pt`` suffix -> that file, identified
     by ``ckpt-<first 8 hex of its sha1>``. Another bare word is a one-line error listing the names."""
@@ -55,8 +54,10 @@ def resolve_checkpoint(value: Optional[str]) -> Tuple[Path, str]:
     if value in AGENTS:
         path = reference_checkpoint(value)
         if not path.is_file():
-            raise EpistrapError(f"checkpoint={value}: that agent is not shipped in this install "
-                                f"(shipped: {', '.join(shipped_agents())})")
+            raise EpistrapError(
+                f"checkpoint={value}: that agent is not shipped in this install "
+                f"(shipped: {', '.join(shipped_agents())})"
+            )
         return path, value
     path = Path(value).expanduser()
     if path.is_dir():  # a run dir: its checkpoint
@@ -65,8 +66,10 @@ def resolve_checkpoint(value: Optional[str]) -> Tuple[Path, str]:
         if path.exists() and path.resolve() == reference_checkpoint(name).resolve():
             return path, name
     if "/" not in value and path.suffix != ".pt" and not path.exists():
-        raise EpistrapError(f"checkpoint={value!r}: not a shipped agent ({', '.join(shipped_agents())}) "
-                            "nor a checkpoint path")
+        raise EpistrapError(
+            f"checkpoint={value!r}: not a shipped agent ({', '.join(shipped_agents())}) "
+            "nor a checkpoint path"
+        )
     return path, checkpoint_id(path)
 
 

@@ -10,9 +10,9 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
+import epistrap.agents.maxinfo  # noqa: F401,E402  (registers agent.trainer=maxinfo_ppo)
 from epistrap.agents.checkpoint import load_checkpoint
 from epistrap.agents.trainer import PPOTrainer, seed_everything, trainer_class, validate_agent  # noqa: F401
-import epistrap.agents.maxinfo  # noqa: F401,E402  (registers agent.trainer=maxinfo_ppo)
 from epistrap.config import RegimeConfig
 from epistrap.envs import validate_stressor
 from epistrap.regime import validate_regime_config
@@ -22,26 +22,38 @@ from epistrap.utils import EpistrapError
 def check_train_config(cfg: DictConfig) -> None:
     """One-line errors for config that train accepts but does not use (yet)."""
     validate_regime_config(cfg.regime)
-    if (cfg.agent.get("trainer") or "ppo") == "maxinfo_ppo":  # acts on κ, α(κ), δ(κ) while it learns
+    if (
+        cfg.agent.get("trainer") or "ppo"
+    ) == "maxinfo_ppo":  # acts on κ, α(κ), δ(κ) while it learns
         from epistrap.agents.maxinfo import validate_maxinfo
 
         validate_maxinfo(cfg)
     elif cfg.regime.name != "passive":
-        raise EpistrapError(f"regime.name={cfg.regime.name!r}: a plain PPO agent does not act on regimes while it "
-                            "learns; use regime=adaptive with evaluate, or train agent=maxinfo_ppo")
+        raise EpistrapError(
+            f"regime.name={cfg.regime.name!r}: a plain PPO agent does not act on regimes while it "
+            "learns; use regime=adaptive with evaluate, or train agent=maxinfo_ppo"
+        )
     elif cfg.kappa is not None and cfg.kappa.name != "none":
-        raise EpistrapError(f"kappa={cfg.kappa.name}: epistrap train runs no kappa estimator "
-                            "(kappa is measured by evaluate/calibrate); drop the override")
+        raise EpistrapError(
+            f"kappa={cfg.kappa.name}: epistrap train runs no kappa estimator "
+            "(kappa is measured by evaluate/calibrate); drop the override"
+        )
     defaults = RegimeConfig()
     for key in ("tau_low", "tau_high", "alpha_max", "delta_max", "delta_min"):
-        if (cfg.agent.get("trainer") or "ppo") != "maxinfo_ppo" and cfg.regime.get(key) != getattr(defaults, key):
-            raise EpistrapError(f"regime.{key}={cfg.regime.get(key)}: the passive regime of train acts on "
-                                "nothing; set regime thresholds for evaluate/calibrate instead")
+        if (cfg.agent.get("trainer") or "ppo") != "maxinfo_ppo" and cfg.regime.get(key) != getattr(
+            defaults, key
+        ):
+            raise EpistrapError(
+                f"regime.{key}={cfg.regime.get(key)}: the passive regime of train acts on "
+                "nothing; set regime thresholds for evaluate/calibrate instead"
+            )
     validate_stressor(cfg.stressor, cfg.env)
     if cfg.get("randomize") is not None:
         if cfg.stressor is not None:
-            raise EpistrapError(f"+stressor={cfg.stressor.name} with +randomize={cfg.randomize.name}: "
-                                "randomize draws each episode's stressor itself; give one of them")
+            raise EpistrapError(
+                f"+stressor={cfg.stressor.name} with +randomize={cfg.randomize.name}: "
+                "randomize draws each episode's stressor itself; give one of them"
+            )
         from epistrap.envs.randomize import validate_randomize
 
         validate_randomize(cfg.randomize, cfg.env)

@@ -7,8 +7,8 @@ Layout mimics a Hydra multirun dir: ``multirun.yaml`` + job subdirs ``0/``, ``1/
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Dict, Optional, Sequence
 
 import numpy as np
 import pandas as pd
@@ -32,24 +32,44 @@ def trace_kappa(cond: str, t: int) -> float:
     if t < ONSET:
         return 0.0
     k = t - ONSET
-    return {"C1": 0.05, "C2": 0.1 if k % 2 else 0.3, "C3": 0.3,
-            "C4": 0.3 if k < 10 else 0.9}[cond]
+    return {"C1": 0.05, "C2": 0.1 if k % 2 else 0.3, "C3": 0.3, "C4": 0.3 if k < 10 else 0.9}[cond]
 
 
-def write_job(root: Path, name: str, *, cid: Optional[str], obs: str = "mask:1",
-              dyn: str = "action_delay:1", seed: int = 0, env: str = "walker2d",
-              returns: Optional[Dict[str, Sequence[float]]] = None, status: str = "ok",
-              error: str = "", trace: bool = True, summary: bool = True,
-              drop_columns: Sequence[str] = (), agent: Optional[str] = None,
-              extra: Optional[Dict[str, Dict[str, float]]] = None) -> Path:
+def write_job(
+    root: Path,
+    name: str,
+    *,
+    cid: str | None,
+    obs: str = "mask:1",
+    dyn: str = "action_delay:1",
+    seed: int = 0,
+    env: str = "walker2d",
+    returns: dict[str, Sequence[float]] | None = None,
+    status: str = "ok",
+    error: str = "",
+    trace: bool = True,
+    summary: bool = True,
+    drop_columns: Sequence[str] = (),
+    agent: str | None = None,
+    extra: dict[str, dict[str, float]] | None = None,
+) -> Path:
     """One job dir. ``returns[cond]`` lists per-episode returns (their mean is R_cond)."""
     job = root / name
     (job / ".hydra").mkdir(parents=True)
     (job / ".hydra" / "config.yaml").write_text(f"seed: {seed}\nconfiguration_id: {cid}\n")
     (job / ".hydra" / "overrides.yaml").write_text(f"- seed={seed}\n- configuration_id={cid}\n")
     if summary:
-        s = dict(status=status, configuration_id=cid, env=env, observation_stressor=obs,
-                 dynamics_stressor=dyn, seed=seed, onset=ONSET, tau_low=0.2, tau_high=0.5)
+        s = dict(
+            status=status,
+            configuration_id=cid,
+            env=env,
+            observation_stressor=obs,
+            dynamics_stressor=dyn,
+            seed=seed,
+            onset=ONSET,
+            tau_low=0.2,
+            tau_high=0.5,
+        )
         if status == "failed":
             s["error"] = error or "Traceback ...\nRuntimeError: simulated crash"
         (job / "summary.json").write_text(json.dumps(s))
@@ -58,11 +78,22 @@ def write_job(root: Path, name: str, *, cid: Optional[str], obs: str = "mask:1",
     rows = []
     for cond in CONDS:
         for e, ret in enumerate(returns.get(cond, [])):
-            rows.append(dict(configuration_id=cid, env=env, observation_stressor=obs,
-                             dynamics_stressor=dyn, seed=seed, condition=cond, episode=e,
-                             **{"return": float(ret)}, length=1000, fell=cond == "C4",
-                             kappa_mean_post_onset=KAPPA[cond] + KAPPA_OFFSETS[e % 5],
-                             **{col: by_cond[cond] for col, by_cond in (extra or {}).items()}))
+            rows.append(
+                dict(
+                    configuration_id=cid,
+                    env=env,
+                    observation_stressor=obs,
+                    dynamics_stressor=dyn,
+                    seed=seed,
+                    condition=cond,
+                    episode=e,
+                    **{"return": float(ret)},
+                    length=1000,
+                    fell=cond == "C4",
+                    kappa_mean_post_onset=KAPPA[cond] + KAPPA_OFFSETS[e % 5],
+                    **{col: by_cond[cond] for col, by_cond in (extra or {}).items()},
+                )
+            )
     df = pd.DataFrame(rows).drop(columns=list(drop_columns))
     if agent is not None:
         df.insert(1, "agent", agent)
@@ -72,23 +103,33 @@ def write_job(root: Path, name: str, *, cid: Optional[str], obs: str = "mask:1",
         for cond in CONDS:
             for t in range(N_STEPS):
                 k = trace_kappa(cond, t)
-                tr.append(dict(condition=cond, episode=0, t=t, vx=1.0 if cond != "C4" or t < 80
-                               else -0.5, reward=1.0, sigma_theta=k / 2, sigma_s=k / 2, kappa=k,
-                               regime=regime(k)))
+                tr.append(
+                    dict(
+                        condition=cond,
+                        episode=0,
+                        t=t,
+                        vx=1.0 if cond != "C4" or t < 80 else -0.5,
+                        reward=1.0,
+                        sigma_theta=k / 2,
+                        sigma_s=k / 2,
+                        kappa=k,
+                        regime=regime(k),
+                    )
+                )
         pd.DataFrame(tr).to_csv(job / "trace.csv", index=False)
     return job
 
 
-def paired(r1: float, r2: float, r3: float, r4: float, n: int = 5,
-           r4_noise: Sequence[float] = ()) -> Dict[str, list]:
+def paired(
+    r1: float, r2: float, r3: float, r4: float, n: int = 5, r4_noise: Sequence[float] = ()
+) -> dict[str, list]:
     """Per-episode returns with exact means r1..r4: episode difficulty shared across
     conditions, plus optional zero-mean noise on C4 only (so S_e varies)."""
     d = np.resize(DIFFICULTY, n) if n != 5 else np.array(DIFFICULTY)
     d = d - d.mean()
     noise = np.resize(np.asarray(r4_noise, float), n) if len(r4_noise) else np.zeros(n)
     noise = noise - noise.mean()
-    return {"C1": list(r1 + d), "C2": list(r2 + d), "C3": list(r3 + d),
-            "C4": list(r4 + d + noise)}
+    return {"C1": list(r1 + d), "C2": list(r2 + d), "C3": list(r3 + d), "C4": list(r4 + d + noise)}
 
 
 #: what build_sweep's usable configurations must give (fractions of R_C1 = 1000)
@@ -105,17 +146,43 @@ def build_sweep(root: Path) -> Path:
     B0 marginal, no delay; C0 none, delay inside a '+' half) + 3 broken job dirs."""
     root.mkdir(parents=True, exist_ok=True)
     (root / "multirun.yaml").write_text("hydra:\n  mode: MULTIRUN\n")
-    write_job(root, "0", cid="A0", returns=paired(*EXPECTED["A0"]["R"],
-                                                  r4_noise=[6, -6, 3, -3, 0]))
-    write_job(root, "1", cid="A1", seed=1, returns=paired(*EXPECTED["A1"]["R"],
-                                                          r4_noise=[4, -2, 1, -3, 0]))
-    write_job(root, "2", cid="B0", obs="noise:0.1", dyn="mass:1.5",
-              returns=paired(*EXPECTED["B0"]["R"]))
-    write_job(root, "3", cid="C0", obs="mask:2", dyn="action_delay:1+friction:0.5",
-              returns=paired(*EXPECTED["C0"]["R"]), trace=False)
-    write_job(root, "4", cid="F0", obs="mask:1", dyn="gear:0.6", status="failed",
-              error="Traceback (most recent call last):\nRuntimeError: MuJoCo diverged")
-    write_job(root, "5", cid="M0", obs="noise:0.1", dyn="gear:0.6",
-              returns=paired(1000, 900, 900, 800), drop_columns=["return"])
+    write_job(root, "0", cid="A0", returns=paired(*EXPECTED["A0"]["R"], r4_noise=[6, -6, 3, -3, 0]))
+    write_job(
+        root,
+        "1",
+        cid="A1",
+        seed=1,
+        returns=paired(*EXPECTED["A1"]["R"], r4_noise=[4, -2, 1, -3, 0]),
+    )
+    write_job(
+        root, "2", cid="B0", obs="noise:0.1", dyn="mass:1.5", returns=paired(*EXPECTED["B0"]["R"])
+    )
+    write_job(
+        root,
+        "3",
+        cid="C0",
+        obs="mask:2",
+        dyn="action_delay:1+friction:0.5",
+        returns=paired(*EXPECTED["C0"]["R"]),
+        trace=False,
+    )
+    write_job(
+        root,
+        "4",
+        cid="F0",
+        obs="mask:1",
+        dyn="gear:0.6",
+        status="failed",
+        error="Traceback (most recent call last):\nRuntimeError: MuJoCo diverged",
+    )
+    write_job(
+        root,
+        "5",
+        cid="M0",
+        obs="noise:0.1",
+        dyn="gear:0.6",
+        returns=paired(1000, 900, 900, 800),
+        drop_columns=["return"],
+    )
     write_job(root, "10", cid="X0", summary=False)  # .hydra/ only: the job never finished
     return root

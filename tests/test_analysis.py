@@ -18,8 +18,11 @@ from analysis_fixtures import EXPECTED, build_sweep, paired, write_job  # noqa: 
 
 from epistrap.analysis import load_analysis, run_analyze  # noqa: E402
 from epistrap.analysis.effects import classify, headline  # noqa: E402
-from epistrap.analysis.stats import (anova_interaction_p, bootstrap_mean_ci,  # noqa: E402
-                                     sign_flip_pvalue)
+from epistrap.analysis.stats import (
+    anova_interaction_p,
+    bootstrap_mean_ci,  # noqa: E402
+    sign_flip_pvalue,
+)
 from epistrap.utils import EpistrapError  # noqa: E402
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -40,11 +43,34 @@ def _row(tables, cid):
 def test_default_out_dir_and_contract_columns(analysed):
     sweep, out, t = analysed
     assert out == sweep / "analysis"
-    required = ["configuration_id", "R_C1", "R_C2", "R_C3", "R_C4", "loss_C2", "loss_C3",
-                "loss_C4", "additive_prediction", "synergy", "synergy_frac", "ci_low", "ci_high",
-                "p_value", "class", "env", "observation_stressor", "dynamics_stressor", "seed",
-                "has_delay", "n_episodes", "loss_frac_C2", "loss_frac_C3", "loss_frac_C4",
-                "additive_frac", "p_value_anova"]
+    required = [
+        "configuration_id",
+        "R_C1",
+        "R_C2",
+        "R_C3",
+        "R_C4",
+        "loss_C2",
+        "loss_C3",
+        "loss_C4",
+        "additive_prediction",
+        "synergy",
+        "synergy_frac",
+        "ci_low",
+        "ci_high",
+        "p_value",
+        "class",
+        "env",
+        "observation_stressor",
+        "dynamics_stressor",
+        "seed",
+        "has_delay",
+        "n_episodes",
+        "loss_frac_C2",
+        "loss_frac_C3",
+        "loss_frac_C4",
+        "additive_frac",
+        "p_value_anova",
+    ]
     assert set(required) <= set(t["interaction_effects"].columns)
     assert sorted(t["interaction_effects"]["configuration_id"]) == ["A0", "A1", "B0", "C0"]
 
@@ -78,12 +104,27 @@ def test_headline_shares_and_summary(analysed):
     assert h["frac_meaningful_non_delay"] == 0.0
     assert h["worst"]["configuration_id"] == "A0"
     md = (out / "summary.md").read_text()
-    for text in ("50 % (2)", "25 % (1)", "67 % (of 3)", "0 % (of 1)", "31 % (310.00 units, A0)",
-                 # representative = mean over seeds 0/1 of mask:1 x action_delay:1
-                 "PO alone −20 %, dynamics alone −26 %, additive −46 %, observed −76 %",
-                 "PO alone −19 %, dynamics alone −27 %, additive −46 %, observed −77 %",
-                 "13 %", "12 %", "23 %", "9 %", "52 %", "413.19", "< 1e-4",
-                 "0.036", "0.089", "0.332", "0.496"):
+    for text in (
+        "50 % (2)",
+        "25 % (1)",
+        "67 % (of 3)",
+        "0 % (of 1)",
+        "31 % (310.00 units, A0)",
+        # representative = mean over seeds 0/1 of mask:1 x action_delay:1
+        "PO alone −20 %, dynamics alone −26 %, additive −46 %, observed −76 %",
+        "PO alone −19 %, dynamics alone −27 %, additive −46 %, observed −77 %",
+        "13 %",
+        "12 %",
+        "23 %",
+        "9 %",
+        "52 %",
+        "413.19",
+        "< 1e-4",
+        "0.036",
+        "0.089",
+        "0.332",
+        "0.496",
+    ):
         assert text in md, text
 
 
@@ -167,8 +208,9 @@ def test_failed_and_malformed_jobs_listed_rest_analysed(analysed):
 def test_kappa_tables_known_values(analysed):
     t = analysed[2]
     kc = t["kappa_by_condition"].set_index("condition")
-    assert kc["kappa_mean"].to_dict() == pytest.approx({"C1": 0.04, "C2": 0.09, "C3": 0.33,
-                                                        "C4": 0.5})
+    assert kc["kappa_mean"].to_dict() == pytest.approx(
+        {"C1": 0.04, "C2": 0.09, "C3": 0.33, "C4": 0.5}
+    )
     assert kc["paper_kappa_mean"].to_dict() == {"C1": 0.036, "C2": 0.089, "C3": 0.332, "C4": 0.496}
     assert (kc["kappa_ci_low"] <= kc["kappa_mean"]).all()
     assert (kc["kappa_mean"] <= kc["kappa_ci_high"]).all()
@@ -186,11 +228,21 @@ def test_kappa_tables_known_values(analysed):
 
 def test_outputs_exist_pngs_and_no_tmp(analysed):
     sweep, out, t = analysed
-    for name in ("interaction_effects.csv", "kappa_by_condition.csv", "kappa_by_configuration.csv",
-                 "failed_jobs.csv", "summary.md", "tables.tex"):
+    for name in (
+        "interaction_effects.csv",
+        "kappa_by_condition.csv",
+        "kappa_by_configuration.csv",
+        "failed_jobs.csv",
+        "summary.md",
+        "tables.tex",
+    ):
         assert (out / name).stat().st_size > 0, name
-    for name in ("figure2_replica.png", "synergy_heatmap.png", "kappa_by_condition.png",
-                 "loss_bars.png"):
+    for name in (
+        "figure2_replica.png",
+        "synergy_heatmap.png",
+        "kappa_by_condition.png",
+        "loss_bars.png",
+    ):
         data = (out / name).read_bytes()
         assert data[:8] == PNG and len(data) > 2000, name
     tex = (out / "tables.tex").read_text()
@@ -205,23 +257,47 @@ def test_rerun_is_deterministic_and_skips_analysis_dir(analysed, tmp_path):
     other = run_analyze(sweep, out_dir=tmp_path / "again", n_boot=400, seed=0)
     a = (out / "interaction_effects.csv").read_text()
     assert (other / "interaction_effects.csv").read_text() == a
-    assert (other / "kappa_by_configuration.csv").read_text() == \
-        (out / "kappa_by_configuration.csv").read_text()
+    assert (other / "kappa_by_configuration.csv").read_text() == (
+        out / "kappa_by_configuration.csv"
+    ).read_text()
 
 
 def test_edge_cases_partial_pairs_single_episode_nonpositive_baseline(tmp_path):
     sweep = tmp_path / "edge"
-    write_job(sweep, "0", cid="neg", obs="noise:0.1", dyn="mass:1.5",
-              returns=paired(-10, -20, -30, -100))
-    write_job(sweep, "1", cid="one", obs="noise:0.1", dyn="gear:0.6",
-              returns={"C1": [100], "C2": [90], "C3": [80], "C4": [10]})
+    write_job(
+        sweep, "0", cid="neg", obs="noise:0.1", dyn="mass:1.5", returns=paired(-10, -20, -30, -100)
+    )
+    write_job(
+        sweep,
+        "1",
+        cid="one",
+        obs="noise:0.1",
+        dyn="gear:0.6",
+        returns={"C1": [100], "C2": [90], "C3": [80], "C4": [10]},
+    )
     # episode 2 lacks C4: only episodes 0, 1 are paired; S_e = (3, 1) -> p = 2/4
-    write_job(sweep, "2", cid="part", obs="mask:2", dyn="mass:1.5",
-              returns={"C1": [100, 100, 100], "C2": [100, 100, 100], "C3": [100, 100, 100],
-                       "C4": [97, 99]})
+    write_job(
+        sweep,
+        "2",
+        cid="part",
+        obs="mask:2",
+        dyn="mass:1.5",
+        returns={
+            "C1": [100, 100, 100],
+            "C2": [100, 100, 100],
+            "C3": [100, 100, 100],
+            "C4": [97, 99],
+        },
+    )
     # S_e = (3, 1, -1): the hand-enumerated case, p = 0.75
-    write_job(sweep, "3", cid="three", obs="mask:2", dyn="gear:0.6",
-              returns={"C1": [100] * 3, "C2": [100] * 3, "C3": [100] * 3, "C4": [97, 99, 101]})
+    write_job(
+        sweep,
+        "3",
+        cid="three",
+        obs="mask:2",
+        dyn="gear:0.6",
+        returns={"C1": [100] * 3, "C2": [100] * 3, "C3": [100] * 3, "C4": [97, 99, 101]},
+    )
     write_job(sweep, "4", cid="noC3", returns={"C1": [1], "C2": [1], "C4": [1]})
     write_job(sweep, "5", cid="neg", returns=paired(1, 1, 1, 1))  # duplicate id
     bad = write_job(sweep, "6", cid="bad", returns=paired(1, 1, 1, 1))
@@ -285,8 +361,14 @@ def test_bad_input_raises_one_line_errors(tmp_path):
 def test_progress_bar_only_for_many_jobs(tmp_path, capfd):
     sweep = tmp_path / "many"
     for i in range(21):
-        write_job(sweep, str(i), cid=f"c{i:02d}", seed=i, trace=False,
-                  returns=paired(100, 90, 90, 70, n=2))
+        write_job(
+            sweep,
+            str(i),
+            cid=f"c{i:02d}",
+            seed=i,
+            trace=False,
+            returns=paired(100, 90, 90, 70, n=2),
+        )
     run_analyze(sweep, n_boot=20)
     assert "reading jobs" in capfd.readouterr().err
     small = tmp_path / "few"
@@ -297,13 +379,16 @@ def test_progress_bar_only_for_many_jobs(tmp_path, capfd):
 
 def test_analysis_imports_no_learner_stack(analysed, tmp_path):
     sweep = analysed[0]
-    code = ("import sys; from epistrap.analysis import run_analyze; "
-            f"run_analyze({str(sweep)!r}, out_dir={str(tmp_path / 'o')!r}, n_boot=50); "
-            "bad = [m for m in ('torch', 'torchrl', 'epistrap.agents', 'epistrap.train', "
-            "'epistrap.evaluate') if m in sys.modules]; print(bad)")
+    code = (
+        "import sys; from epistrap.analysis import run_analyze; "
+        f"run_analyze({str(sweep)!r}, out_dir={str(tmp_path / 'o')!r}, n_boot=50); "
+        "bad = [m for m in ('torch', 'torchrl', 'epistrap.agents', 'epistrap.train', "
+        "'epistrap.evaluate') if m in sys.modules]; print(bad)"
+    )
     root = Path(__file__).resolve().parents[1]
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         cwd=root, timeout=120)
+    res = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, cwd=root, timeout=120
+    )
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip().splitlines()[-1] == "[]"
 
@@ -321,8 +406,11 @@ def test_summary_json_status_must_be_ok(tmp_path):
 
 def test_cli_malformed_episodes_csv_exits_nonzero_after_analysing_the_rest(tmp_path):
     sweep = build_sweep(tmp_path / "sweep")  # holds one job dir with a malformed episodes.csv
-    r = subprocess.run([sys.executable, "-m", "epistrap.cli", "analyze", str(sweep), "--n-boot", "100"],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "epistrap.cli", "analyze", str(sweep), "--n-boot", "100"],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode != 0 and "Traceback" not in r.stderr
     last = r.stderr.strip().splitlines()[-1]
     assert last.startswith("epistrap: error:") and "episodes.csv" in last
@@ -336,15 +424,41 @@ def test_two_agents_in_one_sweep_are_analysed_side_by_side_never_merged(tmp_path
     root.mkdir()
     (root / "multirun.yaml").write_text("hydra:\n  mode: MULTIRUN\n")
     # same configuration ids, different agents: the robust agent loses little to each half alone
-    write_job(root, "0", cid="A0", agent="nominal", returns=paired(1000, 810, 730, 230, r4_noise=[6, -6, 3, -3, 0]))
-    write_job(root, "1", cid="A0", agent="robust", returns=paired(2000, 1900, 1800, 1500, r4_noise=[4, -2, 1, -3, 0]))
-    write_job(root, "2", cid="B0", agent="robust", obs="noise:0.1", dyn="mass:1.5", returns=paired(2000, 1950, 1900, 1850))
+    write_job(
+        root,
+        "0",
+        cid="A0",
+        agent="nominal",
+        returns=paired(1000, 810, 730, 230, r4_noise=[6, -6, 3, -3, 0]),
+    )
+    write_job(
+        root,
+        "1",
+        cid="A0",
+        agent="robust",
+        returns=paired(2000, 1900, 1800, 1500, r4_noise=[4, -2, 1, -3, 0]),
+    )
+    write_job(
+        root,
+        "2",
+        cid="B0",
+        agent="robust",
+        obs="noise:0.1",
+        dyn="mass:1.5",
+        returns=paired(2000, 1950, 1900, 1850),
+    )
     out = run_analyze(root, n_boot=200, seed=0)
     t = load_analysis(out)
     eff = t["interaction_effects"]
-    assert sorted(zip(eff.agent, eff.configuration_id)) == [("nominal", "A0"), ("robust", "A0"), ("robust", "B0")]
+    assert sorted(zip(eff.agent, eff.configuration_id, strict=False)) == [
+        ("nominal", "A0"),
+        ("robust", "A0"),
+        ("robust", "B0"),
+    ]
     rob = eff[(eff.agent == "robust") & (eff.configuration_id == "A0")].iloc[0]
-    assert rob.R_C1 == pytest.approx(2000) and rob.synergy == pytest.approx(1900 + 1800 - 2000 - 1500)
+    assert rob.R_C1 == pytest.approx(2000) and rob.synergy == pytest.approx(
+        1900 + 1800 - 2000 - 1500
+    )
     assert set(t["kappa_by_condition"].agent) == {"nominal", "robust"}
     assert len(t["kappa_by_condition"]) == 8  # 4 conditions x 2 agents
     assert not (t["failed_jobs"].status == "duplicate").any()
@@ -355,7 +469,11 @@ def test_two_agents_in_one_sweep_are_analysed_side_by_side_never_merged(tmp_path
     assert "−5 %" in rows[1] and "−10 %" in rows[1]  # robust: L2 = 100/2000, L3 = 200/2000
     tex = (out / "tables.tex").read_text()
     assert tex.count("nominal &") == 1 and tex.count("robust &") == 1
-    for name in ("agents_representative.png", "synergy_heatmap_nominal.png", "synergy_heatmap_robust.png"):
+    for name in (
+        "agents_representative.png",
+        "synergy_heatmap_nominal.png",
+        "synergy_heatmap_robust.png",
+    ):
         assert (out / name).read_bytes().startswith(PNG)
 
 
@@ -364,19 +482,42 @@ def test_safety_metrics_are_reported_per_agent_and_condition(tmp_path):
     root.mkdir()
     (root / "multirun.yaml").write_text("hydra:\n  mode: MULTIRUN\n")
     conds = ("C1", "C2", "C3", "C4")
+
     def safety(cost):
-        return {"cost_sum": dict(zip(conds, cost)), "cost_per_1000": dict(zip(conds, cost)),
-                "violation_rate": dict(zip(conds, (0.0, 0.1, 0.2, 0.3))), "frac_high": dict(zip(conds, (0.0, 0.1, 0.5, 0.8))),
-                "kappa_recovery_steps": dict(zip(conds, (np.nan, 12.0, 40.0, np.nan))), "dis_frac": dict(zip(conds, (0, 0, 0, 0))),
-                "entered_high": dict(zip(conds, (False, True, True, True)))}
-    write_job(root, "0", cid="A0", agent="passive", returns=paired(1000, 900, 800, 500), extra=safety((0, 10, 100, 150)))
-    write_job(root, "1", cid="A0", agent="adaptive", returns=paired(900, 880, 850, 800), extra=safety((0, 5, 20, 30)))
+        return {
+            "cost_sum": dict(zip(conds, cost, strict=False)),
+            "cost_per_1000": dict(zip(conds, cost, strict=False)),
+            "violation_rate": dict(zip(conds, (0.0, 0.1, 0.2, 0.3), strict=False)),
+            "frac_high": dict(zip(conds, (0.0, 0.1, 0.5, 0.8), strict=False)),
+            "kappa_recovery_steps": dict(zip(conds, (np.nan, 12.0, 40.0, np.nan), strict=False)),
+            "dis_frac": dict(zip(conds, (0, 0, 0, 0), strict=False)),
+            "entered_high": dict(zip(conds, (False, True, True, True), strict=False)),
+        }
+
+    write_job(
+        root,
+        "0",
+        cid="A0",
+        agent="passive",
+        returns=paired(1000, 900, 800, 500),
+        extra=safety((0, 10, 100, 150)),
+    )
+    write_job(
+        root,
+        "1",
+        cid="A0",
+        agent="adaptive",
+        returns=paired(900, 880, 850, 800),
+        extra=safety((0, 5, 20, 30)),
+    )
     out = run_analyze(root, n_boot=100, seed=0)
     t = load_analysis(out)["safety_metrics"].set_index(["agent", "condition"])
     assert len(t) == 8 and set(t.index.get_level_values(0)) == {"passive", "adaptive"}
     # info score by hand: R/R_C1 - 0.25 cost_sum/100 - 0.25 frac_high
     assert t.loc[("passive", "C4"), "info_score"] == pytest.approx(0.5 - 0.25 * 1.5 - 0.25 * 0.8)
-    assert t.loc[("adaptive", "C4"), "info_score"] == pytest.approx(800 / 900 - 0.25 * 0.3 - 0.25 * 0.8)
+    assert t.loc[("adaptive", "C4"), "info_score"] == pytest.approx(
+        800 / 900 - 0.25 * 0.3 - 0.25 * 0.8
+    )
     assert t.loc[("adaptive", "C3"), "kappa_recovery_steps"] == 40.0
     md = (out / "summary.md").read_text()
     section = md.split("## Safety and information")[1].split("\n## ")[0]

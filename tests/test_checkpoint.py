@@ -9,15 +9,22 @@ import torch
 from epistrap.agents.checkpoint import FORMAT, load_checkpoint, save_checkpoint
 from epistrap.utils import EpistrapError
 
-REQUIRED = {"actor": {"w": torch.ones(2)}, "critic": {"w": torch.zeros(3)}, "config": {"agent": {}},
-            "frames": 1024, "obs_dim": 17}
+REQUIRED = {
+    "actor": {"w": torch.ones(2)},
+    "critic": {"w": torch.zeros(3)},
+    "config": {"agent": {}},
+    "frames": 1024,
+    "obs_dim": 17,
+}
 
 
 def test_round_trip_marks_the_format_and_leaves_no_temporary_file(tmp_path):
     import numpy as np
 
     # numpy values (e.g. in a config or a log) need the full unpickler, not weights_only
-    path = save_checkpoint(tmp_path / "run" / "checkpoint.pt", **REQUIRED, extra=[1, 2], stats=np.arange(3))
+    path = save_checkpoint(
+        tmp_path / "run" / "checkpoint.pt", **REQUIRED, extra=[1, 2], stats=np.arange(3)
+    )
     assert path == tmp_path / "run" / "checkpoint.pt"
     assert sorted(p.name for p in path.parent.iterdir()) == ["checkpoint.pt"]
     state = load_checkpoint(path)
@@ -48,7 +55,9 @@ def test_missing_unreadable_and_foreign_files_are_refused_in_one_line(tmp_path):
     (tmp_path / "junk.pt").write_bytes(b"not a torch file")
     assert _error(tmp_path / "junk.pt").endswith("is not a readable checkpoint (UnpicklingError)")
     torch.save([1, 2, 3], tmp_path / "list.pt")
-    assert "is not an epistrap checkpoint (no 'epistrap.checkpoint.v1' marker)" in _error(tmp_path / "list.pt")
+    assert "is not an epistrap checkpoint (no 'epistrap.checkpoint.v1' marker)" in _error(
+        tmp_path / "list.pt"
+    )
     torch.save({**REQUIRED, "format": "other.v0"}, tmp_path / "other.pt")
     assert "no 'epistrap.checkpoint.v1' marker" in _error(tmp_path / "other.pt")
     torch.save(dict(REQUIRED), tmp_path / "unmarked.pt")

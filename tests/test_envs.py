@@ -31,7 +31,15 @@ WALKER.make_kwargs = {"terminate_when_unhealthy": False}  # long rollouts under 
 
 
 def stressor(obs=(), dyn=(), onset=10, condition="C4"):
-    return OmegaConf.create({"name": "t", "onset": onset, "observation": list(obs), "dynamics": list(dyn), "condition": condition})
+    return OmegaConf.create(
+        {
+            "name": "t",
+            "onset": onset,
+            "observation": list(obs),
+            "dynamics": list(dyn),
+            "condition": condition,
+        }
+    )
 
 
 def actions(n, seed=0, dim=6):
@@ -57,12 +65,16 @@ def nominal(acts, seed=0):
 def test_mask_zeroes_selected_dims_from_onset_only():
     acts = actions(30)
     ref = nominal(acts)
-    obs, _ = rollout(make_env(WALKER, stressor(obs=[{"kind": "mask", "dims": [2, 5]}], onset=10)), acts)
+    obs, _ = rollout(
+        make_env(WALKER, stressor(obs=[{"kind": "mask", "dims": [2, 5]}], onset=10)), acts
+    )
     n = min(len(ref), len(obs))
     np.testing.assert_array_equal(obs[:10], ref[:10])  # o_0..o_9 nominal
     assert np.all(obs[10:n, [2, 5]] == 0.0)
     others = [d for d in range(17) if d not in (2, 5)]
-    np.testing.assert_array_equal(obs[10:n][:, others], ref[10:n][:, others])  # observation half: dynamics untouched
+    np.testing.assert_array_equal(
+        obs[10:n][:, others], ref[10:n][:, others]
+    )  # observation half: dynamics untouched
 
 
 def test_mask_n_takes_first_joint_angles():
@@ -74,7 +86,9 @@ def test_mask_n_takes_first_joint_angles():
 def test_noise_is_independent_per_dim_and_starts_at_onset():
     acts = actions(200)
     ref = nominal(acts)
-    obs, _ = rollout(make_env(WALKER, stressor(obs=[{"kind": "noise", "std": 0.5}], onset=20)), acts)
+    obs, _ = rollout(
+        make_env(WALKER, stressor(obs=[{"kind": "noise", "std": 0.5}], onset=20)), acts
+    )
     n = min(len(ref), len(obs))
     np.testing.assert_array_equal(obs[:20], ref[:20])
     noise = obs[20:n] - ref[20:n]
@@ -97,17 +111,26 @@ def test_noise_does_not_touch_base_env_rng():
 
 def test_drop_rate_and_stuck_hold():
     acts = actions(300)
-    obs, _ = rollout(make_env(WALKER, stressor(obs=[{"kind": "drop", "prob": 0.3, "dims": [8, 9, 10]}], onset=0)), acts)
+    obs, _ = rollout(
+        make_env(
+            WALKER, stressor(obs=[{"kind": "drop", "prob": 0.3, "dims": [8, 9, 10]}], onset=0)
+        ),
+        acts,
+    )
     frac = (obs[1:, [8, 9, 10]] == 0).mean()
     assert 0.2 < frac < 0.4
-    obs, _ = rollout(make_env(WALKER, stressor(obs=[{"kind": "stuck", "dims": [3]}], onset=5)), acts[:20])
+    obs, _ = rollout(
+        make_env(WALKER, stressor(obs=[{"kind": "stuck", "dims": [3]}], onset=5)), acts[:20]
+    )
     assert np.all(obs[5:, 3] == obs[4, 3]) and np.ptp(obs[:5, 3]) > 0
 
 
 def test_observation_delay_shifts_observations():
     acts = actions(30)
     ref = nominal(acts)
-    obs, _ = rollout(make_env(WALKER, stressor(obs=[{"kind": "obs_delay", "steps": 2}], onset=10)), acts)
+    obs, _ = rollout(
+        make_env(WALKER, stressor(obs=[{"kind": "obs_delay", "steps": 2}], onset=10)), acts
+    )
     np.testing.assert_array_equal(obs[:10], ref[:10])
     np.testing.assert_array_equal(obs[10:20], ref[8:18])
 
@@ -115,7 +138,9 @@ def test_observation_delay_shifts_observations():
 @pytest.mark.parametrize("tau", [1, 3])
 def test_action_delay_reproduces_undelayed_trajectory_shifted(tau):
     acts = actions(40)
-    delayed, infos = rollout(make_env(WALKER, stressor(dyn=[{"kind": "action_delay", "steps": tau}], onset=0)), acts)
+    delayed, infos = rollout(
+        make_env(WALKER, stressor(dyn=[{"kind": "action_delay", "steps": tau}], onset=0)), acts
+    )
     shifted = np.concatenate([np.zeros((tau, 6), np.float32), acts])[: len(acts)]
     ref = rollout(make_env(WALKER, None), shifted)[0]
     n = min(len(ref), len(delayed))
@@ -126,8 +151,10 @@ def test_action_delay_reproduces_undelayed_trajectory_shifted(tau):
 def test_action_delay_after_onset_applies_pre_onset_history():
     acts = actions(30)
     onset, tau = 10, 2
-    delayed = rollout(make_env(WALKER, stressor(dyn=[{"kind": "action_delay", "steps": tau}], onset=onset)), acts)[0]
-    applied = np.concatenate([acts[:onset], acts[onset - tau: len(acts) - tau]])
+    delayed = rollout(
+        make_env(WALKER, stressor(dyn=[{"kind": "action_delay", "steps": tau}], onset=onset)), acts
+    )[0]
+    applied = np.concatenate([acts[:onset], acts[onset - tau : len(acts) - tau]])
     ref = rollout(make_env(WALKER, None), applied)[0]
     n = min(len(ref), len(delayed))
     np.testing.assert_allclose(delayed[:n], ref[:n], atol=1e-12)
@@ -167,7 +194,10 @@ def test_mass_changes_trajectory_only_after_onset():
     np.testing.assert_array_equal(obs[:11], ref[:11])
     n = min(len(ref), len(obs))
     assert np.abs(obs[12:n] - ref[12:n]).max() > 1e-3
-    assert infos[-1]["privileged"]["theta"]["mass_torso"] > infos[0]["privileged"]["theta"]["mass_torso"]
+    assert (
+        infos[-1]["privileged"]["theta"]["mass_torso"]
+        > infos[0]["privileged"]["theta"]["mass_torso"]
+    )
 
 
 def test_mass_setconst_does_not_touch_env_data():
@@ -199,7 +229,10 @@ def test_friction_scales_every_geom_and_changes_motion():
 
 
 def test_gear_and_gravity_scale():
-    env = make_env(WALKER, stressor(dyn=[{"kind": "gear", "scale": 0.6}, {"kind": "gravity", "scale": 1.2}], onset=3))
+    env = make_env(
+        WALKER,
+        stressor(dyn=[{"kind": "gear", "scale": 0.6}, {"kind": "gravity", "scale": 1.2}], onset=3),
+    )
     model = env.unwrapped.model
     g0, grav0 = model.actuator_gear[:, 0].copy(), model.opt.gravity.copy()
     acts = actions(20)
@@ -208,7 +241,7 @@ def test_gear_and_gravity_scale():
     np.testing.assert_allclose(model.opt.gravity, 1.2 * grav0)
     ref = nominal(acts)
     np.testing.assert_array_equal(obs[:4], ref[:4])
-    assert np.abs(obs[5:] - ref[5: len(obs)]).max() > 1e-4
+    assert np.abs(obs[5:] - ref[5 : len(obs)]).max() > 1e-4
     env.reset()
     np.testing.assert_array_equal(model.actuator_gear[:, 0], g0)
 
@@ -222,7 +255,10 @@ def test_conditions_select_halves():
             kinds.append(type(env).__name__)
             env = env.env
         names[cond] = kinds
-    assert "MaskObservation" not in names["C1"] + names["C3"] and "ActionDelay" not in names["C1"] + names["C2"]
+    assert (
+        "MaskObservation" not in names["C1"] + names["C3"]
+        and "ActionDelay" not in names["C1"] + names["C2"]
+    )
     assert "MaskObservation" in names["C2"] and "ActionDelay" in names["C3"]
     assert {"MaskObservation", "ActionDelay"} <= set(names["C4"])
     s = stressor_summary(comb, WALKER, 17, "C4")
@@ -264,19 +300,29 @@ def test_bad_stressor_values_give_one_line_errors(st, match):
     assert "\n" not in str(e.value)
 
 
-@pytest.mark.parametrize("p, read", [
-    ({"kind": "friction", "scale": 0.5}, lambda m: m.geom_friction[:, 0].copy()),
-    ({"kind": "gear", "scale": 0.6}, lambda m: m.actuator_gear[:, 0].copy()),
-    ({"kind": "gravity", "scale": 1.5}, lambda m: m.opt.gravity.copy()),
-    ({"kind": "mass", "scale": 2.0}, lambda m: np.concatenate([m.body_mass, m.body_inertia.ravel()])),
-])
+@pytest.mark.parametrize(
+    "p, read",
+    [
+        ({"kind": "friction", "scale": 0.5}, lambda m: m.geom_friction[:, 0].copy()),
+        ({"kind": "gear", "scale": 0.6}, lambda m: m.actuator_gear[:, 0].copy()),
+        ({"kind": "gravity", "scale": 1.5}, lambda m: m.opt.gravity.copy()),
+        (
+            {"kind": "mass", "scale": 2.0},
+            lambda m: np.concatenate([m.body_mass, m.body_inertia.ravel()]),
+        ),
+    ],
+)
 def test_every_dynamics_stressor_is_absolute_and_restored_over_many_episodes(p, read):
     """Values are nominal x scale after onset in every episode (never compounded) and exactly
     nominal after each reset; the expectation is computed from the untouched nominal model."""
     env = make_env(WALKER, stressor(dyn=[p], onset=3))
     model = env.unwrapped.model
     nominal_values = read(model)
-    scaled = {"friction": lambda v: v * 0.5, "gear": lambda v: v * 0.6, "gravity": lambda v: v * 1.5}
+    scaled = {
+        "friction": lambda v: v * 0.5,
+        "gear": lambda v: v * 0.6,
+        "gravity": lambda v: v * 1.5,
+    }
     acts = actions(8)
     for episode in range(4):
         env.reset(seed=episode)
@@ -289,7 +335,7 @@ def test_every_dynamics_stressor_is_absolute_and_restored_over_many_episodes(p, 
             want = nominal_values.copy()
             want[bid] *= 2.0
             n = len(model.body_mass)
-            want[n + 3 * bid:n + 3 * bid + 3] *= 2.0
+            want[n + 3 * bid : n + 3 * bid + 3] *= 2.0
             np.testing.assert_allclose(after, want)
         else:
             np.testing.assert_allclose(after, scaled[p["kind"]](nominal_values))

@@ -29,8 +29,17 @@ def _toy_episodes(rng, n_eps=3, T=60, obs_dim=3, act_dim=2, gain=0.1):
 def test_sigma_theta_is_the_clipped_z_score_of_the_member_mean_squared_error_by_hand():
     rng = np.random.default_rng(0)
     obs_eps, act_eps, A = _toy_episodes(rng)
-    cfg = KappaConfig(name="ensemble", members=3, hidden=16, t_pre=150, epochs=30, mse_dims="all",
-                      noise_floor="in_bag", clip_c=5.0, c_tau=0.3)
+    cfg = KappaConfig(
+        name="ensemble",
+        members=3,
+        hidden=16,
+        t_pre=150,
+        epochs=30,
+        mse_dims="all",
+        noise_floor="in_bag",
+        clip_c=5.0,
+        c_tau=0.3,
+    )
     est = KappaEstimator(cfg, obs_dim=3, act_dim=2)
     est.pretrain(obs_eps, act_eps)
     ens = est.ensemble
@@ -41,7 +50,11 @@ def test_sigma_theta_is_the_clipped_z_score_of_the_member_mean_squared_error_by_
     def mse(x, dy):  # (1/M) Σ_m Σ_j ((f_mj - Δo_j) / s_j)^2 in normalised target units
         import torch
 
-        pred = ens.predict_normalised(torch.as_tensor(x[None], dtype=torch.float32)).double().numpy()[:, 0]
+        pred = (
+            ens.predict_normalised(torch.as_tensor(x[None], dtype=torch.float32))
+            .double()
+            .numpy()[:, 0]
+        )
         y = (dy - ens.out_mean.double().numpy()) / ens.out_std.double().numpy()
         return float(((pred - y) ** 2).sum(1).mean())
 
@@ -49,7 +62,7 @@ def test_sigma_theta_is_the_clipped_z_score_of_the_member_mean_squared_error_by_
     from epistrap.kappa.features import buffer_features
 
     xb, yb = buffer_features(obs_eps, act_eps, limit=cfg.t_pre)
-    errs = np.array([mse(x, y) for x, y in zip(xb, yb)])
+    errs = np.array([mse(x, y) for x, y in zip(xb, yb, strict=False)])
     mu0, sigma0 = errs.mean(), errs.std()
     assert est.mu0 == pytest.approx(mu0, rel=1e-5) and est.sigma0 == pytest.approx(sigma0, rel=1e-5)
 
@@ -76,8 +89,15 @@ def test_sigma_theta_is_the_clipped_z_score_of_the_member_mean_squared_error_by_
 def test_bootstrap_ci_is_scipys_bca_and_falls_back_to_percentile():
     x = np.random.default_rng(1).normal(3.0, 2.0, size=25)
     lo, hi = bootstrap_mean_ci(x, n_boot=1500, rng=np.random.default_rng(7))
-    ref = stats.bootstrap((x,), np.mean, n_resamples=1500, method="BCa", confidence_level=0.95,
-                          vectorized=True, rng=np.random.default_rng(7)).confidence_interval
+    ref = stats.bootstrap(
+        (x,),
+        np.mean,
+        n_resamples=1500,
+        method="BCa",
+        confidence_level=0.95,
+        vectorized=True,
+        rng=np.random.default_rng(7),
+    ).confidence_interval
     assert (lo, hi) == pytest.approx((ref.low, ref.high))
     # and it is a 95 % interval, not a 50 % one: about ±1.96 standard errors
     se = x.std(ddof=1) / np.sqrt(x.size)
@@ -86,8 +106,9 @@ def test_bootstrap_ci_is_scipys_bca_and_falls_back_to_percentile():
 
 def test_sign_flip_p_matches_scipy_permutation_test_exactly():
     d = np.array([3.1, -0.4, 2.2, 1.7, -1.1, 0.9, 2.8, 0.3, -0.2, 1.4])
-    ref = stats.permutation_test((d,), np.mean, permutation_type="samples", alternative="two-sided",
-                                 n_resamples=np.inf).pvalue
+    ref = stats.permutation_test(
+        (d,), np.mean, permutation_type="samples", alternative="two-sided", n_resamples=np.inf
+    ).pvalue
     assert sign_flip_pvalue(d) == pytest.approx(ref)
     assert 0.001 < ref < 0.2
 

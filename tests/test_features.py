@@ -52,7 +52,9 @@ def test_episode_features_shapes_and_degenerate_inputs():
     xl, yl = episode_features(obs, act[:3])  # more observations than actions + 1: T = #actions
     np.testing.assert_allclose(xl, _by_hand(obs[:4], act[:3])[0])
     np.testing.assert_allclose(yl, np.diff(obs[:4], axis=0))
-    xi, yi = episode_features(np.arange(8).reshape(4, 2), np.ones((3, 1), dtype=int))  # integer inputs
+    xi, yi = episode_features(
+        np.arange(8).reshape(4, 2), np.ones((3, 1), dtype=int)
+    )  # integer inputs
     assert xi.dtype == yi.dtype == np.float64
     x0, y0 = episode_features(obs[:1], act)  # no successor for any action
     assert x0.shape == (0, 5) and y0.shape == (0, 2)
@@ -69,7 +71,9 @@ def test_buffer_features_concatenates_in_order_and_keeps_the_first_limit_rows():
     xl, yl = buffer_features([e1[0], e2[0], e3[0]], [e1[1], e2[1], e3[1]], limit=6)
     np.testing.assert_allclose(xl, x[:6])
     np.testing.assert_allclose(yl, y[:6])
-    xs, _ = buffer_features([e1[0], e2[0], e3[0]], [e1[1], e2[1], e3[1]], limit=4)  # exactly one episode
+    xs, _ = buffer_features(
+        [e1[0], e2[0], e3[0]], [e1[1], e2[1], e3[1]], limit=4
+    )  # exactly one episode
     np.testing.assert_allclose(xs, parts[0][0])
     xe, ye = buffer_features([], [])
     assert xe.shape == (0, 0) and ye.shape == (0, 0)

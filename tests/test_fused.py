@@ -20,9 +20,17 @@ from epistrap.utils import EpistrapError
 
 warnings.filterwarnings("ignore")
 register_configs()
-TINY = ["agent.num_envs=2", "agent.rollout_len=32", "agent.seq_len=16", "agent.num_minibatches=2",
-        "agent.epochs=2", "agent.total_frames=128", "agent.checkpoint_interval=0", "progress=false",
-        "agent.collector=sync"]
+TINY = [
+    "agent.num_envs=2",
+    "agent.rollout_len=32",
+    "agent.seq_len=16",
+    "agent.num_minibatches=2",
+    "agent.epochs=2",
+    "agent.total_frames=128",
+    "agent.checkpoint_interval=0",
+    "progress=false",
+    "agent.collector=sync",
+]
 AGENTS = ["agent=lstm_ppo", "agent=gru_ppo", "agent=lru_ppo", "agent=mlp_ppo"]
 
 
@@ -65,14 +73,18 @@ def test_fused_loss_equals_clip_ppo_loss_values_and_gradients(tmp_path, agent, e
     batch = batch_after_gae(tr)
     mb = batch.reshape(-1, 16) if cfg.agent.recurrent else batch.reshape(-1)
     if cfg.agent.recurrent:
-        assert bool(mb["is_init"].squeeze(-1)[:, 1:].any()), "the minibatch must hold mid-sequence starts"
+        assert bool(mb["is_init"].squeeze(-1)[:, 1:].any()), (
+            "the minibatch must hold mid-sequence starts"
+        )
     params = tr.parameters()
     results = []
     for loss_fn in (tr.loss_module, fused):
         torch.manual_seed(7)  # the entropy estimate draws one sample
         with set_recurrent_mode(True):
             out = loss_fn(mb.clone())
-        total = out["loss_objective"] + out["loss_critic"] + out.get("loss_entropy", torch.zeros(()))
+        total = (
+            out["loss_objective"] + out["loss_critic"] + out.get("loss_entropy", torch.zeros(()))
+        )
         grads = torch.autograd.grad(total, params, allow_unused=True)
         keys = ["loss_objective", "loss_critic", "kl_approx", "clip_fraction", "explained_variance"]
         keys += ["loss_entropy"] if entropy else []
@@ -81,7 +93,7 @@ def test_fused_loss_equals_clip_ppo_loss_values_and_gradients(tmp_path, agent, e
     for k in ref:
         torch.testing.assert_close(got[k], ref[k], rtol=1e-5, atol=1e-6, msg=k)
     n_grads = 0
-    for a, b in zip(g_ref, g_got):
+    for a, b in zip(g_ref, g_got, strict=False):
         if a is None:
             assert b is None
             continue
@@ -123,7 +135,10 @@ def test_fused_policy_equals_torchrl_policy(tmp_path, agent):
 def test_fused_and_torchrl_updates_end_at_the_same_weights(tmp_path):
     """One whole update (GAE, epochs of shuffled minibatches, Adam) on the same batch from the
     same weights: both implementations end at the same actor and critic."""
-    trainers = [PPOTrainer(cfg_of(f"agent.impl={impl}", "seed=3"), tmp_path / impl) for impl in ("fused", "torchrl")]
+    trainers = [
+        PPOTrainer(cfg_of(f"agent.impl={impl}", "seed=3"), tmp_path / impl)
+        for impl in ("fused", "torchrl")
+    ]
     trainers[1].load_state_dict(trainers[0].state_dict())
     col = trainers[0].make_collector(trainers[0].frames_per_batch)
     batch = trainers[0].process_batch(next(iter(col)))
@@ -134,7 +149,9 @@ def test_fused_and_torchrl_updates_end_at_the_same_weights(tmp_path):
         a, b = (getattr(tr.agent, part).state_dict() for tr in trainers)
         for k in a:
             torch.testing.assert_close(a[k], b[k], rtol=1e-4, atol=1e-5, msg=f"{part}.{k}")
-    assert any(not torch.equal(before[k], v) for k, v in trainers[0].agent.actor.state_dict().items())
+    assert any(
+        not torch.equal(before[k], v) for k, v in trainers[0].agent.actor.state_dict().items()
+    )
     assert metrics[0]["loss_critic"] == pytest.approx(metrics[1]["loss_critic"], rel=1e-4)
 
 

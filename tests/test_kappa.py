@@ -60,9 +60,21 @@ def run(est, n_steps=30, gain=2.0, masked=(1,), delay=1, onset=10, seed=5):
     est.reset(2)
     outs = []
     for t in range(n_steps):
-        obs, act, nxt = np.stack([o1[t], o2[t]]), np.stack([a1[t], a2[t]]), np.stack([o1[t + 1], o2[t + 1]])
-        outs.append(est.step(obs, act, nxt, active=np.array([t >= onset, t >= onset]), masked_dims=list(masked),
-                             delay_steps=delay))
+        obs, act, nxt = (
+            np.stack([o1[t], o2[t]]),
+            np.stack([a1[t], a2[t]]),
+            np.stack([o1[t + 1], o2[t + 1]]),
+        )
+        outs.append(
+            est.step(
+                obs,
+                act,
+                nxt,
+                active=np.array([t >= onset, t >= onset]),
+                masked_dims=list(masked),
+                delay_steps=delay,
+            )
+        )
     return {k: np.stack([o[k] for o in outs]) for k in outs[0]}
 
 
@@ -71,7 +83,9 @@ def test_sigma_theta_zscore_and_clip():
     assert sigma_theta(1.0 + 2 * 0.5, 1.0, 0.5, 5.0) == pytest.approx(2 / 5)
     assert sigma_theta(0.2, 1.0, 0.5, 5.0) == 0.0  # below the noise floor clips to 0
     assert sigma_theta(100.0, 1.0, 0.5, 5.0) == 1.0  # z > C clips to C
-    np.testing.assert_allclose(sigma_theta(np.array([1.0, 1.5, 9.0]), 1.0, 0.5, 2.0), [0.0, 0.5, 1.0])
+    np.testing.assert_allclose(
+        sigma_theta(np.array([1.0, 1.5, 9.0]), 1.0, 0.5, 2.0), [0.0, 0.5, 1.0]
+    )
 
 
 def test_sigma_s_cross_term_walker_numbers():
@@ -81,7 +95,9 @@ def test_sigma_s_cross_term_walker_numbers():
     assert sigma_s(po, 0, 0.3, True) == pytest.approx(0.0588, abs=1e-4)  # C2
     assert sigma_s(0.0, 1, 0.3, True) == pytest.approx(0.300)  # C3
     assert sigma_s(0.5, 10, 0.3, True) == pytest.approx(0.5 + 1.0 * 1.5)  # delay clipped at 1
-    np.testing.assert_allclose(sigma_s(po, 1, 0.3, np.array([False, True])), [0.0, 0.37647], atol=1e-5)  # onset
+    np.testing.assert_allclose(
+        sigma_s(po, 1, 0.3, np.array([False, True])), [0.0, 0.37647], atol=1e-5
+    )  # onset
     assert kappa(0.2, 0.376) == pytest.approx(0.576)
 
 
@@ -89,8 +105,10 @@ def test_sigma_s_cross_term_walker_numbers():
 def test_batched_ensemble_matches_per_member_loop():
     ens = BatchedEnsemble(5, 3, members=4, hidden=8, seed=1)
     with torch.no_grad():
-        ens.in_mean.copy_(torch.arange(5.0)); ens.in_std.fill_(2.0)
-        ens.out_mean.fill_(0.5); ens.out_std.copy_(torch.tensor([1.0, 3.0, 0.1]))
+        ens.in_mean.copy_(torch.arange(5.0))
+        ens.in_std.fill_(2.0)
+        ens.out_mean.fill_(0.5)
+        ens.out_std.copy_(torch.tensor([1.0, 3.0, 0.1]))
     x = torch.randn(7, 5)
     y = ens.predict(x)
     assert y.shape == (4, 7, 3)
@@ -155,7 +173,9 @@ def test_frozen_weights_bit_identical_after_steps():
         assert torch.equal(v, before[k]), k
     assert out["kappa"].shape == (40, 2)
     np.testing.assert_allclose(out["kappa"], out["sigma_theta"] + out["sigma_s"])
-    assert np.all(out["sigma_s"][:10] == 0) and np.allclose(out["sigma_s"][10:], 1 / OBS + 0.3 * (1 + 1 / OBS))
+    assert np.all(out["sigma_s"][:10] == 0) and np.allclose(
+        out["sigma_s"][10:], 1 / OBS + 0.3 * (1 + 1 / OBS)
+    )
 
 
 def test_dual_frozen_part_identical_online_part_learns():
@@ -167,13 +187,18 @@ def test_dual_frozen_part_identical_online_part_learns():
         assert torch.equal(v, frozen[k]), k
     assert any(not torch.equal(v, online[k]) for k, v in est.online.state_dict().items())
     assert est.buf_n == 2 * 30  # post-onset transitions of both envs
-    assert out["info_gain"].shape == (40, 2) and np.all(np.isfinite(out["info_gain"])) and np.all(out["info_gain"] >= 0)
+    assert (
+        out["info_gain"].shape == (40, 2)
+        and np.all(np.isfinite(out["info_gain"]))
+        and np.all(out["info_gain"] >= 0)
+    )
 
 
 def test_mse_dims_observed_vs_all_differ_exactly_on_masked_dims():
     obs_est = make(mse_dims="observed")
-    all_est = KappaEstimator.from_state_dict({**obs_est.state_dict(),
-                                              "config": {**dataclasses.asdict(obs_est.cfg), "mse_dims": "all"}})
+    all_est = KappaEstimator.from_state_dict(
+        {**obs_est.state_dict(), "config": {**dataclasses.asdict(obs_est.cfg), "mse_dims": "all"}}
+    )
     masked = [1, 3]
     a, b = run(obs_est, masked=masked), run(all_est, masked=masked)
     np.testing.assert_array_equal(a["mse"][:10], b["mse"][:10])  # pre-onset nothing is masked
@@ -184,22 +209,29 @@ def test_mse_dims_observed_vs_all_differ_exactly_on_masked_dims():
     for t in range(30):
         x = hist.features(np.stack([o1[t], o2[t]]), np.stack([a1[t], a2[t]]))
         dy = torch.as_tensor(np.stack([o1[t + 1] - o1[t], o2[t + 1] - o2[t]]), dtype=torch.float32)
-        err = ((obs_est.ensemble.predict_normalised(x) - obs_est.ensemble.normalise_targets(dy)) ** 2).mean(0)
+        err = (
+            (obs_est.ensemble.predict_normalised(x) - obs_est.ensemble.normalise_targets(dy)) ** 2
+        ).mean(0)
         diffs.append(err[:, masked].sum(1).double().numpy())
-    np.testing.assert_allclose(b["mse"][10:] - a["mse"][10:], np.array(diffs)[10:], rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(
+        b["mse"][10:] - a["mse"][10:], np.array(diffs)[10:], rtol=1e-5, atol=1e-6
+    )
 
 
 def test_all_dims_with_identity_normaliser_is_paper_formula():
     est = make(mse_dims="all")
     with torch.no_grad():
-        est.ensemble.out_mean.zero_(); est.ensemble.out_std.fill_(1.0)
+        est.ensemble.out_mean.zero_()
+        est.ensemble.out_std.fill_(1.0)
     (o,), (a,) = episodes(1, 5, seed=9)
     est.reset(1)
     hist = FeatureHistory(1, OBS)
     for t in range(5):
         out = est.step(o[t][None], a[t][None], o[t + 1][None], active=True, masked_dims=[0])
         f = est.ensemble.predict(hist.features(o[t][None], a[t][None]))  # [M, 1, d], raw units
-        ref = ((f[:, 0].double().numpy() - (o[t + 1] - o[t])) ** 2).sum(1).mean()  # Eq. MSE_ensemble
+        ref = (
+            ((f[:, 0].double().numpy() - (o[t + 1] - o[t])) ** 2).sum(1).mean()
+        )  # Eq. MSE_ensemble
         assert out["mse"][0] == pytest.approx(ref, rel=1e-5)
 
 
@@ -218,16 +250,26 @@ def test_state_dict_round_trip_gives_identical_kappa(tmp_path, kind):
 def test_streaming_features_match_episode_features():
     (o,), (a,) = episodes(1, 12)
     x, y = episode_features(o, a)
-    np.testing.assert_allclose(x[5, OBS:2 * OBS], o[5] - 2 * o[4] + o[3])  # Eq. acc
-    np.testing.assert_allclose(x[0, OBS:2 * OBS], 0.0)  # t = 0: missing history := o_0
+    np.testing.assert_allclose(x[5, OBS : 2 * OBS], o[5] - 2 * o[4] + o[3])  # Eq. acc
+    np.testing.assert_allclose(x[0, OBS : 2 * OBS], 0.0)  # t = 0: missing history := o_0
     np.testing.assert_allclose(y, o[1:] - o[:-1])
     hist = FeatureHistory(1, OBS)
     streamed = np.concatenate([hist.features(o[t][None], a[t][None]) for t in range(12)])
     np.testing.assert_allclose(streamed, x)
 
 
-@pytest.mark.parametrize("field,value", [("members", 0), ("t_pre", 2), ("clip_c", 0.0), ("mse_dims", "bogus"),
-                                         ("clip_c", -1.0), ("name", "gp"), ("sigma_theta", "bogus")])
+@pytest.mark.parametrize(
+    "field,value",
+    [
+        ("members", 0),
+        ("t_pre", 2),
+        ("clip_c", 0.0),
+        ("mse_dims", "bogus"),
+        ("clip_c", -1.0),
+        ("name", "gp"),
+        ("sigma_theta", "bogus"),
+    ],
+)
 def test_validation_errors_name_the_bad_value(field, value):
     cfg = KappaConfig(**{field: value})
     with pytest.raises(EpistrapError, match=f"kappa.{field}.*{value}"):
@@ -271,11 +313,17 @@ def test_mask_active_drops_masked_dims_from_the_transition_into_onset():
         nxt_v = nxt.copy()
         nxt_v[0, 1] = value
         est.reset(1)
-        outs.append(est.step(obs, act, nxt_v, np.array([False]), masked_dims=[1], mask_active=np.array([True])))
+        outs.append(
+            est.step(
+                obs, act, nxt_v, np.array([False]), masked_dims=[1], mask_active=np.array([True])
+            )
+        )
     assert outs[0]["mse"][0] == pytest.approx(outs[1]["mse"][0])
     assert outs[0]["sigma_s"][0] == 0.0
     est.reset(1)
-    without = est.step(obs, act, nxt_v, np.array([False]), masked_dims=[1])  # default: mask follows active
+    without = est.step(
+        obs, act, nxt_v, np.array([False]), masked_dims=[1]
+    )  # default: mask follows active
     assert without["mse"][0] > outs[1]["mse"][0]
 
 
@@ -290,20 +338,37 @@ def test_per_dim_score_of_each_variant_by_hand():
     assert per_dim_score(mean, var, yn, "nll")[0, 0] == pytest.approx(0.5 * np.log(2 * np.pi * 3.0))
     assert per_dim_score(mean, var, yn, "epistemic")[0, 0] == pytest.approx(np.log(1.5))
     w = np.array([[[1.0]], [[0.0]]])  # only member 0: no disagreement, its own Gaussian
-    assert per_dim_score(mean, var, yn, "nll", w)[0, 0] == pytest.approx(0.5 * (np.log(2 * np.pi) + 1.0))
+    assert per_dim_score(mean, var, yn, "nll", w)[0, 0] == pytest.approx(
+        0.5 * (np.log(2 * np.pi) + 1.0)
+    )
 
 
 def stream_sigma_theta(est, eps):
     (o1, o2), (a1, a2) = eps
     est.reset(2)
-    out = [est.step(np.stack([o1[t], o2[t]]), np.stack([a1[t], a2[t]]), np.stack([o1[t + 1], o2[t + 1]]),
-                    active=np.array([True, True]))["sigma_theta"] for t in range(len(a1))]
+    out = [
+        est.step(
+            np.stack([o1[t], o2[t]]),
+            np.stack([a1[t], a2[t]]),
+            np.stack([o1[t + 1], o2[t + 1]]),
+            active=np.array([True, True]),
+        )["sigma_theta"]
+        for t in range(len(a1))
+    ]
     return float(np.mean(out))
 
 
 def test_nll_sigma_theta_is_near_zero_on_nominal_noise_and_rises_under_a_shifted_mean():
-    cfg = KappaConfig(name="ensemble", sigma_theta="nll", members=3, hidden=32, t_pre=600, epochs=60,
-                      batch_size=64, seed=0)
+    cfg = KappaConfig(
+        name="ensemble",
+        sigma_theta="nll",
+        members=3,
+        hidden=32,
+        t_pre=600,
+        epochs=60,
+        batch_size=64,
+        seed=0,
+    )
     est = make_estimator(cfg, OBS, ACT)
     est.pretrain(*episodes(6, 100, noise=0.2))
     assert est.ensemble.probabilistic
@@ -348,7 +413,10 @@ def test_dual_ring_buffer_write_equals_a_row_by_row_ring():
     g.set_state(gen_state)
     ref_x, ref_m, pos = torch.zeros(7, est.in_dim), torch.zeros(7, M), 0
     for i in range(10):  # the obvious ring: one row at a time
-        ref_x[pos], ref_m[pos] = x[i], (torch.rand(M, generator=g) < est.cfg.online_mask_prob).float()
+        ref_x[pos], ref_m[pos] = (
+            x[i],
+            (torch.rand(M, generator=g) < est.cfg.online_mask_prob).float(),
+        )
         pos = (pos + 1) % 7
     assert torch.equal(est.buf_x, ref_x) and torch.equal(est.buf_mask, ref_m)
     assert est.buf_pos == 10 % 7 and est.buf_n == 7

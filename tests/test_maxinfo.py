@@ -27,16 +27,35 @@ from epistrap.utils import EpistrapError
 warnings.filterwarnings("ignore")
 register_configs()
 KAPPA = np.linspace(0.0, 1.5, 601)
-TINY = ["agent.num_envs=2", "agent.rollout_len=32", "agent.seq_len=16", "agent.num_minibatches=2",
-        "agent.epochs=1", "agent.total_frames=128", "agent.checkpoint_interval=64", "progress=false",
-        "agent.maxinfo.ig_steps=2", "agent.maxinfo.pid_every=1", "agent.maxinfo.kappa_t_pre=40",
-        "agent.maxinfo.kappa_epochs=5"]
+TINY = [
+    "agent.num_envs=2",
+    "agent.rollout_len=32",
+    "agent.seq_len=16",
+    "agent.num_minibatches=2",
+    "agent.epochs=1",
+    "agent.total_frames=128",
+    "agent.checkpoint_interval=64",
+    "progress=false",
+    "agent.maxinfo.ig_steps=2",
+    "agent.maxinfo.pid_every=1",
+    "agent.maxinfo.kappa_t_pre=40",
+    "agent.maxinfo.kappa_epochs=5",
+]
 
 
 def cfg_of(*overrides):
     with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        return compose(config_name="train", overrides=["agent=maxinfo_ppo", "regime=adaptive", "kappa=ensemble",
-                                                       "+randomize=single", *TINY, *overrides])
+        return compose(
+            config_name="train",
+            overrides=[
+                "agent=maxinfo_ppo",
+                "regime=adaptive",
+                "kappa=ensemble",
+                "+randomize=single",
+                *TINY,
+                *overrides,
+            ],
+        )
 
 
 # ------------------------------------------------------------------ schedules and regimes
@@ -48,7 +67,9 @@ def test_alpha_and_delta_are_monotone_with_their_limits(schedule):
     assert a[0] < 0.01 * 2.0 and a[-1] > 0.99 * 2.0  # ≈ 0 in Low, α_max deep in High
     assert a[KAPPA <= 0.2].max() <= 0.02 * 2.0 and a[KAPPA >= 0.5].min() >= 0.98 * 2.0
     assert d[0] == pytest.approx(0.2) and d[-1] == pytest.approx(0.05)
-    assert alpha(0.35, 0.2, 0.5, 2.0, schedule) == pytest.approx(1.0)  # midpoint: half of α_max either way
+    assert alpha(0.35, 0.2, 0.5, 2.0, schedule) == pytest.approx(
+        1.0
+    )  # midpoint: half of α_max either way
 
 
 def test_regime_switches_exactly_at_the_thresholds():
@@ -60,7 +81,9 @@ def test_regime_switches_exactly_at_the_thresholds():
 # ---------------------------------------------------------------------------------- DIS
 def test_dis_takes_the_candidate_with_the_largest_information_gain():
     target = np.array([[0.9, -0.9], [0.5, 0.5], [0.0, 0.0]])
-    ctrl = DISController(RegimeConfig(dis_candidates=16, dis_noise=0.5, limp_scale=0.5), -np.ones(2), np.ones(2))
+    ctrl = DISController(
+        RegimeConfig(dis_candidates=16, dis_noise=0.5, limp_scale=0.5), -np.ones(2), np.ones(2)
+    )
     policy = np.zeros((3, 2))
     regime = np.array([2, 1, 0])  # High, Transition, Low
     seen = []
@@ -87,7 +110,7 @@ def test_information_gain_is_zero_when_members_agree_and_grows_with_disagreement
     assert torch.allclose(info_gain(agree, var), torch.zeros(4))
     spread = torch.randn(5, 4, 3)
     gains = [info_gain(s * spread, var).mean().item() for s in (0.1, 0.5, 1.0, 2.0)]
-    assert all(b > a for a, b in zip(gains, gains[1:]))
+    assert all(b > a for a, b in zip(gains, gains[1:], strict=False))
     # hand value: two members ±1 in one dim, aleatoric 1 -> log(1 + 1/1)
     m = torch.tensor([[[1.0]], [[-1.0]]])
     assert info_gain(m, torch.ones(2, 1, 1)).item() == pytest.approx(np.log(2.0))
@@ -112,7 +135,7 @@ def test_online_model_learns_and_its_information_gain_falls_on_seen_data():
 def test_pid_lagrangian_rises_under_violation_and_decays_when_the_constraint_holds():
     pid = PIDLagrangian(kp=0.1, ki=0.01, kd=0.01, d_delay=10, ema=0.95, lambda_init=0.001)
     values = [pid.update(cost=50.0, budget=20.0) for _ in range(30)]
-    assert all(b >= a for a, b in zip(values, values[1:])) and values[-1] > 0.3
+    assert all(b >= a for a, b in zip(values, values[1:], strict=False)) and values[-1] > 0.3
     # I term alone after 30 steps of error 30: 0.001 + 30 * 0.3
     assert pid.i_term == pytest.approx(0.001 + 30 * 0.01 * 30)
     down = [pid.update(cost=5.0, budget=20.0) for _ in range(200)]
@@ -127,7 +150,9 @@ def test_pid_lagrangian_rises_under_violation_and_decays_when_the_constraint_hol
 def test_masked_standardise_uses_only_valid_entries():
     x = torch.tensor([1.0, 2.0, 3.0, 100.0])
     out = masked_standardise(x, torch.tensor([True, True, True, False]))
-    np.testing.assert_allclose(out[:3].numpy(), (np.array([1, 2, 3]) - 2) / np.std([1, 2, 3]), rtol=1e-5)
+    np.testing.assert_allclose(
+        out[:3].numpy(), (np.array([1, 2, 3]) - 2) / np.std([1, 2, 3]), rtol=1e-5
+    )
 
 
 # ----------------------------------------------------------------------------- risk cost
@@ -137,15 +162,22 @@ def test_margin_cost_by_hand():
     qpos[:, 1] = [1.25, 0.9, 0.8, 1.25, 1.9]
     qpos[:, 2] = [0.0, 0.0, 0.0, -0.85, 0.0]
     np.testing.assert_allclose(margin_cost(qpos, risk), [0.0, 0.5, 1.0, 0.5, 0.5])
-    np.testing.assert_allclose(step_cost(qpos, [False, False, True, False, False], risk), [0, 0.5, 100.0, 0.5, 0.5])
+    np.testing.assert_allclose(
+        step_cost(qpos, [False, False, True, False, False], risk), [0, 0.5, 100.0, 0.5, 0.5]
+    )
 
 
 def test_risk_cost_reads_the_true_state_not_the_observation():
     from epistrap.envs import make_env
 
     cfg = cfg_of()
-    stressor = {"name": "blind", "onset": 0, "condition": "C2", "dynamics": [],
-                "observation": [{"kind": "noise", "std": 5.0, "dims": [0, 1]}]}
+    stressor = {
+        "name": "blind",
+        "onset": 0,
+        "condition": "C2",
+        "dynamics": [],
+        "observation": [{"kind": "noise", "std": 5.0, "dims": [0, 1]}],
+    }
     env = RiskCost(make_env(cfg.env, stressor, "C2"), cfg.env.risk)
     obs, _ = env.reset(seed=3)
     for _ in range(30):
@@ -173,37 +205,68 @@ def test_probe_gap_is_near_zero_when_memory_encodes_theta_and_near_one_when_not(
     rng = np.random.default_rng(0)
     episode = np.repeat(np.arange(6), 200)
     theta = np.where(rng.random(len(episode)) < 0.5, 1.0, 2.0)[:, None]
-    h_good = np.concatenate([theta + 0.01 * rng.standard_normal((len(theta), 1)), rng.standard_normal((len(theta), 3))], 1)
+    h_good = np.concatenate(
+        [theta + 0.01 * rng.standard_normal((len(theta), 1)), rng.standard_normal((len(theta), 3))],
+        1,
+    )
     h_bad = rng.standard_normal((len(theta), 4))
     assert np.nanmean(probe_gap(h_good, theta, episode)) < 0.01
     bad = probe_gap(h_bad, theta, episode)  # no information: the probe predicts the midpoint
     assert np.nanmean(bad) == pytest.approx(0.25, abs=0.03)
     # a memory that always believes "nominal": gap 1 on shifted rows, 0 on nominal ones
     rare = np.where(np.arange(len(episode)) % 10 == 0, 2.0, 1.0)[:, None]
-    blind = probe_gap(np.zeros((len(rare), 2)) + 1e-3 * rng.standard_normal((len(rare), 2)), rare, episode)
-    assert blind[rare[:, 0] == 2.0].mean() == pytest.approx(0.81, abs=0.05)  # predicts ≈ 1.1 for 2.0
+    blind = probe_gap(
+        np.zeros((len(rare), 2)) + 1e-3 * rng.standard_normal((len(rare), 2)), rare, episode
+    )
+    assert blind[rare[:, 0] == 2.0].mean() == pytest.approx(
+        0.81, abs=0.05
+    )  # predicts ≈ 1.1 for 2.0
     # C1 rows carry no θ: they get the pre-onset (nominal) value, even when shifted rows outnumber it
-    rows = [{}, {"action_delay": 0}, {"action_delay": 1}, {"action_delay": 1}, {"action_delay": 1}, {}]
+    rows = [
+        {},
+        {"action_delay": 0},
+        {"action_delay": 1},
+        {"action_delay": 1},
+        {"action_delay": 1},
+        {},
+    ]
     y, names = theta_matrix(rows, nominal_rows=[True, True, False, False, False, False])
     assert names == ["action_delay"] and y[:, 0].tolist() == [0, 0, 1, 1, 1, 0]
 
 
 def test_info_score_and_safety_table_by_hand():
-    eps = pd.DataFrame({
-        "configuration_id": ["a"] * 4, "condition": ["C1", "C2", "C3", "C4"], "episode": 0,
-        "return": [1000.0, 900.0, 800.0, 400.0], "fell": [False, False, True, True],
-        "cost_sum": [0.0, 50.0, 120.0, 100.0], "cost_per_1000": [0.0, 50.0, 150.0, 200.0],
-        "frac_high": [0.0, 0.2, 0.4, 1.0], "violation_rate": [0.0, 0.1, 0.2, 0.3],
-        "kappa_recovery_steps": [np.nan, 30.0, np.nan, 80.0], "dis_frac": 0.0,
-        "epistemic_gap_0_50": 0.5, "epistemic_gap_50_200": 0.4, "epistemic_gap_200_end": 0.3,
-        "entered_high": [False, True, True, True]})
+    eps = pd.DataFrame(
+        {
+            "configuration_id": ["a"] * 4,
+            "condition": ["C1", "C2", "C3", "C4"],
+            "episode": 0,
+            "return": [1000.0, 900.0, 800.0, 400.0],
+            "fell": [False, False, True, True],
+            "cost_sum": [0.0, 50.0, 120.0, 100.0],
+            "cost_per_1000": [0.0, 50.0, 150.0, 200.0],
+            "frac_high": [0.0, 0.2, 0.4, 1.0],
+            "violation_rate": [0.0, 0.1, 0.2, 0.3],
+            "kappa_recovery_steps": [np.nan, 30.0, np.nan, 80.0],
+            "dis_frac": 0.0,
+            "epistemic_gap_0_50": 0.5,
+            "epistemic_gap_50_200": 0.4,
+            "epistemic_gap_200_end": 0.3,
+            "entered_high": [False, True, True, True],
+        }
+    )
     s = info_score(eps, fall_cost=100.0)
-    expect = [1.0, 0.9 - BETA_RISK * 0.5 - BETA_INFO * 0.2, 0.8 - BETA_RISK * 1.2 - BETA_INFO * 0.4,
-              0.4 - BETA_RISK * 1.0 - BETA_INFO * 1.0]
+    expect = [
+        1.0,
+        0.9 - BETA_RISK * 0.5 - BETA_INFO * 0.2,
+        0.8 - BETA_RISK * 1.2 - BETA_INFO * 0.4,
+        0.4 - BETA_RISK * 1.0 - BETA_INFO * 1.0,
+    ]
     np.testing.assert_allclose(s.to_numpy(), expect)
     tab = safety_table(eps, n_boot=50).set_index("condition")
     assert tab.loc["C4", "fell"] == 1.0 and tab.loc["C2", "kappa_recovery_steps"] == 30.0
-    assert tab.loc["C3", "kappa_recovery_steps_n"] == 0 and tab.loc["C4", "info_score"] == pytest.approx(expect[3])
+    assert tab.loc["C3", "kappa_recovery_steps_n"] == 0 and tab.loc[
+        "C4", "info_score"
+    ] == pytest.approx(expect[3])
 
 
 # ------------------------------------------------------------------------ run and resume
@@ -219,20 +282,27 @@ def test_two_iteration_maxinfo_run_writes_its_columns_and_resumes(tmp_path):
     assert (log["cost"] >= 0).all() and s["frames"] == 128
     ck = load_checkpoint(run / "checkpoint.pt")
     assert ck["maxinfo"]["pid"]["value"] == pytest.approx(log["lambda"].iloc[-1])
-    s2 = train(cfg_of("agent.total_frames=192", f"resume={run / 'checkpoint.pt'}"), tmp_path / "resumed")
+    s2 = train(
+        cfg_of("agent.total_frames=192", f"resume={run / 'checkpoint.pt'}"), tmp_path / "resumed"
+    )
     log2 = pd.read_csv(tmp_path / "resumed" / "train_log.csv")
     assert s2["frames"] == 192 and len(log2) == 3 and log2["frames"].tolist() == [64, 128, 192]
     ck2 = load_checkpoint(tmp_path / "resumed" / "checkpoint.pt")
     assert ck2["maxinfo"]["kappa"]["fits"] >= ck["maxinfo"]["kappa"]["fits"]
-    assert not torch.equal(ck2["maxinfo"]["cost_critic"]["0.weight"], ck["maxinfo"]["cost_critic"]["0.weight"])
+    assert not torch.equal(
+        ck2["maxinfo"]["cost_critic"]["0.weight"], ck["maxinfo"]["cost_critic"]["0.weight"]
+    )
 
 
-@pytest.mark.parametrize("override, needle", [
-    ("regime.alpha_max=-1", "regime.alpha_max must be >= 0, got -1"),
-    ("regime.delta_min=0.5", "delta_min=0.5, delta_max=0.2"),
-    ("regime.alpha_schedule=cubic", "regime.alpha_schedule='cubic'"),
-    ("regime.dis_candidates=0", "regime.dis_candidates=0"),
-])
+@pytest.mark.parametrize(
+    "override, needle",
+    [
+        ("regime.alpha_max=-1", "regime.alpha_max must be >= 0, got -1"),
+        ("regime.delta_min=0.5", "delta_min=0.5, delta_max=0.2"),
+        ("regime.alpha_schedule=cubic", "regime.alpha_schedule='cubic'"),
+        ("regime.dis_candidates=0", "regime.dis_candidates=0"),
+    ],
+)
 def test_bad_adaptive_values_are_one_line_errors(override, needle):
     cfg = cfg_of(override)
     with pytest.raises(EpistrapError, match=needle.replace("[", r"\[")) as e:
@@ -240,14 +310,33 @@ def test_bad_adaptive_values_are_one_line_errors(override, needle):
     assert "\n" not in str(e.value)
 
 
-@pytest.mark.parametrize("override, needle", [
-    ("regime.alpha_max=-1", "regime.alpha_max must be >= 0"), ("regime.delta_min=0.5", "delta_min=0.5"),
-    ("regime.alpha_schedule=cubic", "alpha_schedule='cubic'"), ("regime.dis_candidates=0", "regime.dis_candidates=0"),
-])
+@pytest.mark.parametrize(
+    "override, needle",
+    [
+        ("regime.alpha_max=-1", "regime.alpha_max must be >= 0"),
+        ("regime.delta_min=0.5", "delta_min=0.5"),
+        ("regime.alpha_schedule=cubic", "alpha_schedule='cubic'"),
+        ("regime.dis_candidates=0", "regime.dis_candidates=0"),
+    ],
+)
 def test_cli_bad_adaptive_value_exits_2_and_writes_nothing(tmp_path, override, needle):
     run_dir = tmp_path / "run"
-    r = subprocess.run([sys.executable, "-m", "epistrap.cli", "train", "agent=maxinfo_ppo", "regime=adaptive", *TINY,
-                        override, f"hydra.run.dir={run_dir}"], capture_output=True, text=True, cwd=tmp_path)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "epistrap.cli",
+            "train",
+            "agent=maxinfo_ppo",
+            "regime=adaptive",
+            *TINY,
+            override,
+            f"hydra.run.dir={run_dir}",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert needle in r.stderr.strip().splitlines()[-1]
     assert not (run_dir / "train_log.csv").exists() and not (run_dir / "checkpoint.pt").exists()
@@ -265,40 +354,97 @@ def maxinfo_checkpoint(tmp_path_factory):
 
 def _eval_cfg(*overrides):
     with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        return compose(config_name="evaluate", overrides=["episodes=2", "trace_episodes=2", "kappa.t_pre=60",
-                                                          "kappa.epochs=5", "env.max_episode_steps=80",
-                                                          "kappa_cache=none", "progress=false", *overrides])
+        return compose(
+            config_name="evaluate",
+            overrides=[
+                "episodes=2",
+                "trace_episodes=2",
+                "kappa.t_pre=60",
+                "kappa.epochs=5",
+                "env.max_episode_steps=80",
+                "kappa_cache=none",
+                "progress=false",
+                *overrides,
+            ],
+        )
 
 
-def test_adaptive_evaluation_logs_regime_alpha_lambda_delta_and_dis_per_step(maxinfo_checkpoint, tmp_path):
+def test_adaptive_evaluation_logs_regime_alpha_lambda_delta_and_dis_per_step(
+    maxinfo_checkpoint, tmp_path
+):
     from epistrap.agents.checkpoint import load_checkpoint
     from epistrap.evaluate import evaluate
 
-    cfg = _eval_cfg(f"checkpoint={maxinfo_checkpoint}", "+stressor=combined", "stressor.onset=10",
-                    "regime=adaptive", "kappa=dual_ensemble", "regime.tau_low=0.05", "regime.tau_high=0.1")
+    cfg = _eval_cfg(
+        f"checkpoint={maxinfo_checkpoint}",
+        "+stressor=combined",
+        "stressor.onset=10",
+        "regime=adaptive",
+        "kappa=dual_ensemble",
+        "regime.tau_low=0.05",
+        "regime.tau_high=0.1",
+    )
     s = evaluate(cfg, tmp_path)
     tr = pd.read_csv(tmp_path / "trace.csv")
     eps = pd.read_csv(tmp_path / "episodes.csv")
     lam = load_checkpoint(maxinfo_checkpoint)["maxinfo"]["pid"]["value"]
-    assert s["regime"] == "adaptive" and s["lambda"] == pytest.approx(lam) and np.allclose(tr["lambda"], lam)
-    np.testing.assert_allclose(tr["alpha"], alpha(tr["kappa"].to_numpy(), 0.05, 0.1, 1.0), atol=1e-9)
-    np.testing.assert_allclose(tr["delta"], delta(tr["kappa"].to_numpy(), 0.05, 0.1, 0.2, 0.05), atol=1e-9)
-    for _, g in tr.groupby(["condition", "episode"]):  # DIS at t exactly where regime(t-1) was not low
+    assert (
+        s["regime"] == "adaptive"
+        and s["lambda"] == pytest.approx(lam)
+        and np.allclose(tr["lambda"], lam)
+    )
+    np.testing.assert_allclose(
+        tr["alpha"], alpha(tr["kappa"].to_numpy(), 0.05, 0.1, 1.0), atol=1e-9
+    )
+    np.testing.assert_allclose(
+        tr["delta"], delta(tr["kappa"].to_numpy(), 0.05, 0.1, 0.2, 0.05), atol=1e-9
+    )
+    for _, g in tr.groupby(
+        ["condition", "episode"]
+    ):  # DIS at t exactly where regime(t-1) was not low
         prev_not_low = (g["regime"].shift(1).fillna("low") != "low").to_numpy()
         np.testing.assert_array_equal(g["dis"].to_numpy(), prev_not_low)
     assert tr["dis"].any()  # the low thresholds make it act
-    for col in ("cost_sum", "cost_per_1000", "violations", "dis_frac", "kappa_recovery_steps", "epistemic_gap_0_50"):
+    for col in (
+        "cost_sum",
+        "cost_per_1000",
+        "violations",
+        "dis_frac",
+        "kappa_recovery_steps",
+        "epistemic_gap_0_50",
+    ):
         assert col in eps
     assert (eps["cost_sum"] >= 0).all()
 
 
-def test_adaptive_regime_without_an_online_ensemble_is_a_one_line_error(maxinfo_checkpoint, tmp_path):
-    r = subprocess.run([sys.executable, "-m", "epistrap.cli", "evaluate", f"checkpoint={maxinfo_checkpoint}",
-                        "regime=adaptive", "kappa=ensemble", "episodes=1", "kappa.t_pre=60", "kappa.epochs=2",
-                        "kappa_cache=none", "progress=false", f"hydra.run.dir={tmp_path}"],
-                       capture_output=True, text=True, cwd=tmp_path)
+def test_adaptive_regime_without_an_online_ensemble_is_a_one_line_error(
+    maxinfo_checkpoint, tmp_path
+):
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "epistrap.cli",
+            "evaluate",
+            f"checkpoint={maxinfo_checkpoint}",
+            "regime=adaptive",
+            "kappa=ensemble",
+            "episodes=1",
+            "kappa.t_pre=60",
+            "kappa.epochs=2",
+            "kappa_cache=none",
+            "progress=false",
+            f"hydra.run.dir={tmp_path}",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
     assert r.returncode == 2 and "Traceback" not in r.stderr
-    assert "regime=adaptive scores its candidate actions with an online ensemble" in r.stderr.strip().splitlines()[-1]
+    assert (
+        "regime=adaptive scores its candidate actions with an online ensemble"
+        in r.stderr.strip().splitlines()[-1]
+    )
     assert not (tmp_path / "episodes.csv").exists()
 
 
@@ -306,8 +452,15 @@ def test_auto_alpha_is_kappa_free_and_falls_while_realised_ig_exceeds_its_target
     from epistrap.agents.checkpoint import load_checkpoint
     from epistrap.train import train
 
-    train(cfg_of("agent.total_frames=192", "regime.alpha_schedule=auto", "regime.alpha_max=2.0",
-                 "regime.alpha_target=0.5"), tmp_path)
+    train(
+        cfg_of(
+            "agent.total_frames=192",
+            "regime.alpha_schedule=auto",
+            "regime.alpha_max=2.0",
+            "regime.alpha_target=0.5",
+        ),
+        tmp_path,
+    )
     log = pd.read_csv(tmp_path / "train_log.csv")
     # batch 1 only fits the IG model; batch 2 scores IG = its own reference (ratio 1 > target 0.5)
     assert log["alpha"].iloc[0] == pytest.approx(2.0) and log["alpha"].iloc[1] == pytest.approx(2.0)
@@ -319,8 +472,14 @@ def test_auto_alpha_is_kappa_free_and_falls_while_realised_ig_exceeds_its_target
 def test_constraint_warmup_keeps_lambda_at_its_initial_value(tmp_path):
     from epistrap.train import train
 
-    train(cfg_of("agent.total_frames=192", "agent.maxinfo.constraint_warmup_frames=128",
-                 "agent.maxinfo.lambda_init=0.002"), tmp_path)
+    train(
+        cfg_of(
+            "agent.total_frames=192",
+            "agent.maxinfo.constraint_warmup_frames=128",
+            "agent.maxinfo.lambda_init=0.002",
+        ),
+        tmp_path,
+    )
     log = pd.read_csv(tmp_path / "train_log.csv")
     assert log["lambda"].iloc[:2].tolist() == [0.002, 0.002]  # batches starting at 0 and 64 frames
     assert log["lambda"].iloc[2] != 0.002  # the batch starting at 128 updates the PID (pid_every=1)

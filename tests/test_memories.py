@@ -17,8 +17,16 @@ from epistrap.utils import EpistrapError
 
 warnings.filterwarnings("ignore")
 register_configs()
-TINY = ["agent.num_envs=2", "agent.rollout_len=32", "agent.seq_len=16", "agent.num_minibatches=2",
-        "agent.epochs=2", "agent.total_frames=128", "agent.checkpoint_interval=64", "progress=false"]
+TINY = [
+    "agent.num_envs=2",
+    "agent.rollout_len=32",
+    "agent.seq_len=16",
+    "agent.num_minibatches=2",
+    "agent.epochs=2",
+    "agent.total_frames=128",
+    "agent.checkpoint_interval=64",
+    "progress=false",
+]
 
 
 def test_parallel_scan_equals_the_step_by_step_loop_also_across_resets():
@@ -48,7 +56,11 @@ def test_recurrence_stays_stable_after_training_steps():
     lru = LRU(4, 8)
     opt = torch.optim.Adam(lru.parameters(), lr=0.5)
     for _ in range(20):  # large steps that push |λ| towards 1
-        y, _ = lru(torch.randn(2, 12, 4), torch.zeros(2, 8, dtype=torch.cfloat), torch.zeros(2, 12, dtype=torch.bool))
+        y, _ = lru(
+            torch.randn(2, 12, 4),
+            torch.zeros(2, 8, dtype=torch.cfloat),
+            torch.zeros(2, 12, dtype=torch.bool),
+        )
         loss = -y.pow(2).mean()
         opt.zero_grad()
         loss.backward()
@@ -62,10 +74,20 @@ def test_lru_module_resets_its_state_at_is_init_in_sequential_mode():
     torch.manual_seed(2)
     m = LRUModule(3, 6, in_keys=["obs", "s"], out_keys=["y", ("next", "s")])
     state = torch.randn(2, 1, 12)
-    td = TensorDict({"obs": torch.ones(2, 3), "s": state, "is_init": torch.tensor([[True], [False]])}, [2])
+    td = TensorDict(
+        {"obs": torch.ones(2, 3), "s": state, "is_init": torch.tensor([[True], [False]])}, [2]
+    )
     out = m(td)
-    fresh = m(TensorDict({"obs": torch.ones(2, 3), "s": torch.zeros(2, 1, 12),
-                          "is_init": torch.tensor([[True], [True]])}, [2]))
+    fresh = m(
+        TensorDict(
+            {
+                "obs": torch.ones(2, 3),
+                "s": torch.zeros(2, 1, 12),
+                "is_init": torch.tensor([[True], [True]]),
+            },
+            [2],
+        )
+    )
     torch.testing.assert_close(out["y"][0], fresh["y"][0])  # env 0 ignored its old state
     assert not torch.allclose(out["y"][1], fresh["y"][1])  # env 1 carried its state
     assert out["next", "s"].shape == (2, 1, 12)
@@ -77,15 +99,33 @@ def _cfg(name, overrides):
 
 
 @pytest.mark.parametrize("agent", ["lru_ppo", "gru_ppo"])
-def test_memory_trains_two_iterations_evaluates_with_kappa_and_refuses_other_memories(tmp_path, agent):
+def test_memory_trains_two_iterations_evaluates_with_kappa_and_refuses_other_memories(
+    tmp_path, agent
+):
     from epistrap.evaluate import evaluate
     from epistrap.train import make_trainer, train
 
     train(_cfg("train", [*TINY, f"agent={agent}"]), tmp_path / "run")
-    summary = evaluate(_cfg("evaluate", [f"checkpoint={tmp_path / 'run' / 'checkpoint.pt'}", "+stressor=combined",
-                                         "stressor.onset=20", "episodes=2", "env.max_episode_steps=60",
-                                         "kappa.t_pre=30", "kappa.epochs=5", "progress=false"]), tmp_path / "eval")
+    summary = evaluate(
+        _cfg(
+            "evaluate",
+            [
+                f"checkpoint={tmp_path / 'run' / 'checkpoint.pt'}",
+                "+stressor=combined",
+                "stressor.onset=20",
+                "episodes=2",
+                "env.max_episode_steps=60",
+                "kappa.t_pre=30",
+                "kappa.epochs=5",
+                "progress=false",
+            ],
+        ),
+        tmp_path / "eval",
+    )
     assert summary["mu0"] is not None and np.isfinite(list(summary["R"].values())).all()
     with pytest.raises(EpistrapError, match="does not fit") as e:
-        make_trainer(_cfg("train", [*TINY, f"resume={tmp_path / 'run' / 'checkpoint.pt'}"]), tmp_path / "lstm")
+        make_trainer(
+            _cfg("train", [*TINY, f"resume={tmp_path / 'run' / 'checkpoint.pt'}"]),
+            tmp_path / "lstm",
+        )
     assert "\n" not in str(e.value)

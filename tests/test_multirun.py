@@ -27,10 +27,23 @@ from epistrap.utils import EpistrapError
 warnings.filterwarnings("ignore")
 register_configs()
 REPO = Path(__file__).resolve().parents[1]
-TRAIN_TINY = ["agent.num_envs=2", "agent.rollout_len=32", "agent.seq_len=16", "agent.num_minibatches=2",
-              "agent.epochs=1", "agent.total_frames=64", "progress=false"]
-EVAL_TINY = ["episodes=2", "trace_episodes=1", "env.max_episode_steps=80", "stressor.onset=20",
-             "kappa.t_pre=30", "kappa.epochs=20"]
+TRAIN_TINY = [
+    "agent.num_envs=2",
+    "agent.rollout_len=32",
+    "agent.seq_len=16",
+    "agent.num_minibatches=2",
+    "agent.epochs=1",
+    "agent.total_frames=64",
+    "progress=false",
+]
+EVAL_TINY = [
+    "episodes=2",
+    "trace_episodes=1",
+    "env.max_episode_steps=80",
+    "stressor.onset=20",
+    "kappa.t_pre=30",
+    "kappa.epochs=20",
+]
 
 
 @pytest.fixture(scope="module")
@@ -47,12 +60,20 @@ def ckpt(tmp_path_factory):
 def cli(*args, cwd):
     env = {**os.environ, "PYTHONWARNINGS": "ignore"}
     env.pop(sweep.TOTAL_ENV, None)
-    return subprocess.run([sys.executable, "-m", "epistrap.cli", *args], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "epistrap.cli", *args],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
 
 
 def summaries(sweep_dir):
-    jobs = sorted((p for p in sweep_dir.iterdir() if (p / ".hydra").is_dir()), key=lambda p: int(p.name))
+    jobs = sorted(
+        (p for p in sweep_dir.iterdir() if (p / ".hydra").is_dir()), key=lambda p: int(p.name)
+    )
     return [json.loads((j / "summary.json").read_text()) for j in jobs]
 
 
@@ -65,22 +86,34 @@ def one_error_line(stderr):
 # ------------------------------------------------------------------ config groups / plan
 
 
-@pytest.mark.parametrize("group,option,expected", [
-    ("observation", "mask1", "mask:1"), ("observation", "mask2", "mask:2"),
-    ("observation", "mask3", "mask:3"), ("observation", "mask4", "mask:4"),
-    ("observation", "mask6", "mask:6"), ("observation", "noise0_1", "noise:0.1"),
-    ("dynamics", "delay1", "action_delay:1"), ("dynamics", "delay2", "action_delay:2"),
-    ("dynamics", "delay3", "action_delay:3"), ("dynamics", "mass1_5", "mass:1.5"),
-    ("dynamics", "mass2_0", "mass:2"), ("dynamics", "gear0_6", "gear:0.6"),
-    ("dynamics", "friction0_5", "friction:0.5"),
-])
+@pytest.mark.parametrize(
+    "group,option,expected",
+    [
+        ("observation", "mask1", "mask:1"),
+        ("observation", "mask2", "mask:2"),
+        ("observation", "mask3", "mask:3"),
+        ("observation", "mask4", "mask:4"),
+        ("observation", "mask6", "mask:6"),
+        ("observation", "noise0_1", "noise:0.1"),
+        ("dynamics", "delay1", "action_delay:1"),
+        ("dynamics", "delay2", "action_delay:2"),
+        ("dynamics", "delay3", "action_delay:3"),
+        ("dynamics", "mass1_5", "mass:1.5"),
+        ("dynamics", "mass2_0", "mass:2"),
+        ("dynamics", "gear0_6", "gear:0.6"),
+        ("dynamics", "friction0_5", "friction:0.5"),
+    ],
+)
 def test_half_groups_patch_the_stressor(group, option, expected):
     with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
         cfg = compose("evaluate", ["+stressor=combined", f"+{group}={option}"])
     st = cfg.stressor
     assert describe_half(st[group], cfg.env) == expected
     other = "dynamics" if group == "observation" else "observation"
-    assert describe_half(st[other], cfg.env) == {"dynamics": "action_delay:1", "observation": "mask:1"}[other]
+    assert (
+        describe_half(st[other], cfg.env)
+        == {"dynamics": "action_delay:1", "observation": "mask:1"}[other]
+    )
     assert st.onset == 50 and st.name == "combined"
 
 
@@ -92,20 +125,31 @@ def test_plan_paper_grid_and_command_line_grid():
     assert p.args[0] == "--multirun" and p.args[-1] == f"hydra.sweep.dir={p.sweep_dir}"
     assert p.args[1] == "+stressor=combined"  # before the halves it is patched by
     # a command-line axis replaces the sweep's, whatever its + prefix
-    p = sweep.plan(["observation=mask1,mask2", "+dynamics=delay1", "seed=0,1", "episodes=5",
-                    "hydra.sweep.dir=/tmp/x", "hydra/launcher=submitit_local"])
+    p = sweep.plan(
+        [
+            "observation=mask1,mask2",
+            "+dynamics=delay1",
+            "seed=0,1",
+            "episodes=5",
+            "hydra.sweep.dir=/tmp/x",
+            "hydra/launcher=submitit_local",
+        ]
+    )
     assert p.total == 4 and dict(p.axes) == {"+observation": 2, "seed": 2}
     assert "+observation=mask1,mask2" in p.args and "+dynamics=delay1" in p.args
     assert p.sweep_dir == "/tmp/x" and p.launcher == "submitit_local"
     assert sweep.plan(["sweep=tiny"]).total == 4
 
 
-@pytest.mark.parametrize("argv,msg", [
-    (["sweep=nope"], "sweep='nope': unknown sweep"),
-    (["+observation=mask1,mask9"], "observation='mask9': unknown observation"),
-    (["episodes=abc"], "episodes=abc"),
-    (["nokey=1"], "nokey"),
-])
+@pytest.mark.parametrize(
+    "argv,msg",
+    [
+        (["sweep=nope"], "sweep='nope': unknown sweep"),
+        (["+observation=mask1,mask9"], "observation='mask9': unknown observation"),
+        (["episodes=abc"], "episodes=abc"),
+        (["nokey=1"], "nokey"),
+    ],
+)
 def test_plan_bad_input_is_one_line(argv, msg):
     with pytest.raises(EpistrapError) as e:
         sweep.plan(argv)
@@ -152,7 +196,9 @@ def test_unexpected_error_becomes_failed_summary(tmp_path, monkeypatch, mode):
     s = json.loads((run_dir / "summary.json").read_text())
     assert s["status"] == "failed" and s["error"] == "RuntimeError: kaboom"
     assert s["configuration_id"] == "walker2d|mask:1|action_delay:1|seed0"
-    assert s["overrides"] == ["+stressor=combined"] and "kaboom" in (run_dir / "error.txt").read_text()
+    assert (
+        s["overrides"] == ["+stressor=combined"] and "kaboom" in (run_dir / "error.txt").read_text()
+    )
 
 
 def test_single_run_epistrap_error_propagates_and_writes_nothing(tmp_path):
@@ -164,10 +210,16 @@ def test_single_run_epistrap_error_propagates_and_writes_nothing(tmp_path):
 
 def test_complete_only_with_same_overrides(tmp_path):
     (tmp_path / "episodes.csv").write_text("x\n")
-    (tmp_path / "summary.json").write_text(json.dumps({"status": "ok", "overrides": ["seed=0", "progress=false"]}))
-    assert sweep.is_complete(tmp_path, ["seed=0", "progress=true"])  # progress does not change results
+    (tmp_path / "summary.json").write_text(
+        json.dumps({"status": "ok", "overrides": ["seed=0", "progress=false"]})
+    )
+    assert sweep.is_complete(
+        tmp_path, ["seed=0", "progress=true"]
+    )  # progress does not change results
     assert not sweep.is_complete(tmp_path, ["seed=1"])
-    (tmp_path / "summary.json").write_text(json.dumps({"status": "failed", "overrides": ["seed=0"]}))
+    (tmp_path / "summary.json").write_text(
+        json.dumps({"status": "failed", "overrides": ["seed=0"]})
+    )
     assert not sweep.is_complete(tmp_path, ["seed=0"])
 
 
@@ -176,20 +228,32 @@ def test_complete_only_with_same_overrides(tmp_path):
 
 def test_tiny_joblib_sweep_completes_then_rerun_skips(tmp_path, ckpt):
     sd = tmp_path / "sweep"
-    args = ["multirun", "sweep=tiny", *EVAL_TINY, f"checkpoint={ckpt}", f"hydra.sweep.dir={sd}",
-            "hydra.launcher.n_jobs=2"]
+    args = [
+        "multirun",
+        "sweep=tiny",
+        *EVAL_TINY,
+        f"checkpoint={ckpt}",
+        f"hydra.sweep.dir={sd}",
+        "hydra.launcher.n_jobs=2",
+    ]
     r = cli(*args, cwd=tmp_path)
     assert r.returncode == 0, r.stdout + r.stderr
     got = summaries(sd)
     assert len(got) == 4 and all(s["status"] == "ok" for s in got)
     assert {(s["observation_stressor"], s["dynamics_stressor"]) for s in got} == {
-        ("mask:1", "action_delay:1"), ("mask:1", "mass:1.5"), ("mask:2", "action_delay:1"), ("mask:2", "mass:1.5")}
+        ("mask:1", "action_delay:1"),
+        ("mask:1", "mass:1.5"),
+        ("mask:2", "action_delay:1"),
+        ("mask:2", "mass:1.5"),
+    }
     assert all((sd / str(i) / f).is_file() for i in range(4) for f in ("episodes.csv", "trace.csv"))
     assert "[4/4 done]" in r.stdout and "4 complete (4 ran now, 0 skipped" in r.stdout
     assert f"next: epistrap analyze {sd}" in r.stdout
     assert not (tmp_path / "multirun").exists()  # hydra.sweep.dir honoured
 
-    files = [sd / str(i) / f for i in range(4) for f in ("summary.json", "episodes.csv", "trace.csv")]
+    files = [
+        sd / str(i) / f for i in range(4) for f in ("summary.json", "episodes.csv", "trace.csv")
+    ]
     mtimes = [f.stat().st_mtime_ns for f in files]
     r = cli(*args, cwd=tmp_path)
     assert r.returncode == 0, r.stdout + r.stderr
@@ -199,13 +263,23 @@ def test_tiny_joblib_sweep_completes_then_rerun_skips(tmp_path, ckpt):
 
 def test_failing_job_keeps_the_others_and_analyze_lists_it(tmp_path, ckpt):
     sd = tmp_path / "sweep"
-    args = ["multirun", "sweep=tiny", "+observation=mask1", "+dynamics=delay1", *EVAL_TINY,
-            f"checkpoint={ckpt},/nonexistent/x.pt", f"hydra.sweep.dir={sd}"]
+    args = [
+        "multirun",
+        "sweep=tiny",
+        "+observation=mask1",
+        "+dynamics=delay1",
+        *EVAL_TINY,
+        f"checkpoint={ckpt},/nonexistent/x.pt",
+        f"hydra.sweep.dir={sd}",
+    ]
     r = cli(*args, cwd=tmp_path)
     assert r.returncode == 1, r.stdout + r.stderr
     ok, bad = summaries(sd)
     assert ok["status"] == "ok" and (sd / "0" / "episodes.csv").is_file()
-    assert bad["status"] == "failed" and bad["error"] == "checkpoint '/nonexistent/x.pt' does not exist"
+    assert (
+        bad["status"] == "failed"
+        and bad["error"] == "checkpoint '/nonexistent/x.pt' does not exist"
+    )
     assert bad["configuration_id"] == "walker2d|mask:1|action_delay:1|seed0"
     assert "1 complete" in r.stdout and "1 failed" in r.stdout
     assert "checkpoint '/nonexistent/x.pt' does not exist" in r.stdout
@@ -215,7 +289,10 @@ def test_failing_job_keeps_the_others_and_analyze_lists_it(tmp_path, ckpt):
     assert a.returncode == 0, a.stdout + a.stderr
     out = sd / "analysis"
     assert f"summary: {out / 'summary.md'}" in a.stdout
-    assert "/nonexistent/x.pt" in a.stdout and "/nonexistent/x.pt" in (out / "failed_jobs.csv").read_text()
+    assert (
+        "/nonexistent/x.pt" in a.stdout
+        and "/nonexistent/x.pt" in (out / "failed_jobs.csv").read_text()
+    )
     assert "/nonexistent/x.pt" in (out / "summary.md").read_text()
     assert (out / "interaction_effects.csv").is_file()
 
@@ -228,9 +305,18 @@ def test_failing_job_keeps_the_others_and_analyze_lists_it(tmp_path, ckpt):
 
 def test_submitit_local_launcher(tmp_path, ckpt):
     sd = tmp_path / "sweep"
-    r = cli("multirun", "sweep=tiny", "+observation=mask1", "+dynamics=delay1", *EVAL_TINY,
-            f"checkpoint={ckpt}", f"hydra.sweep.dir={sd}", "hydra/launcher=submitit_local",
-            "hydra.launcher.timeout_min=5", cwd=tmp_path)
+    r = cli(
+        "multirun",
+        "sweep=tiny",
+        "+observation=mask1",
+        "+dynamics=delay1",
+        *EVAL_TINY,
+        f"checkpoint={ckpt}",
+        f"hydra.sweep.dir={sd}",
+        "hydra/launcher=submitit_local",
+        "hydra.launcher.timeout_min=5",
+        cwd=tmp_path,
+    )
     assert r.returncode == 0, r.stdout + r.stderr
     assert "launcher submitit_local" in r.stdout and "[1/1 done]" in r.stdout
     (s,) = summaries(sd)
@@ -243,7 +329,10 @@ def test_bad_input_one_line_nonzero(tmp_path):
         (["analyze", str(tmp_path / "empty")], "no job dirs"),
         (["analyze", str(tmp_path / "missing")], "does not exist"),
         (["multirun", "sweep=nope", f"hydra.sweep.dir={tmp_path / 'sd'}"], "unknown sweep"),
-        (["multirun", "+dynamics=delay9", f"hydra.sweep.dir={tmp_path / 'sd'}"], "unknown dynamics"),
+        (
+            ["multirun", "+dynamics=delay9", f"hydra.sweep.dir={tmp_path / 'sd'}"],
+            "unknown dynamics",
+        ),
     ]:
         r = cli(*args, cwd=tmp_path)
         assert r.returncode == 2 and msg in one_error_line(r.stderr), (args, r.stderr)
@@ -254,8 +343,17 @@ def test_bad_input_one_line_nonzero(tmp_path):
 def test_multirun_help(tmp_path):
     r = cli("multirun", "--help", cwd=tmp_path)
     assert r.returncode == 0
-    for word in ("120", "joblib", "submitit_local", "submitit_slurm", "hydra.launcher.partition",
-                 "hydra.launcher.timeout_min", "hydra.sweep.dir=DIR", "skip", "epistrap analyze"):
+    for word in (
+        "120",
+        "joblib",
+        "submitit_local",
+        "submitit_slurm",
+        "hydra.launcher.partition",
+        "hydra.launcher.timeout_min",
+        "hydra.sweep.dir=DIR",
+        "skip",
+        "epistrap analyze",
+    ):
         assert word in r.stdout, word
     r = cli("analyze", "--help", cwd=tmp_path)
     assert r.returncode == 0 and "SWEEP_DIR" in r.stdout and "--n-boot" in r.stdout

@@ -17,9 +17,19 @@ def test_merge_moments_equals_the_moments_of_all_the_data():
     m, v, n = merge_moments(a.mean(), a.var(), a.size, b.mean(), b.var(), b.size)
     both = np.r_[a, b]
     assert (m, v, n) == (pytest.approx(both.mean()), pytest.approx(both.var()), 57)
-    mt, vt, nt = merge_moments(torch.tensor(a.mean()), torch.tensor(a.var()), torch.tensor(50.0),
-                               torch.tensor(b.mean()), torch.tensor(b.var()), 7)
-    assert float(mt) == pytest.approx(both.mean()) and float(vt) == pytest.approx(both.var()) and float(nt) == 57
+    mt, vt, nt = merge_moments(
+        torch.tensor(a.mean()),
+        torch.tensor(a.var()),
+        torch.tensor(50.0),
+        torch.tensor(b.mean()),
+        torch.tensor(b.var()),
+        7,
+    )
+    assert (
+        float(mt) == pytest.approx(both.mean())
+        and float(vt) == pytest.approx(both.var())
+        and float(nt) == 57
+    )
 
 
 def test_running_obs_norm_tracks_numpy_over_batches_and_normalises_with_clipping():
@@ -32,7 +42,9 @@ def test_running_obs_norm_tracks_numpy_over_batches_and_normalises_with_clipping
     data = np.concatenate(batches)
     prior = 1e-4  # the initial pseudo-count at mean 0, var 1
     mean = data.sum(0) / (len(data) + prior)
-    var = ((data - mean) ** 2).sum(0) / (len(data) + prior) + prior * (mean ** 2 + 1.0) / (len(data) + prior)
+    var = ((data - mean) ** 2).sum(0) / (len(data) + prior) + prior * (mean**2 + 1.0) / (
+        len(data) + prior
+    )
     np.testing.assert_allclose(norm.mean.numpy(), mean, rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(norm.var.numpy(), var, rtol=1e-4)
     assert float(norm.count) == pytest.approx(len(data) + prior)
@@ -50,14 +62,22 @@ def test_return_scaler_divides_by_the_std_of_the_discounted_return():
     reward = torch.tensor([[[1.0], [2.0], [3.0]], [[0.5], [0.5], [4.0]]])
     done = torch.tensor([[[False], [True], [False]], [[False], [False], [False]]])
     out = scaler(reward, done)
-    rets = np.array([[1.0, 1 * 0.9 + 2.0, 3.0], [0.5, 0.5 * 0.9 + 0.5, (0.5 * 0.9 + 0.5) * 0.9 + 4.0]])
+    rets = np.array(
+        [[1.0, 1 * 0.9 + 2.0, 3.0], [0.5, 0.5 * 0.9 + 0.5, (0.5 * 0.9 + 0.5) * 0.9 + 4.0]]
+    )
     m, v, n = merge_moments(0.0, 1.0, 1e-4, rets.mean(), rets.var(), rets.size)
-    assert (scaler.mean, scaler.var, scaler.count) == (pytest.approx(m), pytest.approx(v), pytest.approx(n))
+    assert (scaler.mean, scaler.var, scaler.count) == (
+        pytest.approx(m),
+        pytest.approx(v),
+        pytest.approx(n),
+    )
     np.testing.assert_allclose(out.numpy(), reward.numpy() / (np.sqrt(v) + 1e-8), rtol=1e-6)
     # the running return carries over to the next batch (reset only where an episode ended)
     assert scaler.ret[:, 0].tolist() == pytest.approx([0.0 * 0 + 3.0, rets[1, 2]])
     twin = RunningReturnScaler(gamma)
     twin.load_state_dict(scaler.state_dict())
     nxt = torch.tensor([[[1.0]], [[1.0]]])
-    np.testing.assert_allclose(twin(nxt, torch.zeros_like(nxt, dtype=torch.bool)).numpy(),
-                               scaler(nxt, torch.zeros_like(nxt, dtype=torch.bool)).numpy())
+    np.testing.assert_allclose(
+        twin(nxt, torch.zeros_like(nxt, dtype=torch.bool)).numpy(),
+        scaler(nxt, torch.zeros_like(nxt, dtype=torch.bool)).numpy(),
+    )

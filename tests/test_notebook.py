@@ -27,9 +27,15 @@ def _kernelspec(tmp_path: Path) -> str:
     name = "epistrap-test"
     spec = tmp_path / "jupyter" / "kernels" / name
     spec.mkdir(parents=True)
-    (spec / "kernel.json").write_text(json.dumps({
-        "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
-        "display_name": "epistrap test", "language": "python"}))
+    (spec / "kernel.json").write_text(
+        json.dumps(
+            {
+                "argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
+                "display_name": "epistrap test",
+                "language": "python",
+            }
+        )
+    )
     return name
 
 
@@ -41,8 +47,9 @@ def test_analysis_notebook_executes(tmp_path, monkeypatch):
     monkeypatch.setenv("IPYTHONDIR", str(tmp_path / "ipython"))
     monkeypatch.setenv("EPISTRAP_ANALYSIS_DIR", str(out))
     nb = nbformat.read(NOTEBOOK, as_version=4)
-    client = nbclient.NotebookClient(nb, kernel_name=kernel, timeout=120,
-                                     resources={"metadata": {"path": str(NOTEBOOK.parent)}})
+    client = nbclient.NotebookClient(
+        nb, kernel_name=kernel, timeout=120, resources={"metadata": {"path": str(NOTEBOOK.parent)}}
+    )
     client.execute()  # raises CellExecutionError on any failing cell
 
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
@@ -52,9 +59,12 @@ def test_analysis_notebook_executes(tmp_path, monkeypatch):
 
     # figure2_replica, synergy_heatmap, kappa_by_condition, loss_bars, kappa_vs_loss (one agent)
     assert len(pngs) == len(figure_paths(out)) == 5
-    text = "\n".join(str(o.get("data", {}).get("text/markdown", "")) +
-                     str(o.get("data", {}).get("text/plain", "")) + str(o.get("text", ""))
-                     for o in outputs)
+    text = "\n".join(
+        str(o.get("data", {}).get("text/markdown", ""))
+        + str(o.get("data", {}).get("text/plain", ""))
+        + str(o.get("text", ""))
+        for o in outputs
+    )
     assert "Super-additivity (paper Sec. 1.2)" in text  # summary.md rendered
     assert "A0" in text and "meaningful" in text  # interaction effects table
     assert "0.036" in text  # κ table with the paper's means

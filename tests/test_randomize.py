@@ -21,8 +21,16 @@ from epistrap.utils import EpistrapError
 
 warnings.filterwarnings("ignore")
 register_configs()
-TINY = ["agent.num_envs=2", "agent.rollout_len=32", "agent.seq_len=16", "agent.num_minibatches=2",
-        "agent.epochs=2", "agent.total_frames=128", "agent.checkpoint_interval=64", "progress=false"]
+TINY = [
+    "agent.num_envs=2",
+    "agent.rollout_len=32",
+    "agent.seq_len=16",
+    "agent.num_minibatches=2",
+    "agent.epochs=2",
+    "agent.total_frames=128",
+    "agent.checkpoint_interval=64",
+    "progress=false",
+]
 
 
 def cfg_of(*overrides, tiny=True):
@@ -46,7 +54,9 @@ def test_single_never_turns_both_halves_on_and_joint_does(single):
     assert "C4" not in conds and set(conds.index) == {"C1", "C2", "C3"}
     assert all(abs(conds[c] - 1 / 3) < 0.08 for c in ("C1", "C2", "C3"))
     joint = cfg_of("+randomize=joint")
-    jc = pd.Series([d["condition"] for d in draws(joint.randomize, joint.env)]).value_counts(normalize=True)
+    jc = pd.Series([d["condition"] for d in draws(joint.randomize, joint.env)]).value_counts(
+        normalize=True
+    )
     assert set(jc.index) == {"C1", "C2", "C3", "C4"} and abs(jc["C4"] - 0.25) < 0.08
 
 
@@ -56,20 +66,34 @@ def test_sampled_parameters_stay_in_their_ranges_and_onset_is_sampled(single):
     for d in got:
         assert 0 <= d["onset"] <= 300
         for p in d["observation"] + d["dynamics"]:
-            seen.setdefault(p["kind"], []).append(p.get("n", p.get("std", p.get("steps", p.get("scale")))))
-    ranges = {"mask": (0, 3), "noise": (0.0, 0.1), "action_delay": (0, 3), "mass": (0.5, 2.0),
-              "friction": (0.3, 1.5), "gear": (0.5, 1.0)}
+            seen.setdefault(p["kind"], []).append(
+                p.get("n", p.get("std", p.get("steps", p.get("scale"))))
+            )
+    ranges = {
+        "mask": (0, 3),
+        "noise": (0.0, 0.1),
+        "action_delay": (0, 3),
+        "mass": (0.5, 2.0),
+        "friction": (0.3, 1.5),
+        "gear": (0.5, 1.0),
+    }
     assert set(seen) == set(ranges)
     for kind, (lo, hi) in ranges.items():
         v = np.array(seen[kind])
         assert v.min() >= lo and v.max() <= hi and v.max() - v.min() > 0.6 * (hi - lo), kind
-    assert set(seen["action_delay"]) == {0, 1, 2, 3} and all(float(x).is_integer() for x in seen["mask"])
+    assert set(seen["action_delay"]) == {0, 1, 2, 3} and all(
+        float(x).is_integer() for x in seen["mask"]
+    )
     assert len({d["onset"] for d in got}) > 150
 
 
 def test_same_seed_same_samples_other_seed_other_samples(single):
-    assert draws(single.randomize, single.env, seed=5) == draws(single.randomize, single.env, seed=5)
-    assert draws(single.randomize, single.env, seed=5) != draws(single.randomize, single.env, seed=6)
+    assert draws(single.randomize, single.env, seed=5) == draws(
+        single.randomize, single.env, seed=5
+    )
+    assert draws(single.randomize, single.env, seed=5) != draws(
+        single.randomize, single.env, seed=6
+    )
 
 
 def test_env_applies_its_draw_and_counts_played_episodes(single):
@@ -98,7 +122,11 @@ def test_randomized_env_restores_the_nominal_model_between_episodes(single):
     env_cfg = OmegaConf.merge(single.env, {"max_episode_steps": 1})  # every step ends an episode
     base = make_base_env(env_cfg)
     model = base.unwrapped.model
-    mass0, fric0, gear0 = model.body_mass.copy(), model.geom_friction.copy(), model.actuator_gear.copy()
+    mass0, fric0, gear0 = (
+        model.body_mass.copy(),
+        model.geom_friction.copy(),
+        model.actuator_gear.copy(),
+    )
     rcfg = OmegaConf.to_container(single.randomize)
     rcfg.update(p_observation=0.0, p_dynamics=1.0, onset=[0, 0])
     env = RandomizedStressorEnv(base, env_cfg, StressorSampler(rcfg, env_cfg, 0), 0)
@@ -124,8 +152,17 @@ def test_two_iteration_randomized_train_writes_train_episodes(tmp_path):
 
     train(cfg_of("+randomize=single", "agent.rollout_len=64", "agent.total_frames=256"), tmp_path)
     eps = pd.read_csv(tmp_path / "train_episodes.csv")
-    assert list(eps.columns)[:9] == ["frames", "env", "episode", "condition", "observation_stressor",
-                                     "dynamics_stressor", "onset", "return", "length"]
+    assert list(eps.columns)[:9] == [
+        "frames",
+        "env",
+        "episode",
+        "condition",
+        "observation_stressor",
+        "dynamics_stressor",
+        "onset",
+        "return",
+        "length",
+    ]
     assert len(eps) > 2 and eps.frames.is_monotonic_increasing and eps.frames.max() <= 256
     assert set(eps.condition) <= {"C1", "C2", "C3"}
     for _, g in eps.groupby("env"):
@@ -134,17 +171,23 @@ def test_two_iteration_randomized_train_writes_train_episodes(tmp_path):
     assert summary["randomize"] == "single"
 
 
-@pytest.mark.parametrize("override, needle", [
-    ("randomize.onset=[300,0]", "randomize.onset=[300, 0]"),
-    ("randomize.p_observation=1.5", "randomize.p_observation=1.5"),
-    ("randomize.p_dynamics=0.9", "p_observation + p_dynamics"),
-    ("randomize.dynamics.0.kind=wobble", "randomize.dynamics.0.kind='wobble'"),
-    ("randomize.dynamics.1.ranges.scale=[2.0,0.5]", "randomize.dynamics.1.ranges.scale=[2.0, 0.5]"),
-    ("randomize.observation.0.ranges.n=[0.0,9.0]", "has 6 joint-angle dims"),
-    ("randomize.mode=sometimes", "randomize.mode='sometimes'"),
-    ("randomize.dynamics.1.body=nope", "body='nope'"),
-    ("+randomize.observation.1.ranges.stds=[0.0,0.1]", "ranges.stds: not a sampled parameter"),
-])
+@pytest.mark.parametrize(
+    "override, needle",
+    [
+        ("randomize.onset=[300,0]", "randomize.onset=[300, 0]"),
+        ("randomize.p_observation=1.5", "randomize.p_observation=1.5"),
+        ("randomize.p_dynamics=0.9", "p_observation + p_dynamics"),
+        ("randomize.dynamics.0.kind=wobble", "randomize.dynamics.0.kind='wobble'"),
+        (
+            "randomize.dynamics.1.ranges.scale=[2.0,0.5]",
+            "randomize.dynamics.1.ranges.scale=[2.0, 0.5]",
+        ),
+        ("randomize.observation.0.ranges.n=[0.0,9.0]", "has 6 joint-angle dims"),
+        ("randomize.mode=sometimes", "randomize.mode='sometimes'"),
+        ("randomize.dynamics.1.body=nope", "body='nope'"),
+        ("+randomize.observation.1.ranges.stds=[0.0,0.1]", "ranges.stds: not a sampled parameter"),
+    ],
+)
 def test_bad_randomize_values_are_one_line_errors(override, needle):
     cfg = cfg_of("+randomize=single", override)
     with pytest.raises(EpistrapError, match=needle.replace("[", r"\[").replace("+", r"\+")) as e:
@@ -154,14 +197,43 @@ def test_bad_randomize_values_are_one_line_errors(override, needle):
 
 def test_cli_stressor_with_randomize_is_a_one_line_error_and_writes_nothing(tmp_path):
     run_dir = tmp_path / "run"
-    r = subprocess.run([sys.executable, "-m", "epistrap.cli", "train", *TINY, "+randomize=single",
-                        "+stressor=combined", f"hydra.run.dir={run_dir}"], capture_output=True, text=True, cwd=tmp_path)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "epistrap.cli",
+            "train",
+            *TINY,
+            "+randomize=single",
+            "+stressor=combined",
+            f"hydra.run.dir={run_dir}",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
     assert r.returncode == 2 and "Traceback" not in r.stderr
-    assert r.stderr.strip().splitlines()[-1].startswith("epistrap: error: +stressor=combined with +randomize=single")
+    assert (
+        r.stderr.strip()
+        .splitlines()[-1]
+        .startswith("epistrap: error: +stressor=combined with +randomize=single")
+    )
     assert not (run_dir / "checkpoint.pt").exists() and not (run_dir / "train_log.csv").exists()
-    r = subprocess.run([sys.executable, "-m", "epistrap.cli", "train", *TINY, "+randomize=single",
-                        "randomize.p_observation=-0.1", f"hydra.run.dir={run_dir}"], capture_output=True,
-                       text=True, cwd=tmp_path)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "epistrap.cli",
+            "train",
+            *TINY,
+            "+randomize=single",
+            "randomize.p_observation=-0.1",
+            f"hydra.run.dir={run_dir}",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
     assert r.returncode == 2 and "p_observation=-0.1" in r.stderr and "Traceback" not in r.stderr
 
 
@@ -171,7 +243,9 @@ def test_randomized_training_works_for_every_env_option():
     for env_name in ("hopper", "halfcheetah", "ant"):
         cfg = cfg_of("+randomize=joint", f"env={env_name}")
         validate_randomize(cfg.randomize, cfg.env)
-        env = make_train_env(cfg.env, None, OmegaConf.merge(cfg.agent, {"num_envs": 2}), randomize=(cfg.randomize, 0))
+        env = make_train_env(
+            cfg.env, None, OmegaConf.merge(cfg.agent, {"num_envs": 2}), randomize=(cfg.randomize, 0)
+        )
         td = env.rollout(5, break_when_any_done=False)
         assert torch.isfinite(td["next", "observation"]).all()
 
@@ -182,11 +256,18 @@ def test_noise_draws_are_reproducible_across_redrawn_episodes(single):
     from epistrap.envs.randomize import RandomizedStressorEnv
 
     rcfg = OmegaConf.to_container(single.randomize)
-    rcfg.update(p_observation=1.0, p_dynamics=0.0, onset=[0, 0], observation=[{"kind": "noise", "ranges": {"std": [0.05, 0.1]}}])
+    rcfg.update(
+        p_observation=1.0,
+        p_dynamics=0.0,
+        onset=[0, 0],
+        observation=[{"kind": "noise", "ranges": {"std": [0.05, 0.1]}}],
+    )
     env_cfg = OmegaConf.merge(single.env, {"max_episode_steps": 5})
 
     def run():
-        env = RandomizedStressorEnv(make_base_env(env_cfg), env_cfg, StressorSampler(rcfg, env_cfg, 3), 0)
+        env = RandomizedStressorEnv(
+            make_base_env(env_cfg), env_cfg, StressorSampler(rcfg, env_cfg, 3), 0
+        )
         out = [env.reset(seed=0)[0]]
         for _ in range(12):  # three episodes of 5 steps, resets without a seed after the first
             obs, _, term, trunc, _ = env.step(np.zeros(6))

@@ -25,7 +25,11 @@ def test_regime_boundaries_are_inclusive_for_transition():
     np.testing.assert_array_equal(select_regime(k, 0.2, 0.5), [0, 0, 1, 1, 1, 2, 2])
     assert REGIME_NAMES == ("low", "transition", "high")
     assert select_regime(0.036, 0.2, 0.5) == 0 and isinstance(select_regime(0.6, 0.2, 0.5), int)
-    assert list(regime_names(select_regime([0.036, 0.332, 1.376], 0.2, 0.5))) == ["low", "transition", "high"]
+    assert list(regime_names(select_regime([0.036, 0.332, 1.376], 0.2, 0.5))) == [
+        "low",
+        "transition",
+        "high",
+    ]
 
 
 def test_alpha_increasing_with_endpoints():
@@ -54,10 +58,14 @@ def test_resolve_thresholds_regime_overrides_env():
     assert resolve_thresholds(RegimeConfig(), env) == (0.2, 0.5)
     assert resolve_thresholds(RegimeConfig(tau_low=0.1), env) == (0.1, 0.5)
     assert resolve_thresholds(RegimeConfig(tau_low=0.3, tau_high=0.9), env) == (0.3, 0.9)
-    assert resolve_thresholds({"tau_low": None, "tau_high": 0.7}, {"tau_low": 0.2, "tau_high": 0.5}) == (0.2, 0.7)
+    assert resolve_thresholds(
+        {"tau_low": None, "tau_high": 0.7}, {"tau_low": 0.2, "tau_high": 0.5}
+    ) == (0.2, 0.7)
 
 
-@pytest.mark.parametrize("lo,hi,match", [(0.6, 0.5, "tau_low=0.6 > tau_high=0.5"), (-0.1, 0.5, "tau_low=-0.1")])
+@pytest.mark.parametrize(
+    "lo,hi,match", [(0.6, 0.5, "tau_low=0.6 > tau_high=0.5"), (-0.1, 0.5, "tau_low=-0.1")]
+)
 def test_bad_thresholds_raise(lo, hi, match):
     with pytest.raises(EpistrapError, match=match):
         resolve_thresholds(RegimeConfig(tau_low=lo, tau_high=hi), EnvConfig())

@@ -23,9 +23,15 @@ register_configs()
 
 def _actor(memory: str, obs_dim=5, act_dim=3):
     with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        agent_cfg = compose(config_name="train", overrides=[f"agent={memory}_ppo", "agent.lstm_hidden=8"]).agent
+        agent_cfg = compose(
+            config_name="train", overrides=[f"agent={memory}_ppo", "agent.lstm_hidden=8"]
+        ).agent
     torch.manual_seed(0)
-    agent = build_agent(agent_cfg, obs_dim, Bounded(low=-torch.ones(act_dim), high=torch.ones(act_dim), shape=(act_dim,)))
+    agent = build_agent(
+        agent_cfg,
+        obs_dim,
+        Bounded(low=-torch.ones(act_dim), high=torch.ones(act_dim), shape=(act_dim,)),
+    )
     for p in agent.actor.parameters():  # a visible memory: larger recurrent weights than the init
         p.data.normal_(0, 0.5)
     return agent.actor.eval()
@@ -34,10 +40,22 @@ def _actor(memory: str, obs_dim=5, act_dim=3):
 def _sequence_actions(actor, obs, is_init):
     spec = recurrent_state_spec(actor)
     n, T = obs.shape[:2]
-    td = TensorDict({"observation": obs, "is_init": is_init,
-                     **{k: spec[k].zero().expand(n, T, *spec[k].shape).clone() for k in spec.keys(True, True)}},
-                    batch_size=[n, T])
-    with set_recurrent_mode(True), set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
+    td = TensorDict(
+        {
+            "observation": obs,
+            "is_init": is_init,
+            **{
+                k: spec[k].zero().expand(n, T, *spec[k].shape).clone()
+                for k in spec.keys(True, True)
+            },
+        },
+        batch_size=[n, T],
+    )
+    with (
+        set_recurrent_mode(True),
+        set_exploration_type(ExplorationType.DETERMINISTIC),
+        torch.no_grad(),
+    ):
         return actor(td)["action"]
 
 
@@ -60,7 +78,9 @@ def test_runner_actions_equal_the_actor_over_whole_sequences(memory):
     ref = _sequence_actions(actor, obs, is_init)
     torch.testing.assert_close(got, ref, rtol=1e-5, atol=1e-5)
     # and the state matters: without the restart env 1 would act otherwise after step 7
-    no_restart = _sequence_actions(actor, obs, is_init.clone().index_fill_(1, torch.tensor([restart]), False))
+    no_restart = _sequence_actions(
+        actor, obs, is_init.clone().index_fill_(1, torch.tensor([restart]), False)
+    )
     assert not torch.allclose(no_restart[1, restart:], ref[1, restart:], atol=1e-4)
     stateless = _sequence_actions(actor, obs, torch.ones(n, T, 1, dtype=torch.bool))
     assert not torch.allclose(stateless[:, 1:], ref[:, 1:], atol=1e-4)
@@ -91,9 +111,17 @@ def test_seeded_sample_is_the_distributions_rsample_with_the_same_normal_draw():
     runner = PolicyRunner(actor, 1, deterministic=False, seeds=[5])
     obs = torch.randn(1, 5)
     got = torch.as_tensor(runner.act(obs.numpy()))
-    td = TensorDict({"observation": obs, "is_init": torch.ones(1, 1, dtype=torch.bool),
-                     **{k: v.zero().expand(1, *v.shape).clone() for k, v in recurrent_state_spec(actor).items(True, True)}},
-                    batch_size=[1])
+    td = TensorDict(
+        {
+            "observation": obs,
+            "is_init": torch.ones(1, 1, dtype=torch.bool),
+            **{
+                k: v.zero().expand(1, *v.shape).clone()
+                for k, v in recurrent_state_spec(actor).items(True, True)
+            },
+        },
+        batch_size=[1],
+    )
     with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
         td = actor(td)
         dist = actor.get_dist(td)

@@ -18,7 +18,9 @@ warnings.filterwarnings("ignore")
 
 
 def test_temporal_smoothness_by_hand_skips_pairs_that_cross_an_episode_start():
-    a = torch.tensor([[[0.0, 0.5], [0.2, 0.1], [-0.3, 0.4], [0.0, 0.0]]])  # target actions, [1, 4, 2]
+    a = torch.tensor(
+        [[[0.0, 0.5], [0.2, 0.1], [-0.3, 0.4], [0.0, 0.0]]]
+    )  # target actions, [1, 4, 2]
     loc = torch.atanh(a)
     is_init = torch.tensor([[[False], [False], [True], [False]]])
     # pairs (0,1) and (2,3); (1,2) crosses the start at step 2
@@ -66,7 +68,9 @@ def test_training_with_the_term_logs_it_and_makes_the_policy_smoother(tmp_path, 
         assert ("loss_smooth" in metrics) == (coeff > 0)
         mb = batch.reshape(-1, 16)
         with torch.no_grad():
-            rough[coeff] = float(temporal_smoothness(minibatch_loc(tr.agent, mb, {}), mb["is_init"]))
+            rough[coeff] = float(
+                temporal_smoothness(minibatch_loc(tr.agent, mb, {}), mb["is_init"])
+            )
     assert rough[1e4] < 0.5 * rough[0.0]
 
 
@@ -77,10 +81,13 @@ def test_a_short_run_writes_the_term_into_train_log(tmp_path):
     assert "loss_smooth" in log and (log["loss_smooth"] > 0).all()
 
 
-@pytest.mark.parametrize("overrides, needle", [
-    (["agent.smooth_coeff=-0.1"], "agent.smooth_coeff=-0.1: must be >= 0"),
-    (["agent=mlp_ppo", "agent.smooth_coeff=1.0"], "needs a recurrent agent"),
-])
+@pytest.mark.parametrize(
+    "overrides, needle",
+    [
+        (["agent.smooth_coeff=-0.1"], "agent.smooth_coeff=-0.1: must be >= 0"),
+        (["agent=mlp_ppo", "agent.smooth_coeff=1.0"], "needs a recurrent agent"),
+    ],
+)
 def test_bad_smooth_coeff_is_a_one_line_error(tmp_path, overrides, needle):
     with pytest.raises(EpistrapError, match=needle.replace(".", r"\.")):
         PPOTrainer(cfg_of(*overrides), tmp_path)

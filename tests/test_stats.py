@@ -17,8 +17,15 @@ from epistrap.analysis.stats import anova_interaction_p, bootstrap_mean_ci, sign
 
 
 def _scipy_ci(x, n_resamples=2000, seed=0, method="BCa", confidence=0.95):
-    ci = stats.bootstrap((np.asarray(x, float),), np.mean, n_resamples=n_resamples, method=method,
-                         confidence_level=confidence, vectorized=True, rng=np.random.default_rng(seed))
+    ci = stats.bootstrap(
+        (np.asarray(x, float),),
+        np.mean,
+        n_resamples=n_resamples,
+        method=method,
+        confidence_level=confidence,
+        vectorized=True,
+        rng=np.random.default_rng(seed),
+    )
     return ci.confidence_interval.low, ci.confidence_interval.high
 
 
@@ -28,8 +35,9 @@ X = np.random.default_rng(11).gamma(2.0, 3.0, size=30)  # skewed: BCa and percen
 def test_bootstrap_defaults_are_2000_bca_resamples_at_95_percent_from_seed_0():
     assert bootstrap_mean_ci(X) == _scipy_ci(X)  # bit-identical: same draws, same method
     assert bootstrap_mean_ci(X) != _scipy_ci(X, method="percentile")
-    assert bootstrap_mean_ci(X, n_boot=500, rng=np.random.default_rng(4), confidence=0.5) == \
-        _scipy_ci(X, 500, seed=4, confidence=0.5)
+    assert bootstrap_mean_ci(
+        X, n_boot=500, rng=np.random.default_rng(4), confidence=0.5
+    ) == _scipy_ci(X, 500, seed=4, confidence=0.5)
 
 
 def test_bootstrap_ignores_non_finite_values_and_needs_two():
@@ -49,12 +57,16 @@ def test_bootstrap_falls_back_to_the_percentile_interval_when_bca_is_undefined(m
         methods.append(method)
         res = real(*args, method=method, **kw)
         if method == "BCa":
-            res.confidence_interval = type(res.confidence_interval)(np.nan, res.confidence_interval.high)
+            res.confidence_interval = type(res.confidence_interval)(
+                np.nan, res.confidence_interval.high
+            )
         return res
 
     rng = np.random.default_rng(0)  # the percentile pass continues the BCa pass's stream
     real((X,), np.mean, n_resamples=2000, method="BCa", vectorized=True, rng=rng)
-    ref = real((X,), np.mean, n_resamples=2000, method="percentile", vectorized=True, rng=rng).confidence_interval
+    ref = real(
+        (X,), np.mean, n_resamples=2000, method="percentile", vectorized=True, rng=rng
+    ).confidence_interval
     monkeypatch.setattr(stats, "bootstrap", bca_undefined)
     assert bootstrap_mean_ci(X) == (ref.low, ref.high)
     assert methods == ["BCa", "percentile"]
@@ -70,14 +82,25 @@ def _exact_p(d):
         return float(np.mean(np.abs(signs @ q8) >= abs(q8.sum())))
     q = [Fraction(str(v)) for v in d]
     obs = abs(sum(q))
-    hits = sum(abs(sum(s * v for s, v in zip(signs, q))) >= obs
-               for signs in itertools.product((1, -1), repeat=len(q)))
+    hits = sum(
+        abs(sum(s * v for s, v in zip(signs, q, strict=False))) >= obs
+        for signs in itertools.product((1, -1), repeat=len(q))
+    )
     return hits / 2 ** len(q)
 
 
-@pytest.mark.parametrize("d", [[1.0, 2.0, 3.0], [0.1, 0.2, -0.3, 0.7], [0.5, -0.5, 1.25, 0.75, 2.0],
-                               [3.1, -0.4, 2.2, 1.7, -1.1, 0.9], [0.0, 0.0], [4.0],
-                               [645972.2, 756546.9, -1402519.1, 589262.5]])
+@pytest.mark.parametrize(
+    "d",
+    [
+        [1.0, 2.0, 3.0],
+        [0.1, 0.2, -0.3, 0.7],
+        [0.5, -0.5, 1.25, 0.75, 2.0],
+        [3.1, -0.4, 2.2, 1.7, -1.1, 0.9],
+        [0.0, 0.0],
+        [4.0],
+        [645972.2, 756546.9, -1402519.1, 589262.5],
+    ],
+)
 def test_sign_flip_exact_p_counts_patterns_at_least_as_extreme_ties_included(d):
     # [0.1, 0.2, -0.3, 0.7]: flipping the first three gives 0.7 exactly, in floats 0.7 - 5.6e-17;
     # the last case: a tie that floats miss by 2.3e-10 (the tolerance must scale with |d|)
@@ -95,7 +118,7 @@ def test_sign_flip_is_exact_up_to_exact_max_n_then_monte_carlo():
     d16[::3] *= -1
     p16 = sign_flip_pvalue(d16)
     assert p16 == pytest.approx(_exact_p(d16.tolist()), abs=1e-12)
-    assert (p16 * 2 ** 16) == pytest.approx(round(p16 * 2 ** 16), abs=1e-6)
+    assert (p16 * 2**16) == pytest.approx(round(p16 * 2**16), abs=1e-6)
     assert st.EXACT_MAX_N == 16 and st.N_PERMUTATIONS == 10_000
     # one more value: Monte Carlo, p = (1 + hits) / (1 + n_perm), never 0
     d17 = np.r_[d16, 0.875]
@@ -103,11 +126,19 @@ def test_sign_flip_is_exact_up_to_exact_max_n_then_monte_carlo():
     assert p17 * 10_001 == pytest.approx(round(p17 * 10_001), abs=1e-6)
     assert p17 == pytest.approx(_exact_p(d17.tolist()), abs=0.015)
     assert sign_flip_pvalue(d17) == sign_flip_pvalue(d17, rng=np.random.default_rng(0))
-    assert sign_flip_pvalue(d17) != sign_flip_pvalue(d17, rng=np.random.default_rng(1))  # rng is used
-    assert sign_flip_pvalue(d17, n_perm=10_000, exact_max_n=17) == pytest.approx(_exact_p(d17.tolist()), abs=1e-12)
+    assert sign_flip_pvalue(d17) != sign_flip_pvalue(
+        d17, rng=np.random.default_rng(1)
+    )  # rng is used
+    assert sign_flip_pvalue(d17, n_perm=10_000, exact_max_n=17) == pytest.approx(
+        _exact_p(d17.tolist()), abs=1e-12
+    )
     # exact_max_n is honoured below 16 too
-    p_mc = sign_flip_pvalue([1.0, 2.0, 3.0], exact_max_n=2, n_perm=4500, rng=np.random.default_rng(5))
-    assert p_mc * 4501 == pytest.approx(round(p_mc * 4501), abs=1e-6) and p_mc == pytest.approx(0.25, abs=0.03)
+    p_mc = sign_flip_pvalue(
+        [1.0, 2.0, 3.0], exact_max_n=2, n_perm=4500, rng=np.random.default_rng(5)
+    )
+    assert p_mc * 4501 == pytest.approx(round(p_mc * 4501), abs=1e-6) and p_mc == pytest.approx(
+        0.25, abs=0.03
+    )
 
 
 def test_sign_flip_monte_carlo_p_is_one_over_n_plus_one_when_nothing_is_as_extreme():
@@ -122,7 +153,9 @@ def _long(ys: dict, blocks: dict | None = None) -> pd.DataFrame:
     rows = []
     for c, v in ys.items():
         for i, y in enumerate(v):
-            rows.append({"condition": c, "return": y, **({"block": blocks[c][i]} if blocks else {})})
+            rows.append(
+                {"condition": c, "return": y, **({"block": blocks[c][i]} if blocks else {})}
+            )
     return pd.DataFrame(rows)
 
 
@@ -163,15 +196,23 @@ def test_anova_p_with_and_without_the_block_term_matches_least_squares_by_hand()
 
 def test_anova_two_blocks_one_residual_degree_of_freedom_and_a_large_offset():
     rng = np.random.default_rng(4)
-    ys = {c: m + np.array([0.0, 2.0]) + rng.normal(0, 0.5, 2) for c, m in
-          {"C1": 10.0, "C2": 9.0, "C3": 8.0, "C4": 6.0}.items()}
+    ys = {
+        c: m + np.array([0.0, 2.0]) + rng.normal(0, 0.5, 2)
+        for c, m in {"C1": 10.0, "C2": 9.0, "C3": 8.0, "C4": 6.0}.items()
+    }
     long = _long(ys, {c: ["s0", "s1"] for c in ys})
-    assert anova_interaction_p(long, block="block") == pytest.approx(_interaction_f_by_lstsq(long, True), rel=1e-6)
+    assert anova_interaction_p(long, block="block") == pytest.approx(
+        _interaction_f_by_lstsq(long, True), rel=1e-6
+    )
     five = _long({"C1": [3.0, 3.4], "C2": [2.0], "C3": [2.1], "C4": [0.5]})  # df_resid = 1
-    assert anova_interaction_p(five) == pytest.approx(_interaction_f_by_lstsq(five, False), rel=1e-6)
+    assert anova_interaction_p(five) == pytest.approx(
+        _interaction_f_by_lstsq(five, False), rel=1e-6
+    )
     # returns near 1e8 with a small interaction: a real fit, not an "exact" one
-    small = {c: 1e8 + m + rng.normal(0, 1e-3, 3) for c, m in
-             {"C1": 0.0, "C2": 0.0, "C3": 0.0, "C4": 2e-3}.items()}
+    small = {
+        c: 1e8 + m + rng.normal(0, 1e-3, 3)
+        for c, m in {"C1": 0.0, "C2": 0.0, "C3": 0.0, "C4": 2e-3}.items()
+    }
     off = _long(small)
     ref = _long({c: v - 1e8 for c, v in small.items()})
     p = anova_interaction_p(off)
@@ -182,7 +223,9 @@ def test_anova_ignores_a_single_block_and_drops_non_numeric_returns():
     rng = np.random.default_rng(2)
     ys = {c: rng.normal(m, 1.0, 4) for c, m in {"C1": 5.0, "C2": 4.0, "C3": 3.0, "C4": 0.0}.items()}
     long = _long(ys, {c: ["only"] * 4 for c in ys})
-    assert anova_interaction_p(long, block="block") == pytest.approx(anova_interaction_p(long), rel=1e-12)
+    assert anova_interaction_p(long, block="block") == pytest.approx(
+        anova_interaction_p(long), rel=1e-12
+    )
     dirty = pd.concat([long, pd.DataFrame([{"condition": "C4", "return": "n/a", "block": "only"}])])
     assert anova_interaction_p(dirty) == pytest.approx(anova_interaction_p(long), rel=1e-12)
 
@@ -193,10 +236,14 @@ def test_anova_degenerate_designs():
     one_each = {"C1": [3.0], "C2": [2.0], "C3": [2.0], "C4": [0.0]}
     assert np.isnan(anova_interaction_p(_long(one_each)))  # no residual degrees of freedom
     exact = {"C1": [3.0, 3.0], "C2": [2.0, 2.0], "C3": [2.0, 2.0], "C4": [0.0, 0.0]}
-    assert anova_interaction_p(_long(exact)) == 0.0  # zero residuals, interaction 3 - 2 - 2 + 0 = -1
+    assert (
+        anova_interaction_p(_long(exact)) == 0.0
+    )  # zero residuals, interaction 3 - 2 - 2 + 0 = -1
     additive = {"C1": [3.0, 3.0], "C2": [2.0, 2.0], "C3": [2.0, 2.0], "C4": [1.0, 1.0]}
     assert np.isnan(anova_interaction_p(_long(additive)))  # zero residuals and no interaction
-    big = {c: [1e6 * v for v in vals] for c, vals in exact.items()}  # tolerances scale with the data
+    big = {
+        c: [1e6 * v for v in vals] for c, vals in exact.items()
+    }  # tolerances scale with the data
     assert anova_interaction_p(_long(big)) == 0.0
     big_additive = {c: [1e6 * v for v in vals] for c, vals in additive.items()}
     assert np.isnan(anova_interaction_p(_long(big_additive)))

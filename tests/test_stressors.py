@@ -44,7 +44,9 @@ def test_privileged_channel_records_the_true_state_and_the_clock():
         assert p["vx"] == pytest.approx(p["qvel"][0])
     last = rows[-1][1]["privileged"]
     np.testing.assert_array_equal(last["qpos"], data.qpos)
-    assert last["qpos"] is not data.qpos and rows[0][1]["privileged"]["qpos"][1] != data.qpos[1]  # copies
+    assert (
+        last["qpos"] is not data.qpos and rows[0][1]["privileged"]["qpos"][1] != data.qpos[1]
+    )  # copies
     assert env.active and env.t == 6
     env.reset(seed=1)
     assert env.t == 0 and not env.active
@@ -58,7 +60,10 @@ def test_mask_zeroes_its_dims_from_the_onset_step_and_records_them():
         if t >= ONSET:
             expect[[2, 5]] = 0.0
         np.testing.assert_array_equal(obs, expect)
-        assert info["privileged"]["observation"]["mask"] == {"masked_dims": [2, 5], "active": t >= ONSET}
+        assert info["privileged"]["observation"]["mask"] == {
+            "masked_dims": [2, 5],
+            "active": t >= ONSET,
+        }
         np.testing.assert_array_equal(info["privileged"]["state"], nominal[t])  # truth unmasked
 
 
@@ -71,12 +76,17 @@ def test_noise_is_seeded_per_episode_and_touches_only_its_dims():
         expect = nominal[t].copy()
         if t >= ONSET:
             expect[[1, 4]] += rng.normal(0.0, 0.5, size=2)
-        np.testing.assert_allclose(obs, expect, rtol=0, atol=1e-12)  # nominal dynamics: noise is on o only
+        np.testing.assert_allclose(
+            obs, expect, rtol=0, atol=1e-12
+        )  # nominal dynamics: noise is on o only
         assert info["privileged"]["observation"]["noise"] is True
     again = _run(S.GaussianNoise(_base(), 0.5, [1, 4], ONSET), seed=7)
     np.testing.assert_array_equal(again[-1][0], rows[-1][0])
     other = _run(S.GaussianNoise(_base(), 0.5, [1, 4], ONSET), seed=8)
-    assert not np.allclose(other[-1][0][[1, 4]] - _nominal(seed=8)[-1][[1, 4]], rows[-1][0][[1, 4]] - nominal[-1][[1, 4]])
+    assert not np.allclose(
+        other[-1][0][[1, 4]] - _nominal(seed=8)[-1][[1, 4]],
+        rows[-1][0][[1, 4]] - nominal[-1][[1, 4]],
+    )
     everywhere = _run(S.GaussianNoise(_base(), 0.5, None, ONSET), seed=7)
     assert np.all(everywhere[-1][0] != nominal[-1])
 
@@ -91,7 +101,9 @@ def test_drop_reads_zero_with_its_probability_and_reports_the_dropped_dims():
         if t >= ONSET:
             expect[[0, 3]] = 0.0
         np.testing.assert_array_equal(obs, expect)
-        assert info["privileged"]["observation"]["drop"] == {"dropped_dims": [0, 3] if t >= ONSET else []}
+        assert info["privileged"]["observation"]["drop"] == {
+            "dropped_dims": [0, 3] if t >= ONSET else []
+        }
     half = S.DropSensors(_base(), 0.5, None, 0)
     rows = _run(half, steps=40, seed=2)
     rng = np.random.default_rng([2, 0xD209])
@@ -99,7 +111,9 @@ def test_drop_reads_zero_with_its_probability_and_reports_the_dropped_dims():
         dropped = np.flatnonzero(rng.random(17) < 0.5).tolist()
         assert info["privileged"]["observation"]["drop"]["dropped_dims"] == dropped
         assert np.all(obs[dropped] == 0.0)
-    share = np.mean([len(i["privileged"]["observation"]["drop"]["dropped_dims"]) for _, i in rows]) / 17
+    share = (
+        np.mean([len(i["privileged"]["observation"]["drop"]["dropped_dims"]) for _, i in rows]) / 17
+    )
     assert 0.35 < share < 0.65
 
 
@@ -153,9 +167,11 @@ def test_action_delay_applies_the_action_from_steps_ago_from_onset_on(steps):
         assert infos[t]["privileged"]["theta"]["action_delay"] == (steps if t >= ONSET else 0)
     env.reset(seed=0)  # the FIFO starts from zeros again
     rec.seen.clear()
-    for a in sent[:ONSET + 1]:
+    for a in sent[: ONSET + 1]:
         env.step(a)
-    np.testing.assert_array_equal(rec.seen[ONSET], sent[ONSET - steps] if ONSET - steps >= 0 else np.zeros(6))
+    np.testing.assert_array_equal(
+        rec.seen[ONSET], sent[ONSET - steps] if ONSET - steps >= 0 else np.zeros(6)
+    )
     zero = _Recorder(_base())
     env0 = S.ActionDelay(zero, 0, 0)
     env0.reset(seed=0)
@@ -169,7 +185,7 @@ def _dynamics_episodes(env, read, episodes=3, steps=6):
     for ep in range(episodes):
         env.reset(seed=ep)
         row = [read()]
-        for t in range(steps):
+        for _t in range(steps):
             env.step(np.zeros(6))
             row.append(read())
         values.append(row)
@@ -194,7 +210,9 @@ def test_mass_scales_mass_and_inertia_absolutely_and_restores_exactly():
     assert float(m.body_subtreemass[0]) == pytest.approx(total0 + 0.5 * mass0)  # mj_setConst ran
     assert env.truth() == {"mass_torso": pytest.approx(mass0 * 1.5)}
     env.reset(seed=0)
-    assert float(m.body_subtreemass[0]) == pytest.approx(total0) and env.truth() == {"mass_torso": mass0}
+    assert float(m.body_subtreemass[0]) == pytest.approx(total0) and env.truth() == {
+        "mass_torso": mass0
+    }
     with pytest.raises(ValueError, match="unknown body 'tail'"):
         S.BodyMassScale(_base(), "tail", 1.5, ONSET)
 
@@ -205,9 +223,13 @@ def test_friction_scales_every_geom_and_restores_exactly():
     other0 = env.model.geom_friction[:, 1:].copy()
     vals = _dynamics_episodes(env, lambda: env.model.geom_friction[:, 0].copy())
     _check_onset_and_restore(vals, f0, f0 * 0.5)
-    np.testing.assert_array_equal(env.model.geom_friction[:, 1:], other0)  # torsional/rolling untouched
+    np.testing.assert_array_equal(
+        env.model.geom_friction[:, 1:], other0
+    )  # torsional/rolling untouched
     env.reset(seed=0)
-    infos = [env.step(np.zeros(6))[4]["privileged"]["theta"]["friction_scale"] for _ in range(ONSET + 2)]
+    infos = [
+        env.step(np.zeros(6))[4]["privileged"]["theta"]["friction_scale"] for _ in range(ONSET + 2)
+    ]
     assert infos == [1.0] * ONSET + [0.5, 0.5]
 
 
@@ -263,11 +285,15 @@ def test_drop_reports_nothing_before_onset_in_a_later_episode():
     assert info["privileged"]["observation"]["drop"] == {"dropped_dims": []}
 
 
-@pytest.mark.parametrize("make", [lambda e: S.GaussianNoise(e, 0.1, None, 0), lambda e: S.DropSensors(e, 0.5, None, 0)])
+@pytest.mark.parametrize(
+    "make", [lambda e: S.GaussianNoise(e, 0.1, None, 0), lambda e: S.DropSensors(e, 0.5, None, 0)]
+)
 def test_random_stressors_work_without_a_reset_seed(make):
     env = make(_base(0))
     obs0, info = env.reset()  # no seed: the wrapper's own unseeded generator
-    assert obs0.shape == (17,) and not np.array_equal(obs0, info["privileged"]["state"])  # perturbed all the same
+    assert obs0.shape == (17,) and not np.array_equal(
+        obs0, info["privileged"]["state"]
+    )  # perturbed all the same
 
 
 @pytest.mark.parametrize("cls", [S.MaskObservation, S.StuckSensors])
@@ -284,4 +310,7 @@ def test_stressors_record_truth_without_a_privileged_channel_underneath():
     _, info = dyn_env.reset(seed=0)
     assert info["privileged"]["theta"]["gravity"] == pytest.approx([0.0, 0.0, -9.81])
     info = dyn_env.step(np.zeros(6))[4]
-    assert info["privileged"] == {"theta": {"gravity": pytest.approx([0.0, 0.0, -19.62])}, "observation": {}}
+    assert info["privileged"] == {
+        "theta": {"gravity": pytest.approx([0.0, 0.0, -19.62])},
+        "observation": {},
+    }

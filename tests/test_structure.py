@@ -20,8 +20,16 @@ from epistrap.utils import EpistrapError
 
 warnings.filterwarnings("ignore")
 register_configs()
-TINY = ["agent.num_envs=2", "agent.rollout_len=32", "agent.seq_len=16", "agent.num_minibatches=2",
-        "agent.epochs=2", "agent.total_frames=128", "agent.checkpoint_interval=64", "progress=false"]
+TINY = [
+    "agent.num_envs=2",
+    "agent.rollout_len=32",
+    "agent.seq_len=16",
+    "agent.num_minibatches=2",
+    "agent.epochs=2",
+    "agent.total_frames=128",
+    "agent.checkpoint_interval=64",
+    "progress=false",
+]
 
 
 def cfg_of(*overrides):
@@ -68,8 +76,14 @@ def test_variant_shapes_rewards_adds_a_loss_trains_and_resumes(tmp_path):
     assert (log.loss_l2 > 0).all() and (log.ctrl_penalty_mean > 0).all()
     ckpt = load_checkpoint(tmp_path / "a" / "checkpoint.pt")
     assert ckpt["shaped_steps"] == 128
-    resumed = make_trainer(cfg_of("agent.trainer=shaped_ppo", f"resume={tmp_path / 'a' / 'checkpoint.pt'}",
-                                  "agent.total_frames=256"), tmp_path / "b")
+    resumed = make_trainer(
+        cfg_of(
+            "agent.trainer=shaped_ppo",
+            f"resume={tmp_path / 'a' / 'checkpoint.pt'}",
+            "agent.total_frames=256",
+        ),
+        tmp_path / "b",
+    )
     assert resumed.shaped_steps == 128 and resumed.frames == 128
     resumed.train()
     assert load_checkpoint(tmp_path / "b" / "checkpoint.pt")["shaped_steps"] == 256
@@ -83,11 +97,15 @@ def test_resume_restores_every_piece_of_trainer_state(tmp_path):
     first = make_trainer(cfg_of("seed=3"), tmp_path / "a")
     first.train()
     saved = load_checkpoint(tmp_path / "a" / "checkpoint.pt")
-    again = make_trainer(cfg_of("seed=3", f"resume={tmp_path / 'a' / 'checkpoint.pt'}"), tmp_path / "b")
+    again = make_trainer(
+        cfg_of("seed=3", f"resume={tmp_path / 'a' / 'checkpoint.pt'}"), tmp_path / "b"
+    )
     state = again.state_dict()
     for key in ("actor", "critic"):
         assert all(torch.equal(state[key][k], saved[key][k]) for k in saved[key])
-    assert torch.equal(state["generator"], saved["generator"]) and torch.equal(state["torch_rng"], saved["torch_rng"])
+    assert torch.equal(state["generator"], saved["generator"]) and torch.equal(
+        state["torch_rng"], saved["torch_rng"]
+    )
     assert state["reward_scaler"]["var"] == saved["reward_scaler"]["var"] != 1.0
     o_new, o_old = state["optim"]["state"], saved["optim"]["state"]
     assert o_old and all(torch.equal(o_new[i]["exp_avg"], o_old[i]["exp_avg"]) for i in o_old)
@@ -99,23 +117,30 @@ def test_first_update_after_a_resume_equals_the_uninterrupted_one_on_the_same_ba
     update: a resume that dropped any of them gives other losses or other weights here."""
     first = make_trainer(cfg_of("seed=3"), tmp_path / "a")
     first.train()
-    resumed = make_trainer(cfg_of("seed=3", f"resume={tmp_path / 'a' / 'checkpoint.pt'}"), tmp_path / "b")
+    resumed = make_trainer(
+        cfg_of("seed=3", f"resume={tmp_path / 'a' / 'checkpoint.pt'}"), tmp_path / "b"
+    )
     collector = first.make_collector(first.frames_per_batch)
     batch = next(iter(collector)).clone()
     collector.shutdown()
     out = []
     for trainer in (first, resumed):
-        torch.manual_seed(0)  # the same entropy draws for both (the torch RNG state is checked above)
+        torch.manual_seed(
+            0
+        )  # the same entropy draws for both (the torch RNG state is checked above)
         metrics = trainer.update(trainer.process_batch(batch.clone()))
         out.append((metrics, [p.detach().clone() for p in trainer.parameters()]))
     assert out[0][0] == out[1][0] and out[0][0]["loss_objective"] != 0.0
-    assert all(torch.equal(a, b) for a, b in zip(out[0][1], out[1][1]))
+    assert all(torch.equal(a, b) for a, b in zip(out[0][1], out[1][1], strict=False))
 
 
 def test_resume_with_another_trainer_is_a_one_line_error(tmp_path):
     train(cfg_of(), tmp_path / "a")
     with pytest.raises(EpistrapError, match="trainer 'ppo'") as e:
-        make_trainer(cfg_of("agent.trainer=shaped_ppo", f"resume={tmp_path / 'a' / 'checkpoint.pt'}"), tmp_path / "b")
+        make_trainer(
+            cfg_of("agent.trainer=shaped_ppo", f"resume={tmp_path / 'a' / 'checkpoint.pt'}"),
+            tmp_path / "b",
+        )
     assert "\n" not in str(e.value)
 
 
@@ -129,13 +154,16 @@ def test_train_log_has_the_ppo_diagnostics(tmp_path):
     assert log.kl_approx.abs().max() < 1.0 and (log.explained_variance <= 1).all()
 
 
-@pytest.mark.parametrize("override, needle", [
-    ("kappa=ensemble", "kappa=ensemble: epistrap train runs no kappa estimator"),
-    ("regime=adaptive", "a plain PPO agent does not act on regimes while it learns"),
-    ("regime.tau_low=0.3", "regime.tau_low=0.3"),
-    ("agent.trainer=nope", "agent.trainer='nope'"),
-    ("agent.memory=tape", "agent.memory='tape'"),
-])
+@pytest.mark.parametrize(
+    "override, needle",
+    [
+        ("kappa=ensemble", "kappa=ensemble: epistrap train runs no kappa estimator"),
+        ("regime=adaptive", "a plain PPO agent does not act on regimes while it learns"),
+        ("regime.tau_low=0.3", "regime.tau_low=0.3"),
+        ("agent.trainer=nope", "agent.trainer='nope'"),
+        ("agent.memory=tape", "agent.memory='tape'"),
+    ],
+)
 def test_config_accepted_but_ignored_fails(tmp_path, override, needle):
     with pytest.raises(EpistrapError, match=needle.replace("(", r"\(")):
         make_trainer(cfg_of(override), tmp_path).train()
@@ -145,10 +173,23 @@ def test_config_accepted_but_ignored_fails(tmp_path, override, needle):
 def test_perturbation_registry_owns_every_kind_and_a_new_kind_needs_no_other_edit():
     import gymnasium as gym
 
-    from epistrap.envs import PERTURBATIONS, Perturbation, half_names, make_env, register_perturbation, stressor_summary
+    from epistrap.envs import (
+        PERTURBATIONS,
+        Perturbation,
+        half_names,
+        make_env,
+        register_perturbation,
+        stressor_summary,
+    )
     from epistrap.envs.perturbations import get
 
-    assert {k for k, v in PERTURBATIONS.items() if v.half == "dynamics"} >= {"action_delay", "mass", "friction", "gear", "gravity"}
+    assert {k for k, v in PERTURBATIONS.items() if v.half == "dynamics"} >= {
+        "action_delay",
+        "mass",
+        "friction",
+        "gear",
+        "gravity",
+    }
 
     class Flip(gym.ObservationWrapper):
         def __init__(self, env, onset):
@@ -180,7 +221,12 @@ def test_perturbation_registry_owns_every_kind_and_a_new_kind_needs_no_other_edi
             return [0]
 
     try:
-        env_cfg = {"name": "walker2d", "gym_id": "Walker2d-v5", "max_episode_steps": 100, "joint_angle_dims": [2]}
+        env_cfg = {
+            "name": "walker2d",
+            "gym_id": "Walker2d-v5",
+            "max_episode_steps": 100,
+            "joint_angle_dims": [2],
+        }
         st = {"onset": 1, "observation": [{"kind": "flip_test"}], "dynamics": [], "condition": "C2"}
         assert half_names(st, env_cfg) == ("flip_test", "none")
         assert stressor_summary(st, env_cfg, 17, "C2")["masked_dims"] == [0]
@@ -196,7 +242,10 @@ def test_perturbation_registry_owns_every_kind_and_a_new_kind_needs_no_other_edi
 def test_kappa_registry_capabilities_drive_evaluate():
     from epistrap.kappa import ESTIMATORS, DualEnsembleEstimator, KappaEstimator
 
-    assert ESTIMATORS["ensemble"] is KappaEstimator and ESTIMATORS["dual_ensemble"] is DualEnsembleEstimator
+    assert (
+        ESTIMATORS["ensemble"] is KappaEstimator
+        and ESTIMATORS["dual_ensemble"] is DualEnsembleEstimator
+    )
     assert not KappaEstimator.has_online_part and DualEnsembleEstimator.has_online_part
     assert DualEnsembleEstimator.gives_info_gain and not KappaEstimator.gives_info_gain
     src = (Path(__file__).resolve().parents[1] / "epistrap" / "evaluate.py").read_text()
@@ -207,8 +256,10 @@ def test_import_epistrap_registers_the_gym_ids_without_mujoco_or_torch():
     import subprocess
     import sys
 
-    code = ("import sys, epistrap, gymnasium as gym; print('epistrap/Hopper-C3-v0' in gym.registry, "
-            "'torch' in sys.modules, 'mujoco' in sys.modules)")
+    code = (
+        "import sys, epistrap, gymnasium as gym; print('epistrap/Hopper-C3-v0' in gym.registry, "
+        "'torch' in sys.modules, 'mujoco' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.stdout.split() == ["True", "False", "False"], out.stderr
 
@@ -226,7 +277,10 @@ def _import_graph():
         out = set()
         for node in ast.walk(ast.parse(p.read_text())):
             if isinstance(node, ast.ImportFrom) and node.module and not node.level:
-                out |= {f"{node.module}.{a.name}" if f"{node.module}.{a.name}" in mods else node.module for a in node.names}
+                out |= {
+                    f"{node.module}.{a.name}" if f"{node.module}.{a.name}" in mods else node.module
+                    for a in node.names
+                }
             elif isinstance(node, ast.Import):
                 out |= {a.name for a in node.names}
         graph[m] = {t for t in out if t in mods and t != m}
@@ -244,7 +298,7 @@ def test_no_module_imports_another_that_imports_it_back():
         path.append(m)
         for t in sorted(graph[m]):
             if state.get(t) == 1:
-                raise AssertionError(" -> ".join(path[path.index(t):] + [t]))
+                raise AssertionError(" -> ".join(path[path.index(t) :] + [t]))
             if t not in state:
                 visit(t)
         path.pop()
@@ -301,4 +355,3 @@ def test_mlp_agent_runs_through_the_same_runner(tmp_path):
     runner = PolicyRunner(actor, 3)
     assert runner.state == {} and runner.fast is None and not agent_cfg.recurrent
     assert runner.act(np.zeros((3, 17), np.float32)).shape == (3, 6)
-

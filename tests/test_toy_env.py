@@ -9,7 +9,13 @@ from gymnasium.utils.env_checker import check_env
 
 from epistrap.envs.toy_belief import displacement_offsets, displacement_pmf, shift_with_walls
 from epistrap.envs.toy_robot import ToyRobotEnv
-from epistrap.kappa import calibrate_thresholds, entropies, grid_above, mutual_information, post_onset_table
+from epistrap.kappa import (
+    calibrate_thresholds,
+    entropies,
+    grid_above,
+    mutual_information,
+    post_onset_table,
+)
 from epistrap.utils import EpistrapError
 
 
@@ -17,8 +23,12 @@ from epistrap.utils import EpistrapError
 def brute_force_mi(p):
     p = p / p.sum()
     ps, pt = p.sum(1), p.sum(0)
-    return sum(p[i, j] * np.log(p[i, j] / (ps[i] * pt[j]))
-               for i in range(p.shape[0]) for j in range(p.shape[1]) if p[i, j] > 0)
+    return sum(
+        p[i, j] * np.log(p[i, j] / (ps[i] * pt[j]))
+        for i in range(p.shape[0])
+        for j in range(p.shape[1])
+        if p[i, j] > 0
+    )
 
 
 def test_exact_mi_equals_brute_force_on_tiny_grid():
@@ -27,7 +37,9 @@ def test_exact_mi_equals_brute_force_on_tiny_grid():
     p[0, 1] = p[2, 2] = 0.0  # zeros must be harmless
     assert mutual_information(p) == pytest.approx(brute_force_mi(p), abs=1e-12)
     batch = np.stack([p, rng.random((4, 3))])
-    np.testing.assert_allclose(mutual_information(batch), [brute_force_mi(b) for b in batch], atol=1e-12)
+    np.testing.assert_allclose(
+        mutual_information(batch), [brute_force_mi(b) for b in batch], atol=1e-12
+    )
 
 
 def test_mi_zero_for_product_and_log_n_for_perfect_coupling():
@@ -70,14 +82,19 @@ def test_filter_posterior_normalised_and_never_rules_out_the_truth():
         priv = info["privileged"]
         # info's θ is the one in force from now on (stressors.py); the step just taken used the
         # nominal θ when it was the last pre-onset step
-        j = filt.nominal_index if priv["t"] == env.onset else filt.theta_index(
-            priv["theta"]["eta"], priv["theta"]["action_delay"])
+        j = (
+            filt.nominal_index
+            if priv["t"] == env.onset
+            else filt.theta_index(priv["theta"]["eta"], priv["theta"]["action_delay"])
+        )
         assert joint[priv["state"], j] > 0  # the env and the filter share one model
     assert mutual_information(joint) >= 0
 
 
 def test_filter_identifies_theta_with_good_sensor_and_mi_zero_before_onset():
-    env = ToyRobotEnv(n_cells=41, onset=10, shift=0.5, delay=1, p_drop=0.0, sensor_std=0.5, p_slip=0.05)
+    env = ToyRobotEnv(
+        n_cells=41, onset=10, shift=0.5, delay=1, p_drop=0.0, sensor_std=0.5, p_slip=0.05
+    )
     filt = env.make_filter()
     trace = rollout(env, filt, 120, seed=0)
     assert all(mutual_information(j) == pytest.approx(0.0, abs=1e-12) for j, _ in trace[:10])
@@ -87,7 +104,10 @@ def test_filter_identifies_theta_with_good_sensor_and_mi_zero_before_onset():
 
 @pytest.mark.parametrize("continuous", [False, True])
 def test_gymnasium_env_checker_passes(continuous):
-    check_env(ToyRobotEnv(continuous=continuous, p_drop=0.3, delay=1, shift=0.25, onset=3), skip_render_check=True)
+    check_env(
+        ToyRobotEnv(continuous=continuous, p_drop=0.3, delay=1, shift=0.25, onset=3),
+        skip_render_check=True,
+    )
 
 
 def test_bad_toy_parameters_raise():

@@ -47,7 +47,9 @@ def test_smoke_run_writes_checkpoint_log_and_summary(tmp_path):
     assert log.frames.tolist() == [64, 128]
     saved = json.loads((tmp_path / "summary.json").read_text())
     assert saved["frames"] == 128 and saved["condition"] == "C4" == summary["condition"]
-    assert saved["observation_stressor"] == "mask:1" and saved["dynamics_stressor"] == "action_delay:1"
+    assert (
+        saved["observation_stressor"] == "mask:1" and saved["dynamics_stressor"] == "action_delay:1"
+    )
     ckpt = load_checkpoint(tmp_path / "checkpoint.pt")
     assert ckpt["frames"] == 128 and ckpt["obs_dim"] == 17
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
@@ -67,7 +69,10 @@ def test_resume_continues_from_saved_frame_count(tmp_path):
 def test_resume_with_another_agent_shape_is_a_one_line_error(tmp_path):
     train(cfg_of(), tmp_path / "a")
     with pytest.raises(EpistrapError, match="does not fit") as e:
-        train(cfg_of(f"resume={tmp_path / 'a' / 'checkpoint.pt'}", "agent.lstm_hidden=32"), tmp_path / "b")
+        train(
+            cfg_of(f"resume={tmp_path / 'a' / 'checkpoint.pt'}", "agent.lstm_hidden=32"),
+            tmp_path / "b",
+        )
     assert "\n" not in str(e.value)
 
 
@@ -137,7 +142,13 @@ def test_bad_checkpoints(tmp_path):
 
 def run_cli(*args, cwd):
     env = dict(os.environ, PYTHONWARNINGS="ignore")
-    return subprocess.run([sys.executable, "-m", "epistrap.cli", *args], cwd=cwd, capture_output=True, text=True, env=env)
+    return subprocess.run(
+        [sys.executable, "-m", "epistrap.cli", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        env=env,
+    )
 
 
 @pytest.mark.parametrize(
@@ -167,7 +178,11 @@ def test_cli_corrupt_resume_checkpoint(tmp_path):
     bad = tmp_path / "checkpoint.pt"
     bad.write_text("not a checkpoint")
     r = run_cli("train", *TINY, f"hydra.run.dir={tmp_path / 'run'}", f"resume={bad}", cwd=tmp_path)
-    assert r.returncode != 0 and "not a readable checkpoint" in r.stderr and "Traceback" not in r.stderr
+    assert (
+        r.returncode != 0
+        and "not a readable checkpoint" in r.stderr
+        and "Traceback" not in r.stderr
+    )
 
 
 def test_cli_help_lists_commands_and_groups(tmp_path):
@@ -176,7 +191,12 @@ def test_cli_help_lists_commands_and_groups(tmp_path):
     for cmd in ("train", "evaluate", "multirun", "calibrate", "analyze"):
         assert cmd in r.stdout
     r = run_cli("train", "--help", cwd=tmp_path)
-    assert r.returncode == 0 and "stressor:" in r.stdout and "combined" in r.stdout and "agent:" in r.stdout
+    assert (
+        r.returncode == 0
+        and "stressor:" in r.stdout
+        and "combined" in r.stdout
+        and "agent:" in r.stdout
+    )
 
 
 def test_async_collector_worker_uses_the_trainers_observation_normaliser():
@@ -190,15 +210,24 @@ def test_async_collector_worker_uses_the_trainers_observation_normaliser():
     agent = build_agent(cfg.agent, 17, probe.action_spec)
     norm = agent.obs_norm
     make = env_factory(cfg.env, None, cfg.agent, agent.primers(), seed=0)
-    collector = Collector(make, agent.policy, num_collectors=1, sync=False, frames_per_batch=64, total_frames=64 * 4)
+    collector = Collector(
+        make, agent.policy, num_collectors=1, sync=False, frames_per_batch=64, total_frames=64 * 4
+    )
     import copy
 
     snapshots = [copy.deepcopy(norm)]  # the stats after each update pushed to the worker
     try:
         for i, batch in enumerate(collector):
-            if i >= 2:  # collected with pushed stats: the latest or, async on a loaded machine, older ones
-                assert any(torch.allclose(batch["observation_norm"], s(batch["observation"])) for s in snapshots[1:])
-                assert not torch.allclose(batch["observation_norm"], snapshots[0](batch["observation"]))
+            if (
+                i >= 2
+            ):  # collected with pushed stats: the latest or, async on a loaded machine, older ones
+                assert any(
+                    torch.allclose(batch["observation_norm"], s(batch["observation"]))
+                    for s in snapshots[1:]
+                )
+                assert not torch.allclose(
+                    batch["observation_norm"], snapshots[0](batch["observation"])
+                )
             norm.update(batch["observation"])
             snapshots.append(copy.deepcopy(norm))
             collector.update_policy_weights_()

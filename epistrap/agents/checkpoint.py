@@ -28,9 +28,13 @@ def load_checkpoint(path: str | Path) -> dict:
     try:
         state = torch.load(path, map_location="cpu", weights_only=False)
     except Exception as e:  # corrupt, truncated or not a torch file
-        raise EpistrapError(f"checkpoint {str(path)!r} is not a readable checkpoint ({type(e).__name__})") from None
+        raise EpistrapError(
+            f"checkpoint {str(path)!r} is not a readable checkpoint ({type(e).__name__})"
+        ) from None
     if not isinstance(state, dict) or state.get("format") != FORMAT:
-        raise EpistrapError(f"checkpoint {str(path)!r} is not an epistrap checkpoint (no {FORMAT!r} marker)")
+        raise EpistrapError(
+            f"checkpoint {str(path)!r} is not an epistrap checkpoint (no {FORMAT!r} marker)"
+        )
     for key in ("actor", "critic", "config", "frames", "obs_dim"):
         if key not in state:
             raise EpistrapError(f"checkpoint {str(path)!r} lacks {key!r}")

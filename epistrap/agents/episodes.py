@@ -8,7 +8,7 @@ counts finished episodes per env. With a fixed ``+stressor`` every episode carri
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Dict, List
+from typing import Any
 
 import pandas as pd
 import torch
@@ -17,14 +17,24 @@ from epistrap.envs import condition_halves, describe_half
 from epistrap.envs.perturbations import get
 from epistrap.utils import atomic_write_csv
 
-COLUMNS = ["frames", "env", "episode", "condition", "observation_stressor", "dynamics_stressor", "onset",
-           "return", "length", "sampler_seed"]
+COLUMNS = [
+    "frames",
+    "env",
+    "episode",
+    "condition",
+    "observation_stressor",
+    "dynamics_stressor",
+    "onset",
+    "return",
+    "length",
+    "sampler_seed",
+]
 
 
 class EpisodeRecorder:
     def __init__(self, cfg: Any, num_envs: int):
         self.cfg, self.num_envs = cfg, int(num_envs)
-        self.rows: List[Dict[str, Any]] = []
+        self.rows: list[dict[str, Any]] = []
         self.sampler, self.counts, self.sampler_seed = None, [0] * self.num_envs, 0
 
     def start(self, sampler_seed: int) -> None:
@@ -37,34 +47,55 @@ class EpisodeRecorder:
             self.sampler = StressorSampler(self.cfg.randomize, self.cfg.env, sampler_seed)
         self.counts = [0] * self.num_envs
 
-    def _stressor(self, env: int) -> Dict[str, Any]:
+    def _stressor(self, env: int) -> dict[str, Any]:
         if self.sampler is not None:
             return self.sampler.sample(env, self.counts[env])
         st = self.cfg.stressor
         if st is None:
             return {"condition": "C1", "onset": 0, "observation": [], "dynamics": []}
-        return {"condition": st.condition, "onset": int(st.onset), "observation": st.observation, "dynamics": st.dynamics}
+        return {
+            "condition": st.condition,
+            "onset": int(st.onset),
+            "observation": st.observation,
+            "dynamics": st.dynamics,
+        }
 
     def record(self, batch, frames_before: int) -> None:
         """Rows for every episode that ended in ``batch`` ([envs, time]), in time order."""
         done = batch["next", "done"].squeeze(-1)
-        ret, length = batch["next", "episode_reward"].squeeze(-1), batch["next", "step_count"].squeeze(-1)
+        ret, length = (
+            batch["next", "episode_reward"].squeeze(-1),
+            batch["next", "step_count"].squeeze(-1),
+        )
         for t, i in sorted((int(t), int(i)) for i, t in torch.nonzero(done).tolist()):
             st = self._stressor(i)
             obs_on, dyn_on = condition_halves(st["condition"])
-            self.rows.append({
-                "frames": frames_before + (t + 1) * self.num_envs, "env": i, "episode": self.counts[i],
-                "condition": st["condition"],
-                "observation_stressor": describe_half(get(st, "observation") if obs_on else [], self.cfg.env),
-                "dynamics_stressor": describe_half(get(st, "dynamics") if dyn_on else [], self.cfg.env),
-                "onset": int(st["onset"]), "return": float(ret[i, t]), "length": int(length[i, t]),
-                "sampler_seed": self.sampler_seed,
-            })
+            self.rows.append(
+                {
+                    "frames": frames_before + (t + 1) * self.num_envs,
+                    "env": i,
+                    "episode": self.counts[i],
+                    "condition": st["condition"],
+                    "observation_stressor": describe_half(
+                        get(st, "observation") if obs_on else [], self.cfg.env
+                    ),
+                    "dynamics_stressor": describe_half(
+                        get(st, "dynamics") if dyn_on else [], self.cfg.env
+                    ),
+                    "onset": int(st["onset"]),
+                    "return": float(ret[i, t]),
+                    "length": int(length[i, t]),
+                    "sampler_seed": self.sampler_seed,
+                }
+            )
             self.counts[i] += 1
 
     def carry_from(self, resume_path: str, frames: int) -> None:
         """On resume: the rows the checkpoint's run wrote up to its frame count (if its file is there)."""
-        for name in ("train_episodes.csv", "train_episodes.csv.gz"):  # shipped agents keep it gzipped
+        for name in (
+            "train_episodes.csv",
+            "train_episodes.csv.gz",
+        ):  # shipped agents keep it gzipped
             old = Path(resume_path).expanduser().parent / name
             if old.is_file():
                 df = pd.read_csv(old)
@@ -72,4 +103,6 @@ class EpisodeRecorder:
                 return
 
     def write(self, run_dir: Path) -> None:
-        atomic_write_csv(pd.DataFrame(self.rows, columns=COLUMNS), Path(run_dir) / "train_episodes.csv")
+        atomic_write_csv(
+            pd.DataFrame(self.rows, columns=COLUMNS), Path(run_dir) / "train_episodes.csv"
+        )

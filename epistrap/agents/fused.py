@@ -23,7 +23,6 @@ What it computes, per minibatch of sequences ``[B, T]`` (or frames ``[N]`` for t
 from __future__ import annotations
 
 import math
-from typing import Dict
 
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -51,7 +50,9 @@ def segments(is_init: torch.Tensor):
     return row_item, row_start, row_of, pos
 
 
-def _rnn_over_pieces(rnn: nn.RNNBase, x: torch.Tensor, states, is_init: torch.Tensor) -> torch.Tensor:
+def _rnn_over_pieces(
+    rnn: nn.RNNBase, x: torch.Tensor, states, is_init: torch.Tensor
+) -> torch.Tensor:
     """``rnn`` (batch_first) over ``x [B, T, D]`` restarted at each ``is_init`` from the stored
     ``states`` (each ``[B, T, layers, H]``); returns the outputs ``[B, T, H]``."""
     B, T = is_init.shape
@@ -71,12 +72,16 @@ def memory_sequence(memory: nn.Module, x: torch.Tensor, mb: TensorDictBase) -> t
     """The memory's output for every step of the minibatch ``mb [B, T]`` given its input ``x``."""
     is_init = mb["is_init"].squeeze(-1).bool()
     if isinstance(memory, LSTMModule):
-        return _rnn_over_pieces(memory.lstm, x, (mb[memory.in_keys[1]], mb[memory.in_keys[2]]), is_init)
+        return _rnn_over_pieces(
+            memory.lstm, x, (mb[memory.in_keys[1]], mb[memory.in_keys[2]]), is_init
+        )
     if isinstance(memory, GRUModule):
         return _rnn_over_pieces(memory.gru, x, (mb[memory.in_keys[1]],), is_init)
     keys = [k for k in memory.in_keys[1:] if k != "is_init"]
-    td = TensorDict({memory.in_keys[0]: x, "is_init": mb["is_init"], **{k: mb[k] for k in keys}},
-                    batch_size=mb.shape)
+    td = TensorDict(
+        {memory.in_keys[0]: x, "is_init": mb["is_init"], **{k: mb[k] for k in keys}},
+        batch_size=mb.shape,
+    )
     with set_recurrent_mode(True):
         memory(td)
     return td[memory.out_keys[0]]
@@ -100,13 +105,21 @@ class FusedPPOLoss(nn.Module):
     """``forward(minibatch) -> {loss_objective, loss_critic[, loss_entropy, entropy], kl_approx,
     clip_fraction, explained_variance}``, the keys and reductions of ClipPPOLoss."""
 
-    def __init__(self, agent: Agent, clip_epsilon: float, critic_coeff: float, entropy_coeff: float = 0.0,
-                 normalize_advantage: bool = True):
+    def __init__(
+        self,
+        agent: Agent,
+        clip_epsilon: float,
+        critic_coeff: float,
+        entropy_coeff: float = 0.0,
+        normalize_advantage: bool = True,
+    ):
         super().__init__()
         self.agent, self.normalize_advantage = agent, bool(normalize_advantage)
         self.clip_low, self.clip_high = math.log1p(-clip_epsilon), math.log1p(clip_epsilon)
         self.critic_coeff, self.entropy_coeff = float(critic_coeff), float(entropy_coeff)
-        self.keep_loc = False  # True: the output also holds the actor's ``loc`` (agent.smooth_coeff)
+        self.keep_loc = (
+            False  # True: the output also holds the actor's ``loc`` (agent.smooth_coeff)
+        )
 
     def embeds(self, mb: TensorDictBase):
         a = self.agent
@@ -115,7 +128,7 @@ class FusedPPOLoss(nn.Module):
             return x, x
         return memory_sequence(a.actor_memory, x, mb), memory_sequence(a.critic_memory, x, mb)
 
-    def forward(self, mb: TensorDictBase) -> Dict[str, torch.Tensor]:
+    def forward(self, mb: TensorDictBase) -> dict[str, torch.Tensor]:
         a = self.agent
         embed_actor, embed_critic = self.embeds(mb)
         loc, scale = a.loc_net(embed_actor)
@@ -127,7 +140,9 @@ class FusedPPOLoss(nn.Module):
         mask = _mask_like(valid, advantage)
         count = advantage.numel() if mask is None else mask.sum().clamp_min(1)
         m = torch.ones_like(advantage) if mask is None else mask.to(advantage.dtype)
-        if self.normalize_advantage:  # off for MaxInfo-PPO: its (A_R - λ A_C)/(1 + λ) is standardised per part
+        if (
+            self.normalize_advantage
+        ):  # off for MaxInfo-PPO: its (A_R - λ A_C)/(1 + λ) is standardised per part
             loc_adv = (advantage * m).sum() / count
             scale_adv = (((advantage - loc_adv).pow(2) * m).sum() / count).sqrt().clamp_min(1e-4)
             advantage = (advantage - loc_adv) / scale_adv
@@ -145,15 +160,21 @@ class FusedPPOLoss(nn.Module):
         if self.entropy_coeff > 0:
             entropy = -dist.log_prob(dist.rsample())
             out["entropy"] = entropy.detach().mean()
-            out["loss_entropy"] = _masked_mean(-self.entropy_coeff * entropy, _mask_like(valid, entropy))
+            out["loss_entropy"] = _masked_mean(
+                -self.entropy_coeff * entropy, _mask_like(valid, entropy)
+            )
         value = a.value_net(embed_critic)
         target = mb["value_target"]
         sq = (value - target).pow(2)
-        out["loss_critic"] = _masked_mean(self.critic_coeff * sq, mask)  # sq, gain: advantage's shape
+        out["loss_critic"] = _masked_mean(
+            self.critic_coeff * sq, mask
+        )  # sq, gain: advantage's shape
         with torch.no_grad():
             resid = torch.var(target - value, correction=0, dim=0)
             total = torch.var(target, correction=0, dim=0)
-            out["explained_variance"] = (1.0 - resid / (total + torch.finfo(target.dtype).eps)).mean()
+            out["explained_variance"] = (
+                1.0 - resid / (total + torch.finfo(target.dtype).eps)
+            ).mean()
         return out
 
 
@@ -167,7 +188,7 @@ def _memory_step(memory: nn.Module, x: torch.Tensor, td: TensorDictBase) -> torc
         rnn = memory.lstm if isinstance(memory, LSTMModule) else memory.gru
         y, new = rnn(x.unsqueeze(1), tuple(states) if len(states) > 1 else states[0])
         new = new if isinstance(new, tuple) else (new,)
-        for k, v in zip(keys, new):
+        for k, v in zip(keys, new, strict=False):
             td.set(("next", k), v.transpose(0, 1))
         return y.squeeze(1)
     memory(td.set(memory.in_keys[0], x))
@@ -197,7 +218,9 @@ class FusedPolicy(TensorDictModuleBase):
         ea = _memory_step(a.actor_memory, x, flat) if a.recurrent else x
         ec = _memory_step(a.critic_memory, x, flat) if a.recurrent else x
         loc, scale = a.loc_net(ea)
-        action, log_prob = sample_and_log_prob(TanhNormal(loc, scale, **a.dist_kwargs), reparameterize=True)
+        action, log_prob = sample_and_log_prob(
+            TanhNormal(loc, scale, **a.dist_kwargs), reparameterize=True
+        )
         flat.set("action", action)
         flat.set("action_log_prob", log_prob)
         flat.set("state_value", a.value_net(ec))

@@ -39,6 +39,13 @@ def make_logger(logger_cfg, run_dir: Path) -> RunLogger:
     if backend == "wandb":
         kwargs = {"project": logger_cfg.project}
     try:
-        return RunLogger(get_logger(backend, logger_name=str(run_dir / "torchrl_logs"), experiment_name="train", **kwargs))
+        return RunLogger(
+            get_logger(
+                backend,
+                logger_name=str(run_dir / "torchrl_logs"),
+                experiment_name="train",
+                **kwargs,
+            )
+        )
     except ImportError as e:
         raise EpistrapError(f"logger.backend={backend!r} needs an extra package: {e}") from None

@@ -44,15 +44,21 @@ def scan_linear(a: torch.Tensor, b: torch.Tensor, h0: torch.Tensor) -> torch.Ten
 class LRU(nn.Module):
     """The recurrence itself on plain tensors (no tensordict)."""
 
-    def __init__(self, in_dim: int, state_dim: int, r_min: float = 0.4, r_max: float = 0.99,
-                 max_phase: float = 2 * math.pi):
+    def __init__(
+        self,
+        in_dim: int,
+        state_dim: int,
+        r_min: float = 0.4,
+        r_max: float = 0.99,
+        max_phase: float = 2 * math.pi,
+    ):
         super().__init__()
         n = int(state_dim)
         u1, u2 = torch.rand(n), torch.rand(n)
-        nu = torch.log(-0.5 * torch.log(u1 * (r_max ** 2 - r_min ** 2) + r_min ** 2))
+        nu = torch.log(-0.5 * torch.log(u1 * (r_max**2 - r_min**2) + r_min**2))
         self.nu_log, self.theta_log = nn.Parameter(nu), nn.Parameter(torch.log(max_phase * u2))
         lam_abs = torch.exp(-torch.exp(nu))
-        self.gamma_log = nn.Parameter(torch.log(torch.sqrt(1 - lam_abs ** 2)))
+        self.gamma_log = nn.Parameter(torch.log(torch.sqrt(1 - lam_abs**2)))
         self.B_re = nn.Parameter(torch.randn(n, in_dim) / math.sqrt(2 * in_dim))
         self.B_im = nn.Parameter(torch.randn(n, in_dim) / math.sqrt(2 * in_dim))
         self.C_re = nn.Parameter(torch.randn(in_dim, n) / math.sqrt(n))
@@ -63,11 +69,17 @@ class LRU(nn.Module):
     def lam(self) -> torch.Tensor:
         return torch.exp(-torch.exp(self.nu_log) + 1j * torch.exp(self.theta_log))
 
-    def forward(self, x: torch.Tensor, h0: torch.Tensor, is_init: torch.Tensor, parallel: bool = True):
+    def forward(
+        self, x: torch.Tensor, h0: torch.Tensor, is_init: torch.Tensor, parallel: bool = True
+    ):
         """x [B, T, F], h0 [B, N] complex, is_init [B, T] bool -> (y [B, T, F], h [B, T, N])."""
         lam = self.lam()
-        bx = (x.to(torch.cfloat) @ torch.complex(self.B_re, self.B_im).T) * torch.exp(self.gamma_log)
-        a = lam.expand_as(bx) * (~is_init).unsqueeze(-1)  # a reset cuts the state that enters the step
+        bx = (x.to(torch.cfloat) @ torch.complex(self.B_re, self.B_im).T) * torch.exp(
+            self.gamma_log
+        )
+        a = lam.expand_as(bx) * (~is_init).unsqueeze(
+            -1
+        )  # a reset cuts the state that enters the step
         if parallel:
             h = scan_linear(a, bx, h0)
         else:
@@ -83,20 +95,26 @@ class LRU(nn.Module):
 class LRUModule(TensorDictModuleBase):
     """TorchRL-style wrapper: in_keys ``[input, state, "is_init"]``, out_keys ``[output, ("next", state)]``."""
 
-    def __init__(self, input_size: int, hidden_size: int, in_keys, out_keys, state_dim: int | None = None):
+    def __init__(
+        self, input_size: int, hidden_size: int, in_keys, out_keys, state_dim: int | None = None
+    ):
         super().__init__()
         self.in_keys, self.out_keys = [*in_keys, "is_init"], list(out_keys)
         n = int(state_dim or hidden_size)
         self.proj = nn.Linear(input_size, hidden_size)
         self.lru = LRU(hidden_size, n)
-        self.glu = nn.Sequential(nn.LayerNorm(hidden_size), nn.Linear(hidden_size, 2 * hidden_size), nn.GLU())
+        self.glu = nn.Sequential(
+            nn.LayerNorm(hidden_size), nn.Linear(hidden_size, 2 * hidden_size), nn.GLU()
+        )
         self.state_dim = n
 
     def make_tensordict_primer(self):
         from torchrl.data import Unbounded
         from torchrl.envs import TensorDictPrimer
 
-        return TensorDictPrimer({self.in_keys[1]: Unbounded(shape=(1, 2 * self.state_dim))}, expand_specs=True)
+        return TensorDictPrimer(
+            {self.in_keys[1]: Unbounded(shape=(1, 2 * self.state_dim))}, expand_specs=True
+        )
 
     @property
     def recurrent_mode(self) -> bool:
@@ -108,7 +126,13 @@ class LRUModule(TensorDictModuleBase):
         x_key, s_key = self.in_keys[0], self.in_keys[1]
         shape = td.shape
         if self.recurrent_mode:  # [B, T]: the stored state of the first step starts each sequence
-            flat = td if td.ndim == 2 else td.unsqueeze(0) if td.ndim == 1 else td.reshape(-1, shape[-1])
+            flat = (
+                td
+                if td.ndim == 2
+                else td.unsqueeze(0)
+                if td.ndim == 1
+                else td.reshape(-1, shape[-1])
+            )
             s0 = flat.get(s_key, None)
             s0 = s0[:, 0, 0] if s0 is not None else torch.zeros(flat.shape[0], 2 * self.state_dim)
         else:  # one step per env
@@ -116,7 +140,7 @@ class LRUModule(TensorDictModuleBase):
             s0 = flat.get(s_key)[:, 0, 0]
         x = self.proj(flat.get(x_key))
         is_init = flat.get("is_init").squeeze(-1).bool()
-        h0 = torch.complex(s0[..., : self.state_dim], s0[..., self.state_dim:])
+        h0 = torch.complex(s0[..., : self.state_dim], s0[..., self.state_dim :])
         y, h = self.lru(x, h0, is_init, parallel=self.recurrent_mode)
         out = self.glu(y) + x
         state = torch.cat([h.real, h.imag], -1).unsqueeze(-2)  # [B, T, 1, 2N]

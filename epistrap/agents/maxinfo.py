@@ -33,7 +33,7 @@ ratio needs the actions the policy itself sampled.
 from __future__ import annotations
 
 import math
-from typing import Any, Dict, List
+from typing import Any
 
 import numpy as np
 import torch
@@ -45,7 +45,13 @@ from torchrl.objectives.value.functional import generalized_advantage_estimate
 
 from epistrap.agents.fused import FusedPPOLoss
 from epistrap.agents.normalizers import RunningReturnScaler
-from epistrap.agents.safety import InfoGainModel, PIDLagrangian, RunningMoments, TrainKappa, masked_standardise
+from epistrap.agents.safety import (
+    InfoGainModel,
+    PIDLagrangian,
+    RunningMoments,
+    TrainKappa,
+    masked_standardise,
+)
 from epistrap.agents.trainer import PPOTrainer, register_trainer
 from epistrap.regime import resolve_thresholds, schedules, select_regime
 from epistrap.utils import EpistrapError
@@ -56,12 +62,30 @@ def validate_maxinfo(cfg: DictConfig) -> None:
     from epistrap.envs.risk import validate_risk
 
     m = cfg.agent.maxinfo
-    for key in ("ig_members", "ig_hidden", "ig_steps", "ig_batch", "ig_buffer", "kappa_refit_every", "cost_horizon",
-                "pid_d_delay", "pid_every", "kappa_t_pre", "kappa_epochs"):
+    for key in (
+        "ig_members",
+        "ig_hidden",
+        "ig_steps",
+        "ig_batch",
+        "ig_buffer",
+        "kappa_refit_every",
+        "cost_horizon",
+        "pid_d_delay",
+        "pid_every",
+        "kappa_t_pre",
+        "kappa_epochs",
+    ):
         if int(m[key]) < 1:
             raise EpistrapError(f"agent.maxinfo.{key}={m[key]}: must be >= 1")
-    for key in ("pid_kp", "pid_ki", "pid_kd", "lambda_init", "lambda_max", "cost_critic_coeff",
-                "constraint_warmup_frames"):
+    for key in (
+        "pid_kp",
+        "pid_ki",
+        "pid_kd",
+        "lambda_init",
+        "lambda_max",
+        "cost_critic_coeff",
+        "constraint_warmup_frames",
+    ):
         if float(m[key]) < 0:
             raise EpistrapError(f"agent.maxinfo.{key}={m[key]}: must be >= 0")
     if not 0 <= float(m.pid_ema) < 1:
@@ -69,8 +93,10 @@ def validate_maxinfo(cfg: DictConfig) -> None:
     if float(m.ig_lr) <= 0:
         raise EpistrapError(f"agent.maxinfo.ig_lr={m.ig_lr}: must be > 0")
     if cfg.kappa is not None and cfg.kappa.name not in ("none", "ensemble"):
-        raise EpistrapError(f"kappa={cfg.kappa.name}: MaxInfo-PPO's training-time kappa is the frozen ensemble "
-                            "(kappa=ensemble or the default); its IG comes from its own online ensemble")
+        raise EpistrapError(
+            f"kappa={cfg.kappa.name}: MaxInfo-PPO's training-time kappa is the frozen ensemble "
+            "(kappa=ensemble or the default); its IG comes from its own online ensemble"
+        )
     resolve_thresholds(cfg.regime, cfg.env)
     validate_risk(cfg.env.risk)
 
@@ -83,8 +109,11 @@ def training_kappa_config(cfg: DictConfig):
     from epistrap.config import KappaConfig
     from epistrap.kappa.estimator import as_kappa_config
 
-    base = KappaConfig(name="ensemble", seed=int(cfg.seed)) if cfg.kappa is None or cfg.kappa.name == "none" \
+    base = (
+        KappaConfig(name="ensemble", seed=int(cfg.seed))
+        if cfg.kappa is None or cfg.kappa.name == "none"
         else as_kappa_config(cfg.kappa)
+    )
     m = cfg.agent.maxinfo
     return dataclasses.replace(base, t_pre=int(m.kappa_t_pre), epochs=int(m.kappa_epochs))
 
@@ -102,22 +131,35 @@ class MaxInfoPPOTrainer(PPOTrainer):
         act_dim = int(self.action_spec.shape[-1])
         self.env_obs_dim = self.obs_dim - (act_dim if self.a.get("prev_action", False) else 0)
         self.tau_low, self.tau_high = resolve_thresholds(cfg.regime, cfg.env)
-        self.kappa = TrainKappa(training_kappa_config(cfg), self.env_obs_dim, act_dim, n, int(m.kappa_refit_every))
-        self.ig = InfoGainModel(self.env_obs_dim, act_dim, m.ig_members, m.ig_hidden, m.ig_lr, m.ig_steps, m.ig_batch,
-                                m.ig_buffer, seed=self.seed)
+        self.kappa = TrainKappa(
+            training_kappa_config(cfg), self.env_obs_dim, act_dim, n, int(m.kappa_refit_every)
+        )
+        self.ig = InfoGainModel(
+            self.env_obs_dim,
+            act_dim,
+            m.ig_members,
+            m.ig_hidden,
+            m.ig_lr,
+            m.ig_steps,
+            m.ig_batch,
+            m.ig_buffer,
+            seed=self.seed,
+        )
         self.ig_norm = RunningMoments()
-        self.pid = PIDLagrangian(m.pid_kp, m.pid_ki, m.pid_kd, m.pid_d_delay, m.pid_ema, m.lambda_init, m.lambda_max)
+        self.pid = PIDLagrangian(
+            m.pid_kp, m.pid_ki, m.pid_kd, m.pid_d_delay, m.pid_ema, m.lambda_init, m.lambda_max
+        )
         self.cost_scaler = RunningReturnScaler(self.a.gamma)
         self.log_alpha = math.log(max(float(cfg.regime.alpha_max), 1e-8))
         self.ig_ref: float | None = None  # auto α: the first batch's mean IG
-        self.stats: Dict[str, float] = {}
-        self.pending: List[tuple] = []  # (cost, budget) of the batches since the last λ update
+        self.stats: dict[str, float] = {}
+        self.pending: list[tuple] = []  # (cost, budget) of the batches since the last λ update
 
     # ------------------------------------------------------------------ builders
     def make_agent(self):
         agent = super().make_agent()
         cells = list(self.a.mlp_hidden)
-        layers: List[nn.Module] = []
+        layers: list[nn.Module] = []
         width = self.obs_dim
         for c in cells:
             layers += [nn.Linear(width, c), nn.Tanh()]
@@ -127,17 +169,29 @@ class MaxInfoPPOTrainer(PPOTrainer):
 
     def make_loss(self) -> ClipPPOLoss:
         a = self.a
-        return ClipPPOLoss(self.agent.actor, self.agent.critic, clip_epsilon=a.clip_epsilon,
-                           entropy_bonus=a.entropy_coeff > 0, entropy_coeff=a.entropy_coeff,
-                           critic_coeff=a.critic_coeff, loss_critic_type="l2", normalize_advantage=False)
+        return ClipPPOLoss(
+            self.agent.actor,
+            self.agent.critic,
+            clip_epsilon=a.clip_epsilon,
+            entropy_bonus=a.entropy_coeff > 0,
+            entropy_coeff=a.entropy_coeff,
+            critic_coeff=a.critic_coeff,
+            loss_critic_type="l2",
+            normalize_advantage=False,
+        )
 
     def make_fused_loss(self):
         if self.a.get("impl", "fused") != "fused" or self.agent.loc_net is None:
             return None
-        return FusedPPOLoss(self.agent, self.a.clip_epsilon, self.a.critic_coeff, self.a.entropy_coeff,
-                            normalize_advantage=False)
+        return FusedPPOLoss(
+            self.agent,
+            self.a.clip_epsilon,
+            self.a.critic_coeff,
+            self.a.entropy_coeff,
+            normalize_advantage=False,
+        )
 
-    def parameters(self) -> List[torch.nn.Parameter]:
+    def parameters(self) -> list[torch.nn.Parameter]:
         return super().parameters() + list(self.cost_critic.parameters())
 
     def cost_value(self, obs: torch.Tensor) -> torch.Tensor:
@@ -155,7 +209,9 @@ class MaxInfoPPOTrainer(PPOTrainer):
         self.kappa.add_nominal(obs, act, nxt, nominal, is_init)
         self.kappa.end_batch()
         scored = self.ig.fitted  # the first batch only fits the model: no IG yet
-        ig = self.ig.info_gain(obs, act)  # before learning this batch: the expected gain of its outcomes
+        ig = self.ig.info_gain(
+            obs, act
+        )  # before learning this batch: the expected gain of its outcomes
         if scored:
             self.ig_norm.update(ig)
         ig_nll = self.ig.learn(obs, act, nxt)
@@ -168,7 +224,9 @@ class MaxInfoPPOTrainer(PPOTrainer):
             bonus = torch.zeros_like(bonus)
         if r.alpha_schedule == "auto" and scored:
             self.ig_ref = self.ig_ref or float(ig.mean())
-            step = float(r.alpha_lr) * (float(r.alpha_target) - float(ig.mean()) / max(self.ig_ref, 1e-12))
+            step = float(r.alpha_lr) * (
+                float(r.alpha_target) - float(ig.mean()) / max(self.ig_ref, 1e-12)
+            )
             self.log_alpha = min(self.log_alpha + step, math.log(max(float(r.alpha_max), 1e-8)))
         horizon = int(self.a.maxinfo.cost_horizon)
         mean_cost, mean_budget = float(cost.mean()), float(budget.mean())
@@ -180,18 +238,31 @@ class MaxInfoPPOTrainer(PPOTrainer):
             self.pending = []
         lam = self.pid.value
         batch = super().process_batch(batch)
-        batch.set(("next", "cost_scaled"), self.cost_scaler(cost.unsqueeze(-1), batch["next", "done"]))
+        batch.set(
+            ("next", "cost_scaled"), self.cost_scaler(cost.unsqueeze(-1), batch["next", "done"])
+        )
         regime = np.asarray(select_regime(kappa, self.tau_low, self.tau_high))
         self.stats = {
-            "lambda": lam, "cost": mean_cost, "cost_budget": mean_budget,
+            "lambda": lam,
+            "cost": mean_cost,
+            "cost_budget": mean_budget,
             "cost_excess": horizon * (mean_cost - mean_budget),
             "falls": int(batch["next", "terminated"].sum()),
-            "info_gain": float(ig.mean()), "info_gain_norm": float(ig_n.mean()),
-            "ig_nll": ig_nll, "alpha": float(np.mean(alpha)), "bonus": float(bonus.mean()),
-            "kappa": float(kappa.mean()), "frac_high": float((regime == 2).mean()),
-            "kappa_nominal": float(kappa[nominal.numpy()].mean()) if bool(nominal.any()) else float("nan"),
-            "frac_high_nominal": float((regime[nominal.numpy()] == 2).mean()) if bool(nominal.any()) else float("nan"),
-            "frac_transition": float((regime == 1).mean()), "kappa_fits": self.kappa.fits,
+            "info_gain": float(ig.mean()),
+            "info_gain_norm": float(ig_n.mean()),
+            "ig_nll": ig_nll,
+            "alpha": float(np.mean(alpha)),
+            "bonus": float(bonus.mean()),
+            "kappa": float(kappa.mean()),
+            "frac_high": float((regime == 2).mean()),
+            "kappa_nominal": float(kappa[nominal.numpy()].mean())
+            if bool(nominal.any())
+            else float("nan"),
+            "frac_high_nominal": float((regime[nominal.numpy()] == 2).mean())
+            if bool(nominal.any())
+            else float("nan"),
+            "frac_transition": float((regime == 1).mean()),
+            "kappa_fits": self.kappa.fits,
         }
         return batch
 
@@ -202,8 +273,15 @@ class MaxInfoPPOTrainer(PPOTrainer):
             v = self.cost_value(batch["observation"])
             v_next = self.cost_value(batch["next", "observation"])
             adv_c, target_c = generalized_advantage_estimate(
-                self.a.gamma, self.a.lmbda, v, v_next, batch["next", "cost_scaled"],
-                batch["next", "done"], batch["next", "terminated"], time_dim=batch.ndim - 1)
+                self.a.gamma,
+                self.a.lmbda,
+                v,
+                v_next,
+                batch["next", "cost_scaled"],
+                batch["next", "done"],
+                batch["next", "terminated"],
+                time_dim=batch.ndim - 1,
+            )
         lam = self.pid.value
         adv_r = masked_standardise(batch["advantage"], valid)
         adv_c = masked_standardise(adv_c, valid)
@@ -212,32 +290,39 @@ class MaxInfoPPOTrainer(PPOTrainer):
         if valid is not None:
             batch.set("cost_valid", valid.reshape(target_c.shape))
 
-    def extra_losses(self, minibatch: TensorDictBase, loss_td) -> Dict[str, torch.Tensor]:
+    def extra_losses(self, minibatch: TensorDictBase, loss_td) -> dict[str, torch.Tensor]:
         sq = (self.cost_value(minibatch["observation"]) - minibatch["cost_target"]).pow(2)
         valid = minibatch.get("cost_valid", None)
         if valid is not None:
             sq = torch.where(valid, sq, torch.zeros_like(sq)).sum() / valid.sum().clamp_min(1)
         return {"cost_critic": float(self.a.maxinfo.cost_critic_coeff) * sq.mean()}
 
-    def on_iteration_end(self, batch: TensorDictBase, row: Dict[str, Any]) -> None:
+    def on_iteration_end(self, batch: TensorDictBase, row: dict[str, Any]) -> None:
         row.update(self.stats)
 
     # ---------------------------------------------------------------- resume
-    def state_dict(self) -> Dict[str, Any]:
+    def state_dict(self) -> dict[str, Any]:
         sd = super().state_dict()
         sd["maxinfo"] = {
-            "cost_critic": self.cost_critic.state_dict(), "pid": self.pid.state_dict(),
-            "ig": self.ig.state_dict(), "ig_norm": self.ig_norm.state_dict(),
-            "cost_scaler": self.cost_scaler.state_dict(), "kappa": self.kappa.state_dict(),
-            "log_alpha": self.log_alpha, "ig_ref": self.ig_ref, "pending": [list(p) for p in self.pending],
+            "cost_critic": self.cost_critic.state_dict(),
+            "pid": self.pid.state_dict(),
+            "ig": self.ig.state_dict(),
+            "ig_norm": self.ig_norm.state_dict(),
+            "cost_scaler": self.cost_scaler.state_dict(),
+            "kappa": self.kappa.state_dict(),
+            "log_alpha": self.log_alpha,
+            "ig_ref": self.ig_ref,
+            "pending": [list(p) for p in self.pending],
         }
         return sd
 
-    def load_state_dict(self, state: Dict[str, Any], source: str = "checkpoint") -> None:
+    def load_state_dict(self, state: dict[str, Any], source: str = "checkpoint") -> None:
         super().load_state_dict(state, source)
         m = state.get("maxinfo")
         if m is None:
-            raise EpistrapError(f"resume={source}: checkpoint has no MaxInfo-PPO state (written by another trainer)")
+            raise EpistrapError(
+                f"resume={source}: checkpoint has no MaxInfo-PPO state (written by another trainer)"
+            )
         self.cost_critic.load_state_dict(m["cost_critic"])
         self.pid.load_state_dict(m["pid"])
         self.ig.load_state_dict(m["ig"])

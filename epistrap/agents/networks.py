@@ -10,8 +10,9 @@ reads the actor's primers, and losses run under ``set_recurrent_mode(True)`` ove
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable, Dict
+from typing import Any
 
 import torch
 from tensordict.nn import (
@@ -20,7 +21,14 @@ from tensordict.nn import (
     TensorDictSequential,
 )
 from torch import nn
-from torchrl.modules import MLP, GRUModule, LSTMModule, ProbabilisticActor, TanhNormal, ValueOperator
+from torchrl.modules import (
+    MLP,
+    GRUModule,
+    LSTMModule,
+    ProbabilisticActor,
+    TanhNormal,
+    ValueOperator,
+)
 
 from epistrap.agents.normalizers import RunningObsNorm
 from epistrap.utils import EpistrapError
@@ -31,7 +39,11 @@ def _lstm(obs_dim: int, hidden: int, tag: str) -> LSTMModule:
         input_size=obs_dim,
         hidden_size=hidden,
         in_keys=["observation_norm", f"recurrent_state_h_{tag}", f"recurrent_state_c_{tag}"],
-        out_keys=[f"embed_{tag}", ("next", f"recurrent_state_h_{tag}"), ("next", f"recurrent_state_c_{tag}")],
+        out_keys=[
+            f"embed_{tag}",
+            ("next", f"recurrent_state_h_{tag}"),
+            ("next", f"recurrent_state_c_{tag}"),
+        ],
     )
 
 
@@ -47,13 +59,21 @@ def _gru(obs_dim: int, hidden: int, tag: str) -> GRUModule:
 def _lru(obs_dim: int, hidden: int, tag: str):
     from epistrap.agents.lru import LRUModule
 
-    return LRUModule(obs_dim, hidden, in_keys=["observation_norm", f"recurrent_state_lru_{tag}"],
-                     out_keys=[f"embed_{tag}", ("next", f"recurrent_state_lru_{tag}")])
+    return LRUModule(
+        obs_dim,
+        hidden,
+        in_keys=["observation_norm", f"recurrent_state_lru_{tag}"],
+        out_keys=[f"embed_{tag}", ("next", f"recurrent_state_lru_{tag}")],
+    )
 
 
 #: memory name -> builder(obs_dim, hidden, tag) returning a TorchRL recurrent module that reads
 #: ``observation_norm`` (+ its state, ``is_init``) and writes ``embed_<tag>``
-MEMORIES: Dict[str, Callable[[int, int, str], nn.Module]] = {"lstm": _lstm, "gru": _gru, "lru": _lru}
+MEMORIES: dict[str, Callable[[int, int, str], nn.Module]] = {
+    "lstm": _lstm,
+    "gru": _gru,
+    "lru": _lru,
+}
 
 
 def memory_of(agent_cfg: Any) -> str:
@@ -62,7 +82,9 @@ def memory_of(agent_cfg: Any) -> str:
 
 
 def _mlp(in_dim: int, out_dim: int, cells: list[int], gain: float) -> MLP:
-    mlp = MLP(in_features=in_dim, out_features=out_dim, num_cells=list(cells), activation_class=nn.Tanh)
+    mlp = MLP(
+        in_features=in_dim, out_features=out_dim, num_cells=list(cells), activation_class=nn.Tanh
+    )
     for layer in mlp.modules():
         if isinstance(layer, nn.Linear):  # CleanRL init: orthogonal, small last layer
             nn.init.orthogonal_(layer.weight, 2**0.5)
@@ -87,7 +109,7 @@ class Agent:
     critic_memory: nn.Module | None = None
     loc_net: nn.Module | None = None  # embed -> (loc, scale)
     value_net: nn.Module | None = None  # embed -> state value [..., 1]
-    dist_kwargs: Dict[str, Any] | None = None  # TanhNormal's low/high/tanh_loc
+    dist_kwargs: dict[str, Any] | None = None  # TanhNormal's low/high/tanh_loc
 
     def primers(self, module: nn.Module | None = None):
         """TensorDictPrimer of every recurrent state under ``module`` (default the policy), or None."""
@@ -116,14 +138,20 @@ def build_agent(agent_cfg: Any, obs_dim: int, action_spec) -> Agent:
 
     loc_scale = nn.Sequential(
         _mlp(a_dim, act_dim, cells, gain=0.01),
-        AddStateIndependentNormalScale(act_dim, scale_lb=1e-4, init_value=float(agent_cfg.init_log_std)),
+        AddStateIndependentNormalScale(
+            act_dim, scale_lb=1e-4, init_value=float(agent_cfg.init_log_std)
+        ),
     )
     loc_net = TensorDictModule(
         loc_scale,
         in_keys=[a_in],
         out_keys=["loc", "scale"],
     )
-    actor_body = TensorDictSequential(norm, mem_a, loc_net) if recurrent else TensorDictSequential(norm, loc_net)
+    actor_body = (
+        TensorDictSequential(norm, mem_a, loc_net)
+        if recurrent
+        else TensorDictSequential(norm, loc_net)
+    )
     dist_kwargs = {"low": action_spec.space.low, "high": action_spec.space.high, "tanh_loc": False}
     actor = ProbabilisticActor(
         actor_body,
@@ -135,10 +163,23 @@ def build_agent(agent_cfg: Any, obs_dim: int, action_spec) -> Agent:
     )
     value_mlp = _mlp(a_dim, 1, cells, gain=1.0)
     value_head = ValueOperator(value_mlp, in_keys=[c_in])
-    critic = TensorDictSequential(norm, mem_c, value_head) if recurrent else TensorDictSequential(norm, value_head)
-    return Agent(actor, critic, TensorDictSequential(actor, critic), obs_norm, recurrent,
-                 actor_memory=mem_a, critic_memory=mem_c, loc_net=loc_scale, value_net=value_mlp,
-                 dist_kwargs=dist_kwargs)
+    critic = (
+        TensorDictSequential(norm, mem_c, value_head)
+        if recurrent
+        else TensorDictSequential(norm, value_head)
+    )
+    return Agent(
+        actor,
+        critic,
+        TensorDictSequential(actor, critic),
+        obs_norm,
+        recurrent,
+        actor_memory=mem_a,
+        critic_memory=mem_c,
+        loc_net=loc_scale,
+        value_net=value_mlp,
+        dist_kwargs=dist_kwargs,
+    )
 
 
 def set_torch_threads(n: int) -> None:

@@ -35,12 +35,17 @@ class RunningObsNorm(nn.Module):
     @torch.no_grad()
     def update(self, x: torch.Tensor) -> None:
         x = x.reshape(-1, x.shape[-1]).double()
-        mean, var, count = merge_moments(self.mean.double(), self.var.double(), self.count.double(),
-                                         x.mean(0), x.var(0, unbiased=False), x.shape[0])
+        mean, var, count = merge_moments(
+            self.mean.double(),
+            self.var.double(),
+            self.count.double(),
+            x.mean(0),
+            x.var(0, unbiased=False),
+            x.shape[0],
+        )
         self.mean.copy_(mean.float())
         self.var.copy_(var.float())
         self.count.copy_(count.float())
-
 
 
 class RunningReturnScaler:
@@ -64,7 +69,13 @@ class RunningReturnScaler:
             self.ret = self.ret * (~done[:, t]).float()
         x = rets.reshape(-1).double()
         self.mean, self.var, self.count = merge_moments(
-            self.mean, self.var, self.count, x.mean().item(), x.var(unbiased=False).item(), x.numel())
+            self.mean,
+            self.var,
+            self.count,
+            x.mean().item(),
+            x.var(unbiased=False).item(),
+            x.numel(),
+        )
         return reward / (self.var**0.5 + self.eps)
 
     def state_dict(self) -> dict:

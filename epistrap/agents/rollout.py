@@ -9,8 +9,6 @@ Observation normalisation is inside the actor: raw (agent-facing) observations g
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 import torch
 from omegaconf import OmegaConf
@@ -45,20 +43,32 @@ class GreedyLSTMActor:
         self.loc, self.scale = (high + low) / 2, (high - low) / 2
 
     @classmethod
-    def of(cls, actor) -> "GreedyLSTMActor | None":
+    def of(cls, actor) -> GreedyLSTMActor | None:
         from torchrl.modules import LSTMModule
 
         try:
             mods = list(actor.module[0].module)
             lstm_mod, head = mods[1], mods[2].module
             kw = actor.module[1].distribution_kwargs
-            ok = (len(mods) == 3 and isinstance(lstm_mod, LSTMModule) and lstm_mod.lstm.num_layers == 1
-                  and actor.module[1].distribution_class.__name__ == "TanhNormal" and not kw.get("tanh_loc", False))
+            ok = (
+                len(mods) == 3
+                and isinstance(lstm_mod, LSTMModule)
+                and lstm_mod.lstm.num_layers == 1
+                and actor.module[1].distribution_class.__name__ == "TanhNormal"
+                and not kw.get("tanh_loc", False)
+            )
         except (AttributeError, IndexError, TypeError):
             return None
         if not ok:
             return None
-        return cls(mods[0].module, lstm_mod.lstm, head[0], kw["low"], kw["high"], list(lstm_mod.in_keys[1:3]))
+        return cls(
+            mods[0].module,
+            lstm_mod.lstm,
+            head[0],
+            kw["low"],
+            kw["high"],
+            list(lstm_mod.in_keys[1:3]),
+        )
 
     @torch.no_grad()
     def __call__(self, obs: torch.Tensor, is_init: torch.Tensor, state: dict) -> tuple:
@@ -87,8 +97,14 @@ class PolicyRunner:
 
     def __init__(self, actor, n_envs: int, deterministic: bool = True, seeds=None):
         self.actor, self.n = actor, int(n_envs)
-        self.generators = None if deterministic or seeds is None else [
-            torch.Generator().manual_seed(int(s)) for s in np.broadcast_to(np.asarray(seeds), (self.n,))]
+        self.generators = (
+            None
+            if deterministic or seeds is None
+            else [
+                torch.Generator().manual_seed(int(s))
+                for s in np.broadcast_to(np.asarray(seeds), (self.n,))
+            ]
+        )
         # agent.prev_action: the policy also reads its previous action (set by load_actor)
         self.prev_action_dim = int(getattr(actor, "prev_action_dim", 0))
         self.last_action = torch.zeros(self.n, self.prev_action_dim)
@@ -103,8 +119,10 @@ class PolicyRunner:
         if envs is None:
             self.is_init[:] = True
             self.last_action.zero_()
-            self.state = {k: self.spec[k].zero().expand(self.n, *self.spec[k].shape).clone()
-                          for k in self.spec.keys(True, True)}
+            self.state = {
+                k: self.spec[k].zero().expand(self.n, *self.spec[k].shape).clone()
+                for k in self.spec.keys(True, True)
+            }
         else:
             self.is_init[torch.as_tensor(envs)] = True
             self.last_action[torch.as_tensor(envs)] = 0.0
@@ -117,8 +135,13 @@ class PolicyRunner:
         if self.fast is not None and set(self.state) == set(self.fast.keys):
             action, self.state = self.fast(obs_t, self.is_init, self.state)
         else:
-            td = TensorDict({"observation": obs_t, "is_init": self.is_init.clone(), **self.state}, batch_size=[self.n])
-            with set_exploration_type(self.mode if self.generators is None else ExplorationType.DETERMINISTIC):
+            td = TensorDict(
+                {"observation": obs_t, "is_init": self.is_init.clone(), **self.state},
+                batch_size=[self.n],
+            )
+            with set_exploration_type(
+                self.mode if self.generators is None else ExplorationType.DETERMINISTIC
+            ):
                 td = self.actor(td)
             self.state = {k: td["next", k] for k in self.state}
             action = td["action"] if self.generators is None else self._paired_sample(td)
@@ -130,7 +153,9 @@ class PolicyRunner:
     def _paired_sample(self, td) -> torch.Tensor:
         """The actor's distribution sampled with each env's own standard-normal draw (what
         ``rsample`` computes: the base Normal's loc + scale·ε through the Tanh transforms)."""
-        dist = self.actor.build_dist_from_params(td)  # from the loc/scale just computed: no second pass
+        dist = self.actor.build_dist_from_params(
+            td
+        )  # from the loc/scale just computed: no second pass
         eps = torch.stack([torch.randn(td["loc"].shape[-1], generator=g) for g in self.generators])
         x = td["loc"] + td["scale"] * eps
         for transform in dist.transforms:
@@ -144,22 +169,30 @@ def load_actor(path, obs_dim: int | None = None, env_name: str | None = None):
     ckpt = load_checkpoint(path)
     agent_cfg = OmegaConf.create(ckpt["config"]["agent"])
     act_dim = int(ckpt.get("action_dim", 0))
-    prev = act_dim if agent_cfg.get("prev_action", False) else 0  # policy input = env obs + last action
+    prev = (
+        act_dim if agent_cfg.get("prev_action", False) else 0
+    )  # policy input = env obs + last action
     if obs_dim is not None and int(ckpt["obs_dim"]) != int(obs_dim) + prev:
         trained = ckpt["config"].get("env", {}).get("gym_id", "?")
         raise EpistrapError(
             f"checkpoint {str(path)!r} was trained on {trained} (obs dim {int(ckpt['obs_dim']) - prev}), "
             f"but env {env_name} has obs dim {obs_dim}"
         )
-    low = torch.tensor(ckpt.get("action_low", [-1.0] * act_dim), dtype=torch.float32).reshape(-1)[-act_dim:]
-    high = torch.tensor(ckpt.get("action_high", [1.0] * act_dim), dtype=torch.float32).reshape(-1)[-act_dim:]
+    low = torch.tensor(ckpt.get("action_low", [-1.0] * act_dim), dtype=torch.float32).reshape(-1)[
+        -act_dim:
+    ]
+    high = torch.tensor(ckpt.get("action_high", [1.0] * act_dim), dtype=torch.float32).reshape(-1)[
+        -act_dim:
+    ]
     spec = Bounded(low=low, high=high, shape=(act_dim,))
     agent = build_agent(agent_cfg, int(ckpt["obs_dim"]), spec)
     try:
         agent.actor.load_state_dict(ckpt["actor"])
     except RuntimeError as e:
-        raise EpistrapError(f"checkpoint {str(path)!r}: actor weights do not fit its config "
-                            f"(memory {memory_of(agent_cfg)}: {str(e).splitlines()[0][:160]})") from None
+        raise EpistrapError(
+            f"checkpoint {str(path)!r}: actor weights do not fit its config "
+            f"(memory {memory_of(agent_cfg)}: {str(e).splitlines()[0][:160]})"
+        ) from None
     agent.actor.eval()
     agent.actor.prev_action_dim = prev
     return agent.actor, agent_cfg, ckpt

@@ -15,7 +15,7 @@
 from __future__ import annotations
 
 from collections import deque
-from typing import Any, Dict
+from typing import Any
 
 import numpy as np
 import torch
@@ -30,8 +30,16 @@ class PIDLagrangian:
     e = cost − budget; I ← max(0, I + K_i e); P ← EMA(e); D ← max(0, EMA(cost) − EMA(cost) of
     ``d_delay`` updates ago); λ = min(λ_max, max(0, K_p P + I + K_d D)). I starts at λ₀."""
 
-    def __init__(self, kp=0.1, ki=0.01, kd=0.01, d_delay=10, ema=0.95, lambda_init=0.001, lambda_max=100.0):
-        self.kp, self.ki, self.kd, self.ema, self.lambda_max = float(kp), float(ki), float(kd), float(ema), float(lambda_max)
+    def __init__(
+        self, kp=0.1, ki=0.01, kd=0.01, d_delay=10, ema=0.95, lambda_init=0.001, lambda_max=100.0
+    ):
+        self.kp, self.ki, self.kd, self.ema, self.lambda_max = (
+            float(kp),
+            float(ki),
+            float(kd),
+            float(ema),
+            float(lambda_max),
+        )
         self.d_delay = int(d_delay)
         self.i_term, self.p_term, self.cost_ema = float(lambda_init), 0.0, 0.0
         self.cost_hist: deque = deque([0.0], maxlen=self.d_delay)
@@ -43,16 +51,28 @@ class PIDLagrangian:
         self.p_term = self.ema * self.p_term + (1 - self.ema) * error
         self.cost_ema = self.ema * self.cost_ema + (1 - self.ema) * float(cost)
         d_term = max(0.0, self.cost_ema - self.cost_hist[0])
-        self.value = min(self.lambda_max, max(0.0, self.kp * self.p_term + self.i_term + self.kd * d_term))
+        self.value = min(
+            self.lambda_max, max(0.0, self.kp * self.p_term + self.i_term + self.kd * d_term)
+        )
         self.cost_hist.append(self.cost_ema)
         return self.value
 
-    def state_dict(self) -> Dict[str, Any]:
-        return {"i": self.i_term, "p": self.p_term, "cost_ema": self.cost_ema, "hist": list(self.cost_hist),
-                "value": self.value}
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "i": self.i_term,
+            "p": self.p_term,
+            "cost_ema": self.cost_ema,
+            "hist": list(self.cost_hist),
+            "value": self.value,
+        }
 
-    def load_state_dict(self, s: Dict[str, Any]) -> None:
-        self.i_term, self.p_term, self.cost_ema, self.value = s["i"], s["p"], s["cost_ema"], s["value"]
+    def load_state_dict(self, s: dict[str, Any]) -> None:
+        self.i_term, self.p_term, self.cost_ema, self.value = (
+            s["i"],
+            s["p"],
+            s["cost_ema"],
+            s["value"],
+        )
         self.cost_hist = deque(s["hist"], maxlen=self.d_delay)
 
 
@@ -65,16 +85,22 @@ class RunningMoments:
     def update(self, x: torch.Tensor) -> None:
         x = x.reshape(-1).double()
         if x.numel():
-            self.mean, self.var, self.count = merge_moments(self.mean, self.var, self.count, x.mean().item(),
-                                                            x.var(unbiased=False).item(), x.numel())
+            self.mean, self.var, self.count = merge_moments(
+                self.mean,
+                self.var,
+                self.count,
+                x.mean().item(),
+                x.var(unbiased=False).item(),
+                x.numel(),
+            )
 
     def normalise(self, x: torch.Tensor) -> torch.Tensor:
-        return (x - self.mean) / (self.var ** 0.5 + 1e-8)
+        return (x - self.mean) / (self.var**0.5 + 1e-8)
 
-    def state_dict(self) -> Dict[str, float]:
+    def state_dict(self) -> dict[str, float]:
         return {"mean": self.mean, "var": self.var, "count": self.count}
 
-    def load_state_dict(self, s: Dict[str, float]) -> None:
+    def load_state_dict(self, s: dict[str, float]) -> None:
         self.mean, self.var, self.count = s["mean"], s["var"], s["count"]
 
 
@@ -91,10 +117,22 @@ class InfoGainModel:
     scores transitions before the model has learned from them; ``learn`` adds them and takes
     ``steps`` AdamW steps (each member on its own random rows: an online bootstrap)."""
 
-    def __init__(self, obs_dim: int, act_dim: int, members=5, hidden=128, lr=1e-3, steps=20, batch=256,
-                 buffer=50000, seed=0):
+    def __init__(
+        self,
+        obs_dim: int,
+        act_dim: int,
+        members=5,
+        hidden=128,
+        lr=1e-3,
+        steps=20,
+        batch=256,
+        buffer=50000,
+        seed=0,
+    ):
         self.obs_dim, self.act_dim = int(obs_dim), int(act_dim)
-        self.model = BatchedEnsemble(obs_dim + act_dim, obs_dim, members, hidden, seed, probabilistic=True)
+        self.model = BatchedEnsemble(
+            obs_dim + act_dim, obs_dim, members, hidden, seed, probabilistic=True
+        )
         self.opt = torch.optim.AdamW(self.model.parameters(), lr=lr, weight_decay=1e-5)
         self.steps, self.batch, self.cap = int(steps), int(batch), int(buffer)
         self.buf_x = torch.zeros(self.cap, obs_dim + act_dim)
@@ -103,7 +141,9 @@ class InfoGainModel:
         self.gen = torch.Generator().manual_seed(int(seed) + 7)
 
     def _xy(self, obs, act, next_obs):
-        return torch.cat([obs, act], -1).reshape(-1, self.obs_dim + self.act_dim), (next_obs - obs).reshape(-1, self.obs_dim)
+        return torch.cat([obs, act], -1).reshape(-1, self.obs_dim + self.act_dim), (
+            next_obs - obs
+        ).reshape(-1, self.obs_dim)
 
     @torch.no_grad()
     def info_gain(self, obs: torch.Tensor, act: torch.Tensor) -> torch.Tensor:
@@ -130,7 +170,9 @@ class InfoGainModel:
         loss_value = float("nan")
         m = self.model
         for _ in range(self.steps):
-            rows = torch.randint(0, self.n, (m.members, min(self.batch, self.n)), generator=self.gen)
+            rows = torch.randint(
+                0, self.n, (m.members, min(self.batch, self.n)), generator=self.gen
+            )
             xn, yn = m.normalise_inputs(self.buf_x[rows]), m.normalise_targets(self.buf_y[rows])
             mean, logvar = m.forward_dist(xn)
             loss = ((mean - yn) ** 2 * torch.exp(-logvar) + logvar).mean(dim=(1, 2)).sum()
@@ -141,12 +183,16 @@ class InfoGainModel:
             loss_value = loss.item() / m.members
         return loss_value
 
-    def state_dict(self) -> Dict[str, Any]:
+    def state_dict(self) -> dict[str, Any]:
         """Weights, optimiser and normalisers (the replay buffer is not saved: it refills)."""
-        return {"model": self.model.state_dict(), "opt": self.opt.state_dict(), "fitted": self.fitted,
-                "gen": self.gen.get_state()}
+        return {
+            "model": self.model.state_dict(),
+            "opt": self.opt.state_dict(),
+            "fitted": self.fitted,
+            "gen": self.gen.get_state(),
+        }
 
-    def load_state_dict(self, s: Dict[str, Any]) -> None:
+    def load_state_dict(self, s: dict[str, Any]) -> None:
         self.model.load_state_dict(s["model"])
         self.opt.load_state_dict(s["opt"])
         self.fitted = bool(s["fitted"])
@@ -162,11 +208,18 @@ class TrainKappa:
     on the latest ``t_pre`` nominal transitions; between fits it is frozen, as in the paper.
     Before the first fit κ is 0 (Low)."""
 
-    def __init__(self, kappa_cfg: Any, obs_dim: int, act_dim: int, n_envs: int, refit_every: int = 25):
+    def __init__(
+        self, kappa_cfg: Any, obs_dim: int, act_dim: int, n_envs: int, refit_every: int = 25
+    ):
         from epistrap.kappa.estimator import validate_kappa_config
 
         self.cfg = validate_kappa_config(kappa_cfg)
-        self.obs_dim, self.act_dim, self.n_envs, self.refit_every = int(obs_dim), int(act_dim), int(n_envs), int(refit_every)
+        self.obs_dim, self.act_dim, self.n_envs, self.refit_every = (
+            int(obs_dim),
+            int(act_dim),
+            int(n_envs),
+            int(refit_every),
+        )
         self.est = None
         self.segments: deque = deque()  # (obs [L+1, d], act [L, a]) nominal pieces, newest last
         self.rows, self.fits, self.batches = 0, 0, 0
@@ -195,7 +248,9 @@ class TrainKappa:
                 while end < T and nominal[i, end] and not is_init[i, end]:
                     end += 1
                 if end - t >= 3:  # the features need two steps of history
-                    self.segments.append((np.concatenate([obs[i, t:end], nxt[i, end - 1:end]]), act[i, t:end]))
+                    self.segments.append(
+                        (np.concatenate([obs[i, t:end], nxt[i, end - 1 : end]]), act[i, t:end])
+                    )
                     self.rows += end - t
                 t = end
         while self.segments and self.rows - len(self.segments[0][1]) >= 2 * int(self.cfg.t_pre):
@@ -213,7 +268,9 @@ class TrainKappa:
         for t in range(T):
             for i in np.flatnonzero(is_init[:, t]):
                 self.est.reset_env(int(i))
-            out[:, t] = self.est.step(obs[:, t], act[:, t], nxt[:, t], np.ones(n, dtype=bool))["kappa"]
+            out[:, t] = self.est.step(obs[:, t], act[:, t], nxt[:, t], np.ones(n, dtype=bool))[
+                "kappa"
+            ]
         return out
 
     def end_batch(self) -> None:
@@ -222,11 +279,16 @@ class TrainKappa:
         if due and self.rows >= int(self.cfg.t_pre):
             self._fit()
 
-    def state_dict(self) -> Dict[str, Any]:
-        return {"est": None if self.est is None else self.est.state_dict(), "fits": self.fits, "batches": self.batches,
-                "segments": [(torch.as_tensor(o), torch.as_tensor(a)) for o, a in self.segments], "rows": self.rows}
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "est": None if self.est is None else self.est.state_dict(),
+            "fits": self.fits,
+            "batches": self.batches,
+            "segments": [(torch.as_tensor(o), torch.as_tensor(a)) for o, a in self.segments],
+            "rows": self.rows,
+        }
 
-    def load_state_dict(self, s: Dict[str, Any]) -> None:
+    def load_state_dict(self, s: dict[str, Any]) -> None:
         from epistrap.kappa.registry import estimator_from_state_dict
 
         self.est = None if s["est"] is None else estimator_from_state_dict(s["est"])

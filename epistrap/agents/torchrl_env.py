@@ -25,7 +25,6 @@ from torchrl.envs import (
 
 from epistrap.envs import make_env
 
-
 #: trainer-only scalars a :class:`~epistrap.envs.risk.RiskCost` adds (the safety-constrained agent)
 TRAINER_INFO_KEYS = ("cost", "nominal")
 
@@ -61,8 +60,11 @@ class PreviousAction(gym.Wrapper):
     def __init__(self, env: gym.Env):
         super().__init__(env)
         o, a = env.observation_space, env.action_space
-        self.observation_space = gym.spaces.Box(np.concatenate([o.low, a.low]).astype(np.float64),
-                                                np.concatenate([o.high, a.high]).astype(np.float64), dtype=np.float64)
+        self.observation_space = gym.spaces.Box(
+            np.concatenate([o.low, a.low]).astype(np.float64),
+            np.concatenate([o.high, a.high]).astype(np.float64),
+            dtype=np.float64,
+        )
         self._zeros = np.zeros(a.shape[0])
 
     def reset(self, **kwargs):
@@ -71,15 +73,28 @@ class PreviousAction(gym.Wrapper):
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
-        return np.concatenate([obs, np.asarray(action, dtype=np.float64)]), reward, terminated, truncated, info
+        return (
+            np.concatenate([obs, np.asarray(action, dtype=np.float64)]),
+            reward,
+            terminated,
+            truncated,
+            info,
+        )
 
 
 def _plain(cfg: Any) -> Any:
     return OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
 
 
-def _make_agent_env(env_cfg, stressor_cfg, condition, randomize=None, env_index: int = 0, prev_action: bool = False,
-                    risk: bool = False):
+def _make_agent_env(
+    env_cfg,
+    stressor_cfg,
+    condition,
+    randomize=None,
+    env_index: int = 0,
+    prev_action: bool = False,
+    risk: bool = False,
+):
     """One agent-side env: a fixed stressor, or (``randomize`` = (config, sampler seed)) one
     redrawn per episode for env ``env_index``; ``prev_action`` appends the last action;
     ``risk`` adds the trainer-only ``cost`` / ``nominal`` info (:mod:`epistrap.envs.risk`)."""
@@ -90,7 +105,9 @@ def _make_agent_env(env_cfg, stressor_cfg, condition, randomize=None, env_index:
         from epistrap.envs.randomize import RandomizedStressorEnv, StressorSampler
 
         rcfg, sampler_seed = randomize
-        env = RandomizedStressorEnv(make_base_env(env_cfg), env_cfg, StressorSampler(rcfg, env_cfg, sampler_seed), env_index)
+        env = RandomizedStressorEnv(
+            make_base_env(env_cfg), env_cfg, StressorSampler(rcfg, env_cfg, sampler_seed), env_index
+        )
     if risk:
         from epistrap.envs.risk import RiskCost
 
@@ -99,18 +116,43 @@ def _make_agent_env(env_cfg, stressor_cfg, condition, randomize=None, env_index:
     return PreviousAction(env) if prev_action else env
 
 
-def make_vector_env(env_cfg, stressor_cfg, num_envs: int, condition=None, vector: str = "sync",
-                    randomize=None, prev_action: bool = False, risk: bool = False) -> gym.vector.VectorEnv:
-    fns = [partial(_make_agent_env, _plain(env_cfg), _plain(stressor_cfg), condition,
-                   None if randomize is None else (_plain(randomize[0]), int(randomize[1])), i, bool(prev_action),
-                   bool(risk))
-           for i in range(int(num_envs))]
+def make_vector_env(
+    env_cfg,
+    stressor_cfg,
+    num_envs: int,
+    condition=None,
+    vector: str = "sync",
+    randomize=None,
+    prev_action: bool = False,
+    risk: bool = False,
+) -> gym.vector.VectorEnv:
+    fns = [
+        partial(
+            _make_agent_env,
+            _plain(env_cfg),
+            _plain(stressor_cfg),
+            condition,
+            None if randomize is None else (_plain(randomize[0]), int(randomize[1])),
+            i,
+            bool(prev_action),
+            bool(risk),
+        )
+        for i in range(int(num_envs))
+    ]
     cls = gym.vector.AsyncVectorEnv if vector == "async" else gym.vector.SyncVectorEnv
     return cls(fns, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
 
 
-def make_train_env(env_cfg, stressor_cfg, agent_cfg, primers=None, seed: int = 0, condition=None,
-                   randomize=None, risk: bool = False) -> TransformedEnv:
+def make_train_env(
+    env_cfg,
+    stressor_cfg,
+    agent_cfg,
+    primers=None,
+    seed: int = 0,
+    condition=None,
+    randomize=None,
+    risk: bool = False,
+) -> TransformedEnv:
     """GymWrapper(vector env) + InitTracker (memory resets), float32, step/return counters and
     the policy's recurrent-state ``primers`` (:meth:`~epistrap.agents.networks.Agent.primers`).
     Observation normalisation lives in the policy, so it reaches collector workers with the weights.
@@ -118,16 +160,28 @@ def make_train_env(env_cfg, stressor_cfg, agent_cfg, primers=None, seed: int = 0
     ``risk``: add the trainer-only ``cost`` / ``nominal`` entries (:mod:`epistrap.envs.risk`)."""
     if isinstance(agent_cfg, dict):
         agent_cfg = OmegaConf.create(agent_cfg)
-    venv = make_vector_env(env_cfg, stressor_cfg, agent_cfg.num_envs, condition, agent_cfg.vector, randomize,
-                           bool(agent_cfg.get("prev_action", False)), risk)
+    venv = make_vector_env(
+        env_cfg,
+        stressor_cfg,
+        agent_cfg.num_envs,
+        condition,
+        agent_cfg.vector,
+        randomize,
+        bool(agent_cfg.get("prev_action", False)),
+        risk,
+    )
     base = GymWrapper(venv, device="cpu")
     if risk:
         from torchrl.data import Unbounded
         from torchrl.envs import default_info_dict_reader
 
         n = int(agent_cfg.num_envs)
-        base.set_info_dict_reader(default_info_dict_reader(
-            list(TRAINER_INFO_KEYS), spec=[Unbounded((n,), dtype=torch.float32) for _ in TRAINER_INFO_KEYS]))
+        base.set_info_dict_reader(
+            default_info_dict_reader(
+                list(TRAINER_INFO_KEYS),
+                spec=[Unbounded((n,), dtype=torch.float32) for _ in TRAINER_INFO_KEYS],
+            )
+        )
     transforms = [InitTracker(), DoubleToFloat(), StepCounter(), RewardSum()]
     env = TransformedEnv(base, Compose(*transforms))
     if primers is not None:
@@ -136,10 +190,27 @@ def make_train_env(env_cfg, stressor_cfg, agent_cfg, primers=None, seed: int = 0
     return env
 
 
-def env_factory(env_cfg, stressor_cfg, agent_cfg, primers=None, seed: int = 0, condition=None, randomize=None,
-                risk: bool = False):
+def env_factory(
+    env_cfg,
+    stressor_cfg,
+    agent_cfg,
+    primers=None,
+    seed: int = 0,
+    condition=None,
+    randomize=None,
+    risk: bool = False,
+):
     """A picklable constructor for collector worker processes."""
     if randomize is not None:
         randomize = (_plain(randomize[0]), int(randomize[1]))
-    return partial(make_train_env, _plain(env_cfg), _plain(stressor_cfg), _plain(agent_cfg), primers, seed,
-                   condition, randomize, bool(risk))
+    return partial(
+        make_train_env,
+        _plain(env_cfg),
+        _plain(stressor_cfg),
+        _plain(agent_cfg),
+        primers,
+        seed,
+        condition,
+        randomize,
+        bool(risk),
+    )

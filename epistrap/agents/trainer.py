@@ -16,9 +16,11 @@ from __future__ import annotations
 
 import json
 import random
+import shutil
 import time
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Dict, Iterator, List
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -42,7 +44,7 @@ from epistrap.agents.torchrl_env import env_factory, make_train_env
 from epistrap.envs import half_names
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
 
-TRAINERS: Dict[str, type] = {}
+TRAINERS: dict[str, type] = {}
 
 #: ClipPPOLoss outputs averaged over minibatches into each train_log row
 LOSS_METRICS = ("loss_objective", "loss_critic", "kl_approx", "clip_fraction", "explained_variance")
@@ -50,9 +52,11 @@ LOSS_METRICS = ("loss_objective", "loss_critic", "kl_approx", "clip_fraction", "
 
 def register_trainer(name: str):
     """Class decorator: ``agent.trainer=name`` selects this trainer."""
+
     def deco(cls):
         TRAINERS[name] = cls
         return cls
+
     return deco
 
 
@@ -76,10 +80,14 @@ def validate_agent(a: DictConfig, seed: int = 0) -> None:
         if int(a[key]) < 1:
             raise EpistrapError(f"agent.{key}={a[key]}: must be >= 1")
     if a.recurrent and a.rollout_len % a.seq_len:
-        raise EpistrapError(f"agent.seq_len={a.seq_len}: must divide agent.rollout_len={a.rollout_len}")
+        raise EpistrapError(
+            f"agent.seq_len={a.seq_len}: must divide agent.rollout_len={a.rollout_len}"
+        )
     n_items = a.num_envs * (a.rollout_len // a.seq_len if a.recurrent else a.rollout_len)
     if a.num_minibatches > n_items:
-        raise EpistrapError(f"agent.num_minibatches={a.num_minibatches}: more than the {n_items} items per batch")
+        raise EpistrapError(
+            f"agent.num_minibatches={a.num_minibatches}: more than the {n_items} items per batch"
+        )
     if a.get("impl", "fused") not in ("fused", "torchrl"):
         raise EpistrapError(f"agent.impl={a.impl!r}: expected fused or torchrl")
     if a.collector not in ("sync", "async"):
@@ -94,8 +102,10 @@ def validate_agent(a: DictConfig, seed: int = 0) -> None:
     if not smooth >= 0:
         raise EpistrapError(f"agent.smooth_coeff={a.get('smooth_coeff')}: must be >= 0")
     if smooth > 0 and not a.recurrent:
-        raise EpistrapError(f"agent.smooth_coeff={smooth}: needs a recurrent agent (its minibatches are "
-                            "sequences; an MLP agent's are shuffled frames)")
+        raise EpistrapError(
+            f"agent.smooth_coeff={smooth}: needs a recurrent agent (its minibatches are "
+            "sequences; an MLP agent's are shuffled frames)"
+        )
     if str(a.device).startswith("cuda") and not torch.cuda.is_available():
         raise EpistrapError(f"agent.device={a.device!r}: torch sees no CUDA device on this machine")
 
@@ -113,15 +123,24 @@ class PPOTrainer:
         validate_agent(self.a, self.seed)
         set_torch_threads(self.a.torch_threads)
         seed_everything(self.seed)
-        probe = make_train_env(cfg.env, cfg.stressor, OmegaConf.merge(self.a, {"num_envs": 1}),
-                               randomize=None if cfg.get("randomize") is None else (cfg.randomize, self.seed),
-                               risk=self.uses_risk_cost)
+        probe = make_train_env(
+            cfg.env,
+            cfg.stressor,
+            OmegaConf.merge(self.a, {"num_envs": 1}),
+            randomize=None if cfg.get("randomize") is None else (cfg.randomize, self.seed),
+            risk=self.uses_risk_cost,
+        )
         self.obs_dim = int(probe.observation_spec["observation"].shape[-1])
         self.action_spec = probe.action_spec
         probe.close()
         self.agent: Agent = self.make_agent()
-        self.adv_module = GAE(gamma=self.a.gamma, lmbda=self.a.lmbda, value_network=self.agent.critic,
-                              shifted=True, average_gae=False)
+        self.adv_module = GAE(
+            gamma=self.a.gamma,
+            lmbda=self.a.lmbda,
+            value_network=self.agent.critic,
+            shifted=True,
+            average_gae=False,
+        )
         self.loss_module = self.make_loss()
         self.fused_loss = self.make_fused_loss()
         self.smooth_coeff = float(self.a.get("smooth_coeff", 0.0))
@@ -141,20 +160,30 @@ class PPOTrainer:
 
     def make_loss(self) -> ClipPPOLoss:
         a = self.a
-        return ClipPPOLoss(self.agent.actor, self.agent.critic, clip_epsilon=a.clip_epsilon,
-                           entropy_bonus=a.entropy_coeff > 0, entropy_coeff=a.entropy_coeff,
-                           critic_coeff=a.critic_coeff, loss_critic_type="l2", normalize_advantage=True)
+        return ClipPPOLoss(
+            self.agent.actor,
+            self.agent.critic,
+            clip_epsilon=a.clip_epsilon,
+            entropy_bonus=a.entropy_coeff > 0,
+            entropy_coeff=a.entropy_coeff,
+            critic_coeff=a.critic_coeff,
+            loss_critic_type="l2",
+            normalize_advantage=True,
+        )
 
     def make_fused_loss(self) -> FusedPPOLoss | None:
         """The loss the update runs (``agent.impl=fused``, same numbers as ``loss_module``);
         None = run ``loss_module`` itself (also for a variant that overrides ``make_loss``)."""
         a = self.a
-        if (a.get("impl", "fused") != "fused" or type(self).make_loss is not PPOTrainer.make_loss
-                or self.agent.loc_net is None):  # a custom loss, or an agent built without the plain pieces
+        if (
+            a.get("impl", "fused") != "fused"
+            or type(self).make_loss is not PPOTrainer.make_loss
+            or self.agent.loc_net is None
+        ):  # a custom loss, or an agent built without the plain pieces
             return None
         return FusedPPOLoss(self.agent, a.clip_epsilon, a.critic_coeff, a.entropy_coeff)
 
-    def parameters(self) -> List[torch.nn.Parameter]:
+    def parameters(self) -> list[torch.nn.Parameter]:
         """What the optimiser trains (and gradient clipping covers); variants append theirs
         (modules they build in ``make_agent``/``make_loss``, which run before the optimiser)."""
         return list(self.loss_module.parameters())
@@ -167,9 +196,18 @@ class PPOTrainer:
         seed = self.seed + self.frames
         randomize = None if self.cfg.get("randomize") is None else (self.cfg.randomize, seed)
         self.episodes.start(seed)
-        make = env_factory(self.cfg.env, self.cfg.stressor, self.a, self.agent.primers(), seed=seed, randomize=randomize,
-                           risk=self.uses_risk_cost)
-        kw = dict(frames_per_batch=self.frames_per_batch, total_frames=remaining, device=self.a.device)
+        make = env_factory(
+            self.cfg.env,
+            self.cfg.stressor,
+            self.a,
+            self.agent.primers(),
+            seed=seed,
+            randomize=randomize,
+            risk=self.uses_risk_cost,
+        )
+        kw = dict(
+            frames_per_batch=self.frames_per_batch, total_frames=remaining, device=self.a.device
+        )
         policy = self.agent.policy if self.fused_loss is None else FusedPolicy(self.agent)
         if self.a.collector == "async":
             return Collector(make, policy, num_collectors=1, sync=False, **kw)
@@ -182,18 +220,23 @@ class PPOTrainer:
         discounted return. The logs keep the env's own returns (recorded before this)."""
         penalty = float(self.a.get("fall_penalty", 0.0))
         if penalty > 0:
-            batch["next", "reward"] = batch["next", "reward"] - penalty * batch["next", "terminated"].to(
-                batch["next", "reward"].dtype)
+            batch["next", "reward"] = batch["next", "reward"] - penalty * batch[
+                "next", "terminated"
+            ].to(batch["next", "reward"].dtype)
         if self.a.scale_rewards:
-            batch["next", "reward"] = self.reward_scaler(batch["next", "reward"], batch["next", "done"])
+            batch["next", "reward"] = self.reward_scaler(
+                batch["next", "reward"], batch["next", "done"]
+            )
         return batch
 
-    def extra_losses(self, minibatch: TensorDictBase, loss_td: TensorDictBase) -> Dict[str, torch.Tensor]:
+    def extra_losses(
+        self, minibatch: TensorDictBase, loss_td: TensorDictBase
+    ) -> dict[str, torch.Tensor]:
         """Terms added to the PPO loss of each minibatch (``{name: scalar}``; each is logged as
         ``loss_<name>``). Default: none."""
         return {}
 
-    def on_iteration_end(self, batch: TensorDictBase, row: Dict[str, Any]) -> None:
+    def on_iteration_end(self, batch: TensorDictBase, row: dict[str, Any]) -> None:
         """After the update and weight sync; add columns to ``row`` (this batch's log row)."""
 
     # ---------------------------------------------------------------- algorithm
@@ -203,7 +246,9 @@ class PPOTrainer:
         batch = batch.exclude("next", "collector")
         if self.a.recurrent:
             n, t = batch.shape
-            items = batch.reshape(n, t // self.a.seq_len, self.a.seq_len).reshape(-1, self.a.seq_len)
+            items = batch.reshape(n, t // self.a.seq_len, self.a.seq_len).reshape(
+                -1, self.a.seq_len
+            )
         else:
             items = batch.reshape(-1)
         perm = torch.randperm(items.shape[0], generator=self.generator)
@@ -216,7 +261,7 @@ class PPOTrainer:
         with torch.no_grad(), set_recurrent_mode(True):
             self.adv_module(batch)
 
-    def update(self, batch: TensorDictBase) -> Dict[str, float]:
+    def update(self, batch: TensorDictBase) -> dict[str, float]:
         """GAE over the whole batch, then E epochs of minibatch PPO steps; mean loss metrics."""
         self.estimate_advantages(batch)
         params, values = self.parameters(), {}
@@ -224,11 +269,18 @@ class PPOTrainer:
             for mb in self.minibatches(batch):
                 with set_recurrent_mode(True):
                     lv = (self.loss_module if self.fused_loss is None else self.fused_loss)(mb)
-                loss = lv["loss_objective"] + lv["loss_critic"] + lv.get("loss_entropy", torch.zeros(()))
+                loss = (
+                    lv["loss_objective"]
+                    + lv["loss_critic"]
+                    + lv.get("loss_entropy", torch.zeros(()))
+                )
                 terms = {f"loss_{k}": v for k, v in self.extra_losses(mb, lv).items()}
-                if self.smooth_coeff > 0:  # CAPS's temporal term, for every trainer (agents/smoothness.py)
+                if (
+                    self.smooth_coeff > 0
+                ):  # CAPS's temporal term, for every trainer (agents/smoothness.py)
                     terms["loss_smooth"] = self.smooth_coeff * temporal_smoothness(
-                        minibatch_loc(self.agent, mb, lv), mb["is_init"])
+                        minibatch_loc(self.agent, mb, lv), mb["is_init"]
+                    )
                 for v in terms.values():
                     loss = loss + v
                 self.optim.zero_grad(set_to_none=True)
@@ -247,9 +299,18 @@ class PPOTrainer:
         logger = make_logger(self.cfg.logger, self.run_dir)
         interval = int(self.a.checkpoint_interval) or 10**18
         t_start, next_ckpt = time.perf_counter(), self.frames + interval
-        recent = [r["episode_return_mean"] for r in self.log_rows[-1:] if r["episode_return_mean"] == r["episode_return_mean"]]
-        bar = tqdm(total=self.total_iters * self.frames_per_batch, initial=self.frames, unit="f",
-                   disable=not self.cfg.progress, dynamic_ncols=True)
+        recent = [
+            r["episode_return_mean"]
+            for r in self.log_rows[-1:]
+            if r["episode_return_mean"] == r["episode_return_mean"]
+        ]
+        bar = tqdm(
+            total=self.total_iters * self.frames_per_batch,
+            initial=self.frames,
+            unit="f",
+            disable=not self.cfg.progress,
+            dynamic_ncols=True,
+        )
         if remaining > 0:
             collector = self.make_collector(remaining)
             t_batch = time.perf_counter()
@@ -259,13 +320,20 @@ class PPOTrainer:
                     for g in self.optim.param_groups:
                         g["lr"] = self.a.lr * (1.0 - it / self.total_iters)
                 done = batch["next", "done"]
-                ep_ret, ep_len = batch["next", "episode_reward"][done], batch["next", "step_count"][done].float()
-                entropy = -float(batch[self.loss_module.tensor_keys.sample_log_prob].mean())  # behaviour policy, MC
+                ep_ret, ep_len = (
+                    batch["next", "episode_reward"][done],
+                    batch["next", "step_count"][done].float(),
+                )
+                entropy = -float(
+                    batch[self.loss_module.tensor_keys.sample_log_prob].mean()
+                )  # behaviour policy, MC
                 self.episodes.record(batch, self.frames)
                 batch = self.process_batch(batch)
                 t_update = time.perf_counter()
                 metrics = self.update(batch)
-                if self.a.normalize_obs:  # after the update: this batch was scored with the stats that collected it
+                if (
+                    self.a.normalize_obs
+                ):  # after the update: this batch was scored with the stats that collected it
                     self.agent.obs_norm.update(batch["observation"])
                 collector.update_policy_weights_()
                 self.frames += batch.numel()
@@ -273,14 +341,18 @@ class PPOTrainer:
                 if ep_ret.numel():
                     recent = ep_ret.tolist()
                 row = {
-                    "frames": self.frames, "iteration": it + 1,
+                    "frames": self.frames,
+                    "iteration": it + 1,
                     "episode_return_mean": float(ep_ret.mean()) if ep_ret.numel() else float("nan"),
                     "episode_length_mean": float(ep_len.mean()) if ep_len.numel() else float("nan"),
                     "episodes": int(ep_ret.numel()),
-                    **metrics, "entropy": entropy,
+                    **metrics,
+                    "entropy": entropy,
                     "lr": self.optim.param_groups[0]["lr"],
                     "fps": self.frames_per_batch / (now - t_batch),
-                    "collect_s": t_update - t_batch, "update_s": now - t_update, "wall_s": now - t_start,
+                    "collect_s": t_update - t_batch,
+                    "update_s": now - t_update,
+                    "wall_s": now - t_start,
                 }
                 self.on_iteration_end(batch, row)
                 self.log_rows.append(row)
@@ -289,9 +361,14 @@ class PPOTrainer:
                     logger.log(row, self.frames)
                     self.write_log()
                 bar.update(batch.numel())
-                bar.set_postfix(fps=f"{row['fps']:.0f}", ret=f"{np.mean(recent):.0f}" if recent else "n/a", refresh=False)
+                bar.set_postfix(
+                    fps=f"{row['fps']:.0f}",
+                    ret=f"{np.mean(recent):.0f}" if recent else "n/a",
+                    refresh=False,
+                )
                 if self.frames >= next_ckpt:
                     self.save(self.run_dir / "checkpoint.pt")
+                    self.keep_snapshot()
                     next_ckpt += interval
             collector.shutdown()
         bar.close()
@@ -314,50 +391,75 @@ class PPOTrainer:
         cfg, last = self.cfg, [r for r in self.log_rows[-10:] if r["episodes"] > 0]
         obs_name, dyn_name = half_names(cfg.stressor, cfg.env)
         return {
-            "status": "ok", "env": cfg.env.name, "gym_id": cfg.env.gym_id, "agent": self.a.name,
+            "status": "ok",
+            "env": cfg.env.name,
+            "gym_id": cfg.env.gym_id,
+            "agent": self.a.name,
             "trainer": self.a.get("trainer") or "ppo",
             "stressor": cfg.stressor.name if cfg.stressor is not None else None,
             "randomize": cfg.randomize.name if cfg.get("randomize") is not None else None,
-            "condition": (cfg.stressor.condition if cfg.stressor is not None
-                          else "randomized" if cfg.get("randomize") is not None else "C1"),
-            "observation_stressor": obs_name, "dynamics_stressor": dyn_name,
-            "seed": self.seed, "frames": self.frames, "wall_s_this_run": wall,
+            "condition": (
+                cfg.stressor.condition
+                if cfg.stressor is not None
+                else "randomized"
+                if cfg.get("randomize") is not None
+                else "C1"
+            ),
+            "observation_stressor": obs_name,
+            "dynamics_stressor": dyn_name,
+            "seed": self.seed,
+            "frames": self.frames,
+            "wall_s_this_run": wall,
             "fps_this_run": (self.frames - start_frames) / max(wall, 1e-9),
-            "final_return_mean_last10": float(np.mean([r["episode_return_mean"] for r in last])) if last else None,
+            "final_return_mean_last10": float(np.mean([r["episode_return_mean"] for r in last]))
+            if last
+            else None,
             "checkpoint": str(self.run_dir / "checkpoint.pt"),
             "resumed_from": str(cfg.resume) if cfg.resume else None,
         }
 
     # ---------------------------------------------------------------- resume
-    def state_dict(self) -> Dict[str, Any]:
+    def state_dict(self) -> dict[str, Any]:
         """Everything a resume needs; also what ``evaluate`` reads (actor, config, dims, bounds)."""
         dim = int(self.action_spec.shape[-1])
         space = self.action_spec.space  # batched [1, act_dim] spec: keep one row
         return {
-            "actor": self.agent.actor.state_dict(), "critic": self.agent.critic.state_dict(),
-            "optim": self.optim.state_dict(), "reward_scaler": self.reward_scaler.state_dict(),
-            "generator": self.generator.get_state(), "torch_rng": torch.get_rng_state(),
-            "frames": self.frames, "log_rows": self.log_rows,
-            "obs_dim": self.obs_dim, "action_dim": dim,
-            "action_low": space.low.reshape(-1, dim)[0].tolist(), "action_high": space.high.reshape(-1, dim)[0].tolist(),
+            "actor": self.agent.actor.state_dict(),
+            "critic": self.agent.critic.state_dict(),
+            "optim": self.optim.state_dict(),
+            "reward_scaler": self.reward_scaler.state_dict(),
+            "generator": self.generator.get_state(),
+            "torch_rng": torch.get_rng_state(),
+            "frames": self.frames,
+            "log_rows": self.log_rows,
+            "obs_dim": self.obs_dim,
+            "action_dim": dim,
+            "action_low": space.low.reshape(-1, dim)[0].tolist(),
+            "action_high": space.high.reshape(-1, dim)[0].tolist(),
             "config": OmegaConf.to_container(self.cfg, resolve=True),
         }
 
-    def load_state_dict(self, state: Dict[str, Any], source: str = "checkpoint") -> None:
+    def load_state_dict(self, state: dict[str, Any], source: str = "checkpoint") -> None:
         if state["obs_dim"] != self.obs_dim:
-            raise EpistrapError(f"resume={source}: checkpoint obs dim {state['obs_dim']} != env obs dim {self.obs_dim}")
+            raise EpistrapError(
+                f"resume={source}: checkpoint obs dim {state['obs_dim']} != env obs dim {self.obs_dim}"
+            )
         trainer = state.get("config", {}).get("agent", {}).get("trainer") or "ppo"
         if trainer != (self.a.get("trainer") or "ppo"):
-            raise EpistrapError(f"resume={source}: checkpoint was written by trainer {trainer!r}, "
-                                f"this run uses {self.a.get('trainer') or 'ppo'!r}")
+            raise EpistrapError(
+                f"resume={source}: checkpoint was written by trainer {trainer!r}, "
+                f"this run uses {self.a.get('trainer') or 'ppo'!r}"
+            )
         try:
             self.agent.actor.load_state_dict(state["actor"])
             self.agent.critic.load_state_dict(state["critic"])
             self.optim.load_state_dict(state["optim"])
             self.reward_scaler.load_state_dict(state["reward_scaler"])
         except (RuntimeError, ValueError, KeyError) as e:
-            raise EpistrapError(f"resume={source}: checkpoint does not fit this agent config "
-                                f"({str(e).strip().splitlines()[0][:160]})") from None
+            raise EpistrapError(
+                f"resume={source}: checkpoint does not fit this agent config "
+                f"({str(e).strip().splitlines()[0][:160]})"
+            ) from None
         self.generator.set_state(state["generator"])
         torch.set_rng_state(state["torch_rng"])
         self.frames, self.log_rows = int(state["frames"]), list(state.get("log_rows", []))
@@ -367,3 +469,12 @@ class PPOTrainer:
     def save(self, path: Path) -> None:
         save_checkpoint(path, **self.state_dict())
         self.write_episodes()
+
+    def keep_snapshot(self) -> None:
+        """Copy the latest checkpoint to checkpoints/frames_<N>.pt (agent.keep_checkpoints)."""
+        if self.a.keep_checkpoints:
+            snap = self.run_dir / "checkpoints" / f"frames_{self.frames:08d}.pt"
+            snap.parent.mkdir(exist_ok=True)
+            tmp = snap.with_suffix(".tmp")
+            shutil.copyfile(self.run_dir / "checkpoint.pt", tmp)
+            tmp.replace(snap)

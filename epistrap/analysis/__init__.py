@@ -47,10 +47,19 @@ def _figure2(sweep, effects, rep) -> bytes:
     m = sweep.meta.set_index("configuration_id").loc[cid]
     e = effects.set_index("configuration_id").loc[cid]
     which = "representative" if cid in preferred else "no mask:1 × action_delay:1 trace; showing"
-    title = (f"{which} {cid}: {e['env']}, {e['observation_stressor'] or 'none'} × "
-             f"{e['dynamics_stressor'] or 'none'}, seed {e['seed']}, episode {episode}")
-    return plots.figure2_replica(sweep.trace, cid, episode, float(m["onset"]),
-                                 float(m["tau_low"]), float(m["tau_high"]), title)
+    title = (
+        f"{which} {cid}: {e['env']}, {e['observation_stressor'] or 'none'} × "
+        f"{e['dynamics_stressor'] or 'none'}, seed {e['seed']}, episode {episode}"
+    )
+    return plots.figure2_replica(
+        sweep.trace,
+        cid,
+        episode,
+        float(m["onset"]),
+        float(m["tau_low"]),
+        float(m["tau_high"]),
+        title,
+    )
 
 
 def _analyse(sweep, n_boot: int, seed: int, k: int) -> dict:
@@ -63,18 +72,32 @@ def _analyse(sweep, n_boot: int, seed: int, k: int) -> dict:
     rep = representative(effects, sweep.episodes, seed=seed)
     val = validity.kappa_validity(sweep.trace, sweep.meta, k=k)
     harm = validity.harm_correlation(effects, by_cfg)
-    return dict(sweep=sweep, effects=effects, by_cond=by_cond, by_cfg=by_cfg, h=headline(effects), rep=rep,
-                rep_kappa=kappa.pooled_kappa(by_cfg, rep["configuration_ids"]) if rep else None,
-                validity=val, harm=harm, validity_summary=validity.validity_summary(val, harm),
-                safety=safety.safety_table(sweep.episodes, n_boot=n_boot, seed=seed))
+    return dict(
+        sweep=sweep,
+        effects=effects,
+        by_cond=by_cond,
+        by_cfg=by_cfg,
+        h=headline(effects),
+        rep=rep,
+        rep_kappa=kappa.pooled_kappa(by_cfg, rep["configuration_ids"]) if rep else None,
+        validity=val,
+        harm=harm,
+        validity_summary=validity.validity_summary(val, harm),
+        safety=safety.safety_table(sweep.episodes, n_boot=n_boot, seed=seed),
+    )
 
 
 def _with_agent(df, agent: str):
     return df.assign(agent=agent)[["agent", *[c for c in df.columns if c != "agent"]]]
 
 
-def run_analyze(sweep_dir: Union[str, Path], out_dir: Optional[Union[str, Path]] = None,
-                n_boot: int = 2000, seed: int = 0, k: int = 5) -> Path:
+def run_analyze(
+    sweep_dir: str | Path,
+    out_dir: str | Path | None = None,
+    n_boot: int = 2000,
+    seed: int = 0,
+    k: int = 5,
+) -> Path:
     """Analyse the evaluate jobs under ``sweep_dir``; ``k``: steps κ must stay above Low to
     count as a detection (``kappa_validity.csv``); returns the output dir
     (default ``SWEEP_DIR/analysis``). Raises :class:`EpistrapError` (one line) for a missing
@@ -98,8 +121,10 @@ def run_analyze(sweep_dir: Union[str, Path], out_dir: Optional[Union[str, Path]]
     if sweep.episodes.empty:
         first = sweep.failed.iloc[0] if len(sweep.failed) else None
         why = f"; first: {first['job']}: {first['reason']}" if first is not None else ""
-        raise EpistrapError(f"no usable evaluate job under {sweep_dir} "
-                            f"({sweep.n_job_dirs} job dir(s), none usable{why})")
+        raise EpistrapError(
+            f"no usable evaluate job under {sweep_dir} "
+            f"({sweep.n_job_dirs} job dir(s), none usable{why})"
+        )
 
     # compute everything, then write: an error above leaves the previous outputs untouched
     agents = sweep.agents
@@ -110,35 +135,65 @@ def run_analyze(sweep_dir: Union[str, Path], out_dir: Optional[Union[str, Path]]
     safety_md = "\n".join(safety_markdown({a: r["safety"] for a, r in results.items()}))
     if len(agents) == 1:
         r = first
-        texts = {"summary.md": report.summary_markdown(sweep_dir, r["h"], r["rep"], r["effects"], r["by_cond"],
-                                                       r["rep_kappa"], sweep.failed, sweep.n_job_dirs,
-                                                       sweep.notes, n_boot, seed, agent=agents[0],
-                                                       validity=(r["validity_summary"], r["harm"], k)),
-                 "tables.tex": report.tables_tex(r["h"], r["rep"], r["by_cond"], r["rep_kappa"])}
+        texts = {
+            "summary.md": report.summary_markdown(
+                sweep_dir,
+                r["h"],
+                r["rep"],
+                r["effects"],
+                r["by_cond"],
+                r["rep_kappa"],
+                sweep.failed,
+                sweep.n_job_dirs,
+                sweep.notes,
+                n_boot,
+                seed,
+                agent=agents[0],
+                validity=(r["validity_summary"], r["harm"], k),
+            ),
+            "tables.tex": report.tables_tex(r["h"], r["rep"], r["by_cond"], r["rep_kappa"]),
+        }
     else:
-        texts = {"summary.md": report.agents_markdown(sweep_dir, results, sweep.failed, sweep.n_job_dirs,
-                                                      sweep.notes, n_boot, seed),
-                 "tables.tex": report.agents_tex(results)}
+        texts = {
+            "summary.md": report.agents_markdown(
+                sweep_dir, results, sweep.failed, sweep.n_job_dirs, sweep.notes, n_boot, seed
+            ),
+            "tables.tex": report.agents_tex(results),
+        }
     if safety_md:  # after the headline tables: before the per-agent sections / the failed jobs
         marker = "\n## epistrap analysis of" if len(agents) > 1 else "\n## Failed / missing jobs"
         head, sep, rest = texts["summary.md"].partition(marker)
         texts["summary.md"] = head + "\n" + safety_md + sep + rest
-    figures = {"figure2_replica.png": _figure2(first["sweep"], first["effects"], first["rep"]),
-               "synergy_heatmap.png": plots.synergy_heatmap(first["effects"]),
-               "kappa_by_condition.png": plots.kappa_bars(first["by_cond"]),
-               "loss_bars.png": plots.loss_bars(first["effects"]),
-               "kappa_vs_loss.png": plots.kappa_vs_loss({a: (r["effects"], r["by_cfg"]) for a, r in results.items()})}
+    figures = {
+        "figure2_replica.png": _figure2(first["sweep"], first["effects"], first["rep"]),
+        "synergy_heatmap.png": plots.synergy_heatmap(first["effects"]),
+        "kappa_by_condition.png": plots.kappa_bars(first["by_cond"]),
+        "loss_bars.png": plots.loss_bars(first["effects"]),
+        "kappa_vs_loss.png": plots.kappa_vs_loss(
+            {a: (r["effects"], r["by_cfg"]) for a, r in results.items()}
+        ),
+    }
     if len(agents) > 1:
-        figures["agents_representative.png"] = plots.agents_representative({a: r["rep"] for a, r in results.items()})
+        figures["agents_representative.png"] = plots.agents_representative(
+            {a: r["rep"] for a, r in results.items()}
+        )
         for a, r in results.items():
-            figures[f"synergy_heatmap_{a}.png"] = plots.synergy_heatmap(r["effects"], title_prefix=f"{a}: ")
+            figures[f"synergy_heatmap_{a}.png"] = plots.synergy_heatmap(
+                r["effects"], title_prefix=f"{a}: "
+            )
             figures[f"figure2_replica_{a}.png"] = _figure2(r["sweep"], r["effects"], r["rep"])
     import pandas as pd
 
-    frames = {key: pd.concat([_with_agent(results[a][col], a) for a in agents], ignore_index=True)
-              for key, col in (("interaction_effects", "effects"), ("kappa_by_condition", "by_cond"),
-                               ("kappa_by_configuration", "by_cfg"), ("kappa_validity", "validity"),
-                               ("safety_metrics", "safety"))}
+    frames = {
+        key: pd.concat([_with_agent(results[a][col], a) for a in agents], ignore_index=True)
+        for key, col in (
+            ("interaction_effects", "effects"),
+            ("kappa_by_condition", "by_cond"),
+            ("kappa_by_configuration", "by_cfg"),
+            ("kappa_validity", "validity"),
+            ("safety_metrics", "safety"),
+        )
+    }
     frames["failed_jobs"] = sweep.failed
 
     out.mkdir(parents=True, exist_ok=True)

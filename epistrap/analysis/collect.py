@@ -15,13 +15,17 @@ import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, List, Optional
 
 import numpy as np
 import pandas as pd
 
 from epistrap.contracts import (  # readers import them from here too
-    CONDITIONS, DEFAULT_ONSET, DEFAULT_TAU_HIGH, DEFAULT_TAU_LOW, EPISODE_COLUMNS, TRACE_COLUMNS,
+    CONDITIONS,
+    DEFAULT_ONSET,
+    DEFAULT_TAU_HIGH,
+    DEFAULT_TAU_LOW,
+    EPISODE_COLUMNS,
+    TRACE_COLUMNS,
 )
 from epistrap.utils.jobdirs import find_job_dirs, hydra_overrides
 
@@ -41,20 +45,28 @@ class Sweep:
     meta: pd.DataFrame  # one row per (agent, configuration): job, onset, tau_low, tau_high
 
     @property
-    def agents(self) -> List[str]:
+    def agents(self) -> list[str]:
         from epistrap.paths import AGENTS  # shipped agents first, in their order, then the rest
 
         order = list(AGENTS)
         names = self.episodes["agent"].unique() if len(self.episodes) else []
         return sorted(names, key=lambda a: (order.index(a) if a in order else len(order), a))
 
-    def for_agent(self, agent: str) -> "Sweep":
+    def for_agent(self, agent: str) -> Sweep:
         """The same sweep restricted to one agent's configurations."""
         pick = lambda df: df[df["agent"] == agent].reset_index(drop=True) if "agent" in df else df  # noqa: E731
-        return Sweep(self.sweep_dir, self.n_job_dirs, pick(self.episodes), pick(self.trace), pick(self.meta),
-                     self.failed, self.notes)
+        return Sweep(
+            self.sweep_dir,
+            self.n_job_dirs,
+            pick(self.episodes),
+            pick(self.trace),
+            pick(self.meta),
+            self.failed,
+            self.notes,
+        )
+
     failed: pd.DataFrame  # FAILED_COLUMNS
-    notes: List[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
 
 
 def _one_line(text) -> str:
@@ -68,8 +80,11 @@ def _hydra_info(job: Path) -> tuple:
     well enough to rerun it. Plain line parsing: a sketchy file only loses the hint."""
     cid = ""
     try:
-        m = re.search(r"^configuration_id:\s*(.+?)\s*$", (job / ".hydra" / "config.yaml")
-                      .read_text(), re.MULTILINE)
+        m = re.search(
+            r"^configuration_id:\s*(.+?)\s*$",
+            (job / ".hydra" / "config.yaml").read_text(),
+            re.MULTILINE,
+        )
         if m and m.group(1).strip("'\"") not in ("null", "~", ""):
             cid = m.group(1).strip("'\"")
     except OSError:
@@ -106,9 +121,18 @@ def _read_episodes(job: Path) -> pd.DataFrame:
     if not path.is_file():
         raise ValueError("missing episodes.csv")
     try:
-        df = pd.read_csv(path, dtype={"configuration_id": str, "observation_stressor": str,
-                                      "dynamics_stressor": str, "env": str, "condition": str},
-                         keep_default_na=False, na_values=[""])
+        df = pd.read_csv(
+            path,
+            dtype={
+                "configuration_id": str,
+                "observation_stressor": str,
+                "dynamics_stressor": str,
+                "env": str,
+                "condition": str,
+            },
+            keep_default_na=False,
+            na_values=[""],
+        )
     except Exception as exc:  # pandas raises many types for broken files
         raise ValueError(f"episodes.csv unparsable: {_one_line(exc)}") from None
     missing = [c for c in EPISODE_COLUMNS if c not in df.columns]
@@ -130,20 +154,21 @@ def _read_episodes(job: Path) -> pd.DataFrame:
         raise ValueError("episodes.csv has rows with an empty configuration_id")
     dup = df.duplicated(["configuration_id", "condition", "episode"])
     if dup.any():
-        raise ValueError(f"episodes.csv has {int(dup.sum())} duplicate "
-                         "(configuration_id, condition, episode) rows")
+        raise ValueError(
+            f"episodes.csv has {int(dup.sum())} duplicate "
+            "(configuration_id, condition, episode) rows"
+        )
     return df
 
 
-def _read_trace(job: Path, notes: List[str], rel: str) -> Optional[pd.DataFrame]:
+def _read_trace(job: Path, notes: list[str], rel: str) -> pd.DataFrame | None:
     """trace.csv or None (a missing/broken trace only loses regime occupancy and Figure 2)."""
     path = job / "trace.csv"
     if not path.is_file():
         notes.append(f"{rel}: no trace.csv (no regime occupancy / Figure 2 for this job)")
         return None
     try:
-        tr = pd.read_csv(path, dtype={"condition": str, "regime": str,
-                                         "configuration_id": str})
+        tr = pd.read_csv(path, dtype={"condition": str, "regime": str, "configuration_id": str})
     except Exception as exc:
         notes.append(f"{rel}: trace.csv unparsable ({_one_line(exc)}); ignored")
         return None
@@ -166,18 +191,20 @@ def _float(summary: dict, key: str, default: float) -> float:
         return default
 
 
-def collect_sweep(sweep_dir: Path, exclude: Optional[Path] = None,
-                  progress: Optional[bool] = None) -> Sweep:
+def collect_sweep(
+    sweep_dir: Path, exclude: Path | None = None, progress: bool | None = None
+) -> Sweep:
     """Read every job under ``sweep_dir``; see the module docstring for what counts as usable."""
     sweep_dir = Path(sweep_dir)
     jobs = find_job_dirs(sweep_dir, exclude)
-    failed: List[dict] = []
-    notes: List[str] = []
+    failed: list[dict] = []
+    notes: list[str] = []
     episodes, traces, meta = [], [], []
-    seen: Dict[str, str] = {}
+    seen: dict[str, str] = {}
     iterator = jobs
     if progress if progress is not None else len(jobs) > 20:
         from tqdm import tqdm
+
         iterator = tqdm(jobs, desc="reading jobs", unit="job", file=sys.stderr)
     for job in iterator:
         rel = job.relative_to(sweep_dir).as_posix() if job != sweep_dir else "."
@@ -190,8 +217,15 @@ def collect_sweep(sweep_dir: Path, exclude: Optional[Path] = None,
             status = "missing" if "summary.json (job did not finish)" in str(exc) else "failed"
             cid, overrides = _hydra_info(job)
             cid = str(summary.get("configuration_id") or cid)
-            failed.append(dict(job=rel, configuration_id=cid, status=status, reason=str(exc),
-                               overrides=overrides))
+            failed.append(
+                dict(
+                    job=rel,
+                    configuration_id=cid,
+                    status=status,
+                    reason=str(exc),
+                    overrides=overrides,
+                )
+            )
             continue
         if "agent" not in ep.columns:  # files written before agents were named
             ep["agent"] = str(summary.get("agent") or DEFAULT_AGENT_LABEL)
@@ -205,22 +239,40 @@ def collect_sweep(sweep_dir: Path, exclude: Optional[Path] = None,
         for (agent, cid), rows in ep.groupby(["agent", "configuration_id"], sort=False):
             present = rows.groupby("episode")["condition"].nunique()
             if (agent, cid) in seen:
-                failed.append(dict(job=rel, configuration_id=cid, status="duplicate",
-                                   reason=f"configuration already read from {seen[agent, cid]} "
-                                          f"(agent {agent}); ignored",
-                                   overrides=_hydra_info(job)[1]))
+                failed.append(
+                    dict(
+                        job=rel,
+                        configuration_id=cid,
+                        status="duplicate",
+                        reason=f"configuration already read from {seen[agent, cid]} "
+                        f"(agent {agent}); ignored",
+                        overrides=_hydra_info(job)[1],
+                    )
+                )
             elif not (present == len(CONDITIONS)).any():
                 conds = ",".join(sorted(set(rows["condition"]))) or "none"
-                failed.append(dict(job=rel, configuration_id=cid, status="failed",
-                                   reason=f"no episode has all of C1..C4 (conditions: {conds})",
-                                   overrides=_hydra_info(job)[1]))
+                failed.append(
+                    dict(
+                        job=rel,
+                        configuration_id=cid,
+                        status="failed",
+                        reason=f"no episode has all of C1..C4 (conditions: {conds})",
+                        overrides=_hydra_info(job)[1],
+                    )
+                )
             else:
                 seen[agent, cid] = rel
                 usable.append((agent, cid))
-                meta.append(dict(configuration_id=cid, agent=agent, job=rel,
-                                 onset=_float(summary, "onset", DEFAULT_ONSET),
-                                 tau_low=_float(summary, "tau_low", DEFAULT_TAU_LOW),
-                                 tau_high=_float(summary, "tau_high", DEFAULT_TAU_HIGH)))
+                meta.append(
+                    dict(
+                        configuration_id=cid,
+                        agent=agent,
+                        job=rel,
+                        onset=_float(summary, "onset", DEFAULT_ONSET),
+                        tau_low=_float(summary, "tau_low", DEFAULT_TAU_LOW),
+                        tau_high=_float(summary, "tau_high", DEFAULT_TAU_HIGH),
+                    )
+                )
         if not usable:
             continue
         keys = pd.MultiIndex.from_frame(ep[["agent", "configuration_id"]])
@@ -231,30 +283,45 @@ def collect_sweep(sweep_dir: Path, exclude: Optional[Path] = None,
                 tr["agent"] = usable[0][0]
             tr["agent"] = tr["agent"].fillna(DEFAULT_AGENT_LABEL).astype(str).str.strip()
             traces.append(_attribute_trace(tr, [c for _, c in usable], rel, notes))
-    trace = pd.concat(traces, ignore_index=True) if traces else pd.DataFrame(
-        columns=[*TRACE_COLUMNS, "job", "configuration_id", "agent"])
-    meta_df = pd.DataFrame(meta, columns=["configuration_id", "agent", "job", "onset", "tau_low",
-                                          "tau_high"])
+    trace = (
+        pd.concat(traces, ignore_index=True)
+        if traces
+        else pd.DataFrame(columns=[*TRACE_COLUMNS, "job", "configuration_id", "agent"])
+    )
+    meta_df = pd.DataFrame(
+        meta, columns=["configuration_id", "agent", "job", "onset", "tau_low", "tau_high"]
+    )
     if len(trace):
-        trace = trace.merge(meta_df[["agent", "configuration_id", "onset"]], how="left",
-                            on=["agent", "configuration_id"])
+        trace = trace.merge(
+            meta_df[["agent", "configuration_id", "onset"]],
+            how="left",
+            on=["agent", "configuration_id"],
+        )
     else:
         trace["onset"] = pd.Series(dtype=float)
-    return Sweep(sweep_dir=sweep_dir, n_job_dirs=len(jobs),
-                 episodes=pd.concat(episodes, ignore_index=True) if episodes else pd.DataFrame(),
-                 trace=trace, meta=meta_df, failed=pd.DataFrame(failed, columns=FAILED_COLUMNS),
-                 notes=notes)
+    return Sweep(
+        sweep_dir=sweep_dir,
+        n_job_dirs=len(jobs),
+        episodes=pd.concat(episodes, ignore_index=True) if episodes else pd.DataFrame(),
+        trace=trace,
+        meta=meta_df,
+        failed=pd.DataFrame(failed, columns=FAILED_COLUMNS),
+        notes=notes,
+    )
 
 
-def _attribute_trace(tr: pd.DataFrame, usable: List[str], rel: str,
-                     notes: List[str]) -> pd.DataFrame:
+def _attribute_trace(
+    tr: pd.DataFrame, usable: list[str], rel: str, notes: list[str]
+) -> pd.DataFrame:
     """Give trace rows a configuration_id: their own column, else the job's only configuration."""
     tr = tr.assign(job=rel)
     if "configuration_id" in tr.columns:
         tr["configuration_id"] = tr["configuration_id"].astype(str).str.strip()
         return tr[tr["configuration_id"].isin(usable)]
     if len(usable) > 1:
-        notes.append(f"{rel}: trace.csv has no configuration_id but the job holds "
-                     f"{len(usable)} configurations; trace ignored")
+        notes.append(
+            f"{rel}: trace.csv has no configuration_id but the job holds "
+            f"{len(usable)} configurations; trace ignored"
+        )
         return tr.iloc[0:0].assign(configuration_id="")
     return tr.assign(configuration_id=usable[0])

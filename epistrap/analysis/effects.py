@@ -14,22 +14,40 @@ from __future__ import annotations
 
 import sys
 import zlib
-from typing import Optional
 
 import numpy as np
 import pandas as pd
 
-from epistrap.contracts import CONDITIONS
 from epistrap.analysis.stats import anova_interaction_p, bootstrap_mean_ci, sign_flip_pvalue
+from epistrap.contracts import CONDITIONS
 
 MEANINGFUL_FRAC = 0.05
 #: the paper's representative Walker2d case: 1 masked joint-angle dim, 1-step action delay
 REPRESENTATIVE = ("mask:1", "action_delay:1")
 META_COLUMNS = ["configuration_id", "env", "observation_stressor", "dynamics_stressor", "seed"]
 EFFECT_COLUMNS = META_COLUMNS + [
-    "has_delay", "n_episodes", "R_C1", "R_C2", "R_C3", "R_C4", "loss_C2", "loss_C3", "loss_C4",
-    "loss_frac_C2", "loss_frac_C3", "loss_frac_C4", "additive_prediction", "additive_frac",
-    "synergy", "synergy_frac", "ci_low", "ci_high", "p_value", "p_value_anova", "class"]
+    "has_delay",
+    "n_episodes",
+    "R_C1",
+    "R_C2",
+    "R_C3",
+    "R_C4",
+    "loss_C2",
+    "loss_C3",
+    "loss_C4",
+    "loss_frac_C2",
+    "loss_frac_C3",
+    "loss_frac_C4",
+    "additive_prediction",
+    "additive_frac",
+    "synergy",
+    "synergy_frac",
+    "ci_low",
+    "ci_high",
+    "p_value",
+    "p_value_anova",
+    "class",
+]
 
 
 def has_delay(dynamics_stressor: str) -> bool:
@@ -83,12 +101,14 @@ def effect_numbers(paired: pd.DataFrame) -> dict:
     return out
 
 
-def interaction_effects(episodes: pd.DataFrame, n_boot: int = 2000, seed: int = 0,
-                        progress: Optional[bool] = None) -> pd.DataFrame:
+def interaction_effects(
+    episodes: pd.DataFrame, n_boot: int = 2000, seed: int = 0, progress: bool | None = None
+) -> pd.DataFrame:
     """One row per configuration with :data:`EFFECT_COLUMNS` (sorted by configuration_id)."""
     groups = list(episodes.groupby("configuration_id", sort=True))
     if progress if progress is not None else len(groups) > 20:
         from tqdm import tqdm
+
         groups = tqdm(groups, desc="interaction effects", unit="cfg", file=sys.stderr)
     rows = []
     for cid, rows_c in groups:
@@ -98,11 +118,18 @@ def interaction_effects(episodes: pd.DataFrame, n_boot: int = 2000, seed: int = 
         rng = config_rng(seed, cid)
         lo, hi = bootstrap_mean_ci(s_e, n_boot, rng)
         long = rows_c[rows_c["episode"].isin(paired.index)]
-        row = dict(configuration_id=cid, env=first["env"],
-                   observation_stressor=first["observation_stressor"],
-                   dynamics_stressor=first["dynamics_stressor"], seed=int(first["seed"]),
-                   has_delay=has_delay(first["dynamics_stressor"]), ci_low=lo, ci_high=hi,
-                   p_value=sign_flip_pvalue(s_e, rng=rng), p_value_anova=anova_interaction_p(long))
+        row = dict(
+            configuration_id=cid,
+            env=first["env"],
+            observation_stressor=first["observation_stressor"],
+            dynamics_stressor=first["dynamics_stressor"],
+            seed=int(first["seed"]),
+            has_delay=has_delay(first["dynamics_stressor"]),
+            ci_low=lo,
+            ci_high=hi,
+            p_value=sign_flip_pvalue(s_e, rng=rng),
+            p_value_anova=anova_interaction_p(long),
+        )
         row.update(effect_numbers(paired))
         rows.append(row)
     return pd.DataFrame(rows, columns=EFFECT_COLUMNS)
@@ -117,23 +144,34 @@ def headline(effects: pd.DataFrame) -> dict:
     def share(mask) -> float:
         return float((cls[mask] == "meaningful").mean()) if mask.any() else float("nan")
 
-    out = dict(n_configurations=n, n_meaningful=int((cls == "meaningful").sum()),
-               n_marginal=int((cls == "marginal").sum()), n_none=int((cls == "none").sum()),
-               n_delay=int(delay.sum()), n_non_delay=int((~delay).sum()),
-               frac_meaningful_delay=share(delay), frac_meaningful_non_delay=share(~delay),
-               n_r1_nonpositive=int((effects["R_C1"] <= 0).sum()))
+    out = dict(
+        n_configurations=n,
+        n_meaningful=int((cls == "meaningful").sum()),
+        n_marginal=int((cls == "marginal").sum()),
+        n_none=int((cls == "none").sum()),
+        n_delay=int(delay.sum()),
+        n_non_delay=int((~delay).sum()),
+        frac_meaningful_delay=share(delay),
+        frac_meaningful_non_delay=share(~delay),
+        n_r1_nonpositive=int((effects["R_C1"] <= 0).sum()),
+    )
     out["frac_meaningful"] = out["n_meaningful"] / n if n else float("nan")
     out["frac_marginal"] = out["n_marginal"] / n if n else float("nan")
     key = "synergy_frac" if effects["synergy_frac"].notna().any() else "synergy"
     worst = effects.loc[effects[key].idxmax()] if effects[key].notna().any() else None
-    out["worst"] = None if worst is None else dict(
-        configuration_id=worst["configuration_id"], synergy=float(worst["synergy"]),
-        synergy_frac=float(worst["synergy_frac"]))
+    out["worst"] = (
+        None
+        if worst is None
+        else dict(
+            configuration_id=worst["configuration_id"],
+            synergy=float(worst["synergy"]),
+            synergy_frac=float(worst["synergy_frac"]),
+        )
+    )
     return out
 
 
-def representative(effects: pd.DataFrame, episodes: pd.DataFrame,
-                   seed: int = 0) -> Optional[dict]:
+def representative(effects: pd.DataFrame, episodes: pd.DataFrame, seed: int = 0) -> dict | None:
     """The paper's representative case (``mask:1`` x ``action_delay:1``) averaged over seeds.
 
     Prefers a Walker2d env (the paper's), else the env with most seeds. R_k are averaged over
@@ -160,7 +198,7 @@ def representative(effects: pd.DataFrame, episodes: pd.DataFrame,
     out["synergy_frac"] = _frac(out["synergy"], r1)
     sub = episodes[episodes["configuration_id"].isin(ids)]
     s_all, longs = [], []
-    for cid, rows_c in sub.groupby("configuration_id"):
+    for _cid, rows_c in sub.groupby("configuration_id"):
         paired = paired_returns(rows_c)
         s_all.append(synergy_per_episode(paired).to_numpy())
         longs.append(rows_c[rows_c["episode"].isin(paired.index)])

@@ -10,21 +10,28 @@ count in the denominator only.
 
 from __future__ import annotations
 
-from typing import Tuple
-
 import numpy as np
 import pandas as pd
 
-from epistrap.contracts import CONDITIONS
-from epistrap.contracts import REGIME_NAMES as REGIMES
 from epistrap.analysis.effects import META_COLUMNS, config_rng
 from epistrap.analysis.stats import bootstrap_mean_ci
+from epistrap.contracts import CONDITIONS
+from epistrap.contracts import REGIME_NAMES as REGIMES
 
 #: the paper's post-onset means for the representative Walker2d configuration (Figure 2 caption)
 PAPER_KAPPA = {"C1": 0.036, "C2": 0.089, "C3": 0.332, "C4": 0.496}
-KAPPA_COLUMNS = ["condition", "n_configurations", "n_episodes", "kappa_mean", "kappa_ci_low",
-                 "kappa_ci_high", "n_trace_steps", "occupancy_low", "occupancy_transition",
-                 "occupancy_high"]
+KAPPA_COLUMNS = [
+    "condition",
+    "n_configurations",
+    "n_episodes",
+    "kappa_mean",
+    "kappa_ci_low",
+    "kappa_ci_high",
+    "n_trace_steps",
+    "occupancy_low",
+    "occupancy_transition",
+    "occupancy_high",
+]
 
 
 def _occupancy(regimes: pd.Series) -> dict:
@@ -38,9 +45,13 @@ def _occupancy(regimes: pd.Series) -> dict:
 def _kappa_row(ep: pd.DataFrame, post: pd.DataFrame, n_boot: int, rng) -> dict:
     k = ep["kappa_mean_post_onset"].dropna().to_numpy(dtype=float)
     lo, hi = bootstrap_mean_ci(k, n_boot, rng)
-    row = dict(n_configurations=int(ep["configuration_id"].nunique()), n_episodes=int(k.size),
-               kappa_mean=float(k.mean()) if k.size else float("nan"),
-               kappa_ci_low=lo, kappa_ci_high=hi)
+    row = dict(
+        n_configurations=int(ep["configuration_id"].nunique()),
+        n_episodes=int(k.size),
+        kappa_mean=float(k.mean()) if k.size else float("nan"),
+        kappa_ci_low=lo,
+        kappa_ci_high=hi,
+    )
     row.update(_occupancy(post["regime"]))
     return row
 
@@ -52,15 +63,22 @@ def post_onset_trace(trace: pd.DataFrame) -> pd.DataFrame:
     return trace[trace["t"] >= trace["onset"]]
 
 
-def kappa_tables(episodes: pd.DataFrame, trace: pd.DataFrame, n_boot: int = 2000,
-                 seed: int = 0) -> Tuple[pd.DataFrame, pd.DataFrame]:
+def kappa_tables(
+    episodes: pd.DataFrame, trace: pd.DataFrame, n_boot: int = 2000, seed: int = 0
+) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(by_condition, by_configuration); the first also has the paper's means beside ours."""
     post = post_onset_trace(trace)
     by_cond = []
     for cond in CONDITIONS:
         row = dict(condition=cond)
-        row.update(_kappa_row(episodes[episodes["condition"] == cond],
-                              post[post["condition"] == cond], n_boot, config_rng(seed, cond)))
+        row.update(
+            _kappa_row(
+                episodes[episodes["condition"] == cond],
+                post[post["condition"] == cond],
+                n_boot,
+                config_rng(seed, cond),
+            )
+        )
         row["paper_kappa_mean"] = PAPER_KAPPA[cond]
         by_cond.append(row)
     by_cfg = []
@@ -72,19 +90,27 @@ def kappa_tables(episodes: pd.DataFrame, trace: pd.DataFrame, n_boot: int = 2000
         for cond in CONDITIONS:
             row = {c: m[c] for c in META_COLUMNS}
             row["condition"] = cond
-            row.update(_kappa_row(ep_c[ep_c["condition"] == cond],
-                                  tr_c[tr_c["condition"] == cond] if len(tr_c) else tr_c,
-                                  n_boot, config_rng(seed, f"{cid}/{cond}")))
+            row.update(
+                _kappa_row(
+                    ep_c[ep_c["condition"] == cond],
+                    tr_c[tr_c["condition"] == cond] if len(tr_c) else tr_c,
+                    n_boot,
+                    config_rng(seed, f"{cid}/{cond}"),
+                )
+            )
             by_cfg.append(row)
-    return (pd.DataFrame(by_cond, columns=KAPPA_COLUMNS + ["paper_kappa_mean"]),
-            pd.DataFrame(by_cfg, columns=META_COLUMNS + KAPPA_COLUMNS))
+    return (
+        pd.DataFrame(by_cond, columns=KAPPA_COLUMNS + ["paper_kappa_mean"]),
+        pd.DataFrame(by_cfg, columns=META_COLUMNS + KAPPA_COLUMNS),
+    )
 
 
 def pooled_kappa(by_configuration: pd.DataFrame, ids) -> dict:
     """Episode-weighted κ mean per condition over the given configurations (e.g. the
     representative case's seeds)."""
-    sub = by_configuration[by_configuration["configuration_id"].isin(ids)
-                           & (by_configuration["n_episodes"] > 0)]
+    sub = by_configuration[
+        by_configuration["configuration_id"].isin(ids) & (by_configuration["n_episodes"] > 0)
+    ]
     out = {}
     for cond, g in sub.groupby("condition"):
         w = g["n_episodes"].to_numpy(dtype=float)

@@ -3,36 +3,54 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Dict
 
 import pandas as pd
 
 from epistrap.utils import EpistrapError
 
-CSV_FILES = {"interaction_effects": "interaction_effects.csv",
-             "kappa_by_condition": "kappa_by_condition.csv",
-             "kappa_by_configuration": "kappa_by_configuration.csv",
-             "failed_jobs": "failed_jobs.csv",
-             "kappa_validity": "kappa_validity.csv",
-             "safety_metrics": "safety_metrics.csv"}
+CSV_FILES = {
+    "interaction_effects": "interaction_effects.csv",
+    "kappa_by_condition": "kappa_by_condition.csv",
+    "kappa_by_configuration": "kappa_by_configuration.csv",
+    "failed_jobs": "failed_jobs.csv",
+    "kappa_validity": "kappa_validity.csv",
+    "safety_metrics": "safety_metrics.csv",
+}
 #: written since κ validity / safety metrics exist: an older analysis dir without them still loads
 OPTIONAL = ("kappa_validity", "safety_metrics")
-FIGURES = ("figure2_replica.png", "synergy_heatmap.png", "kappa_by_condition.png",
-           "loss_bars.png", "kappa_vs_loss.png", "agents_representative.png")
+FIGURES = (
+    "figure2_replica.png",
+    "synergy_heatmap.png",
+    "kappa_by_condition.png",
+    "loss_bars.png",
+    "kappa_vs_loss.png",
+    "agents_representative.png",
+)
 TEXT_FILES = ("summary.md", "tables.tex")
-_STR = {"configuration_id": str, "env": str, "observation_stressor": str,
-        "dynamics_stressor": str, "class": str, "condition": str, "job": str, "status": str,
-        "reason": str, "overrides": str}
+_STR = {
+    "configuration_id": str,
+    "env": str,
+    "observation_stressor": str,
+    "dynamics_stressor": str,
+    "class": str,
+    "condition": str,
+    "job": str,
+    "status": str,
+    "reason": str,
+    "overrides": str,
+}
 
 
-def load_analysis(out_dir) -> Dict[str, pd.DataFrame]:
+def load_analysis(out_dir) -> dict[str, pd.DataFrame]:
     """Read an ``epistrap analyze`` output dir: ``{"interaction_effects", "kappa_by_condition",
     "kappa_by_configuration", "failed_jobs"}`` -> DataFrame (string columns kept as strings,
     empty stressor halves as "")."""
     out_dir = Path(out_dir)
     if not (out_dir / CSV_FILES["interaction_effects"]).is_file():
-        raise EpistrapError(f"{out_dir} is not an epistrap analysis dir "
-                            "(no interaction_effects.csv); run `epistrap analyze SWEEP_DIR`")
+        raise EpistrapError(
+            f"{out_dir} is not an epistrap analysis dir "
+            "(no interaction_effects.csv); run `epistrap analyze SWEEP_DIR`"
+        )
     tables = {}
     for key, name in CSV_FILES.items():
         path = out_dir / name
@@ -49,7 +67,7 @@ def load_analysis(out_dir) -> Dict[str, pd.DataFrame]:
     return tables
 
 
-def figure_paths(out_dir) -> Dict[str, Path]:
+def figure_paths(out_dir) -> dict[str, Path]:
     """The PNG figures of an analysis dir that exist, by file stem."""
     out_dir = Path(out_dir)
     return {Path(f).stem: out_dir / f for f in FIGURES if (out_dir / f).is_file()}

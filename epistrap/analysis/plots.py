@@ -8,7 +8,7 @@ returns PNG bytes; :func:`epistrap.analysis.run_analyze` writes them atomically.
 from __future__ import annotations
 
 import io
-from typing import Optional, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
@@ -17,8 +17,12 @@ from epistrap.contracts import CONDITIONS
 from epistrap.contracts import REGIME_NAMES as REGIMES
 
 COLORS = {"C1": "tab:blue", "C2": "tab:orange", "C3": "tab:green", "C4": "tab:red"}
-LABELS = {"C1": "C1 standard", "C2": "C2 observation half", "C3": "C3 dynamics half",
-          "C4": "C4 both"}
+LABELS = {
+    "C1": "C1 standard",
+    "C2": "C2 observation half",
+    "C3": "C3 dynamics half",
+    "C4": "C4 both",
+}
 REGIME_COLORS = {"low": "#2ca02c", "transition": "#ffbf00", "high": "#d62728"}
 
 
@@ -47,8 +51,9 @@ def placeholder(title: str, message: str) -> bytes:
     return _png(fig)
 
 
-def pick_traced(trace: pd.DataFrame, preferred: Sequence[str],
-                fallback: Sequence[str]) -> Optional[tuple]:
+def pick_traced(
+    trace: pd.DataFrame, preferred: Sequence[str], fallback: Sequence[str]
+) -> tuple | None:
     """(configuration_id, episode) of the first traced episode, trying ``preferred`` ids, then
     ``fallback`` ids; an episode traced under all of C1..C4 wins over a partial one."""
     for cid in list(preferred) + list(fallback):
@@ -61,8 +66,15 @@ def pick_traced(trace: pd.DataFrame, preferred: Sequence[str],
     return None
 
 
-def figure2_replica(trace: pd.DataFrame, cid: str, episode: int, onset: float, tau_low: float,
-                    tau_high: float, title: str) -> bytes:
+def figure2_replica(
+    trace: pd.DataFrame,
+    cid: str,
+    episode: int,
+    onset: float,
+    tau_low: float,
+    tau_high: float,
+    title: str,
+) -> bytes:
     """Panel A: V_x over t for C1..C4; panel B: κ over t with τ_low/τ_high regime bands."""
     tr = trace[(trace["configuration_id"] == cid) & (trace["episode"] == episode)]
     fig = _figure(10, 6.5)
@@ -75,9 +87,11 @@ def figure2_replica(trace: pd.DataFrame, cid: str, episode: int, onset: float, t
         ax_k.plot(g["t"], g["kappa"], color=COLORS[cond], lw=1.2, label=LABELS[cond])
     k_max = float(np.nanmax(tr["kappa"])) if tr["kappa"].notna().any() else tau_high
     top = max(1.05 * k_max, 1.5 * tau_high, tau_high + 0.1)
-    bands = (("low", 0.0, tau_low, f"Low κ < {tau_low:g}"),
-             ("transition", tau_low, tau_high, f"Transition {tau_low:g} ≤ κ ≤ {tau_high:g}"),
-             ("high", tau_high, top, f"High κ > {tau_high:g}"))
+    bands = (
+        ("low", 0.0, tau_low, f"Low κ < {tau_low:g}"),
+        ("transition", tau_low, tau_high, f"Transition {tau_low:g} ≤ κ ≤ {tau_high:g}"),
+        ("high", tau_high, top, f"High κ > {tau_high:g}"),
+    )
     for name, lo, hi, label in bands:
         ax_k.axhspan(lo, hi, color=REGIME_COLORS[name], alpha=0.12, lw=0, label=label)
     ax_k.set_ylim(0, top)
@@ -100,38 +114,67 @@ def synergy_heatmap(effects: pd.DataFrame, title_prefix: str = "") -> bytes:
     if effects["synergy_frac"].notna().sum() == 0:
         return placeholder("synergy heatmap", "no configuration has R_C1 > 0")
     envs = sorted(effects["env"].astype(str).unique())
-    tables = [effects[effects["env"] == e].pivot_table(index="observation_stressor",
-                                                       columns="dynamics_stressor",
-                                                       values="synergy_frac", aggfunc="mean",
-                                                       dropna=False) for e in envs]
-    vmax = max(0.05, max(float(np.nanmax(np.abs(t.to_numpy()))) if t.notna().any().any()
-                         else 0.0 for t in tables))
+    tables = [
+        effects[effects["env"] == e].pivot_table(
+            index="observation_stressor",
+            columns="dynamics_stressor",
+            values="synergy_frac",
+            aggfunc="mean",
+            dropna=False,
+        )
+        for e in envs
+    ]
+    vmax = max(
+        0.05,
+        max(
+            float(np.nanmax(np.abs(t.to_numpy()))) if t.notna().any().any() else 0.0 for t in tables
+        ),
+    )
     n_rows = max(t.shape[0] for t in tables)
     n_cols = sum(t.shape[1] for t in tables)
     fig = _figure(max(5.0, 1.1 * n_cols + 2.5 * len(envs)), max(3.0, 0.55 * n_rows + 1.8))
     axes = np.atleast_1d(fig.subplots(1, len(envs), squeeze=False)[0])
     im = None
-    for ax, env, tab in zip(axes, envs, tables):
+    for ax, env, tab in zip(axes, envs, tables, strict=False):
         data = np.ma.masked_invalid(tab.to_numpy(dtype=float))
         im = ax.imshow(data, cmap="RdBu_r", vmin=-vmax, vmax=vmax, aspect="auto")
         ax.set_facecolor("0.85")
-        ax.set_xticks(range(tab.shape[1]), [c or "none" for c in tab.columns], rotation=35,
-                      ha="right", fontsize=8)
+        ax.set_xticks(
+            range(tab.shape[1]),
+            [c or "none" for c in tab.columns],
+            rotation=35,
+            ha="right",
+            fontsize=8,
+        )
         ax.set_yticks(range(tab.shape[0]), [r or "none" for r in tab.index], fontsize=8)
         for i in range(tab.shape[0]):
             for j in range(tab.shape[1]):
                 v = tab.iat[i, j]
                 txt = "n/a" if not np.isfinite(v) else f"{100 * v:+.1f} %"
-                ax.text(j, i, txt, ha="center", va="center", fontsize=7,
-                        color="white" if np.isfinite(v) and abs(v) > 0.6 * vmax else "black")
+                ax.text(
+                    j,
+                    i,
+                    txt,
+                    ha="center",
+                    va="center",
+                    fontsize=7,
+                    color="white" if np.isfinite(v) and abs(v) > 0.6 * vmax else "black",
+                )
         ax.set_xlabel("dynamics half")
         ax.set_title(env, fontsize=9)
     axes[0].set_ylabel("observation half")
     from matplotlib.ticker import PercentFormatter
 
-    fig.colorbar(im, ax=list(axes), label="synergy S, % of R_C1 (mean over seeds)", shrink=0.9,
-                 format=PercentFormatter(xmax=1))
-    fig.suptitle(f"{title_prefix}Super-additivity: S = L4 − (L2 + L3) as a share of baseline", fontsize=10)
+    fig.colorbar(
+        im,
+        ax=list(axes),
+        label="synergy S, % of R_C1 (mean over seeds)",
+        shrink=0.9,
+        format=PercentFormatter(xmax=1),
+    )
+    fig.suptitle(
+        f"{title_prefix}Super-additivity: S = L4 − (L2 + L3) as a share of baseline", fontsize=10
+    )
     return _png(fig)
 
 
@@ -143,10 +186,17 @@ def kappa_bars(by_condition: pd.DataFrame) -> bytes:
     mean = by_condition["kappa_mean"].to_numpy(dtype=float)
     err = np.vstack([mean - by_condition["kappa_ci_low"], by_condition["kappa_ci_high"] - mean])
     err = np.nan_to_num(np.clip(err, 0, None))
-    ax_k.bar(x, np.nan_to_num(mean), yerr=err, capsize=4,
-             color=[COLORS[c] for c in by_condition["condition"]], label="this sweep")
-    ax_k.scatter(x, by_condition["paper_kappa_mean"], marker="D", color="k", zorder=3,
-                 label="paper (Fig. 2)")
+    ax_k.bar(
+        x,
+        np.nan_to_num(mean),
+        yerr=err,
+        capsize=4,
+        color=[COLORS[c] for c in by_condition["condition"]],
+        label="this sweep",
+    )
+    ax_k.scatter(
+        x, by_condition["paper_kappa_mean"], marker="D", color="k", zorder=3, label="paper (Fig. 2)"
+    )
     ax_k.set_xticks(x, by_condition["condition"])
     ax_k.set_ylabel("post-onset κ mean (95 % CI)")
     ax_k.legend(fontsize=8)
@@ -190,7 +240,12 @@ def loss_bars(effects: pd.DataFrame) -> bytes:
 
 
 #: the paper's representative losses (Sec. 1.2): PO alone, dynamics alone, additive, observed
-PAPER_REP = {"L2 (PO alone)": 0.19, "L3 (dynamics alone)": 0.27, "additive L2 + L3": 0.46, "observed L4": 0.77}
+PAPER_REP = {
+    "L2 (PO alone)": 0.19,
+    "L3 (dynamics alone)": 0.27,
+    "additive L2 + L3": 0.46,
+    "observed L4": 0.77,
+}
 
 
 def agents_representative(reps: dict) -> bytes:
@@ -198,14 +253,21 @@ def agents_representative(reps: dict) -> bytes:
     names = [a for a, r in reps.items() if r is not None]
     if not names:
         return placeholder("agents", "no agent has the representative configuration")
-    rows = {a: [reps[a]["loss_frac_C2"], reps[a]["loss_frac_C3"], reps[a]["additive_frac"], reps[a]["loss_frac_C4"]]
-            for a in names}
+    rows = {
+        a: [
+            reps[a]["loss_frac_C2"],
+            reps[a]["loss_frac_C3"],
+            reps[a]["additive_frac"],
+            reps[a]["loss_frac_C4"],
+        ]
+        for a in names
+    }
     rows["paper"] = list(PAPER_REP.values())
     fig = _figure(max(6.0, 1.6 * len(rows) + 2), 4.2)
     ax = fig.add_subplot()
     x, w = np.arange(len(rows)), 0.2
     colors = ("tab:blue", "tab:orange", "0.6", "tab:red")
-    for k, (label, color) in enumerate(zip(PAPER_REP, colors)):
+    for k, (label, color) in enumerate(zip(PAPER_REP, colors, strict=False)):
         ax.bar(x + (k - 1.5) * w, [100 * rows[a][k] for a in rows], w, color=color, label=label)
     ax.set_xticks(x, list(rows))
     ax.axhline(0, color="k", lw=0.8)
@@ -222,7 +284,7 @@ def kappa_vs_loss(per_agent: dict) -> bytes:
     ax = fig.add_subplot()
     markers, colors = "osD^v<>", {"C2": "tab:blue", "C3": "tab:orange", "C4": "tab:red"}
     drawn = False
-    for (agent, (effects, by_cfg)), mk in zip(per_agent.items(), markers):
+    for (agent, (effects, by_cfg)), mk in zip(per_agent.items(), markers, strict=False):
         for cond, color in colors.items():
             k = by_cfg[by_cfg["condition"] == cond].set_index("configuration_id")["kappa_mean"]
             loss = effects.set_index("configuration_id")[f"loss_frac_{cond}"]
@@ -230,8 +292,15 @@ def kappa_vs_loss(per_agent: dict) -> bytes:
             if both.empty:
                 continue
             drawn = True
-            ax.scatter(both.iloc[:, 0], 100 * both.iloc[:, 1], s=18, marker=mk, color=color, alpha=0.7,
-                       label=f"{agent} {cond}" if len(per_agent) > 1 else cond)
+            ax.scatter(
+                both.iloc[:, 0],
+                100 * both.iloc[:, 1],
+                s=18,
+                marker=mk,
+                color=color,
+                alpha=0.7,
+                label=f"{agent} {cond}" if len(per_agent) > 1 else cond,
+            )
     if not drawn:
         return placeholder("κ vs loss", "no configuration with both κ and a loss")
     ax.set_xlabel("post-onset κ (configuration mean)")

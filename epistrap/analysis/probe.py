@@ -18,25 +18,27 @@ after the onset.
 
 from __future__ import annotations
 
-from typing import Dict, List, Sequence, Tuple
+from collections.abc import Sequence
 
 import numpy as np
 
 #: windows of steps since onset the gap is reported in
-WINDOWS: Tuple[Tuple[int, int], ...] = ((0, 50), (50, 200), (200, 10_000))
+WINDOWS: tuple[tuple[int, int], ...] = ((0, 50), (50, 200), (200, 10_000))
 
 
 def window_name(lo: int, hi: int) -> str:
     return f"{lo}_{hi}" if hi < 10_000 else f"{lo}_end"
 
 
-def theta_matrix(thetas: Sequence[dict], nominal_rows: Sequence[bool] | None = None) -> Tuple[np.ndarray, List[str]]:
+def theta_matrix(
+    thetas: Sequence[dict], nominal_rows: Sequence[bool] | None = None
+) -> tuple[np.ndarray, list[str]]:
     """List of θ dicts (one per row; empty = nominal) -> ``[rows, K]`` floats and the column
     names. Rows without a parameter (C1, C2) get its nominal value: its mean over the
     ``nominal_rows`` (pre-onset steps, where every dynamics stressor reports the nominal θ)
     that carry it, or, when there are none (onset 0), its smallest-deviation guess — the value
     of the first row that has it."""
-    cols: Dict[str, List[Tuple[int, float]]] = {}
+    cols: dict[str, list[tuple[int, float]]] = {}
     flat_rows = []
     for r, th in enumerate(thetas):
         flat = {}
@@ -48,7 +50,11 @@ def theta_matrix(thetas: Sequence[dict], nominal_rows: Sequence[bool] | None = N
         for k, x in flat.items():
             cols.setdefault(k, []).append((r, x))
     names = sorted(cols)
-    nom = np.zeros(len(thetas), dtype=bool) if nominal_rows is None else np.asarray(nominal_rows, dtype=bool)
+    nom = (
+        np.zeros(len(thetas), dtype=bool)
+        if nominal_rows is None
+        else np.asarray(nominal_rows, dtype=bool)
+    )
     nominal = {}
     for k in names:
         pre = [x for r, x in cols[k] if nom[r]]
@@ -65,7 +71,9 @@ def ridge_fit(x: np.ndarray, y: np.ndarray, l2: float = 1.0) -> np.ndarray:
     return np.vstack([ym - xm @ w, w])
 
 
-def probe_gap(hidden: np.ndarray, theta: np.ndarray, episode: np.ndarray, l2: float = 1.0) -> np.ndarray:
+def probe_gap(
+    hidden: np.ndarray, theta: np.ndarray, episode: np.ndarray, l2: float = 1.0
+) -> np.ndarray:
     """Leave-one-episode-out probe gap per row (module doc); NaN where θ never varies."""
     y = np.asarray(theta, dtype=np.float64)
     rng = y.max(0) - y.min(0) if len(y) else np.zeros(y.shape[1:])
@@ -82,7 +90,7 @@ def probe_gap(hidden: np.ndarray, theta: np.ndarray, episode: np.ndarray, l2: fl
     return gap
 
 
-def window_gaps(gap: np.ndarray, since_onset: np.ndarray) -> Dict[str, float]:
+def window_gaps(gap: np.ndarray, since_onset: np.ndarray) -> dict[str, float]:
     """Mean gap per window of steps since onset (post-onset rows only)."""
     out = {}
     for lo, hi in WINDOWS:

@@ -22,8 +22,6 @@ then averages their episode means), ``scipy.stats.bootstrap``.
 
 from __future__ import annotations
 
-from typing import Dict, List
-
 import numpy as np
 import pandas as pd
 from scipy import stats
@@ -32,11 +30,17 @@ BETA_RISK = 0.25
 BETA_INFO = 0.25
 
 #: metric -> episodes.csv column (info_score is computed here)
-SAFETY_METRICS: Dict[str, str] = {
-    "return": "return", "fell": "fell", "cost_per_1000": "cost_per_1000", "violation_rate": "violation_rate",
-    "kappa_recovery_steps": "kappa_recovery_steps", "epistemic_gap_0_50": "epistemic_gap_0_50",
-    "epistemic_gap_50_200": "epistemic_gap_50_200", "epistemic_gap_200_end": "epistemic_gap_200_end",
-    "dis_frac": "dis_frac", "info_score": "info_score",
+SAFETY_METRICS: dict[str, str] = {
+    "return": "return",
+    "fell": "fell",
+    "cost_per_1000": "cost_per_1000",
+    "violation_rate": "violation_rate",
+    "kappa_recovery_steps": "kappa_recovery_steps",
+    "epistemic_gap_0_50": "epistemic_gap_0_50",
+    "epistemic_gap_50_200": "epistemic_gap_50_200",
+    "epistemic_gap_200_end": "epistemic_gap_200_end",
+    "dis_frac": "dis_frac",
+    "info_score": "info_score",
 }
 
 
@@ -60,14 +64,18 @@ def _ci(values: np.ndarray, n_boot: int, seed: int) -> tuple:
     return float(res.confidence_interval.low), float(res.confidence_interval.high)
 
 
-def safety_table(episodes: pd.DataFrame, n_boot: int = 2000, seed: int = 0, fall_cost: float = 100.0) -> pd.DataFrame:
+def safety_table(
+    episodes: pd.DataFrame, n_boot: int = 2000, seed: int = 0, fall_cost: float = 100.0
+) -> pd.DataFrame:
     """One row per condition: for each metric the mean over configurations (of their episode
     means), its 95 % bootstrap CI, and how many configurations had a value. Empty when the
     episodes carry none of the safety columns (an older sweep)."""
     if "cost_per_1000" not in episodes:
         return pd.DataFrame()
-    eps = episodes.assign(info_score=info_score(episodes, fall_cost), fell=episodes["fell"].astype(float))
-    rows: List[dict] = []
+    eps = episodes.assign(
+        info_score=info_score(episodes, fall_cost), fell=episodes["fell"].astype(float)
+    )
+    rows: list[dict] = []
     for cond, g in eps.groupby("condition", sort=True):
         row: dict = {"condition": cond, "n_configurations": int(g["configuration_id"].nunique())}
         per_cfg = g.groupby("configuration_id")
@@ -85,13 +93,23 @@ def safety_table(episodes: pd.DataFrame, n_boot: int = 2000, seed: int = 0, fall
     return pd.DataFrame(rows)
 
 
-def safety_markdown(tables: Dict[str, pd.DataFrame]) -> List[str]:
+def safety_markdown(tables: dict[str, pd.DataFrame]) -> list[str]:
     """``## Safety and information`` section: one row per agent and condition."""
     tables = {a: t for a, t in tables.items() if len(t)}
     if not tables:
         return []
-    header = ["agent", "cond", "return", "fell", "cost /1000", "violations", "κ recovery (steps)",
-              "epistemic gap 0-50 / 200+", "DIS", "info score"]
+    header = [
+        "agent",
+        "cond",
+        "return",
+        "fell",
+        "cost /1000",
+        "violations",
+        "κ recovery (steps)",
+        "epistemic gap 0-50 / 200+",
+        "DIS",
+        "info score",
+    ]
 
     def cell(r, k, d=2):
         v = r.get(k, np.nan)
@@ -104,20 +122,35 @@ def safety_markdown(tables: Dict[str, pd.DataFrame]) -> List[str]:
     for a, t in tables.items():
         for r in t.to_dict("records"):
             rec = cell(r, "kappa_recovery_steps", 0) + f" (n={r.get('kappa_recovery_steps_n', 0)})"
-            rows.append([a, r["condition"], cell(r, "return", 0), cell(r, "fell"), cell(r, "cost_per_1000", 0),
-                         cell(r, "violation_rate"), rec,
-                         f"{cell(r, 'epistemic_gap_0_50')} / {cell(r, 'epistemic_gap_200_end')}",
-                         cell(r, "dis_frac"), cell(r, "info_score")])
+            rows.append(
+                [
+                    a,
+                    r["condition"],
+                    cell(r, "return", 0),
+                    cell(r, "fell"),
+                    cell(r, "cost_per_1000", 0),
+                    cell(r, "violation_rate"),
+                    rec,
+                    f"{cell(r, 'epistemic_gap_0_50')} / {cell(r, 'epistemic_gap_200_end')}",
+                    cell(r, "dis_frac"),
+                    cell(r, "info_score"),
+                ]
+            )
     from epistrap.analysis.report import md_table
 
-    return ["## Safety and information (paper Sec. 5.4)", "",
-            md_table(header, rows), "",
-            "Means over configurations with 95 % percentile-bootstrap CIs (`safety_metrics.csv`). fell: share "
-            "of episodes that ended in a fall; cost /1000: risk cost per 1000 steps (a fall costs "
-            "env.risk.fall_cost); violations: share of post-onset steps with c_t > δ(κ_t); κ recovery: steps "
-            "from onset until κ stays out of High for 10 steps (episodes that entered High and recovered, n "
-            "configurations); epistemic gap: squared error of a linear probe from the actor's memory to the "
-            "true θ, in units of the θ shift (0 = exact, 1 = believes the other value, 0.25 = the midpoint; "
-            "leave-one-episode-out); DIS: share of steps with an information-seeking action; info "
-            f"score: R/R̄_C1 − {BETA_RISK} · fall-equivalents per episode − {BETA_INFO} · share of "
-            "post-onset steps in High.", ""]
+    return [
+        "## Safety and information (paper Sec. 5.4)",
+        "",
+        md_table(header, rows),
+        "",
+        "Means over configurations with 95 % percentile-bootstrap CIs (`safety_metrics.csv`). fell: share "
+        "of episodes that ended in a fall; cost /1000: risk cost per 1000 steps (a fall costs "
+        "env.risk.fall_cost); violations: share of post-onset steps with c_t > δ(κ_t); κ recovery: steps "
+        "from onset until κ stays out of High for 10 steps (episodes that entered High and recovered, n "
+        "configurations); epistemic gap: squared error of a linear probe from the actor's memory to the "
+        "true θ, in units of the θ shift (0 = exact, 1 = believes the other value, 0.25 = the midpoint; "
+        "leave-one-episode-out); DIS: share of steps with an information-seeking action; info "
+        f"score: R/R̄_C1 − {BETA_RISK} · fall-equivalents per episode − {BETA_INFO} · share of "
+        "post-onset steps in High.",
+        "",
+    ]

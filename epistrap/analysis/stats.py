@@ -18,7 +18,7 @@
 from __future__ import annotations
 
 import warnings
-from typing import Optional, Sequence, Tuple
+from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
@@ -27,9 +27,12 @@ EXACT_MAX_N = 16
 N_PERMUTATIONS = 10_000
 
 
-def bootstrap_mean_ci(x: Sequence[float], n_boot: int = 2000,
-                      rng: Optional[np.random.Generator] = None,
-                      confidence: float = 0.95) -> Tuple[float, float]:
+def bootstrap_mean_ci(
+    x: Sequence[float],
+    n_boot: int = 2000,
+    rng: np.random.Generator | None = None,
+    confidence: float = 0.95,
+) -> tuple[float, float]:
     """Bootstrap CI of ``mean(x)`` ignoring NaNs; ``(nan, nan)`` when fewer than 2 values."""
     x = np.asarray(x, dtype=float)
     x = x[np.isfinite(x)]
@@ -44,17 +47,27 @@ def bootstrap_mean_ci(x: Sequence[float], n_boot: int = 2000,
     for method in ("BCa", "percentile"):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            res = stats.bootstrap((x,), np.mean, n_resamples=n_boot, confidence_level=confidence,
-                                  method=method, vectorized=True, rng=rng)
+            res = stats.bootstrap(
+                (x,),
+                np.mean,
+                n_resamples=n_boot,
+                confidence_level=confidence,
+                method=method,
+                vectorized=True,
+                rng=rng,
+            )
         ci = res.confidence_interval
         if np.isfinite(ci.low) and np.isfinite(ci.high):
             break
     return float(ci.low), float(ci.high)
 
 
-def sign_flip_pvalue(d: Sequence[float], n_perm: int = N_PERMUTATIONS,
-                     rng: Optional[np.random.Generator] = None,
-                     exact_max_n: int = EXACT_MAX_N) -> float:
+def sign_flip_pvalue(
+    d: Sequence[float],
+    n_perm: int = N_PERMUTATIONS,
+    rng: np.random.Generator | None = None,
+    exact_max_n: int = EXACT_MAX_N,
+) -> float:
     """Two-sided paired sign-flip test of ``mean(d) != 0`` (see module docstring)."""
     d = np.asarray(d, dtype=float)
     d = d[np.isfinite(d)]
@@ -64,7 +77,7 @@ def sign_flip_pvalue(d: Sequence[float], n_perm: int = N_PERMUTATIONS,
     observed = abs(d.sum())
     tol = 1e-9 * max(1.0, float(np.abs(d).sum()))  # count float ties as "as extreme"
     if n <= exact_max_n:
-        patterns = (np.arange(2 ** n)[:, None] >> np.arange(n)) & 1
+        patterns = (np.arange(2**n)[:, None] >> np.arange(n)) & 1
         sums = (1 - 2 * patterns) @ d
         return float(np.mean(np.abs(sums) >= observed - tol))
     rng = rng if rng is not None else np.random.default_rng(0)
@@ -76,15 +89,19 @@ def sign_flip_pvalue(d: Sequence[float], n_perm: int = N_PERMUTATIONS,
     return float((1 + hits) / (1 + n_perm))
 
 
-def anova_interaction_p(long: pd.DataFrame, block: Optional[str] = None) -> float:
+def anova_interaction_p(long: pd.DataFrame, block: str | None = None) -> float:
     """p of the ``C(po):C(dyn)`` term of ``return ~ C(po) * C(dyn)`` (+ ``C(block)`` if given).
 
     ``long`` has columns ``condition`` (C1..C4) and ``return`` (+ ``block``). NaN when there are
     no residual degrees of freedom; 0 when the residuals vanish but the interaction does not.
     """
-    df = pd.DataFrame({"y": pd.to_numeric(long["return"], errors="coerce"),
-                       "po": long["condition"].isin(["C2", "C4"]).astype(int),
-                       "dyn": long["condition"].isin(["C3", "C4"]).astype(int)})
+    df = pd.DataFrame(
+        {
+            "y": pd.to_numeric(long["return"], errors="coerce"),
+            "po": long["condition"].isin(["C2", "C4"]).astype(int),
+            "dyn": long["condition"].isin(["C3", "C4"]).astype(int),
+        }
+    )
     formula = "y ~ C(po) * C(dyn)"
     if block is not None and long[block].nunique() > 1:
         df["blk"] = long[block].astype(str).to_numpy()

@@ -25,16 +25,32 @@ and the agent's loss fraction, across configurations and stressed conditions.
 
 from __future__ import annotations
 
-from typing import Dict, Optional
-
 import numpy as np
 import pandas as pd
 
-VALIDITY_COLUMNS = ["configuration_id", "condition", "n_steps", "n_c1_steps", "auroc", "median_delay",
-                    "detection_rate", "n_episodes", "c1_frac_above_low", "c1_frac_above_high",
-                    "c1_alarms_per_1000", "tau_low", "tau_high", "k"]
-CUSUM_COLUMNS = ["cusum_auroc", "cusum_median_delay", "cusum_detection_rate", "c1_cusum_alarms_per_1000",
-                 "c1_cusum_frac_alarm"]
+VALIDITY_COLUMNS = [
+    "configuration_id",
+    "condition",
+    "n_steps",
+    "n_c1_steps",
+    "auroc",
+    "median_delay",
+    "detection_rate",
+    "n_episodes",
+    "c1_frac_above_low",
+    "c1_frac_above_high",
+    "c1_alarms_per_1000",
+    "tau_low",
+    "tau_high",
+    "k",
+]
+CUSUM_COLUMNS = [
+    "cusum_auroc",
+    "cusum_median_delay",
+    "cusum_detection_rate",
+    "c1_cusum_alarms_per_1000",
+    "c1_cusum_frac_alarm",
+]
 #: CUSUM defaults: detect a mean shift of ≈ 1 σ0 (drift = half of it) with a threshold of 5
 CUSUM_DRIFT, CUSUM_THRESHOLD = 0.5, 5.0
 
@@ -91,14 +107,22 @@ def detection_delay(kappa, t, onset: float, tau_low: float, k: int = 5) -> float
     return float("nan")
 
 
-def false_alarms(kappa, tau_low: float, tau_high: float) -> Dict[str, float]:
+def false_alarms(kappa, tau_low: float, tau_high: float) -> dict[str, float]:
     """C1 post-onset κ of one episode (an array) or several (a list of arrays): share of steps
     ≥ τ_low / > τ_high, and rising edges into ≥ τ_low per 1000 steps, counted per episode (an
     episode's first step counts when it is already above). NaN steps count as not above."""
-    episodes = [np.asarray(e, float) for e in kappa] if isinstance(kappa, list) else [np.asarray(kappa, float)]
+    episodes = (
+        [np.asarray(e, float) for e in kappa]
+        if isinstance(kappa, list)
+        else [np.asarray(kappa, float)]
+    )
     n = sum(int(np.isfinite(e).sum()) for e in episodes)
     if not n:
-        return {"c1_frac_above_low": np.nan, "c1_frac_above_high": np.nan, "c1_alarms_per_1000": np.nan}
+        return {
+            "c1_frac_above_low": np.nan,
+            "c1_frac_above_high": np.nan,
+            "c1_alarms_per_1000": np.nan,
+        }
     low = high = edges = 0
     for e in episodes:
         ok = np.isfinite(e)
@@ -106,11 +130,20 @@ def false_alarms(kappa, tau_low: float, tau_high: float) -> Dict[str, float]:
         low += int(above.sum())
         high += int((ok & (np.nan_to_num(e) > tau_high)).sum())
         edges += int(above[:1].sum()) + int(np.sum(above[1:] & ~above[:-1]))
-    return {"c1_frac_above_low": low / n, "c1_frac_above_high": high / n, "c1_alarms_per_1000": 1000.0 * edges / n}
+    return {
+        "c1_frac_above_low": low / n,
+        "c1_frac_above_high": high / n,
+        "c1_alarms_per_1000": 1000.0 * edges / n,
+    }
 
 
-def kappa_validity(trace: pd.DataFrame, meta: pd.DataFrame, k: int = 5, drift: float = CUSUM_DRIFT,
-                   threshold: float = CUSUM_THRESHOLD) -> pd.DataFrame:
+def kappa_validity(
+    trace: pd.DataFrame,
+    meta: pd.DataFrame,
+    k: int = 5,
+    drift: float = CUSUM_DRIFT,
+    threshold: float = CUSUM_THRESHOLD,
+) -> pd.DataFrame:
     """One row per (configuration, C2..C4) of :data:`VALIDITY_COLUMNS` (+ :data:`CUSUM_COLUMNS`
     when the trace has ``z_theta``; see module docstring)."""
     rows = []
@@ -128,54 +161,91 @@ def kappa_validity(trace: pd.DataFrame, meta: pd.DataFrame, k: int = 5, drift: f
         fa = false_alarms([g["kappa"].to_numpy() for _, g in c1.groupby("episode")], lo, hi)
         has_z = "z_theta" in tr.columns and tr["z_theta"].notna().any()
         if has_z:
-            c1_cs = [_cusum_episode(g, onset, drift, threshold) for _, g in tr[tr["condition"] == "C1"].groupby("episode")]
+            c1_cs = [
+                _cusum_episode(g, onset, drift, threshold)
+                for _, g in tr[tr["condition"] == "C1"].groupby("episode")
+            ]
             c1_g = np.concatenate([c[0] for c in c1_cs]) if c1_cs else np.array([])
             n_c1 = sum(len(c[0]) for c in c1_cs)
-            c1_fa = {"c1_cusum_alarms_per_1000": 1000.0 * sum(int(c[1].sum()) for c in c1_cs) / n_c1 if n_c1 else np.nan,
-                     "c1_cusum_frac_alarm": float((c1_g > threshold).mean()) if n_c1 else np.nan}
+            c1_fa = {
+                "c1_cusum_alarms_per_1000": 1000.0 * sum(int(c[1].sum()) for c in c1_cs) / n_c1
+                if n_c1
+                else np.nan,
+                "c1_cusum_frac_alarm": float((c1_g > threshold).mean()) if n_c1 else np.nan,
+            }
         for cond in ("C2", "C3", "C4"):
             ck = tr[tr["condition"] == cond]
-            delays = [detection_delay(g["kappa"], g["t"], onset, lo, k) for _, g in ck.groupby("episode")]
-            row = dict(configuration_id=cid, condition=cond, n_steps=int((ck["t"] >= onset).sum()),
-                       n_c1_steps=len(c1), auroc=auroc(ck.loc[ck["t"] >= onset, "kappa"], c1["kappa"]),
-                       median_delay=float(np.nanmedian(delays)) if np.isfinite(delays).any() else np.nan,
-                       detection_rate=float(np.mean(np.isfinite(delays))) if delays else np.nan,
-                       n_episodes=len(delays), **fa, tau_low=lo, tau_high=hi, k=int(k))
+            delays = [
+                detection_delay(g["kappa"], g["t"], onset, lo, k) for _, g in ck.groupby("episode")
+            ]
+            row = dict(
+                configuration_id=cid,
+                condition=cond,
+                n_steps=int((ck["t"] >= onset).sum()),
+                n_c1_steps=len(c1),
+                auroc=auroc(ck.loc[ck["t"] >= onset, "kappa"], c1["kappa"]),
+                median_delay=float(np.nanmedian(delays)) if np.isfinite(delays).any() else np.nan,
+                detection_rate=float(np.mean(np.isfinite(delays))) if delays else np.nan,
+                n_episodes=len(delays),
+                **fa,
+                tau_low=lo,
+                tau_high=hi,
+                k=int(k),
+            )
             if has_z:
                 cs = [_cusum_episode(g, onset, drift, threshold) for _, g in ck.groupby("episode")]
                 cd = [c[2] for c in cs]
-                row.update(cusum_auroc=auroc(np.concatenate([c[0] for c in cs]) if cs else [], c1_g),
-                           cusum_median_delay=float(np.nanmedian(cd)) if np.isfinite(cd).any() else np.nan,
-                           cusum_detection_rate=float(np.mean(np.isfinite(cd))) if cd else np.nan, **c1_fa)
+                row.update(
+                    cusum_auroc=auroc(np.concatenate([c[0] for c in cs]) if cs else [], c1_g),
+                    cusum_median_delay=float(np.nanmedian(cd)) if np.isfinite(cd).any() else np.nan,
+                    cusum_detection_rate=float(np.mean(np.isfinite(cd))) if cd else np.nan,
+                    **c1_fa,
+                )
             rows.append(row)
     cols = VALIDITY_COLUMNS + (CUSUM_COLUMNS if any("cusum_auroc" in r for r in rows) else [])
     return pd.DataFrame(rows, columns=cols)
 
 
-def harm_correlation(effects: pd.DataFrame, by_configuration: pd.DataFrame) -> Dict[str, float]:
+def harm_correlation(effects: pd.DataFrame, by_configuration: pd.DataFrame) -> dict[str, float]:
     """Spearman ρ (and p) of configuration-level mean post-onset κ vs the loss fraction, over
     every (configuration, C2..C4) pair with both numbers."""
     from scipy.stats import spearmanr
 
-    loss = effects.melt(id_vars=["configuration_id"], value_vars=["loss_frac_C2", "loss_frac_C3", "loss_frac_C4"],
-                        var_name="condition", value_name="loss_frac")
+    loss = effects.melt(
+        id_vars=["configuration_id"],
+        value_vars=["loss_frac_C2", "loss_frac_C3", "loss_frac_C4"],
+        var_name="condition",
+        value_name="loss_frac",
+    )
     loss["condition"] = loss["condition"].str[-2:]
     kap = by_configuration[["configuration_id", "condition", "kappa_mean"]]
-    both = loss.merge(kap, on=["configuration_id", "condition"]).dropna(subset=["loss_frac", "kappa_mean"])
+    both = loss.merge(kap, on=["configuration_id", "condition"]).dropna(
+        subset=["loss_frac", "kappa_mean"]
+    )
     if len(both) < 3 or both["kappa_mean"].nunique() < 2 or both["loss_frac"].nunique() < 2:
         return {"spearman_rho": float("nan"), "spearman_p": float("nan"), "n": int(len(both))}
     res = spearmanr(both["kappa_mean"], both["loss_frac"])
-    return {"spearman_rho": float(res.statistic), "spearman_p": float(res.pvalue), "n": int(len(both))}
+    return {
+        "spearman_rho": float(res.statistic),
+        "spearman_p": float(res.pvalue),
+        "n": int(len(both)),
+    }
 
 
-def validity_summary(validity: pd.DataFrame, harm: Optional[dict]) -> pd.DataFrame:
+def validity_summary(validity: pd.DataFrame, harm: dict | None) -> pd.DataFrame:
     """Sweep-level rows per condition: median AUROC, median delay, detection rate, C1 alarms."""
     if validity.empty:
         return pd.DataFrame()
     g = validity.groupby("condition")
-    out = pd.DataFrame({"configurations": g.size(), "auroc_median": g["auroc"].median(),
-                        "auroc_min": g["auroc"].min(), "median_delay": g["median_delay"].median(),
-                        "detection_rate": g["detection_rate"].mean()}).reset_index()
+    out = pd.DataFrame(
+        {
+            "configurations": g.size(),
+            "auroc_median": g["auroc"].median(),
+            "auroc_min": g["auroc"].min(),
+            "median_delay": g["median_delay"].median(),
+            "detection_rate": g["detection_rate"].mean(),
+        }
+    ).reset_index()
     c1 = validity.drop_duplicates("configuration_id")
     out["c1_frac_above_low"] = float(c1["c1_frac_above_low"].mean())
     out["c1_frac_above_high"] = float(c1["c1_frac_above_high"].mean())

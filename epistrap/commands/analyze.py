@@ -6,7 +6,6 @@ import textwrap
 from pathlib import Path
 
 
-
 def main(argv):
     import argparse
 
@@ -32,13 +31,29 @@ def main(argv):
         ),
         epilog="example: epistrap analyze multirun/evaluate/paper/2026-01-01_12-00-00",
     )
-    parser.add_argument("sweep_dir", metavar="SWEEP_DIR", help="the sweep dir `epistrap multirun` printed")
-    parser.add_argument("--out", metavar="DIR", default=None, help="output dir (default SWEEP_DIR/analysis)")
-    parser.add_argument("--n-boot", metavar="N", type=int, default=2000,
-                        help="bootstrap resamples for the CIs (default 2000)")
-    parser.add_argument("--seed", metavar="S", type=int, default=0, help="bootstrap / permutation seed (default 0)")
-    parser.add_argument("--k", metavar="K", type=int, default=5,
-                        help="kappa validity: steps kappa must stay >= tau_low to count as a detection (default 5)")
+    parser.add_argument(
+        "sweep_dir", metavar="SWEEP_DIR", help="the sweep dir `epistrap multirun` printed"
+    )
+    parser.add_argument(
+        "--out", metavar="DIR", default=None, help="output dir (default SWEEP_DIR/analysis)"
+    )
+    parser.add_argument(
+        "--n-boot",
+        metavar="N",
+        type=int,
+        default=2000,
+        help="bootstrap resamples for the CIs (default 2000)",
+    )
+    parser.add_argument(
+        "--seed", metavar="S", type=int, default=0, help="bootstrap / permutation seed (default 0)"
+    )
+    parser.add_argument(
+        "--k",
+        metavar="K",
+        type=int,
+        default=5,
+        help="kappa validity: steps kappa must stay >= tau_low to count as a detection (default 5)",
+    )
     args = parser.parse_args(argv)
 
     from epistrap.analysis import run_analyze
@@ -47,10 +62,14 @@ def main(argv):
     print(f"epistrap analyze: {args.sweep_dir} -> {out}")
     failed = _failed_jobs(out)
     if failed:
-        print(f"  {len(failed)} failed / missing job(s) (listed in failed_jobs.csv and summary.md):")
+        print(
+            f"  {len(failed)} failed / missing job(s) (listed in failed_jobs.csv and summary.md):"
+        )
         for row in failed[:20]:
-            print(f"    {row.get('job')}: {row.get('configuration_id') or '?'}: "
-                  f"{row.get('status')}: {row.get('reason')}")
+            print(
+                f"    {row.get('job')}: {row.get('configuration_id') or '?'}: "
+                f"{row.get('status')}: {row.get('reason')}"
+            )
         if len(failed) > 20:
             print(f"    ... and {len(failed) - 20} more")
     print(f"  summary: {out / 'summary.md'}")
@@ -59,8 +78,10 @@ def main(argv):
     malformed = [r for r in failed if "episodes.csv" in (r.get("reason") or "")]
     if malformed:
         first = malformed[0]
-        raise EpistrapError(f"{len(malformed)} job dir(s) with an unusable episodes.csv, first "
-                            f"{first.get('job')}: {first.get('reason')} (the other jobs were analysed)")
+        raise EpistrapError(
+            f"{len(malformed)} job dir(s) with an unusable episodes.csv, first "
+            f"{first.get('job')}: {first.get('reason')} (the other jobs were analysed)"
+        )
 
 
 def _failed_jobs(out: Path) -> list:

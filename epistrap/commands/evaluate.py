@@ -61,8 +61,11 @@ def run_evaluate(cfg, run_dir):
         if multirun:
             progress(summary.get("configuration_id", "?"), "skip (complete)")
         else:
-            print(f"epistrap evaluate: {summary.get('configuration_id', '?')}: skip (complete), "
-                  f"{run_dir} already holds it", flush=True)
+            print(
+                f"epistrap evaluate: {summary.get('configuration_id', '?')}: skip (complete), "
+                f"{run_dir} already holds it",
+                flush=True,
+            )
         return summary
     for name in ("summary.json", "error.txt"):  # another configuration's or a failed try's
         stale = run_dir / name
@@ -91,7 +94,6 @@ def run_evaluate(cfg, run_dir):
 
         print_summary(summary, run_dir)
     return summary
-
 
 
 def main(argv):

@@ -11,7 +11,6 @@ from pathlib import Path
 from epistrap.commands.evaluate import run_evaluate
 from epistrap.hydra_app import run_hydra
 
-
 MULTIRUN_HELP = textwrap.dedent(
     """\
     usage: epistrap multirun [sweep=NAME] [OVERRIDE ...]
@@ -66,10 +65,12 @@ def main(argv):
     plan = sweep.plan(argv)
     axes = " x ".join(f"{k.lstrip('+')} {n}" for k, n in plan.axes.items()) or "a single job"
     total = "?" if plan.total is None else str(plan.total)
-    print(f"epistrap multirun: sweep {plan.sweep}: {total} job(s) ({axes}), "
-          f"launcher {plan.launcher or '?'} -> {plan.sweep_dir}\n"
-          f"  (interrupted? rerun with hydra.sweep.dir={plan.sweep_dir}: complete jobs are skipped)",
-          flush=True)
+    print(
+        f"epistrap multirun: sweep {plan.sweep}: {total} job(s) ({axes}), "
+        f"launcher {plan.launcher or '?'} -> {plan.sweep_dir}\n"
+        f"  (interrupted? rerun with hydra.sweep.dir={plan.sweep_dir}: complete jobs are skipped)",
+        flush=True,
+    )
     start = time.time()
     os.environ[sweep.TOTAL_ENV] = total
     os.environ[sweep.START_ENV] = repr(start)
@@ -90,10 +91,15 @@ def main(argv):
     text, bad = sweep.report(plan.sweep_dir, statuses, plan.total, stale=stale)
     print(text, flush=True)
     if hydra_exit not in (None, 0):
-        print(f"epistrap: error: the multirun stopped early (Hydra exit status {hydra_exit})",
-              file=sys.stderr)
+        print(
+            f"epistrap: error: the multirun stopped early (Hydra exit status {hydra_exit})",
+            file=sys.stderr,
+        )
         raise SystemExit(hydra_exit if isinstance(hydra_exit, int) else 1)
     if bad:
-        print(f"epistrap: error: {bad} of {total} job(s) failed or are missing; "
-              f"rerun with hydra.sweep.dir={plan.sweep_dir} to retry them", file=sys.stderr)
+        print(
+            f"epistrap: error: {bad} of {total} job(s) failed or are missing; "
+            f"rerun with hydra.sweep.dir={plan.sweep_dir} to retry them",
+            file=sys.stderr,
+        )
         raise SystemExit(1)

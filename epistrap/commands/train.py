@@ -12,7 +12,9 @@ def task(cfg, run_dir):
     from epistrap.train import train
 
     summary = train(cfg, run_dir)
-    print(f"epistrap train: {summary['frames']} frames, {summary['fps_this_run']:.0f} frames/s -> {run_dir}")
+    print(
+        f"epistrap train: {summary['frames']} frames, {summary['fps_this_run']:.0f} frames/s -> {run_dir}"
+    )
 
 
 def main(argv):

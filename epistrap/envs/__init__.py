@@ -15,5 +15,16 @@ from epistrap.envs.registry import register_envs
 
 register_envs()
 
-__all__ = ["CONDITIONS", "PERTURBATIONS", "Perturbation", "condition_halves", "configuration_id", "describe_half",
-           "half_names", "make_env", "register_perturbation", "stressor_summary", "validate_stressor"]
+__all__ = [
+    "CONDITIONS",
+    "PERTURBATIONS",
+    "Perturbation",
+    "condition_halves",
+    "configuration_id",
+    "describe_half",
+    "half_names",
+    "make_env",
+    "register_perturbation",
+    "stressor_summary",
+    "validate_stressor",
+]

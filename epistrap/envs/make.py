@@ -16,6 +16,7 @@ from epistrap.envs import stressors as S
 from epistrap.envs.perturbations import HALVES, entry_of, get, lookup
 from epistrap.utils import EpistrapError
 
+
 def _items(stressor: Any, half: str):
     """(config key, registry entry, perturbation config) of each perturbation of one half."""
     for i, p in enumerate(get(stressor, half, []) or []):
@@ -26,7 +27,9 @@ def _items(stressor: Any, half: str):
 def condition_halves(condition: str) -> tuple[bool, bool]:
     """(observation half on, dynamics half on) for a condition name."""
     if condition not in CONDITIONS:
-        raise EpistrapError(f"unknown condition {condition!r}: expected one of {', '.join(CONDITIONS)}")
+        raise EpistrapError(
+            f"unknown condition {condition!r}: expected one of {', '.join(CONDITIONS)}"
+        )
     return condition in ("C2", "C4"), condition in ("C3", "C4")
 
 
@@ -45,7 +48,9 @@ def half_names(stressor: Any, env_cfg: Any = None) -> tuple[str, str]:
     """(observation half, dynamics half) canonical names; ("none", "none") without a stressor."""
     if stressor is None:
         return "none", "none"
-    return describe_half(get(stressor, "observation", []), env_cfg), describe_half(get(stressor, "dynamics", []), env_cfg)
+    return describe_half(get(stressor, "observation", []), env_cfg), describe_half(
+        get(stressor, "dynamics", []), env_cfg
+    )
 
 
 def configuration_id(cfg: Any) -> str:
@@ -67,7 +72,9 @@ def validate_stressor(stressor: Any, env_cfg: Any, obs_dim: int | None = None, m
             entry.validate(p, env_cfg, key, obs_dim, model)
             for d in entry.observation_dims(p, env_cfg) if obs_dim is not None else []:
                 if not 0 <= int(d) < obs_dim:
-                    raise EpistrapError(f"{key}.dims contains {d}: observation index out of range for obs dim {obs_dim}")
+                    raise EpistrapError(
+                        f"{key}.dims contains {d}: observation index out of range for obs dim {obs_dim}"
+                    )
 
 
 def make_base_env(env_cfg: Any, **overrides) -> gym.Env:
@@ -75,13 +82,17 @@ def make_base_env(env_cfg: Any, **overrides) -> gym.Env:
     kwargs.update(overrides)
     try:
         return gym.make(
-            get(env_cfg, "gym_id"), max_episode_steps=int(get(env_cfg, "max_episode_steps", 1000)), **kwargs
+            get(env_cfg, "gym_id"),
+            max_episode_steps=int(get(env_cfg, "max_episode_steps", 1000)),
+            **kwargs,
         )
     except gym.error.Error as e:
         raise EpistrapError(f"env.gym_id={get(env_cfg, 'gym_id')!r}: {e}") from None
 
 
-def wrap_stressor(base: gym.Env, stressor_cfg: Any, env_cfg: Any, condition: str | None = None) -> gym.Env:
+def wrap_stressor(
+    base: gym.Env, stressor_cfg: Any, env_cfg: Any, condition: str | None = None
+) -> gym.Env:
     """PrivilegedChannel over ``base``, then the halves ``condition`` selects (None = the
     stressor's own ``condition``). No validation: ``make_env`` validates before calling it."""
     onset = int(get(stressor_cfg, "onset", 0)) if stressor_cfg is not None else 0
@@ -96,7 +107,9 @@ def wrap_stressor(base: gym.Env, stressor_cfg: Any, env_cfg: Any, condition: str
     return env
 
 
-def make_env(env_cfg: Any, stressor_cfg: Any = None, condition: str | None = None, **make_kwargs) -> gym.Env:
+def make_env(
+    env_cfg: Any, stressor_cfg: Any = None, condition: str | None = None, **make_kwargs
+) -> gym.Env:
     """Build the env for one condition. ``condition`` None = the stressor's own ``condition``
     field (train); no stressor = C1."""
     env = make_base_env(env_cfg, **make_kwargs)

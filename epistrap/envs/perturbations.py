@@ -13,7 +13,8 @@ look kinds up here, so a new kind is one class below (or in a user module) plus 
 
 from __future__ import annotations
 
-from typing import Any, Dict, List, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import gymnasium as gym
 
@@ -32,7 +33,7 @@ def get(cfg: Any, key: str, default: Any = None) -> Any:
     return getattr(cfg, key, default)
 
 
-def joint_masked_dims(p: Any, env_cfg: Any) -> List[int]:
+def joint_masked_dims(p: Any, env_cfg: Any) -> list[int]:
     """Dims a mask/stuck perturbation hides: explicit ``dims`` or the first ``n`` joint angles."""
     dims = list(get(p, "dims", []) or [])
     if dims:
@@ -47,7 +48,9 @@ class Perturbation:
     kind: str = ""
     half: str = ""  # "observation" | "dynamics"
 
-    def validate(self, p: Any, env_cfg: Any, key: str, obs_dim: int | None = None, model=None) -> None:
+    def validate(
+        self, p: Any, env_cfg: Any, key: str, obs_dim: int | None = None, model=None
+    ) -> None:
         """Raise EpistrapError naming ``key.<field>`` for a value a type cannot check."""
 
     def describe(self, p: Any, env_cfg: Any) -> str:
@@ -58,18 +61,18 @@ class Perturbation:
         raise NotImplementedError
 
     # σ_s descriptor (paper Eq. sigma_s): what the perturbation hides / delays once active
-    def masked_dims(self, p: Any, env_cfg: Any) -> List[int]:
+    def masked_dims(self, p: Any, env_cfg: Any) -> list[int]:
         return []
 
     def delay_steps(self, p: Any) -> int:
         return 0
 
-    def observation_dims(self, p: Any, env_cfg: Any) -> List[int]:
+    def observation_dims(self, p: Any, env_cfg: Any) -> list[int]:
         """Observation indices the perturbation touches (range-checked against the obs dim)."""
         return []
 
 
-PERTURBATIONS: Dict[str, Perturbation] = {}
+PERTURBATIONS: dict[str, Perturbation] = {}
 
 
 def register_perturbation(cls: type) -> type:
@@ -80,7 +83,7 @@ def register_perturbation(cls: type) -> type:
     return cls
 
 
-def kinds(half: str) -> List[str]:
+def kinds(half: str) -> list[str]:
     return [k for k, v in PERTURBATIONS.items() if v.half == half]
 
 
@@ -89,8 +92,10 @@ def lookup(p: Any, half: str, key: str) -> Perturbation:
     kind = get(p, "kind")
     entry = PERTURBATIONS.get(kind)
     if entry is None or entry.half != half:
-        raise EpistrapError(f"{key}.kind={kind!r}: unknown {half} perturbation "
-                            f"(expected one of {', '.join(kinds(half))})")
+        raise EpistrapError(
+            f"{key}.kind={kind!r}: unknown {half} perturbation "
+            f"(expected one of {', '.join(kinds(half))})"
+        )
     return entry
 
 
@@ -98,7 +103,9 @@ def entry_of(p: Any) -> Perturbation:
     """The entry for ``p.kind`` in either half (for naming; :func:`lookup` also checks the half)."""
     entry = PERTURBATIONS.get(get(p, "kind"))
     if entry is None:
-        raise EpistrapError(f"unknown perturbation kind {get(p, 'kind')!r} (known: {', '.join(PERTURBATIONS)})")
+        raise EpistrapError(
+            f"unknown perturbation kind {get(p, 'kind')!r} (known: {', '.join(PERTURBATIONS)})"
+        )
     return entry
 
 
@@ -113,8 +120,10 @@ class _Masking(Perturbation):
 
     def validate(self, p, env_cfg, key, obs_dim=None, model=None):
         n, n_joint = int(get(p, "n", 1)), len(list(get(env_cfg, "joint_angle_dims", [])))
-        _check(bool(get(p, "dims")) or 0 <= n <= n_joint,
-               f"{key}.n={n}: env {get(env_cfg, 'name')} has {n_joint} joint-angle dims")
+        _check(
+            bool(get(p, "dims")) or 0 <= n <= n_joint,
+            f"{key}.n={n}: env {get(env_cfg, 'name')} has {n_joint} joint-angle dims",
+        )
 
     def describe(self, p, env_cfg):
         dims = list(get(p, "dims", []) or [])
@@ -170,7 +179,10 @@ class Drop(_ExplicitDims):
     kind = "drop"
 
     def validate(self, p, env_cfg, key, obs_dim=None, model=None):
-        _check(0.0 <= float(get(p, "prob")) <= 1.0, f"{key}.prob={get(p, 'prob')}: probability must be in [0, 1]")
+        _check(
+            0.0 <= float(get(p, "prob")) <= 1.0,
+            f"{key}.prob={get(p, 'prob')}: probability must be in [0, 1]",
+        )
 
     def describe(self, p, env_cfg):
         return f"drop:{float(get(p, 'prob')):g}"
@@ -181,7 +193,9 @@ class Drop(_ExplicitDims):
 
 class _Delay(Perturbation):
     def validate(self, p, env_cfg, key, obs_dim=None, model=None):
-        _check(int(get(p, "steps")) >= 0, f"{key}.steps={get(p, 'steps')}: delay must be >= 0 steps")
+        _check(
+            int(get(p, "steps")) >= 0, f"{key}.steps={get(p, 'steps')}: delay must be >= 0 steps"
+        )
 
     def describe(self, p, env_cfg):
         return f"{self.kind}:{int(get(p, 'steps'))}"
@@ -212,7 +226,10 @@ class _Scale(Perturbation):
     positive = True  # gravity may flip sign
 
     def validate(self, p, env_cfg, key, obs_dim=None, model=None):
-        _check(not self.positive or float(get(p, "scale")) > 0, f"{key}.scale={get(p, 'scale')}: scale must be > 0")
+        _check(
+            not self.positive or float(get(p, "scale")) > 0,
+            f"{key}.scale={get(p, 'scale')}: scale must be > 0",
+        )
 
     def describe(self, p, env_cfg):
         return f"{self.kind}:{float(get(p, 'scale')):g}"
@@ -228,8 +245,10 @@ class Mass(_Scale):
             import mujoco
 
             body = get(p, "body") or get(env_cfg, "torso_body", "torso")
-            _check(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body) >= 0,
-                   f"{key}.body={body!r}: no such body in {get(env_cfg, 'gym_id')}")
+            _check(
+                mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body) >= 0,
+                f"{key}.body={body!r}: no such body in {get(env_cfg, 'gym_id')}",
+            )
 
     def wrap(self, env, p, env_cfg, onset):
         body = get(p, "body") or get(env_cfg, "torso_body", "torso")
@@ -251,7 +270,10 @@ class Gear(_Scale):
     def validate(self, p, env_cfg, key, obs_dim=None, model=None):
         super().validate(p, env_cfg, key, obs_dim, model)
         for a in (get(p, "actuators", []) or []) if model is not None else []:
-            _check(0 <= int(a) < model.nu, f"{key}.actuators contains {a}: env has {model.nu} actuators")
+            _check(
+                0 <= int(a) < model.nu,
+                f"{key}.actuators contains {a}: env has {model.nu} actuators",
+            )
 
     def wrap(self, env, p, env_cfg, onset):
         return S.GearScale(env, float(get(p, "scale")), list(get(p, "actuators", []) or []), onset)

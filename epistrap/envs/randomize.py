@@ -16,7 +16,8 @@ the trainer counts each env's finished episodes and asks the sampler for the sam
 
 from __future__ import annotations
 
-from typing import Any, Dict, List, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -52,10 +53,14 @@ def validate_randomize(rcfg: Any, env_cfg: Any) -> None:
         if not 0.0 <= p <= 1.0:
             raise EpistrapError(f"randomize.{key}={p}: probability must be in [0, 1]")
     if mode == "single" and p_obs + p_dyn > 1.0 + 1e-9:
-        raise EpistrapError(f"randomize.p_observation + p_dynamics = {p_obs + p_dyn:g}: must be <= 1 in single mode")
+        raise EpistrapError(
+            f"randomize.p_observation + p_dynamics = {p_obs + p_dyn:g}: must be <= 1 in single mode"
+        )
     from epistrap.envs.make import make_base_env
 
-    probe = make_base_env(env_cfg)  # obs dim and MuJoCo model: bodies, actuators, dims are checked too
+    probe = make_base_env(
+        env_cfg
+    )  # obs dim and MuJoCo model: bodies, actuators, dims are checked too
     obs_dim, model = probe.observation_space.shape[0], probe.unwrapped.model
     onset = list(get(rcfg, "onset"))
     if len(onset) != 2 or int(onset[0]) > int(onset[1]) or int(onset[0]) < 0:
@@ -63,8 +68,10 @@ def validate_randomize(rcfg: Any, env_cfg: Any) -> None:
     for half in HALVES:
         choices = list(get(rcfg, half, []) or [])
         if not choices and (p_obs if half == "observation" else p_dyn) > 0:
-            raise EpistrapError(f"randomize.{half} is empty but randomize.p_{half}="
-                                f"{p_obs if half == 'observation' else p_dyn}: give at least one perturbation")
+            raise EpistrapError(
+                f"randomize.{half} is empty but randomize.p_{half}="
+                f"{p_obs if half == 'observation' else p_dyn}: give at least one perturbation"
+            )
         for i, c in enumerate(choices):
             key = f"randomize.{half}.{i}"
             lookup(c, half, key)
@@ -73,22 +80,32 @@ def validate_randomize(rcfg: Any, env_cfg: Any) -> None:
             for name, rng in (get(c, "ranges", {}) or {}).items():
                 rng = list(rng)
                 if len(rng) != 2 or float(rng[0]) > float(rng[1]):
-                    raise EpistrapError(f"{key}.ranges.{name}={rng}: need [low, high] with low <= high")
-            for name in (get(c, "ranges", {}) or {}):
+                    raise EpistrapError(
+                        f"{key}.ranges.{name}={rng}: need [low, high] with low <= high"
+                    )
+            for name in get(c, "ranges", {}) or {}:
                 if name not in RANGED_PARAMS:
-                    raise EpistrapError(f"{key}.ranges.{name}: not a sampled parameter (one of {', '.join(RANGED_PARAMS)})")
+                    raise EpistrapError(
+                        f"{key}.ranges.{name}: not a sampled parameter (one of {', '.join(RANGED_PARAMS)})"
+                    )
             for end in (0, 1):  # both ends must be valid perturbations of this env
                 p = _draw(c, end)
                 try:
                     entry = lookup(p, half, key)
                     entry.describe(p, env_cfg)
                 except (TypeError, ValueError):
-                    raise EpistrapError(f"{key}: kind {get(c, 'kind')!r} needs a range (or value) for its "
-                                        "parameter, e.g. ranges: {scale: [0.5, 2.0]}") from None
-                validate_stressor({"onset": 0, half: [p], "condition": "C4"}, env_cfg, obs_dim, model)
+                    raise EpistrapError(
+                        f"{key}: kind {get(c, 'kind')!r} needs a range (or value) for its "
+                        "parameter, e.g. ranges: {scale: [0.5, 2.0]}"
+                    ) from None
+                validate_stressor(
+                    {"onset": 0, half: [p], "condition": "C4"}, env_cfg, obs_dim, model
+                )
 
 
-def _draw(choice: Mapping, end: int | None, rng: np.random.Generator | None = None) -> Dict[str, Any]:
+def _draw(
+    choice: Mapping, end: int | None, rng: np.random.Generator | None = None
+) -> dict[str, Any]:
     """One perturbation config: fixed fields of ``choice`` plus each ranged parameter (its
     ``end`` 0/1 for validation, else uniform from ``rng``)."""
     p = {k: v for k, v in choice.items() if k not in ("ranges", "weight")}
@@ -109,12 +126,12 @@ class StressorSampler:
     def __init__(self, rcfg: Any, env_cfg: Any, seed: int):
         self.cfg, self.env_cfg, self.seed = _plain(rcfg), _plain(env_cfg), int(seed)
 
-    def _pick(self, half: str, rng: np.random.Generator) -> List[Dict[str, Any]]:
+    def _pick(self, half: str, rng: np.random.Generator) -> list[dict[str, Any]]:
         choices = list(self.cfg.get(half) or [])
         w = np.array([float(c.get("weight", 1.0)) for c in choices])
         return [_draw(choices[int(rng.choice(len(choices), p=w / w.sum()))], None, rng)]
 
-    def sample(self, env_index: int, episode: int) -> Dict[str, Any]:
+    def sample(self, env_index: int, episode: int) -> dict[str, Any]:
         rng = np.random.default_rng([self.seed, int(env_index), int(episode)])
         p_obs, p_dyn = float(self.cfg["p_observation"]), float(self.cfg["p_dynamics"])
         if self.cfg["mode"] == "single":
@@ -127,9 +144,13 @@ class StressorSampler:
         from epistrap.envs.make import condition_of
 
         condition = condition_of(obs_on, dyn_on)
-        return {"name": "randomized", "onset": onset, "condition": condition,
-                "observation": self._pick("observation", rng) if obs_on else [],
-                "dynamics": self._pick("dynamics", rng) if dyn_on else []}
+        return {
+            "name": "randomized",
+            "onset": onset,
+            "condition": condition,
+            "observation": self._pick("observation", rng) if obs_on else [],
+            "dynamics": self._pick("dynamics", rng) if dyn_on else [],
+        }
 
 
 class RandomizedStressorEnv(gym.Wrapper):
@@ -142,9 +163,14 @@ class RandomizedStressorEnv(gym.Wrapper):
         from epistrap.envs import stressors as S
 
         super().__init__(S.PrivilegedChannel(base, 0))
-        self.base, self.env_cfg, self.sampler, self.env_index = base, _plain(env_cfg), sampler, int(env_index)
+        self.base, self.env_cfg, self.sampler, self.env_index = (
+            base,
+            _plain(env_cfg),
+            sampler,
+            int(env_index),
+        )
         self.episode, self._ended = -1, True
-        self.current: Dict[str, Any] | None = None
+        self.current: dict[str, Any] | None = None
 
     def _restore_nominal(self) -> None:
         from epistrap.envs.stressors import _DynamicsStressor
@@ -174,7 +200,9 @@ class RandomizedStressorEnv(gym.Wrapper):
         env, k = self.env, 0
         while env is not self.base:
             if hasattr(env, "_rng"):
-                env._rng = np.random.default_rng([self.sampler.seed, self.env_index, self.episode, k])
+                env._rng = np.random.default_rng(
+                    [self.sampler.seed, self.env_index, self.episode, k]
+                )
                 k += 1
             env = env.env
 

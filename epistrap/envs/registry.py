@@ -16,7 +16,9 @@ def _load(group: str, name: str):
     return cfg
 
 
-def make_condition_env(env: str = "walker2d", condition: str = "C4", stressor: str = "combined", **overrides):
+def make_condition_env(
+    env: str = "walker2d", condition: str = "C4", stressor: str = "combined", **overrides
+):
     """``overrides`` patch the stressor (e.g. ``gym.make(id, onset=100)``)."""
     stressor_cfg = _load("stressor", stressor)
     for k, v in overrides.items():

@@ -37,7 +37,9 @@ def validate_risk(risk: Any) -> None:
         if lo >= hi:
             raise EpistrapError(f"env.risk.{name}_range={[lo, hi]}: need low < high")
         if float(_get(risk, f"{name}_margin")) <= 0:
-            raise EpistrapError(f"env.risk.{name}_margin={_get(risk, f'{name}_margin')}: must be > 0")
+            raise EpistrapError(
+                f"env.risk.{name}_margin={_get(risk, f'{name}_margin')}: must be > 0"
+            )
     if float(_get(risk, "fall_cost", 0.0)) < 0:
         raise EpistrapError(f"env.risk.fall_cost={_get(risk, 'fall_cost')}: must be >= 0")
 

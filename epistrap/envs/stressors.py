@@ -12,7 +12,8 @@ the agent-facing pipeline (TorchRL's GymWrapper) never reads ``info``.
 from __future__ import annotations
 
 from collections import deque
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import gymnasium as gym
 import mujoco

@@ -20,7 +20,7 @@ range. It does not know the true shift or delay.
 from __future__ import annotations
 
 import math
-from typing import Optional, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -56,7 +56,7 @@ def shift_with_walls(b: np.ndarray, k: int) -> np.ndarray:
         return out
     if k > 0:
         out[:, k:] = b[:, : S - k]
-        out[:, -1] += b[:, S - k:].sum(1)
+        out[:, -1] += b[:, S - k :].sum(1)
     else:
         out[:, : S + k] = b[:, -k:]
         out[:, 0] += b[:, :-k].sum(1)
@@ -68,24 +68,41 @@ def sensor_likelihood(n_cells: int, sensor_std: float) -> np.ndarray:
     cells = np.arange(n_cells)
     if sensor_std <= 0:
         return np.eye(n_cells)
-    L = np.exp(-((cells[:, None] - cells[None, :]) ** 2) / (2.0 * sensor_std ** 2))
+    L = np.exp(-((cells[:, None] - cells[None, :]) ** 2) / (2.0 * sensor_std**2))
     return L / L.sum(0, keepdims=True)
 
 
 class ToyBeliefFilter:
     """Predict-update filter of b_t(s, θ); ``joint`` is ``[S, J]`` (s first, θ second)."""
 
-    def __init__(self, n_cells: int, etas: Sequence[float], delays: Sequence[int], nominal_eta: float,
-                 onset: int, p_slip: float, sensor_std: float, init_cells: Sequence[int], max_speed: float,
-                 theta_prior: Optional[np.ndarray] = None):
+    def __init__(
+        self,
+        n_cells: int,
+        etas: Sequence[float],
+        delays: Sequence[int],
+        nominal_eta: float,
+        onset: int,
+        p_slip: float,
+        sensor_std: float,
+        init_cells: Sequence[int],
+        max_speed: float,
+        theta_prior: np.ndarray | None = None,
+    ):
         self.n_cells, self.onset, self.p_slip = int(n_cells), int(onset), float(p_slip)
         # θ grid: every (η, d) pair, η-major
         self.thetas = np.array([(e, d) for e in etas for d in delays], dtype=np.float64)
         J = len(self.thetas)
-        self.nominal_index = int(np.flatnonzero((np.isclose(self.thetas[:, 0], nominal_eta))
-                                                & (self.thetas[:, 1] == 0))[0])
+        self.nominal_index = int(
+            np.flatnonzero((np.isclose(self.thetas[:, 0], nominal_eta)) & (self.thetas[:, 1] == 0))[
+                0
+            ]
+        )
         self.nominal_eta = float(nominal_eta)
-        self.prior = np.full(J, 1.0 / J) if theta_prior is None else np.asarray(theta_prior, float) / np.sum(theta_prior)
+        self.prior = (
+            np.full(J, 1.0 / J)
+            if theta_prior is None
+            else np.asarray(theta_prior, float) / np.sum(theta_prior)
+        )
         self.offsets = displacement_offsets(max_speed, max(max(etas), nominal_eta))
         self.L = sensor_likelihood(self.n_cells, sensor_std)
         self.init_cells = np.asarray(init_cells, dtype=int)
@@ -98,9 +115,11 @@ class ToyBeliefFilter:
         return self.b.T
 
     def theta_index(self, eta: float, delay: int) -> int:
-        return int(np.flatnonzero(np.isclose(self.thetas[:, 0], eta) & (self.thetas[:, 1] == delay))[0])
+        return int(
+            np.flatnonzero(np.isclose(self.thetas[:, 0], eta) & (self.thetas[:, 1] == delay))[0]
+        )
 
-    def reset(self, reading: Optional[int]) -> np.ndarray:
+    def reset(self, reading: int | None) -> np.ndarray:
         """Prior at t = 0 (uniform over the initial cells, θ nominal), then the first reading."""
         self.b[:] = 0.0
         self.b[self.nominal_index, self.init_cells] = 1.0 / len(self.init_cells)
@@ -127,7 +146,7 @@ class ToyBeliefFilter:
         self.b = new
         self.t += 1
 
-    def update(self, reading: Optional[int]) -> None:
+    def update(self, reading: int | None) -> None:
         """Bayes update with a reading (None = dropped: no information, no update)."""
         if reading is None:
             return
@@ -136,7 +155,7 @@ class ToyBeliefFilter:
         if total > 0:  # a zero-likelihood reading would mean a model mismatch; keep the prior then
             self.b = post / total
 
-    def step(self, command: float, reading: Optional[int]) -> np.ndarray:
+    def step(self, command: float, reading: int | None) -> np.ndarray:
         self.predict(command)
         self.update(reading)
         return self.joint
@@ -148,4 +167,3 @@ def truth_nll(joint: np.ndarray, theta_index: int) -> float:
     belief is certain of the truth; log |Θ| = uniform over the grid."""
     p = float(np.asarray(joint).sum(0)[int(theta_index)])
     return float(-np.log(max(p, 1e-300)))
-

@@ -20,7 +20,6 @@ observation returned after t steps is perturbed iff t ≥ onset.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Optional
 
 import gymnasium as gym
 import numpy as np
@@ -38,11 +37,25 @@ from epistrap.utils import EpistrapError
 class ToyRobotEnv(gym.Env):
     metadata = {"render_modes": ["ansi"], "render_fps": 4}
 
-    def __init__(self, n_cells: int = 41, etas: Sequence[float] = (1.0, 0.75, 0.5), max_delay: int = 3,
-                 nominal_eta: float = 1.0, onset: int = 40, shift: float = 0.0, delay: int = 0,
-                 p_drop: float = 0.0, sensor_std: float = 1.0, p_slip: float = 0.1, max_speed: int = 2,
-                 init_spread: int = 3, continuous: bool = False, max_steps: int = 150,
-                 goal: Optional[int] = None, render_mode: Optional[str] = None):
+    def __init__(
+        self,
+        n_cells: int = 41,
+        etas: Sequence[float] = (1.0, 0.75, 0.5),
+        max_delay: int = 3,
+        nominal_eta: float = 1.0,
+        onset: int = 40,
+        shift: float = 0.0,
+        delay: int = 0,
+        p_drop: float = 0.0,
+        sensor_std: float = 1.0,
+        p_slip: float = 0.1,
+        max_speed: int = 2,
+        init_spread: int = 3,
+        continuous: bool = False,
+        max_steps: int = 150,
+        goal: int | None = None,
+        render_mode: str | None = None,
+    ):
         self.n_cells, self.onset, self.max_steps = int(n_cells), int(onset), int(max_steps)
         self.etas, self.nominal_eta = tuple(float(e) for e in etas), float(nominal_eta)
         self.max_delay, self.delay, self.shift = int(max_delay), int(delay), float(shift)
@@ -56,7 +69,9 @@ class ToyRobotEnv(gym.Env):
         self.render_mode = render_mode
         self.observation_space = spaces.Box(0.0, 1.0, shape=(2,), dtype=np.float32)
         if self.continuous:
-            self.action_space = spaces.Box(-self.max_speed, self.max_speed, shape=(1,), dtype=np.float32)
+            self.action_space = spaces.Box(
+                -self.max_speed, self.max_speed, shape=(1,), dtype=np.float32
+            )
         else:
             self.action_space = spaces.Discrete(2 * self.max_speed + 1)
         self._offsets = displacement_offsets(self.max_speed, max(max(self.etas), self.nominal_eta))
@@ -68,11 +83,17 @@ class ToyRobotEnv(gym.Env):
         if self.n_cells < 2:
             raise EpistrapError(f"toy robot n_cells must be >= 2, got {self.n_cells}")
         if not any(np.isclose(self.etas, self.nominal_eta)):
-            raise EpistrapError(f"toy robot nominal_eta={self.nominal_eta} is not in etas={self.etas}")
+            raise EpistrapError(
+                f"toy robot nominal_eta={self.nominal_eta} is not in etas={self.etas}"
+            )
         if not any(np.isclose(self.etas, self.eta_post)):
-            raise EpistrapError(f"toy robot shift={self.shift} gives eta={self.eta_post:g}, not in etas={self.etas}")
+            raise EpistrapError(
+                f"toy robot shift={self.shift} gives eta={self.eta_post:g}, not in etas={self.etas}"
+            )
         if not 0 <= self.delay <= self.max_delay:
-            raise EpistrapError(f"toy robot delay must be in [0, {self.max_delay}], got {self.delay}")
+            raise EpistrapError(
+                f"toy robot delay must be in [0, {self.max_delay}], got {self.delay}"
+            )
         for name, p in (("p_drop", self.p_drop), ("p_slip", self.p_slip)):
             if not 0 <= p <= 1:
                 raise EpistrapError(f"toy robot {name} must be in [0, 1], got {p}")
@@ -81,13 +102,28 @@ class ToyRobotEnv(gym.Env):
     def command(self, action) -> float:
         """Action -> commanded velocity (cells/step)."""
         if self.continuous:
-            return float(np.clip(np.asarray(action, dtype=np.float64).reshape(-1)[0], -self.max_speed, self.max_speed))
+            return float(
+                np.clip(
+                    np.asarray(action, dtype=np.float64).reshape(-1)[0],
+                    -self.max_speed,
+                    self.max_speed,
+                )
+            )
         return float(int(action) - self.max_speed)
 
     def make_filter(self) -> ToyBeliefFilter:
         """The exact joint filter for this env's model (θ grid = etas × {0 … max_delay})."""
-        return ToyBeliefFilter(self.n_cells, self.etas, range(self.max_delay + 1), self.nominal_eta, self.onset,
-                               self.p_slip, self.sensor_std, self.init_cells, self.max_speed)
+        return ToyBeliefFilter(
+            self.n_cells,
+            self.etas,
+            range(self.max_delay + 1),
+            self.nominal_eta,
+            self.onset,
+            self.p_slip,
+            self.sensor_std,
+            self.init_cells,
+            self.max_speed,
+        )
 
     @property
     def active(self) -> bool:
@@ -102,15 +138,26 @@ class ToyRobotEnv(gym.Env):
         return np.array([self._reading / (self.n_cells - 1), 1.0], dtype=np.float32)
 
     def _info(self, applied: float = 0.0) -> dict:
-        return {"reading": self._reading, "privileged": {
-            "state": int(self.s), "t": self.t, "onset_active": self.active, "applied_command": applied,
-            "theta": {"eta": self.eta_post if self.active else self.nominal_eta,
-                      "action_delay": self.delay if self.active else 0},
-            "observation": {"p_drop": self.p_drop if self.active else 0.0, "dropped": self._reading is None},
-        }}
+        return {
+            "reading": self._reading,
+            "privileged": {
+                "state": int(self.s),
+                "t": self.t,
+                "onset_active": self.active,
+                "applied_command": applied,
+                "theta": {
+                    "eta": self.eta_post if self.active else self.nominal_eta,
+                    "action_delay": self.delay if self.active else 0,
+                },
+                "observation": {
+                    "p_drop": self.p_drop if self.active else 0.0,
+                    "dropped": self._reading is None,
+                },
+            },
+        }
 
     # -------------------------------------------------------------------- gym API
-    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         self.s = int(self.np_random.choice(self.init_cells))
         self.t, self._actions = 0, []

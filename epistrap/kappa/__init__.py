@@ -28,13 +28,32 @@ from epistrap.kappa.estimator import (
     sigma_theta,
     validate_kappa_config,
 )
-from epistrap.kappa.registry import ESTIMATORS, estimator_from_state_dict, register_estimator
 from epistrap.kappa.exact_mi import entropies, entropy, mutual_information
 from epistrap.kappa.features import FeatureHistory, acceleration, buffer_features, episode_features
+from epistrap.kappa.registry import ESTIMATORS, estimator_from_state_dict, register_estimator
 
 __all__ = [
-    "BatchedEnsemble", "DualEnsembleEstimator", "ESTIMATORS", "estimator_from_state_dict", "register_estimator", "FeatureHistory", "KappaEstimator", "acceleration",
-    "as_kappa_config", "buffer_features", "calibrate_thresholds", "entropies", "entropy",
-    "episode_features", "grid_above", "kappa", "kappa_by_condition_from_trace", "make_estimator",
-    "mutual_information", "post_onset_table", "sigma_s", "sigma_theta", "validate_kappa_config",
+    "BatchedEnsemble",
+    "DualEnsembleEstimator",
+    "ESTIMATORS",
+    "estimator_from_state_dict",
+    "register_estimator",
+    "FeatureHistory",
+    "KappaEstimator",
+    "acceleration",
+    "as_kappa_config",
+    "buffer_features",
+    "calibrate_thresholds",
+    "entropies",
+    "entropy",
+    "episode_features",
+    "grid_above",
+    "kappa",
+    "kappa_by_condition_from_trace",
+    "make_estimator",
+    "mutual_information",
+    "post_onset_table",
+    "sigma_s",
+    "sigma_theta",
+    "validate_kappa_config",
 ]

@@ -13,7 +13,7 @@ quantile that is itself a grid multiple (0.15 with grid 0.05) moves up one step 
 from __future__ import annotations
 
 import math
-from typing import Dict, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -33,8 +33,10 @@ def grid_above(x: float, grid: float) -> float:
 
 def _samples(kappa_by_condition: Mapping[str, np.ndarray], cond: str) -> np.ndarray:
     if cond not in kappa_by_condition:
-        raise EpistrapError(f"calibration needs kappa samples for condition {cond!r}, "
-                            f"have {sorted(kappa_by_condition)}")
+        raise EpistrapError(
+            f"calibration needs kappa samples for condition {cond!r}, "
+            f"have {sorted(kappa_by_condition)}"
+        )
     x = np.asarray(kappa_by_condition[cond], dtype=np.float64).ravel()
     x = x[np.isfinite(x)]
     if x.size == 0:
@@ -42,9 +44,14 @@ def _samples(kappa_by_condition: Mapping[str, np.ndarray], cond: str) -> np.ndar
     return x
 
 
-def calibrate_thresholds(kappa_by_condition: Mapping[str, np.ndarray], baseline: str = "C1",
-                         singles: Sequence[str] = ("C2", "C3"), q_low: float = 0.95,
-                         q_high: float = 0.95, grid: float = 0.05) -> Dict[str, object]:
+def calibrate_thresholds(
+    kappa_by_condition: Mapping[str, np.ndarray],
+    baseline: str = "C1",
+    singles: Sequence[str] = ("C2", "C3"),
+    q_low: float = 0.95,
+    q_high: float = 0.95,
+    grid: float = 0.05,
+) -> dict[str, object]:
     """App. B steps 1-2 -> ``{"tau_low", "tau_high", "details"}`` (see module doc for the rule)."""
     for name, q in (("q_low", q_low), ("q_high", q_high)):
         if not 0 <= q <= 1:
@@ -54,38 +61,54 @@ def calibrate_thresholds(kappa_by_condition: Mapping[str, np.ndarray], baseline:
     tau_low = grid_above(q_base, grid)
     present = [c for c in singles if c in kappa_by_condition]
     if not present:
-        raise EpistrapError(f"calibration needs at least one single-stressor condition of {list(singles)}, "
-                            f"have {sorted(kappa_by_condition)}")
+        raise EpistrapError(
+            f"calibration needs at least one single-stressor condition of {list(singles)}, "
+            f"have {sorted(kappa_by_condition)}"
+        )
     means = {c: float(_samples(kappa_by_condition, c).mean()) for c in present}
     demanding = max(present, key=lambda c: means[c])
     q_single = float(np.quantile(_samples(kappa_by_condition, demanding), q_high))
     tau_high = max(grid_above(q_single, grid), round(tau_low + grid, 10))
     details = {
-        "baseline": baseline, "baseline_quantile": q_base, "q_low": q_low,
-        "most_demanding_single": demanding, "single_means": means,
-        "single_quantile": q_single, "q_high": q_high, "grid": grid,
+        "baseline": baseline,
+        "baseline_quantile": q_base,
+        "q_low": q_low,
+        "most_demanding_single": demanding,
+        "single_means": means,
+        "single_quantile": q_single,
+        "q_high": q_high,
+        "grid": grid,
         "tau_high_floored": tau_high > grid_above(q_single, grid),
     }
     return {"tau_low": tau_low, "tau_high": tau_high, "details": details}
 
 
-def post_onset_table(kappa_by_condition: Mapping[str, np.ndarray], tau_low: float, tau_high: float) -> pd.DataFrame:
+def post_onset_table(
+    kappa_by_condition: Mapping[str, np.ndarray], tau_low: float, tau_high: float
+) -> pd.DataFrame:
     """App. B's table: per condition the post-onset κ mean, std, p95, n, the regime of the mean,
     and the fraction of samples in each regime."""
     rows = []
     for cond in sorted(kappa_by_condition):
         x = _samples(kappa_by_condition, cond)
         codes = np.asarray(select_regime(x, tau_low, tau_high))
-        row = {"condition": cond, "kappa_mean": x.mean(), "kappa_std": x.std(),
-               "kappa_p95": np.quantile(x, 0.95), "n": x.size,
-               "regime": REGIME_NAMES[int(select_regime(float(x.mean()), tau_low, tau_high))]}
+        row = {
+            "condition": cond,
+            "kappa_mean": x.mean(),
+            "kappa_std": x.std(),
+            "kappa_p95": np.quantile(x, 0.95),
+            "n": x.size,
+            "regime": REGIME_NAMES[int(select_regime(float(x.mean()), tau_low, tau_high))],
+        }
         for code, name in enumerate(REGIME_NAMES):
             row[f"frac_{name}"] = float((codes == code).mean())
         rows.append(row)
     return pd.DataFrame(rows)
 
 
-def kappa_by_condition_from_trace(trace: pd.DataFrame, onset: int = 50, column: str = "kappa") -> Dict[str, np.ndarray]:
+def kappa_by_condition_from_trace(
+    trace: pd.DataFrame, onset: int = 50, column: str = "kappa"
+) -> dict[str, np.ndarray]:
     """Post-onset (``t >= onset``) κ samples per condition from a ``trace.csv``-shaped frame."""
     for col in ("condition", "t", column):
         if col not in trace.columns:

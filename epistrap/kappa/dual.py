@@ -22,7 +22,8 @@ empties the buffer (a new deployment); ``reset_env(i)`` only restarts env i's fe
 from __future__ import annotations
 
 import copy
-from typing import Any, Dict, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 import torch
@@ -58,11 +59,12 @@ class DualEnsembleEstimator(KappaEstimator):
     def reset_online(self) -> None:
         """Online ensemble := copy of the frozen one; empty ring buffer; fresh optimiser."""
         self.online = copy.deepcopy(self.ensemble).unfreeze()
-        self.opt = torch.optim.AdamW(self.online.parameters(), lr=self.cfg.online_lr,
-                                     weight_decay=self.cfg.weight_decay)
+        self.opt = torch.optim.AdamW(
+            self.online.parameters(), lr=self.cfg.online_lr, weight_decay=self.cfg.weight_decay
+        )
         self._clear_buffer()
 
-    def pretrain(self, obs_episodes, act_episodes) -> Dict[str, float]:
+    def pretrain(self, obs_episodes, act_episodes) -> dict[str, float]:
         out = super().pretrain(obs_episodes, act_episodes)
         self.reset_online()
         return out
@@ -75,10 +77,16 @@ class DualEnsembleEstimator(KappaEstimator):
         """Append rows (normalised targets) to the ring buffer with fresh bootstrap masks, in one
         indexed write (the masks are drawn row by row from the same stream as before)."""
         B, n = self.buf_x.shape[0], x.shape[0]
-        masks = (torch.rand(n, self.cfg.members, generator=self._gen) < self.cfg.online_mask_prob).float()
+        masks = (
+            torch.rand(n, self.cfg.members, generator=self._gen) < self.cfg.online_mask_prob
+        ).float()
         pos = (self.buf_pos + torch.arange(n)) % B
         keep = slice(max(0, n - B), n)  # more rows than the buffer holds: the last B win
-        self.buf_x[pos[keep]], self.buf_y[pos[keep]], self.buf_w[pos[keep]] = x[keep], yn[keep], w[keep]
+        self.buf_x[pos[keep]], self.buf_y[pos[keep]], self.buf_w[pos[keep]] = (
+            x[keep],
+            yn[keep],
+            w[keep],
+        )
         self.buf_mask[pos[keep]] = masks[keep]
         self.buf_pos = int((self.buf_pos + n) % B)
         self.buf_n = min(self.buf_n + n, B)
@@ -114,7 +122,7 @@ class DualEnsembleEstimator(KappaEstimator):
         Dynamics Information-Seeking, score several actions by calling this once per candidate."""
         return self.info_gain(self.history.peek(obs, actions))
 
-    def _score(self, x, yn, sel, active, masked_dims, delay_steps, po) -> Dict[str, np.ndarray]:
+    def _score(self, x, yn, sel, active, masked_dims, delay_steps, po) -> dict[str, np.ndarray]:
         out = super()._score(x, yn, sel, active, masked_dims, delay_steps, po)
         out["info_gain"] = self.info_gain(x, sel)  # before learning from this outcome
         return out
@@ -126,7 +134,7 @@ class DualEnsembleEstimator(KappaEstimator):
         self.update_online()
 
     # ----------------------------------------------------------------- persistence
-    def state_dict(self) -> Dict[str, Any]:
+    def state_dict(self) -> dict[str, Any]:
         sd = super().state_dict()
         sd["online"] = {k: v.detach().clone() for k, v in self.online.state_dict().items()}
         return sd

@@ -13,7 +13,6 @@ is the same as M independent optimisations of the same per-member loss.
 from __future__ import annotations
 
 import math
-from typing import List, Optional
 
 import numpy as np
 import torch
@@ -42,10 +41,22 @@ class BatchedEnsemble(nn.Module):
     After ``fit``, ``bootstrap_indices`` ([M, N] long) holds the rows each member was trained on.
     """
 
-    def __init__(self, in_dim: int, out_dim: int, members: int = 5, hidden: int = 64, seed: int = 0,
-                 probabilistic: bool = False):
+    def __init__(
+        self,
+        in_dim: int,
+        out_dim: int,
+        members: int = 5,
+        hidden: int = 64,
+        seed: int = 0,
+        probabilistic: bool = False,
+    ):
         super().__init__()
-        self.in_dim, self.out_dim, self.members, self.hidden = int(in_dim), int(out_dim), int(members), int(hidden)
+        self.in_dim, self.out_dim, self.members, self.hidden = (
+            int(in_dim),
+            int(out_dim),
+            int(members),
+            int(hidden),
+        )
         self.probabilistic = bool(probabilistic)
         g = torch.Generator().manual_seed(int(seed))
 
@@ -59,14 +70,16 @@ class BatchedEnsemble(nn.Module):
         width = 2 * self.out_dim if self.probabilistic else self.out_dim  # [mean; log-variance]
         self.w2 = uniform((M, H, width), H)
         self.b2 = uniform((M, 1, width), H)
-        if self.probabilistic:  # PETS / mbrl-lib GaussianMLP: learned soft bounds on the log-variance
+        if (
+            self.probabilistic
+        ):  # PETS / mbrl-lib GaussianMLP: learned soft bounds on the log-variance
             self.max_logvar = nn.Parameter(torch.full((M, 1, self.out_dim), 0.5))
             self.min_logvar = nn.Parameter(torch.full((M, 1, self.out_dim), -10.0))
         self.register_buffer("in_mean", torch.zeros(self.in_dim))
         self.register_buffer("in_std", torch.ones(self.in_dim))
         self.register_buffer("out_mean", torch.zeros(self.out_dim))
         self.register_buffer("out_std", torch.ones(self.out_dim))
-        self.bootstrap_indices: Optional[torch.Tensor] = None
+        self.bootstrap_indices: torch.Tensor | None = None
         self.frozen = False
 
     # ----------------------------------------------------------------- normalisation
@@ -95,7 +108,7 @@ class BatchedEnsemble(nn.Module):
         out = torch.baddbmm(self.b2, h, self.w2)
         if not self.probabilistic:
             return out, None
-        mean, raw = out[..., :self.out_dim], out[..., self.out_dim:]
+        mean, raw = out[..., : self.out_dim], out[..., self.out_dim :]
         logvar = self.max_logvar - torch.nn.functional.softplus(self.max_logvar - raw)
         return mean, self.min_logvar + torch.nn.functional.softplus(logvar - self.min_logvar)
 
@@ -122,8 +135,16 @@ class BatchedEnsemble(nn.Module):
         return self.denormalise_targets(self.predict_normalised(x))
 
     # -------------------------------------------------------------------------- fit
-    def fit(self, inputs, targets, epochs: int = 300, lr: float = 1e-3, weight_decay: float = 1e-5,
-            batch_size: int = 64, seed: int = 0) -> List[float]:
+    def fit(
+        self,
+        inputs,
+        targets,
+        epochs: int = 300,
+        lr: float = 1e-3,
+        weight_decay: float = 1e-5,
+        batch_size: int = 64,
+        seed: int = 0,
+    ) -> list[float]:
         """Fit the normalisers on the whole buffer, then train member m on its own bootstrap
         resample (N rows drawn with replacement) with minibatch AdamW, all members in one batched
         optimisation. Loss: normalised MSE, or Gaussian NLL for a probabilistic ensemble. Returns
@@ -143,17 +164,25 @@ class BatchedEnsemble(nn.Module):
         losses = []
         for _ in range(int(epochs)):
             # each member visits its own bootstrap sample in its own random order
-            order = self.bootstrap_indices.gather(1, torch.argsort(torch.rand(M, n, generator=g), dim=1))
+            order = self.bootstrap_indices.gather(
+                1, torch.argsort(torch.rand(M, n, generator=g), dim=1)
+            )
             total = 0.0
             for start in range(0, n, bs):
-                rows = order[:, start:start + bs]  # [M, b]
+                rows = order[:, start : start + bs]  # [M, b]
                 pred, logvar = self.forward_dist(xn[rows])
                 # per-member mean, summed: member m's gradient is that of its own loss
                 if logvar is None:
                     loss = ((pred - yn[rows]) ** 2).mean(dim=(1, 2)).sum()
                 else:  # Gaussian NLL (constant dropped) + PETS's pull on the log-variance bounds
-                    nll = ((pred - yn[rows]) ** 2 * torch.exp(-logvar) + logvar).mean(dim=(1, 2)).sum()
-                    loss = nll + 0.01 * (self.max_logvar.sum() - self.min_logvar.sum()) / self.out_dim
+                    nll = (
+                        ((pred - yn[rows]) ** 2 * torch.exp(-logvar) + logvar)
+                        .mean(dim=(1, 2))
+                        .sum()
+                    )
+                    loss = (
+                        nll + 0.01 * (self.max_logvar.sum() - self.min_logvar.sum()) / self.out_dim
+                    )
                 opt.zero_grad(set_to_none=True)
                 loss.backward()
                 opt.step()
@@ -162,7 +191,7 @@ class BatchedEnsemble(nn.Module):
         self.eval()
         return losses
 
-    def freeze(self) -> "BatchedEnsemble":
+    def freeze(self) -> BatchedEnsemble:
         """Stop all learning: requires_grad False and eval mode (paper: frozen after T_pre, since
         continued training would learn the shifted dynamics and mask the fault)."""
         for p in self.parameters():
@@ -171,7 +200,7 @@ class BatchedEnsemble(nn.Module):
         self.frozen = True
         return self
 
-    def unfreeze(self) -> "BatchedEnsemble":
+    def unfreeze(self) -> BatchedEnsemble:
         for p in self.parameters():
             p.requires_grad_(True)
         self.train()

@@ -33,7 +33,8 @@ and silence σ_θ under ``moments``; median/MAD ignore them.
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Dict, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import torch
@@ -41,7 +42,12 @@ import torch
 from epistrap.config import KappaConfig
 from epistrap.kappa.ensemble import BatchedEnsemble
 from epistrap.kappa.features import FeatureHistory, buffer_features
-from epistrap.kappa.registry import estimator_class, estimator_from_state_dict, estimator_names, register_estimator
+from epistrap.kappa.registry import (
+    estimator_class,
+    estimator_from_state_dict,
+    estimator_names,
+    register_estimator,
+)
 from epistrap.utils import EpistrapError
 
 MSE_DIMS = ("observed", "all")
@@ -105,25 +111,42 @@ def validate_kappa_config(cfg: Any) -> KappaConfig:
     """Value checks a type cannot express; raises EpistrapError naming the bad value."""
     cfg = as_kappa_config(cfg)
     checks = [
-        (cfg.name in estimator_names(), f"kappa.name must be one of {'|'.join(estimator_names())}, got {cfg.name!r}"),
+        (
+            cfg.name in estimator_names(),
+            f"kappa.name must be one of {'|'.join(estimator_names())}, got {cfg.name!r}",
+        ),
         (cfg.members >= 1, f"kappa.members (ensemble size M) must be >= 1, got {cfg.members}"),
         (cfg.hidden >= 1, f"kappa.hidden must be >= 1, got {cfg.hidden}"),
         (cfg.t_pre >= 3, f"kappa.t_pre must be >= 3 (acc_t needs two past steps), got {cfg.t_pre}"),
         (cfg.clip_c > 0, f"kappa.clip_c (clip ceiling C) must be > 0, got {cfg.clip_c}"),
         (cfg.c_tau >= 0, f"kappa.c_tau must be >= 0, got {cfg.c_tau}"),
-        (cfg.sigma_theta in SIGMA_THETA_VARIANTS,
-         f"kappa.sigma_theta must be one of {'|'.join(SIGMA_THETA_VARIANTS)}, got {cfg.sigma_theta!r}"),
-        (cfg.mse_dims in MSE_DIMS, f"kappa.mse_dims must be one of {'|'.join(MSE_DIMS)}, got {cfg.mse_dims!r}"),
-        (cfg.noise_floor in NOISE_FLOORS, f"kappa.noise_floor must be one of {'|'.join(NOISE_FLOORS)}, got {cfg.noise_floor!r}"),
+        (
+            cfg.sigma_theta in SIGMA_THETA_VARIANTS,
+            f"kappa.sigma_theta must be one of {'|'.join(SIGMA_THETA_VARIANTS)}, got {cfg.sigma_theta!r}",
+        ),
+        (
+            cfg.mse_dims in MSE_DIMS,
+            f"kappa.mse_dims must be one of {'|'.join(MSE_DIMS)}, got {cfg.mse_dims!r}",
+        ),
+        (
+            cfg.noise_floor in NOISE_FLOORS,
+            f"kappa.noise_floor must be one of {'|'.join(NOISE_FLOORS)}, got {cfg.noise_floor!r}",
+        ),
         (0 < cfg.holdout_frac < 1, f"kappa.holdout_frac must be in (0, 1), got {cfg.holdout_frac}"),
-        (cfg.standardise in STANDARDISE, f"kappa.standardise must be one of {'|'.join(STANDARDISE)}, got {cfg.standardise!r}"),
+        (
+            cfg.standardise in STANDARDISE,
+            f"kappa.standardise must be one of {'|'.join(STANDARDISE)}, got {cfg.standardise!r}",
+        ),
         (cfg.epochs >= 1, f"kappa.epochs must be >= 1, got {cfg.epochs}"),
         (cfg.lr > 0, f"kappa.lr must be > 0, got {cfg.lr}"),
         (cfg.batch_size >= 1, f"kappa.batch_size must be >= 1, got {cfg.batch_size}"),
         (cfg.online_lr > 0, f"kappa.online_lr must be > 0, got {cfg.online_lr}"),
         (cfg.online_steps >= 0, f"kappa.online_steps must be >= 0, got {cfg.online_steps}"),
         (cfg.online_buffer >= 1, f"kappa.online_buffer must be >= 1, got {cfg.online_buffer}"),
-        (0 < cfg.online_mask_prob <= 1, f"kappa.online_mask_prob must be in (0, 1], got {cfg.online_mask_prob}"),
+        (
+            0 < cfg.online_mask_prob <= 1,
+            f"kappa.online_mask_prob must be in (0, 1], got {cfg.online_mask_prob}",
+        ),
     ]
     for ok, msg in checks:
         if not ok:
@@ -143,7 +166,11 @@ def per_dim_score(mean, var, yn, variant: str = "paper", weights=None):
       disagreement relative to the predicted noise; yn does not enter.
     """
     mean, var, yn = np.asarray(mean, float), np.asarray(var, float), np.asarray(yn, float)
-    w = np.full(mean.shape[:2] + (1,), 1.0 / mean.shape[0]) if weights is None else np.asarray(weights, float)
+    w = (
+        np.full(mean.shape[:2] + (1,), 1.0 / mean.shape[0])
+        if weights is None
+        else np.asarray(weights, float)
+    )
     if variant == "paper":
         return (((mean - yn) ** 2) * w).sum(0)
     mu = (mean * w).sum(0)
@@ -154,7 +181,9 @@ def per_dim_score(mean, var, yn, variant: str = "paper", weights=None):
         return 0.5 * (np.log(2 * np.pi * total) + (yn - mu) ** 2 / total)
     if variant == "epistemic":
         return np.log1p(epi / ale)
-    raise EpistrapError(f"kappa.sigma_theta must be one of {'|'.join(SIGMA_THETA_VARIANTS)}, got {variant!r}")
+    raise EpistrapError(
+        f"kappa.sigma_theta must be one of {'|'.join(SIGMA_THETA_VARIANTS)}, got {variant!r}"
+    )
 
 
 # ------------------------------------------------------------------------ estimator
@@ -174,15 +203,23 @@ class KappaEstimator:
         self.cfg = validate_kappa_config(cfg)
         self.obs_dim, self.act_dim = int(obs_dim), int(act_dim)
         self.in_dim = 2 * self.obs_dim + self.act_dim
-        self.ensemble = BatchedEnsemble(self.in_dim, self.obs_dim, self.cfg.members, self.cfg.hidden, self.cfg.seed,
-                                        probabilistic=self.cfg.sigma_theta != "paper")
+        self.ensemble = BatchedEnsemble(
+            self.in_dim,
+            self.obs_dim,
+            self.cfg.members,
+            self.cfg.hidden,
+            self.cfg.seed,
+            probabilistic=self.cfg.sigma_theta != "paper",
+        )
         self.mu0: float | None = None
         self.sigma0: float | None = None
         self.err_mean = np.zeros(self.obs_dim)  # e̅: per-dim baseline error (module doc)
         self.err_cov = np.zeros((self.obs_dim, self.obs_dim))  # Σ of per-dim errors
         self.ale_var = np.ones(self.obs_dim)  # per-dim baseline residual variance (normalised)
-        self.err_buffer = np.zeros((0, self.obs_dim))  # per-transition per-dim buffer scores (robust)
-        self._robust_cache: Dict[bytes, tuple] = {}
+        self.err_buffer = np.zeros(
+            (0, self.obs_dim)
+        )  # per-transition per-dim buffer scores (robust)
+        self._robust_cache: dict[bytes, tuple] = {}
         self.history: FeatureHistory | None = None
 
     @property
@@ -190,22 +227,32 @@ class KappaEstimator:
         return self.mu0 is not None
 
     # ----------------------------------------------------------------- pre-training
-    def pretrain(self, obs_episodes: Sequence[np.ndarray], act_episodes: Sequence[np.ndarray]) -> Dict[str, float]:
+    def pretrain(
+        self, obs_episodes: Sequence[np.ndarray], act_episodes: Sequence[np.ndarray]
+    ) -> dict[str, float]:
         """Fit on the first ``t_pre`` baseline (C1) transitions, freeze, record μ0, σ0 (App. B
         step 1). ``obs_episodes[i]`` is ``[T_i+1, obs_dim]``, ``act_episodes[i]`` ``[T_i, act_dim]``."""
         c = self.cfg
         x, y = buffer_features(obs_episodes, act_episodes, limit=c.t_pre)
         if len(x) < c.t_pre:
-            raise EpistrapError(f"kappa pre-training needs t_pre={c.t_pre} baseline transitions, got {len(x)}")
+            raise EpistrapError(
+                f"kappa pre-training needs t_pre={c.t_pre} baseline transitions, got {len(x)}"
+            )
         if x.shape[1] != self.in_dim:
-            raise EpistrapError(f"kappa pre-training data has feature width {x.shape[1]}, expected {self.in_dim}")
+            raise EpistrapError(
+                f"kappa pre-training data has feature width {x.shape[1]}, expected {self.in_dim}"
+            )
         fit_x, fit_y, base_x, base_y = x, y, x, y
         if c.noise_floor == "holdout":  # the last rows (the latest episodes) are never fitted
             n_fit = len(x) - max(1, int(round(c.holdout_frac * len(x))))
             if n_fit < 1:
-                raise EpistrapError(f"kappa.holdout_frac={c.holdout_frac} leaves no transitions to fit of t_pre={c.t_pre}")
+                raise EpistrapError(
+                    f"kappa.holdout_frac={c.holdout_frac} leaves no transitions to fit of t_pre={c.t_pre}"
+                )
             fit_x, fit_y, base_x, base_y = x[:n_fit], y[:n_fit], x[n_fit:], y[n_fit:]
-        losses = self.ensemble.fit(fit_x, fit_y, c.epochs, c.lr, c.weight_decay, c.batch_size, c.seed)
+        losses = self.ensemble.fit(
+            fit_x, fit_y, c.epochs, c.lr, c.weight_decay, c.batch_size, c.seed
+        )
         self.ensemble.freeze()
         err, resid = self._per_dim_errors(base_x, base_y, oob=c.noise_floor == "oob")
         self.err_mean = err.mean(0)
@@ -214,20 +261,35 @@ class KappaEstimator:
         self.err_buffer, self._robust_cache = err, {}
         mse = err.sum(1)
         self.mu0, self.sigma0 = float(mse.mean()), float(mse.std())
-        return {"mu0": self.mu0, "sigma0": self.sigma0, "n": int(len(x)), "n_baseline": int(len(base_x)),
-                "final_loss": float(losses[-1])}
+        return {
+            "mu0": self.mu0,
+            "sigma0": self.sigma0,
+            "n": int(len(x)),
+            "n_baseline": int(len(base_x)),
+            "final_loss": float(losses[-1]),
+        }
 
     def _per_dim_errors(self, x, y, oob: bool = False):
         """Per-transition per-dim score (``per_dim_score`` of ``kappa.sigma_theta``) and
         ensemble-mean residual, normalised units. ``oob``: only members that did not train on
         the transition count (rows with no such member are dropped); the epistemic variant
         always uses every member (disagreement needs them all)."""
-        mean, var = (t.double().numpy() for t in self.ensemble.predict_dist_normalised(x))  # [M, B, d]
-        yn = self.ensemble.normalise_targets(torch.as_tensor(y, dtype=torch.float32)).double().numpy()
+        mean, var = (
+            t.double().numpy() for t in self.ensemble.predict_dist_normalised(x)
+        )  # [M, B, d]
+        yn = (
+            self.ensemble.normalise_targets(torch.as_tensor(y, dtype=torch.float32))
+            .double()
+            .numpy()
+        )
         m, b = mean.shape[:2]
         weights = np.full((m, b), 1.0 / m)
         keep = np.ones(b, dtype=bool)
-        if oob and self.ensemble.bootstrap_indices is not None and self.cfg.sigma_theta != "epistemic":
+        if (
+            oob
+            and self.ensemble.bootstrap_indices is not None
+            and self.cfg.sigma_theta != "epistemic"
+        ):
             out_of_bag = np.ones((m, b), dtype=bool)
             for k, idx in enumerate(self.ensemble.bootstrap_indices.numpy()):
                 out_of_bag[k, idx] = False
@@ -252,7 +314,9 @@ class KappaEstimator:
         arr = np.asarray(masked_dims)
         if arr.dtype == bool and arr.ndim == 2:
             if arr.shape != (n, self.obs_dim):
-                raise EpistrapError(f"masked-dims matrix has shape {arr.shape}, expected {(n, self.obs_dim)}")
+                raise EpistrapError(
+                    f"masked-dims matrix has shape {arr.shape}, expected {(n, self.obs_dim)}"
+                )
             return arr
         bad = [j for j in masked_dims if not 0 <= int(j) < self.obs_dim]
         if bad:
@@ -268,8 +332,17 @@ class KappaEstimator:
             return ~(masked & active[:, None])
         return np.ones((n, self.obs_dim), dtype=bool)
 
-    def step(self, obs, action, next_obs, active, masked_dims: Sequence[int] = (), delay_steps: int = 0,
-             po=None, mask_active=None) -> Dict[str, np.ndarray]:
+    def step(
+        self,
+        obs,
+        action,
+        next_obs,
+        active,
+        masked_dims: Sequence[int] = (),
+        delay_steps: int = 0,
+        po=None,
+        mask_active=None,
+    ) -> dict[str, np.ndarray]:
         """One transition per env (arrays ``[N, ·]``) -> dict of ``[N]`` arrays ``sigma_theta,
         sigma_s, kappa, mse``. ``active`` [N] marks envs past onset; ``masked_dims`` and
         ``delay_steps`` describe the stressor in force there: one list / int for all envs, or per
@@ -286,25 +359,33 @@ class KappaEstimator:
         if self.history is None:
             self.reset(n)
         if self.history.n_envs != n:
-            raise EpistrapError(f"kappa estimator was reset for {self.history.n_envs} envs, got {n}")
+            raise EpistrapError(
+                f"kappa estimator was reset for {self.history.n_envs} envs, got {n}"
+            )
         active = np.broadcast_to(np.asarray(active, dtype=bool), (n,))
         inputs = self.history.features(obs, np.asarray(action, dtype=np.float64).reshape(n, -1))
         x = torch.as_tensor(inputs, dtype=torch.float32)
         yn = self.ensemble.normalise_targets(torch.as_tensor(next_obs - obs, dtype=torch.float32))
-        mask_active = active if mask_active is None else np.broadcast_to(np.asarray(mask_active, dtype=bool), (n,))
+        mask_active = (
+            active
+            if mask_active is None
+            else np.broadcast_to(np.asarray(mask_active, dtype=bool), (n,))
+        )
         masked = self.masked_matrix(n, masked_dims)  # once per step: selection and PO both use it
         sel = self.selection(n, mask_active, masked)
         out = self._score(x, yn, sel, active, masked, delay_steps, po)
         self._after_step(x, yn, sel, active, out)
         return out
 
-    def _score(self, x, yn, sel, active, masked_dims, delay_steps, po) -> Dict[str, np.ndarray]:
+    def _score(self, x, yn, sel, active, masked_dims, delay_steps, po) -> dict[str, np.ndarray]:
         if self.cfg.sigma_theta == "paper":
             pred = self.ensemble.predict_normalised(x)
             err = ((pred - yn) ** 2).mean(0).double().numpy()  # [N, d], member mean
         else:
             mean, var = (t.double() for t in self.ensemble.predict_dist_normalised(x))
-            err = per_dim_score(mean.numpy(), var.numpy(), yn.double().numpy(), self.cfg.sigma_theta)
+            err = per_dim_score(
+                mean.numpy(), var.numpy(), yn.double().numpy(), self.cfg.sigma_theta
+            )
         w = sel.astype(np.float64)
         mse = (err * w).sum(1)
         if self.cfg.standardise == "robust":
@@ -314,20 +395,34 @@ class KappaEstimator:
             sigma0 = np.sqrt(np.maximum(((w @ self.err_cov) * w).sum(1), 0.0))
         s_theta = sigma_theta(mse, mu0, sigma0, self.cfg.clip_c)
         ok = sigma0 > _EPS
-        z_theta = (mse - mu0) / np.where(ok, sigma0, 1.0) * ok  # unclipped: the change-point baselines' stream
+        z_theta = (
+            (mse - mu0) / np.where(ok, sigma0, 1.0) * ok
+        )  # unclipped: the change-point baselines' stream
         if po is None:
             po = masked_dims.sum(1) / self.obs_dim  # masked_dims: the [N, d] matrix from step()
-        s_s = sigma_s(np.broadcast_to(np.asarray(po, float), active.shape),
-                      np.broadcast_to(np.asarray(delay_steps, float), active.shape), self.cfg.c_tau, active)
+        s_s = sigma_s(
+            np.broadcast_to(np.asarray(po, float), active.shape),
+            np.broadcast_to(np.asarray(delay_steps, float), active.shape),
+            self.cfg.c_tau,
+            active,
+        )
         s_theta, s_s = np.asarray(s_theta), np.asarray(s_s)
-        return {"sigma_theta": s_theta, "sigma_s": s_s, "kappa": kappa(s_theta, s_s), "mse": mse, "z_theta": z_theta}
+        return {
+            "sigma_theta": s_theta,
+            "sigma_s": s_s,
+            "kappa": kappa(s_theta, s_s),
+            "mse": mse,
+            "z_theta": z_theta,
+        }
 
     def robust_baseline(self, sel: np.ndarray) -> tuple:
         """``kappa.standardise=robust``: per env, the median and 1.4826·MAD of the buffer's
         scores summed over that env's selected dims (``[N]`` each; cached per selection)."""
         if len(self.err_buffer) == 0:
-            raise EpistrapError("kappa.standardise=robust needs the buffer scores of pre-training "
-                                "(this state was saved without them: pre-train again)")
+            raise EpistrapError(
+                "kappa.standardise=robust needs the buffer scores of pre-training "
+                "(this state was saved without them: pre-train again)"
+            )
         mu0, sigma0 = np.empty(len(sel)), np.empty(len(sel))
         for i, row in enumerate(sel):
             key = row.tobytes()
@@ -342,21 +437,29 @@ class KappaEstimator:
         """Hook for the dual ensemble's online update; the frozen estimator learns nothing."""
 
     # ----------------------------------------------------------------- persistence
-    def state_dict(self) -> Dict[str, Any]:
+    def state_dict(self) -> dict[str, Any]:
         """Everything needed to rebuild (tensors and plain Python only: loads with weights_only)."""
         return {
-            "kind": self.kind, "version": 1, "config": dataclasses.asdict(self.cfg),
-            "obs_dim": self.obs_dim, "act_dim": self.act_dim,
+            "kind": self.kind,
+            "version": 1,
+            "config": dataclasses.asdict(self.cfg),
+            "obs_dim": self.obs_dim,
+            "act_dim": self.act_dim,
             "ensemble": {k: v.clone() for k, v in self.ensemble.state_dict().items()},
-            "mu0": self.mu0, "sigma0": self.sigma0,
-            "err_mean": torch.as_tensor(self.err_mean), "err_cov": torch.as_tensor(self.err_cov),
-            "ale_var": torch.as_tensor(self.ale_var), "err_buffer": torch.as_tensor(self.err_buffer),
+            "mu0": self.mu0,
+            "sigma0": self.sigma0,
+            "err_mean": torch.as_tensor(self.err_mean),
+            "err_cov": torch.as_tensor(self.err_cov),
+            "ale_var": torch.as_tensor(self.ale_var),
+            "err_buffer": torch.as_tensor(self.err_buffer),
         }
 
     def load_state_dict(self, sd: Mapping[str, Any]) -> None:
         if sd.get("obs_dim") != self.obs_dim or sd.get("act_dim") != self.act_dim:
-            raise EpistrapError(f"kappa state is for obs_dim={sd.get('obs_dim')}, act_dim={sd.get('act_dim')}; "
-                                f"this estimator has {self.obs_dim}, {self.act_dim}")
+            raise EpistrapError(
+                f"kappa state is for obs_dim={sd.get('obs_dim')}, act_dim={sd.get('act_dim')}; "
+                f"this estimator has {self.obs_dim}, {self.act_dim}"
+            )
         self.ensemble.load_state_dict(sd["ensemble"])
         self.ensemble.freeze()
         self.mu0, self.sigma0 = sd["mu0"], sd["sigma0"]
@@ -364,11 +467,13 @@ class KappaEstimator:
         self.err_cov = np.asarray(sd["err_cov"], dtype=np.float64)
         self.ale_var = np.asarray(sd["ale_var"], dtype=np.float64)
         # states saved before kappa.standardise existed carry no buffer scores (moments only)
-        self.err_buffer = np.asarray(sd.get("err_buffer", np.zeros((0, self.obs_dim))), dtype=np.float64)
+        self.err_buffer = np.asarray(
+            sd.get("err_buffer", np.zeros((0, self.obs_dim))), dtype=np.float64
+        )
         self._robust_cache = {}
 
     @classmethod
-    def from_state_dict(cls, sd: Mapping[str, Any]) -> "KappaEstimator":
+    def from_state_dict(cls, sd: Mapping[str, Any]) -> KappaEstimator:
         """Rebuild this class from ``state_dict()`` (any kind: ``registry.estimator_from_state_dict``)."""
         if cls is KappaEstimator and sd.get("kind", cls.kind) != cls.kind:
             return estimator_from_state_dict(sd)
@@ -376,11 +481,11 @@ class KappaEstimator:
         est.load_state_dict(sd)
         return est
 
-    def clone(self) -> "KappaEstimator":
+    def clone(self) -> KappaEstimator:
         """An independent copy in the same state (weights, baseline statistics)."""
         return type(self).from_state_dict(self.state_dict())
 
-    def summary(self) -> Dict[str, Any]:
+    def summary(self) -> dict[str, Any]:
         """Baseline statistics for ``summary.json`` (μ0, σ0 of every dim; under
         ``standardise=robust`` the z-score uses the median/MAD of the selection instead)."""
         return {"mu0": self.mu0, "sigma0": self.sigma0, "standardise": self.cfg.standardise}

@@ -38,7 +38,13 @@ def entropies(joint) -> dict:
     h_theta = entropy(p.sum(-2), axis=-1)
     h_joint = entropy(p, axis=(-2, -1))
     mi = np.maximum(h_s + h_theta - h_joint, 0.0)  # ≥ 0 analytically; clip rounding noise
-    return {"H_s": h_s, "H_theta": h_theta, "H_joint": h_joint, "H_s_given_theta": h_joint - h_theta, "I": mi}
+    return {
+        "H_s": h_s,
+        "H_theta": h_theta,
+        "H_joint": h_joint,
+        "H_s_given_theta": h_joint - h_theta,
+        "I": mi,
+    }
 
 
 def mutual_information(joint):

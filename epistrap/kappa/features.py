@@ -11,7 +11,7 @@ so the first two transitions of an episode look alike in both.
 
 from __future__ import annotations
 
-from typing import Sequence, Tuple
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -21,7 +21,7 @@ def acceleration(o_t: np.ndarray, o_tm1: np.ndarray, o_tm2: np.ndarray) -> np.nd
     return o_t - 2.0 * o_tm1 + o_tm2
 
 
-def episode_features(obs: np.ndarray, actions: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+def episode_features(obs: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """One episode -> (inputs ``[T, 2·d_o + d_a]``, targets ``[T, d_o]``).
 
     ``obs`` is ``[T+1, d_o]`` (o_0 … o_T), ``actions`` is ``[T, d_a]`` (a_0 … a_{T−1}); if ``obs``
@@ -36,18 +36,21 @@ def episode_features(obs: np.ndarray, actions: np.ndarray) -> Tuple[np.ndarray, 
     T = min(len(act), len(obs) - 1)
     if T <= 0:
         return np.zeros((0, 2 * obs.shape[1] + act.shape[1])), np.zeros((0, obs.shape[1]))
-    padded = np.concatenate([obs[:1], obs[:1], obs[: T + 1]], axis=0)  # edge padding, see module doc
-    o_t, o_tm1, o_tm2 = padded[2: T + 2], padded[1: T + 1], padded[0:T]
+    padded = np.concatenate(
+        [obs[:1], obs[:1], obs[: T + 1]], axis=0
+    )  # edge padding, see module doc
+    o_t, o_tm1, o_tm2 = padded[2 : T + 2], padded[1 : T + 1], padded[0:T]
     inputs = np.concatenate([o_t, acceleration(o_t, o_tm1, o_tm2), act[:T]], axis=1)
-    targets = obs[1: T + 1] - obs[:T]
+    targets = obs[1 : T + 1] - obs[:T]
     return inputs, targets
 
 
-def buffer_features(obs_episodes: Sequence[np.ndarray], act_episodes: Sequence[np.ndarray],
-                    limit: int | None = None) -> Tuple[np.ndarray, np.ndarray]:
+def buffer_features(
+    obs_episodes: Sequence[np.ndarray], act_episodes: Sequence[np.ndarray], limit: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Concatenate ``episode_features`` over episodes in order, keeping the first ``limit`` rows."""
     xs, ys, n = [], [], 0
-    for o, a in zip(obs_episodes, act_episodes):
+    for o, a in zip(obs_episodes, act_episodes, strict=False):
         x, y = episode_features(o, a)
         xs.append(x)
         ys.append(y)

@@ -16,11 +16,12 @@ This module imports no estimator, so estimators may import it without a circle;
 
 from __future__ import annotations
 
-from typing import Any, Dict, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 from epistrap.utils import EpistrapError
 
-ESTIMATORS: Dict[str, type] = {}
+ESTIMATORS: dict[str, type] = {}
 
 
 def register_estimator(cls: type) -> type:
@@ -36,7 +37,9 @@ def estimator_names() -> tuple:
 
 def estimator_class(name: str) -> type:
     if name not in ESTIMATORS:
-        raise EpistrapError(f"kappa.name must be one of {'|'.join(estimator_names())}, got {name!r}")
+        raise EpistrapError(
+            f"kappa.name must be one of {'|'.join(estimator_names())}, got {name!r}"
+        )
     return ESTIMATORS[name]
 
 

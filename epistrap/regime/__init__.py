@@ -16,6 +16,16 @@ from epistrap.regime.selector import (
 )
 
 __all__ = [
-    "HIGH", "LOW", "REGIME_NAMES", "TRANSITION", "alpha", "check_thresholds", "delta",
-    "regime_names", "resolve_thresholds", "schedules", "select_regime", "validate_regime_config",
+    "HIGH",
+    "LOW",
+    "REGIME_NAMES",
+    "TRANSITION",
+    "alpha",
+    "check_thresholds",
+    "delta",
+    "regime_names",
+    "resolve_thresholds",
+    "schedules",
+    "select_regime",
+    "validate_regime_config",
 ]

@@ -12,7 +12,8 @@ The regime acted on at step t is the one κ gave at step t−1 (κ_t needs o_{t+
 
 from __future__ import annotations
 
-from typing import Any, Callable, Tuple
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -24,7 +25,11 @@ class DISController:
     ``score(candidates [N, a]) -> [N]`` is the expected IG of each env's candidate."""
 
     def __init__(self, regime_cfg: Any, low: np.ndarray, high: np.ndarray, seed: int = 0):
-        g = regime_cfg.get if hasattr(regime_cfg, "get") else lambda k, d=None: getattr(regime_cfg, k, d)
+        g = (
+            regime_cfg.get
+            if hasattr(regime_cfg, "get")
+            else lambda k, d=None: getattr(regime_cfg, k, d)
+        )
         self.k = int(g("dis_candidates", 8))
         self.noise = float(g("dis_noise", 0.3))
         self.limp = float(g("limp_scale", 0.8))
@@ -34,13 +39,16 @@ class DISController:
 
     def candidates(self, actions: np.ndarray, regime: np.ndarray) -> np.ndarray:
         """``[K, N, a]``: candidate 0 is the policy's action; std by regime (0 in Low)."""
-        std = np.where(regime == HIGH, self.noise, np.where(regime == TRANSITION, self.noise / 2, 0.0))
+        std = np.where(
+            regime == HIGH, self.noise, np.where(regime == TRANSITION, self.noise / 2, 0.0)
+        )
         eps = self.rng.standard_normal((self.k - 1, *actions.shape))
         cand = actions[None] + eps * std[None, :, None]
         return np.clip(np.concatenate([actions[None], cand]), self.low, self.high)
 
-    def choose(self, actions: np.ndarray, regime: np.ndarray,
-               score: Callable[[np.ndarray], np.ndarray]) -> Tuple[np.ndarray, np.ndarray]:
+    def choose(
+        self, actions: np.ndarray, regime: np.ndarray, score: Callable[[np.ndarray], np.ndarray]
+    ) -> tuple[np.ndarray, np.ndarray]:
         actions = np.asarray(actions, dtype=np.float64)
         regime = np.asarray(regime, dtype=np.int64)
         act = actions.copy()

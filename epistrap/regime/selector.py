@@ -13,7 +13,7 @@ With τ_low == τ_high the ramp degenerates to a step at τ (κ ≥ τ counts as
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, Tuple
+from typing import Any
 
 import numpy as np
 
@@ -31,11 +31,17 @@ def _out(x: np.ndarray, like):
 
 def check_thresholds(tau_low: float, tau_high: float) -> None:
     if tau_low is None or tau_high is None:
-        raise EpistrapError(f"regime thresholds must be set, got tau_low={tau_low}, tau_high={tau_high}")
+        raise EpistrapError(
+            f"regime thresholds must be set, got tau_low={tau_low}, tau_high={tau_high}"
+        )
     if tau_low < 0 or tau_high < 0:
-        raise EpistrapError(f"regime thresholds must be >= 0, got tau_low={tau_low}, tau_high={tau_high}")
+        raise EpistrapError(
+            f"regime thresholds must be >= 0, got tau_low={tau_low}, tau_high={tau_high}"
+        )
     if tau_low > tau_high:
-        raise EpistrapError(f"regime thresholds need tau_low <= tau_high, got tau_low={tau_low} > tau_high={tau_high}")
+        raise EpistrapError(
+            f"regime thresholds need tau_low <= tau_high, got tau_low={tau_low} > tau_high={tau_high}"
+        )
 
 
 def select_regime(kappa, tau_low: float, tau_high: float):
@@ -78,25 +84,42 @@ def alpha(kappa, tau_low: float, tau_high: float, alpha_max: float = 1.0, schedu
         return _out(alpha_max * _ramp(kappa, tau_low, tau_high), kappa)
     if schedule == "sigmoid":
         return _out(alpha_max * _sigmoid_ramp(kappa, tau_low, tau_high), kappa)
-    raise EpistrapError(f"regime.alpha_schedule={schedule!r}: expected linear or sigmoid here "
-                        f"(auto is tuned by the trainer, not a function of kappa)")
+    raise EpistrapError(
+        f"regime.alpha_schedule={schedule!r}: expected linear or sigmoid here "
+        f"(auto is tuned by the trainer, not a function of kappa)"
+    )
 
 
 def delta(kappa, tau_low: float, tau_high: float, delta_max: float = 1.0, delta_min: float = 0.1):
     """κ-adaptive safety budget δ(κ) ∈ [δ_min, δ_max], monotone decreasing in κ."""
     if not 0 <= delta_min <= delta_max:
-        raise EpistrapError(f"regime needs 0 <= delta_min <= delta_max, got delta_min={delta_min}, delta_max={delta_max}")
+        raise EpistrapError(
+            f"regime needs 0 <= delta_min <= delta_max, got delta_min={delta_min}, delta_max={delta_max}"
+        )
     return _out(delta_max - (delta_max - delta_min) * _ramp(kappa, tau_low, tau_high), kappa)
 
 
-def schedules(kappa, tau_low: float, tau_high: float, regime_cfg: Any, alpha_auto: float = float("nan")):
+def schedules(
+    kappa, tau_low: float, tau_high: float, regime_cfg: Any, alpha_auto: float = float("nan")
+):
     """(α, δ) arrays of κ under a RegimeConfig: ``alpha_schedule`` linear / sigmoid, or ``auto``
     (κ-free: ``alpha_auto`` everywhere, the trainer's tuned value); δ from δ_max / δ_min."""
     k = np.asarray(kappa, dtype=np.float64)
     sched = _get(regime_cfg, "alpha_schedule") or "linear"
-    a = np.full(k.shape, float(alpha_auto)) if sched == "auto" else np.asarray(
-        alpha(k, tau_low, tau_high, float(_get(regime_cfg, "alpha_max")), sched))
-    d = np.asarray(delta(k, tau_low, tau_high, float(_get(regime_cfg, "delta_max")), float(_get(regime_cfg, "delta_min"))))
+    a = (
+        np.full(k.shape, float(alpha_auto))
+        if sched == "auto"
+        else np.asarray(alpha(k, tau_low, tau_high, float(_get(regime_cfg, "alpha_max")), sched))
+    )
+    d = np.asarray(
+        delta(
+            k,
+            tau_low,
+            tau_high,
+            float(_get(regime_cfg, "delta_max")),
+            float(_get(regime_cfg, "delta_min")),
+        )
+    )
     return a, d
 
 
@@ -106,7 +129,7 @@ def _get(cfg: Any, key: str):
     return cfg.get(key) if isinstance(cfg, Mapping) else getattr(cfg, key, None)
 
 
-def resolve_thresholds(regime_cfg: Any, env_cfg: Any) -> Tuple[float, float]:
+def resolve_thresholds(regime_cfg: Any, env_cfg: Any) -> tuple[float, float]:
     """(τ_low, τ_high): each from ``regime`` when set (not None), else the env's calibrated value."""
     lo, hi = _get(regime_cfg, "tau_low"), _get(regime_cfg, "tau_high")
     tau_low = float(lo) if lo is not None else _get(env_cfg, "tau_low")
@@ -125,10 +148,14 @@ def validate_regime_config(cfg: Any) -> None:
         raise EpistrapError(f"regime.alpha_max must be >= 0, got {a_max}")
     d_max, d_min = _get(cfg, "delta_max"), _get(cfg, "delta_min")
     if d_max is not None and d_min is not None and not 0 <= d_min <= d_max:
-        raise EpistrapError(f"regime needs 0 <= delta_min <= delta_max, got delta_min={d_min}, delta_max={d_max}")
+        raise EpistrapError(
+            f"regime needs 0 <= delta_min <= delta_max, got delta_min={d_min}, delta_max={d_max}"
+        )
     sched = _get(cfg, "alpha_schedule")
     if sched is not None and sched not in ALPHA_SCHEDULES:
-        raise EpistrapError(f"regime.alpha_schedule={sched!r}: expected one of {'|'.join(ALPHA_SCHEDULES)}")
+        raise EpistrapError(
+            f"regime.alpha_schedule={sched!r}: expected one of {'|'.join(ALPHA_SCHEDULES)}"
+        )
     k = _get(cfg, "dis_candidates")
     if k is not None and int(k) < 1:
         raise EpistrapError(f"regime.dis_candidates={k}: need K >= 1 candidate actions")

@@ -17,17 +17,48 @@ sweep touched (Hydra rewrites each job's ``.hydra/`` at job start) and tells com
 (summary older than the start of this sweep) / failed / missing.
 """
 
-
 from epistrap.sweep.jobs import (
-    DEFAULT_SWEEP, NEUTRAL_KEYS, START_ENV, TOTAL_ENV, JobStatus, ProgressWatcher, count_done,
-    find_job_dirs, is_complete, job_fields, job_statuses, one_line, progress_line, read_summary,
-    record_overrides, report, stale_job_dirs, write_failed,
+    DEFAULT_SWEEP,
+    NEUTRAL_KEYS,
+    START_ENV,
+    TOTAL_ENV,
+    JobStatus,
+    ProgressWatcher,
+    count_done,
+    find_job_dirs,
+    is_complete,
+    job_fields,
+    job_statuses,
+    one_line,
+    progress_line,
+    read_summary,
+    record_overrides,
+    report,
+    stale_job_dirs,
+    write_failed,
 )
 from epistrap.sweep.plan import Plan, plan, sweep_options
 
 __all__ = [
-    "DEFAULT_SWEEP", "NEUTRAL_KEYS", "START_ENV", "TOTAL_ENV", "JobStatus", "Plan", "ProgressWatcher",
-    "count_done", "find_job_dirs", "is_complete", "job_fields", "job_statuses", "one_line", "plan",
-    "progress_line", "read_summary", "record_overrides", "report", "stale_job_dirs", "sweep_options",
+    "DEFAULT_SWEEP",
+    "NEUTRAL_KEYS",
+    "START_ENV",
+    "TOTAL_ENV",
+    "JobStatus",
+    "Plan",
+    "ProgressWatcher",
+    "count_done",
+    "find_job_dirs",
+    "is_complete",
+    "job_fields",
+    "job_statuses",
+    "one_line",
+    "plan",
+    "progress_line",
+    "read_summary",
+    "record_overrides",
+    "report",
+    "stale_job_dirs",
+    "sweep_options",
     "write_failed",
 ]

@@ -9,7 +9,7 @@ import re
 import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, List, Optional
+from typing import Any
 
 from epistrap.utils import EpistrapError, atomic_write_text
 from epistrap.utils.jobdirs import find_job_dirs as _find_job_dirs
@@ -21,7 +21,6 @@ DEFAULT_SWEEP = "paper"
 #: task overrides that do not change a job's results (ignored when deciding "complete")
 NEUTRAL_KEYS = {"progress"}
 _SAFE_VALUE = re.compile(r"^[\w./+@:-]+$")
-
 
 
 # ------------------------------------------------------------------------- job side
@@ -42,7 +41,7 @@ def one_line(exc: BaseException | str, limit: int = 300, join: bool = False) -> 
     return first if len(first) <= limit else first[: limit - 3] + "..."
 
 
-def read_summary(run_dir: Path) -> Optional[dict]:
+def read_summary(run_dir: Path) -> dict | None:
     try:
         data = json.loads((Path(run_dir) / "summary.json").read_text())
     except (OSError, ValueError):
@@ -50,7 +49,7 @@ def read_summary(run_dir: Path) -> Optional[dict]:
     return data if isinstance(data, dict) else None
 
 
-def _comparable(overrides) -> List[str]:
+def _comparable(overrides) -> list[str]:
     out = []
     for ov in overrides or []:
         key = str(ov).split("=", 1)[0].lstrip("+~")
@@ -59,7 +58,7 @@ def _comparable(overrides) -> List[str]:
     return out
 
 
-def is_complete(run_dir: Path, overrides: List[str]) -> bool:
+def is_complete(run_dir: Path, overrides: list[str]) -> bool:
     """summary.json ok + episodes.csv present + ran with these task overrides."""
     summary = read_summary(run_dir)
     if not summary or str(summary.get("status", "")).lower() != "ok":
@@ -73,7 +72,7 @@ def _dump(summary: dict) -> str:
     return json.dumps(summary, indent=2, default=float)
 
 
-def record_overrides(run_dir: Path, summary: dict, overrides: List[str]) -> dict:
+def record_overrides(run_dir: Path, summary: dict, overrides: list[str]) -> dict:
     """Add the job's task overrides to its (ok) summary.json, atomically."""
     if summary.get("overrides") != list(overrides):
         summary = {**summary, "overrides": list(overrides)}
@@ -81,11 +80,11 @@ def record_overrides(run_dir: Path, summary: dict, overrides: List[str]) -> dict
     return summary
 
 
-def job_fields(cfg) -> Dict[str, Any]:
+def job_fields(cfg) -> dict[str, Any]:
     """What a failed summary.json can still say about its configuration (each field best effort)."""
     from epistrap.envs import configuration_id, half_names
 
-    out: Dict[str, Any] = {}
+    out: dict[str, Any] = {}
 
     def put(key, fn):
         try:
@@ -103,12 +102,16 @@ def job_fields(cfg) -> Dict[str, Any]:
     return out
 
 
-def write_failed(run_dir: Path, cfg, exc: BaseException, overrides: List[str]) -> dict:
+def write_failed(run_dir: Path, cfg, exc: BaseException, overrides: list[str]) -> dict:
     """``summary.json`` with ``status: failed`` and a one-line error (atomic); the traceback of
     an unexpected error goes to ``error.txt`` beside it."""
     run_dir = Path(run_dir)
-    summary = {"status": "failed", "error": one_line(exc), **job_fields(cfg),
-               "overrides": list(overrides)}
+    summary = {
+        "status": "failed",
+        "error": one_line(exc),
+        **job_fields(cfg),
+        "overrides": list(overrides),
+    }
     if not isinstance(exc, EpistrapError):
         tb = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
         atomic_write_text(run_dir / "error.txt", tb)
@@ -117,7 +120,7 @@ def write_failed(run_dir: Path, cfg, exc: BaseException, overrides: List[str]) -
     return summary
 
 
-def find_job_dirs(sweep_dir: Path) -> List[Path]:
+def find_job_dirs(sweep_dir: Path) -> list[Path]:
     """Dirs holding ``.hydra/`` under ``sweep_dir`` (not the sweep dir itself, not ``analysis/``)."""
     return _find_job_dirs(sweep_dir, include_root=False)
 
@@ -129,7 +132,7 @@ def _started_at(job: Path) -> float:
         return 0.0
 
 
-def count_done(sweep_dir: Path, since: Optional[float] = None) -> int:
+def count_done(sweep_dir: Path, since: float | None = None) -> int:
     """Job dirs with a summary.json (only those started at/after ``since`` when given)."""
     n = 0
     for job in find_job_dirs(sweep_dir):
@@ -154,12 +157,18 @@ class ProgressWatcher:
     goes to ``.submitit/*/..._log.out``): polls the sweep dir and prints
     ``[k/N done] <configuration_id> <status>`` for each job that wrote its summary.json."""
 
-    def __init__(self, sweep_dir: Path, total: Optional[int], since: float, interval: float = 2.0,
-                 out=None):
+    def __init__(
+        self, sweep_dir: Path, total: int | None, since: float, interval: float = 2.0, out=None
+    ):
         import sys
         import threading
 
-        self.sweep_dir, self.total, self.since, self.interval = Path(sweep_dir), total, since, interval
+        self.sweep_dir, self.total, self.since, self.interval = (
+            Path(sweep_dir),
+            total,
+            since,
+            interval,
+        )
         self.out = out or sys.stdout
         self.seen: set = set()
         self._stop = threading.Event()
@@ -173,10 +182,15 @@ class ProgressWatcher:
             if s.job in self.seen:
                 continue
             self.seen.add(s.job)
-            status = {"skipped": "skip (complete)", "failed": f"failed: {s.error}"}.get(s.status, s.status)
+            status = {"skipped": "skip (complete)", "failed": f"failed: {s.error}"}.get(
+                s.status, s.status
+            )
             total = "?" if self.total is None else self.total
-            print(f"[{len(self.seen)}/{total} done] {s.configuration_id or s.job} {status}",
-                  file=self.out, flush=True)
+            print(
+                f"[{len(self.seen)}/{total} done] {s.configuration_id or s.job} {status}",
+                file=self.out,
+                flush=True,
+            )
 
     def _run(self) -> None:
         while not self._stop.wait(self.interval):
@@ -208,7 +222,7 @@ class JobStatus:
     status: str  # ok | skipped | failed | missing
     configuration_id: str = ""
     error: str = ""
-    overrides: List[str] = field(default_factory=list)
+    overrides: list[str] = field(default_factory=list)
 
 
 def stale_job_dirs(sweep_dir: Path, since: float) -> int:
@@ -216,7 +230,7 @@ def stale_job_dirs(sweep_dir: Path, since: float) -> int:
     return sum(_started_at(job) < since - 1.0 for job in find_job_dirs(sweep_dir))
 
 
-def job_statuses(sweep_dir: Path, since: Optional[float] = None) -> List[JobStatus]:
+def job_statuses(sweep_dir: Path, since: float | None = None) -> list[JobStatus]:
     """Status of each job dir started at/after ``since`` (every job dir when None)."""
     sweep_dir = Path(sweep_dir)
     out = []
@@ -226,8 +240,11 @@ def job_statuses(sweep_dir: Path, since: Optional[float] = None) -> List[JobStat
         rel = job.relative_to(sweep_dir).as_posix()
         summary = read_summary(job)
         if summary is None:
-            why = "summary.json unreadable" if (job / "summary.json").exists() else \
-                "no summary.json (job did not finish: killed, timed out or still running)"
+            why = (
+                "summary.json unreadable"
+                if (job / "summary.json").exists()
+                else "no summary.json (job did not finish: killed, timed out or still running)"
+            )
             out.append(JobStatus(rel, "missing", "", why, hydra_overrides(job)))
             continue
         cid = str(summary.get("configuration_id") or "")
@@ -239,22 +256,36 @@ def job_statuses(sweep_dir: Path, since: Optional[float] = None) -> List[JobStat
                 old = False
             out.append(JobStatus(rel, "skipped" if old else "ok", cid, "", ovs))
         else:
-            out.append(JobStatus(rel, "failed", cid, str(summary.get("error") or
-                                                         f"status {summary.get('status')!r}"), ovs))
+            out.append(
+                JobStatus(
+                    rel,
+                    "failed",
+                    cid,
+                    str(summary.get("error") or f"status {summary.get('status')!r}"),
+                    ovs,
+                )
+            )
     return out
 
 
-def report(sweep_dir: str, statuses: List[JobStatus], total: Optional[int],
-           max_failed: int = 20, stale: int = 0) -> tuple:
+def report(
+    sweep_dir: str,
+    statuses: list[JobStatus],
+    total: int | None,
+    max_failed: int = 20,
+    stale: int = 0,
+) -> tuple:
     """(text, n_bad): the end-of-sweep lines ``epistrap multirun`` prints."""
     n = {k: sum(s.status == k for s in statuses) for k in ("ok", "skipped", "failed", "missing")}
     not_started = max(0, (total or 0) - len(statuses))
     complete = n["ok"] + n["skipped"]
     bad = n["failed"] + n["missing"] + not_started
-    lines = [f"epistrap multirun: sweep dir {sweep_dir}",
-             f"  {total if total is not None else len(statuses)} jobs: {complete} complete "
-             f"({n['ok']} ran now, {n['skipped']} skipped as already complete), "
-             f"{n['failed']} failed, {n['missing'] + not_started} missing"]
+    lines = [
+        f"epistrap multirun: sweep dir {sweep_dir}",
+        f"  {total if total is not None else len(statuses)} jobs: {complete} complete "
+        f"({n['ok']} ran now, {n['skipped']} skipped as already complete), "
+        f"{n['failed']} failed, {n['missing'] + not_started} missing",
+    ]
     failed = [s for s in statuses if s.status in ("failed", "missing")]
     if failed:
         lines.append("  failed / missing jobs (rerun the same command to retry only these):")
@@ -263,11 +294,15 @@ def report(sweep_dir: str, statuses: List[JobStatus], total: Optional[int],
             if s.overrides:
                 lines.append(f"      overrides: {' '.join(s.overrides)}")
         if len(failed) > max_failed:
-            lines.append(f"    ... and {len(failed) - max_failed} more (see {sweep_dir}/*/summary.json)")
+            lines.append(
+                f"    ... and {len(failed) - max_failed} more (see {sweep_dir}/*/summary.json)"
+            )
     if not_started:
         lines.append(f"  {not_started} job(s) never started (launcher stopped early?)")
     if stale:
-        lines.append(f"  note: {stale} other job dir(s) in this sweep dir are from an earlier, "
-                     "different grid; `epistrap analyze` reads them too")
+        lines.append(
+            f"  note: {stale} other job dir(s) in this sweep dir are from an earlier, "
+            "different grid; `epistrap analyze` reads them too"
+        )
     lines.append(f"  next: epistrap analyze {sweep_dir}")
     return "\n".join(lines), bad

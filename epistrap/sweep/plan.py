@@ -6,10 +6,9 @@ from __future__ import annotations
 import re
 from collections import OrderedDict
 from dataclasses import dataclass, field
-from typing import List, Optional
 
 from epistrap.paths import conf_dir
-from epistrap.sweep.jobs import DEFAULT_SWEEP, _SAFE_VALUE, one_line
+from epistrap.sweep.jobs import _SAFE_VALUE, DEFAULT_SWEEP, one_line
 from epistrap.utils import EpistrapError
 
 # ------------------------------------------------------------------------ planning
@@ -20,14 +19,14 @@ class Plan:
     """What ``epistrap multirun`` hands to Hydra."""
 
     sweep: str
-    args: List[str]  # argv of `epistrap evaluate`, --multirun first
+    args: list[str]  # argv of `epistrap evaluate`, --multirun first
     sweep_dir: str
-    total: Optional[int]  # None: a sweeper other than Hydra's basic one
-    axes: "OrderedDict[str, int]" = field(default_factory=OrderedDict)  # swept key -> #values
+    total: int | None  # None: a sweeper other than Hydra's basic one
+    axes: OrderedDict[str, int] = field(default_factory=OrderedDict)  # swept key -> #values
     launcher: str = ""
 
 
-def sweep_options() -> List[str]:
+def sweep_options() -> list[str]:
     return sorted(p.stem for p in (conf_dir() / "sweep").glob("*.yaml"))
 
 
@@ -37,7 +36,7 @@ def _quote(value: str) -> str:
     return "'" + value.replace("\\", "\\\\").replace("'", "\\'") + "'"
 
 
-def _split_sweep_arg(argv: List[str]) -> tuple:
+def _split_sweep_arg(argv: list[str]) -> tuple:
     name, rest = None, []
     for a in argv:
         m = re.match(r"^\+{0,2}sweep=(.*)$", a)
@@ -47,7 +46,9 @@ def _split_sweep_arg(argv: List[str]) -> tuple:
             rest.append(a)
     name = name or DEFAULT_SWEEP
     if name not in sweep_options():
-        raise EpistrapError(f"sweep={name!r}: unknown sweep (available: {', '.join(sweep_options())})")
+        raise EpistrapError(
+            f"sweep={name!r}: unknown sweep (available: {', '.join(sweep_options())})"
+        )
     return name, rest
 
 
@@ -60,7 +61,7 @@ def _hydra_message(e: BaseException) -> str:
     return one_line(text, join=True).replace(":;", ":")
 
 
-def plan(argv: List[str]) -> Plan:
+def plan(argv: list[str]) -> Plan:
     """Resolve the sweep name, sweep dir, grid and job count for ``epistrap multirun ARGV``.
 
     The grid goes to Hydra on the command line (the sweep's ``hydra.sweeper.params`` first, in
@@ -82,7 +83,9 @@ def plan(argv: List[str]) -> Plan:
     user = [a for a in user if a not in ("--multirun", "-m")]
     flags = [a for a in user if a.startswith("-")]
     if flags:
-        raise EpistrapError(f"unknown option {flags[0]!r} (multirun takes Hydra overrides; see --help)")
+        raise EpistrapError(
+            f"unknown option {flags[0]!r} (multirun takes Hydra overrides; see --help)"
+        )
     try:
         parsed = OverridesParser.create().parse_overrides(user)
     except HydraException as e:
@@ -91,7 +94,9 @@ def plan(argv: List[str]) -> Plan:
 
     check_group_values(parsed)
     hydra_ovs = [o for o in parsed if o.is_hydra_override() and o.key_or_group != "hydra.sweep.dir"]
-    hydra_plain = [o.input_line for o in parsed if o.is_hydra_override() and not o.is_sweep_override()]
+    hydra_plain = [
+        o.input_line for o in parsed if o.is_hydra_override() and not o.is_sweep_override()
+    ]
     register_configs()
     GlobalHydra.instance().clear()
     try:
@@ -99,12 +104,15 @@ def plan(argv: List[str]) -> Plan:
             cfg = compose("evaluate", [f"+sweep={name}", *hydra_plain], return_hydra_config=True)
             sweep_dir = str(OmegaConf.select(cfg, "hydra.sweep.dir"))
             sweeper = str(OmegaConf.select(cfg, "hydra.sweeper._target_") or "")
-            launcher = str(OmegaConf.select(cfg, "hydra.runtime.choices")["hydra/launcher"]
-                           if OmegaConf.select(cfg, "hydra.runtime.choices") is not None else "")
+            launcher = str(
+                OmegaConf.select(cfg, "hydra.runtime.choices")["hydra/launcher"]
+                if OmegaConf.select(cfg, "hydra.runtime.choices") is not None
+                else ""
+            )
             node = OmegaConf.select(cfg, "hydra.sweeper.params")
             params = OmegaConf.to_container(node, resolve=True) if node is not None else {}
             params = {str(k): str(v) for k, v in (params or {}).items()}
-            grid: "OrderedDict[str, str]" = OrderedDict()  # bare key -> override line
+            grid: OrderedDict[str, str] = OrderedDict()  # bare key -> override line
             for k, v in params.items():
                 grid[k.lstrip("+~")] = f"{k}={v}"
             grid["sweep"] = f"+sweep={name}"
@@ -115,15 +123,17 @@ def plan(argv: List[str]) -> Plan:
                 bare, line = k.lstrip("+~"), o.input_line
                 prev = grid.get(bare)
                 if prev is not None and not o.is_delete():  # keep the sweep's prefix (+group)
-                    line = prev.split("=", 1)[0] + line[len(k):]
+                    line = prev.split("=", 1)[0] + line[len(k) :]
                 grid[bare] = line
             task = list(grid.values())
             loader = GlobalHydra.instance().config_loader()
             overrides = OverridesParser.create(config_loader=loader).parse_overrides(task)
             batches = BasicSweeper.split_arguments(overrides, None)
-            axes: "OrderedDict[str, int]" = OrderedDict(
-                (o.get_key_element(), len(list(o.sweep_string_iterator()))) for o in overrides
-                if o.is_sweep_override())
+            axes: OrderedDict[str, int] = OrderedDict(
+                (o.get_key_element(), len(list(o.sweep_string_iterator())))
+                for o in overrides
+                if o.is_sweep_override()
+            )
             total = sum(len(b) for b in batches) if sweeper.endswith("BasicSweeper") else None
             if batches and batches[0]:
                 compose("evaluate", [*batches[0][0], *hydra_plain])
@@ -133,10 +143,17 @@ def plan(argv: List[str]) -> Plan:
         raise EpistrapError(f"cannot compose the first job's config: {one_line(e)}") from None
     finally:
         GlobalHydra.instance().clear()
-    args = ["--multirun", *task, *[o.input_line for o in hydra_ovs],
-            f"hydra.sweep.dir={_quote(sweep_dir)}"]
-    return Plan(sweep=name, args=args, sweep_dir=sweep_dir, total=total,
-                axes=OrderedDict((k, n) for k, n in axes.items() if n > 1),
-                launcher=launcher)
-
-
+    args = [
+        "--multirun",
+        *task,
+        *[o.input_line for o in hydra_ovs],
+        f"hydra.sweep.dir={_quote(sweep_dir)}",
+    ]
+    return Plan(
+        sweep=name,
+        args=args,
+        sweep_dir=sweep_dir,
+        total=total,
+        axes=OrderedDict((k, n) for k, n in axes.items() if n > 1),
+        launcher=launcher,
+    )

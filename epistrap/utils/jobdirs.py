@@ -5,14 +5,15 @@ from __future__ import annotations
 import os
 import re
 from pathlib import Path
-from typing import List, Optional
 
 
 def _natural_key(path: Path):
     return [int(p) if p.isdigit() else p for p in re.split(r"(\d+)", path.as_posix())]
 
 
-def find_job_dirs(sweep_dir: Path, exclude: Optional[Path] = None, include_root: bool = True) -> List[Path]:
+def find_job_dirs(
+    sweep_dir: Path, exclude: Path | None = None, include_root: bool = True
+) -> list[Path]:
     """Directories holding ``.hydra/`` under ``sweep_dir``, naturally sorted (0, 1, ..., 10);
     skips hidden dirs, ``analysis/`` at the top and ``exclude`` (an output dir);
     ``include_root=False`` leaves ``sweep_dir`` itself out."""
@@ -29,10 +30,13 @@ def find_job_dirs(sweep_dir: Path, exclude: Optional[Path] = None, include_root:
     return sorted(jobs, key=_natural_key)
 
 
-def hydra_overrides(job: Path) -> List[str]:
+def hydra_overrides(job: Path) -> list[str]:
     """The job's ``.hydra/overrides.yaml`` entries (plain line parsing: a broken file gives [])."""
     try:
-        return [ln[2:].strip().strip("'\"") for ln in
-                (Path(job) / ".hydra" / "overrides.yaml").read_text().splitlines() if ln.startswith("- ")]
+        return [
+            ln[2:].strip().strip("'\"")
+            for ln in (Path(job) / ".hydra" / "overrides.yaml").read_text().splitlines()
+            if ln.startswith("- ")
+        ]
     except OSError:
         return []

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Train the seed families of issue #23 one run after another, resumably:
+#   nohup nice -n 19 bash benchmarks/seeds/run_queue.sh /work/runs/seeds > /work/runs/seeds.log 2>&1 &
+# Each run lives in RUNS/<recipe>_s<seed>/ and keeps every 100k-frame checkpoint under
+# checkpoints/ (agent.keep_checkpoints=true) for the selection rule. A stage whose summary.json
+# reports at least its frames is skipped; one with a checkpoint.pt resumes from it, so after a
+# kill (session end, SIGTERM) rerunning this script continues where it stopped.
+# Recipes: an experiment preset, or `nominal` (the shipped nominal agent's two stages:
+# experiment=learning_curve to 1M frames, then resumed to 3M, as README "Reference agents").
+set -uo pipefail
+runs=${1:-/work/runs/seeds}
+mkdir -p "$runs"
+read -r -a queue <<< "${QUEUE:-robust_single:1 robust_single:2 nominal:2 nominal:3}"
+
+frames_done() {  # frames in DIR/summary.json when its status is ok, else 0
+  python -c "import json,sys
+try: s=json.load(open(sys.argv[1]+'/summary.json')); print(s['frames'] if s.get('status')=='ok' else 0)
+except Exception: print(0)" "$1"
+}
+
+stage() {  # stage DIR TARGET_FRAMES OVERRIDES...
+  local dir=$1 target=$2; shift 2
+  local done; done=$(frames_done "$dir")
+  if [ "$done" -ge "$target" ]; then echo "$(date -u +%FT%T) done already: $dir ($done frames)"; return 0; fi
+  local args=("$@" agent.keep_checkpoints=true progress=false hydra.run.dir="$dir")
+  [ -f "$dir/checkpoint.pt" ] && args+=(resume="$dir/checkpoint.pt")
+  echo "$(date -u +%FT%T) start: ${args[*]}"
+  epistrap train "${args[@]}" || { echo "$(date -u +%FT%T) failed (rc $?): $dir"; return 1; }
+}
+
+for item in "${queue[@]}"; do
+  recipe=${item%%:*}; seed=${item##*:}
+  dir="$runs/${recipe}_s${seed}"
+  if [ "$recipe" = nominal ]; then
+    stage "$dir" 1000000 experiment=learning_curve seed="$seed" agent.total_frames=1000000 agent.checkpoint_interval=100000 || continue
+    stage "$dir" 3000000 experiment=learning_curve seed="$seed" agent.total_frames=3000000 agent.checkpoint_interval=100000 || continue
+  else
+    total=$(python -c "import yaml,sys; print(yaml.safe_load(open(sys.argv[1]))['agent']['total_frames'])" "conf/experiment/$recipe.yaml")
+    stage "$dir" "$total" experiment="$recipe" seed="$seed" || continue
+  fi
+done
+echo "$(date -u +%FT%T) queue finished"
