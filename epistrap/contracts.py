@@ -29,6 +29,25 @@ EPISODE_COLUMNS = (
     "kappa_mean_post_onset",
 )
 
+#: ... and the full set ``evaluate`` writes, in order: the metadata, then each metric's
+#: columns (``epistrap.evaluation.metrics.METRICS``; a new column = one metric class + its name
+#: here; ``tests/test_driver.py`` checks the two agree)
+EPISODE_META = ("configuration_id", "agent", "env", "observation_stressor", "dynamics_stressor",
+                "seed")  # fmt: skip
+EPISODE_METRICS = (
+    "condition", "episode", "episode_seed",  # Identity
+    "return", "length", "fell",  # Returns
+    "kappa_mean_post_onset", "sigma_theta_mean_post_onset", "sigma_s_post_onset",  # KappaPostOnset
+    "vx_mean",  # ForwardVelocity
+    "action_roughness",  # ActionRoughness
+    "cost_sum", "cost_per_1000", "violations", "violation_rate",  # RiskCost
+    "dis_frac",  # DISFraction
+    "entered_high", "kappa_recovery_steps",  # KappaRecovery
+    "epistemic_gap_0_50", "epistemic_gap_50_200", "epistemic_gap_200_end",  # EpistemicGap
+    "frac_low", "frac_transition", "frac_high",  # RegimeOccupancy
+)  # fmt: skip
+EPISODE_WRITTEN = EPISODE_META + EPISODE_METRICS
+
 #: trace.csv (every step of the traced episodes) — contract columns ...
 TRACE_COLUMNS = (
     "condition",

@@ -526,7 +526,10 @@ def test_action_roughness_is_the_mean_squared_step_change_of_the_sent_actions(
             self.t += 1
             return np.full((self.n, 6), amplitude * (-1) ** self.t)
 
-    monkeypatch.setattr(ev, "PolicyRunner", Alternating)
+    import epistrap.evaluation.driver as driver
+
+    monkeypatch.setattr(ev, "PolicyRunner", Alternating)  # κ pre-training's rollouts
+    monkeypatch.setattr(driver, "PolicyRunner", Alternating)  # the evaluation itself
     cfg = _compose(
         "evaluate",
         [f"checkpoint={checkpoint}", "+stressor=combined", "stressor.onset=20", *TINY_EVAL],

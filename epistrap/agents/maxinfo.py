@@ -301,6 +301,17 @@ class MaxInfoPPOTrainer(PPOTrainer):
         row.update(self.stats)
 
     # ---------------------------------------------------------------- resume
+    @staticmethod
+    def evaluation_info(ckpt: dict) -> dict:
+        """The trained λ (PID-Lagrangian, logged in trace.csv) and, under
+        ``alpha_schedule=auto``, the tuned α the evaluator logs instead of α(κ)."""
+        trained = ckpt.get("maxinfo", {})
+        out = {"lambda": float(trained.get("pid", {}).get("value", float("nan")))}
+        out["alpha_auto"] = (
+            float(np.exp(trained["log_alpha"])) if "log_alpha" in trained else float("nan")
+        )
+        return out
+
     def state_dict(self) -> dict[str, Any]:
         sd = super().state_dict()
         sd["maxinfo"] = {

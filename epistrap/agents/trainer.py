@@ -419,6 +419,13 @@ class PPOTrainer:
         }
 
     # ---------------------------------------------------------------- resume
+    @staticmethod
+    def evaluation_info(ckpt: dict) -> dict:
+        """What ``epistrap evaluate`` logs from this trainer's checkpoint beside the actor
+        (the trainer hook: the evaluator never reads trainer-specific checkpoint keys).
+        Plain PPO: nothing."""
+        return {}
+
     def state_dict(self) -> dict[str, Any]:
         """Everything a resume needs; also what ``evaluate`` reads (actor, config, dims, bounds)."""
         dim = int(self.action_spec.shape[-1])

@@ -1,0 +1,114 @@
+"""Components the evaluation driver calls each step: κ (:class:`KappaTracker`), the regime and
+its α(κ) / δ(κ) schedules (:class:`RegimeTracker`), and Dynamics Information-Seeking
+(:class:`DISStep`, ``regime=adaptive``)."""
+
+from __future__ import annotations
+
+from functools import partial
+
+import numpy as np
+
+from epistrap.evaluation.step import KappaOut
+from epistrap.regime import schedules, select_regime
+from epistrap.utils import EpistrapError
+
+
+class KappaTracker:
+    """κ over the batch (paper Eq. 3). A frozen estimator streams one copy over all envs (each
+    with its own stressor description); one that learns online gets a copy per condition, so
+    each adapts to its own dynamics."""
+
+    def __init__(self, estimator, jobs, info_of, obs_dim: int):
+        self.groups: list[tuple] = []  # (env indices, estimator copy, masked dims, delays)
+        self.gives_info_gain = False
+        if estimator is None:
+            return
+        conditions = list(dict.fromkeys(c for c, _ in jobs))
+        for c in conditions if estimator.has_online_part else [None]:
+            idx = np.array([i for i, (cc, _) in enumerate(jobs) if c is None or cc == c])
+            est_c = estimator.clone()
+            est_c.reset(len(idx))
+            masked = np.zeros((len(idx), obs_dim), dtype=bool)
+            for row, i in enumerate(idx):
+                masked[row, info_of[i]["masked_dims"]] = True
+            delays = np.array([info_of[i]["delay_steps"] for i in idx])
+            self.groups.append((idx, est_c, masked, delays))
+        self.gives_info_gain = bool(estimator.gives_info_gain)
+
+    @property
+    def active(self) -> bool:
+        return bool(self.groups)
+
+    def step(self, t: int, onset: int, obs, act, next_obs, stepped) -> KappaOut:
+        out = KappaOut.empty(len(obs))
+        for idx, est_c, masked, delays in self.groups:
+            # σ_s from the stressor in force at t; masked dims leave the MSE once o_{t+1} is
+            # masked; ended envs feed no transition (the dual ensemble must not learn Δo = 0)
+            o = est_c.step(
+                obs[idx], act[idx], next_obs[idx], (t >= onset) & stepped[idx],
+                masked_dims=masked, delay_steps=delays, mask_active=(t + 1 >= onset) & stepped[idx],
+            )  # fmt: skip
+            out.sigma_theta[idx], out.sigma_s[idx], out.kappa[idx] = (
+                o["sigma_theta"],
+                o["sigma_s"],
+                o["kappa"],
+            )
+            out.z_theta[idx] = o["z_theta"]
+            if "info_gain" in o:  # estimators with gives_info_gain: online disagreement (Sec. 5.1)
+                out.info_gain[idx] = o["info_gain"]
+        return out
+
+    def candidate_info_gain(self, obs: np.ndarray, cand: np.ndarray) -> np.ndarray:
+        """Expected information of candidate actions ``cand`` [N, act] at ``obs`` (DIS)."""
+        out = np.zeros(len(obs))
+        for idx, est_c, _, _ in self.groups:
+            out[idx] = est_c.candidate_info_gain(obs[idx], cand[idx])
+        return out
+
+
+class RegimeTracker:
+    """Regime of κ (paper Table 1), the α(κ) / δ(κ) schedules, and the previous step's regime
+    that ``regime=adaptive`` acts on."""
+
+    def __init__(self, regime_cfg, n: int, tau_low: float, tau_high: float, alpha_auto: float):
+        self.cfg, self.tau_low, self.tau_high, self.alpha_auto = (
+            regime_cfg,
+            tau_low,
+            tau_high,
+            alpha_auto,
+        )
+        self.previous = np.zeros(n, dtype=np.int64)
+
+    def step(self, kappa: np.ndarray, stepped: np.ndarray):
+        """(regime codes, α, δ) of this step's κ (NaN κ counts as 0)."""
+        kap0 = np.nan_to_num(kappa)
+        regime = select_regime(kap0, self.tau_low, self.tau_high)
+        self.previous = np.where(stepped, regime, self.previous)
+        alpha_t, delta_t = schedules(kap0, self.tau_low, self.tau_high, self.cfg, self.alpha_auto)
+        return regime, alpha_t, delta_t
+
+
+class DISStep:
+    """Dynamics Information-Seeking at run time (``regime=adaptive``): outside Low, the
+    candidate action with the highest expected information about the dynamics replaces the
+    policy's (:class:`epistrap.regime.adaptive.DISController`)."""
+
+    def __init__(self, regime_cfg, kappa: KappaTracker, kappa_name: str, action_space, seed: int):
+        from epistrap.regime.adaptive import DISController
+
+        if not kappa.active or not kappa.gives_info_gain:
+            raise EpistrapError(
+                f"regime=adaptive scores its candidate actions with an online ensemble: "
+                f"kappa={kappa_name} has none (give a kappa estimator with info gain, "
+                "README: Adaptive agent)"
+            )
+        self.kappa = kappa
+        self.controller = DISController(
+            regime_cfg, action_space.low, action_space.high, seed=int(seed)
+        )
+
+    def choose(self, obs, act, regime_prev, stepped) -> tuple[np.ndarray, np.ndarray]:
+        """(actions to apply, which envs DIS acted on)."""
+        score = partial(self.kappa.candidate_info_gain, obs)
+        act, dis = self.controller.choose(act, regime_prev, score)
+        return act, dis & stepped

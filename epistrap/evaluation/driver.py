@@ -1,0 +1,134 @@
+"""The evaluation driver: one loop that steps the envs of every condition x episode in
+lockstep, calls the components (policy, DIS, env batch, κ, regime) and hands each step's
+:class:`~epistrap.evaluation.step.StepData` to the metrics and the trace recorder."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pandas as pd
+import torch
+from tqdm.auto import tqdm
+
+from epistrap.agents.rollout import PolicyRunner
+from epistrap.evaluation.components import DISStep, KappaTracker, RegimeTracker
+from epistrap.evaluation.envbatch import EnvBatch
+from epistrap.evaluation.metrics import METRICS, Metric
+from epistrap.evaluation.step import StepData
+from epistrap.evaluation.trace import TraceRecorder
+
+TIMERS = ("policy_s", "env_s", "kappa_s")
+
+
+class Evaluation:
+    """The components of one run, built once; :meth:`run` rolls it out."""
+
+    def __init__(self, cfg, actor, *, conditions, episodes, estimator, trace_episodes,
+                 tau_low, tau_high, trained, metrics):  # fmt: skip
+        self.batch = b = EnvBatch(cfg, conditions, episodes)
+        self.runner = PolicyRunner(actor, b.n, deterministic=bool(cfg.deterministic),
+                                   seeds=b.seeds())  # fmt: skip  # paired action noise too
+        self.kappa = KappaTracker(estimator, b.jobs, b.info_of, b.obs_dim)
+        lam, alpha_auto = trained.get("lambda", np.nan), trained.get("alpha_auto", np.nan)
+        self.regime = RegimeTracker(cfg.regime, b.n, tau_low, tau_high, alpha_auto)
+        self.dis = None
+        if cfg.regime.name == "adaptive":
+            self.dis = DISStep(cfg.regime, self.kappa, cfg.kappa.name, b.action_space, cfg.seed)
+        self.metrics: list[Metric] = [m(b, b.onset) for m in metrics]
+        self.trace = TraceRecorder(b.jobs, trace_episodes, self.kappa.active, float(lam))
+        self.timing = dict.fromkeys(TIMERS, 0.0)
+        self.max_t = int(cfg.env.max_episode_steps)
+
+    def _memory(self) -> np.ndarray | None:
+        state = self.runner.state
+        if not state:
+            return None
+        return torch.cat([v.reshape(self.batch.n, -1) for v in state.values()], -1).numpy()
+
+    def step(self, t: int, obs: np.ndarray) -> StepData:
+        b, clock = self.batch, time.perf_counter
+        t0 = clock()
+        stepped = b.alive.copy()
+        act = self.runner.act(obs)
+        dis = np.zeros(b.n, dtype=bool)
+        if self.dis is not None:
+            act, dis = self.dis.choose(obs, act, self.regime.previous, stepped)
+        memory = self._memory()
+        t1 = clock()
+        env = b.step(obs, act)
+        t2 = clock()
+        kap = self.kappa.step(t, b.onset, obs, act, env.next_obs, stepped)
+        t3 = clock()
+        regime, alpha_t, delta_t = self.regime.step(kap.kappa, stepped)
+        for k, dt in zip(TIMERS, (t1 - t0, t2 - t1, t3 - t2), strict=True):
+            self.timing[k] += dt
+        return StepData(
+            t=t, onset=b.onset, stepped=stepped, post=stepped & (t >= b.onset), obs=obs,
+            act=act, next_obs=env.next_obs, reward=env.reward, vx=env.vx, cost=env.cost,
+            kappa=kap, regime=regime, alpha=alpha_t, delta=delta_t, dis=dis, memory=memory,
+            theta=env.theta,
+        )  # fmt: skip
+
+    def run(self, progress: bool) -> None:
+        obs = self.batch.reset()
+        bar = tqdm(total=self.max_t, desc="evaluate", unit="step", disable=not progress,
+                   leave=False)  # fmt: skip
+        for t in range(self.max_t):
+            if not self.batch.alive.any():
+                break
+            s = self.step(t, obs)
+            for m in self.metrics:
+                m.on_step(s)
+            self.trace.on_step(s)
+            obs = s.next_obs
+            bar.update(1)
+        bar.close()
+        for m in self.metrics:
+            m.finish()
+
+    def episodes(self) -> pd.DataFrame:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rows = [
+                {k: v for m in self.metrics for k, v in m.row(i).items()}
+                for i in range(self.batch.n)
+            ]
+        return pd.DataFrame(rows)
+
+    def timing_summary(self) -> dict:
+        steps = int(self.batch.length.sum())
+        tp, te, tk = (self.timing[k] for k in TIMERS)
+        out: dict = {"env_steps": steps, **self.timing,
+                     "steps_per_s": steps / max(tp + te + tk, 1e-9),
+                     "kappa_overhead_frac": tk / max(tp + te, 1e-9)}  # fmt: skip
+        for m in self.metrics:
+            out.update(m.summary())
+        return out
+
+
+def run_conditions(
+    cfg,
+    actor,
+    *,
+    conditions,
+    episodes: int,
+    estimator=None,
+    trace_episodes: int = 0,
+    tau_low: float,
+    tau_high: float,
+    progress: bool = True,
+    trained: dict | None = None,
+    metrics: list[type[Metric]] | None = None,
+) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
+    """Roll out |conditions| x episodes envs in lockstep. Returns (episodes, trace, timing).
+    ``regime=adaptive`` acts on the previous step's regime (:mod:`epistrap.regime.adaptive`).
+    ``trained``: the trainer's evaluation data (``lambda``: its λ, logged only; ``alpha_auto``:
+    its tuned α under ``alpha_schedule=auto``, logged instead of α(κ)); ``metrics``: the metric
+    classes (default :data:`~epistrap.evaluation.metrics.METRICS`). The timing dict also holds
+    the metrics' summary keys (``epistemic_gap``)."""
+    run = Evaluation(cfg, actor, conditions=list(conditions), episodes=int(episodes),
+                     estimator=estimator, trace_episodes=int(trace_episodes), tau_low=tau_low,
+                     tau_high=tau_high, trained=trained or {},
+                     metrics=METRICS if metrics is None else metrics)  # fmt: skip
+    run.run(progress)
+    return run.episodes(), run.trace.frame(), run.timing_summary()
