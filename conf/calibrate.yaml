@@ -6,17 +6,14 @@ defaults:
   - stressor: combined
   - kappa: ensemble
   - regime: passive
-  - experiment: default
   - _self_
+  - experiment: default   # last, as in train.yaml: a preset's values win over those above
+# Other fields (checkpoint, C1-C4, q_low / q_high 0.95, grid 0.05): CalibrateConfig's defaults
+# (epistrap/config.py).
 
-checkpoint: null
-conditions: [C1, C2, C3, C4]
 episodes: 5
 trace_episodes: 5
 seed: 1024   # the paper's App. B seed
-q_low: 0.95
-q_high: 0.95
-grid: 0.05
 
 hydra:
   help:

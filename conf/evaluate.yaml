@@ -4,16 +4,10 @@ defaults:
   - env: walker2d
   - kappa: ensemble
   - regime: passive
-  - experiment: default
   - _self_
-
-checkpoint: null
-conditions: [C1, C2, C3, C4]
-episodes: 10
-trace_episodes: 1
-seed: 0
-deterministic: true
-progress: true
+  - experiment: default   # last, as in train.yaml: a preset's values win over those above
+# Top-level fields (checkpoint = the nominal agent, C1-C4, 10 episodes, 1 traced, seed 0, greedy
+# actions, ...): EvaluateConfig's defaults (epistrap/config.py).
 
 hydra:
   help:

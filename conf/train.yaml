@@ -6,15 +6,8 @@ defaults:
   - kappa: none
   - regime: passive
   - _self_
-  - experiment: default   # after _self_: a preset's values (seed, ...) win over the ones below
-
-seed: 0
-resume: null
-progress: true
-logger:
-  backend: csv
-  project: epistrap
-  log_interval: 1
+  - experiment: default   # last: a preset's values (seed, agent.*, ...) win over those above
+# Top-level fields (seed 0, resume, progress, logger): TrainConfig's defaults (epistrap/config.py).
 
 hydra:
   help:

@@ -1,10 +1,14 @@
 """Dataclass schemas for every Hydra config group, registered in Hydra's ConfigStore.
 
-Each YAML under ``conf/<group>/`` names its schema in its defaults list
-(``- /schema/<group>@_here_``... via ``_self_``), so a typo or a wrongly typed value fails at
-compose time with Hydra's own message. Value checks that a type cannot express (a negative
-delay, onset < 0, tau_low > tau_high) live in ``validate_*`` functions and raise
-:class:`~epistrap.utils.EpistrapError` with a one-line message naming the bad value.
+Each YAML under ``conf/<group>/`` extends its group's schema (``defaults: [schema, _self_]``) or
+another option of the group that does (``agent/gru_ppo``: ``[lstm_ppo, _self_]``), so a typo or a
+wrongly typed value fails at compose time with Hydra's own message. A default is written once:
+here (the field's documentation says what it is), or in the YAML that changes it
+(tests/test_config.py checks that no agent, kappa, regime or top-level YAML repeats one).
+
+Value checks that a type cannot express (a negative delay, onset < 0, tau_low > tau_high) live
+in ``validate_*`` functions and raise :class:`~epistrap.utils.EpistrapError` with a one-line
+message naming the bad value.
 """
 
 from __future__ import annotations
@@ -101,7 +105,8 @@ class RandomPerturbationConfig:
     """One perturbation kind a randomised half may draw: fixed fields plus sampled ranges."""
 
     kind: str = "mask"
-    #: parameter -> [low, high], drawn uniformly per episode (integers, both ends included, for n/steps)
+    #: parameter -> [low, high], drawn uniformly per episode (for n/steps: integers, both ends
+    #: included)
     ranges: dict[str, list[float]] = field(default_factory=dict)
     #: relative probability of this kind among its half's choices
     weight: float = 1.0
@@ -168,7 +173,8 @@ class KappaConfig:
     online_lr: float = 1e-3
     online_steps: int = 1
     online_buffer: int = 2000
-    #: dual_ensemble only: probability that a transition enters member m's bootstrap (Bernoulli mask)
+    #: dual_ensemble only: probability that a transition enters member m's bootstrap
+    #: (Bernoulli mask)
     online_mask_prob: float = 0.5
     seed: int = 0
 
@@ -258,20 +264,24 @@ class AgentConfig:
     recurrent: bool = True
     #: recurrent memory by registered name (epistrap.agents.networks.MEMORIES)
     memory: str = "lstm"
-    #: hidden size of the memory (LSTM or GRU; the name predates GRU and is kept for old checkpoints)
+    #: hidden size of the memory (LSTM, GRU or LRU; the name predates GRU and is kept for old
+    #: checkpoints)
     lstm_hidden: int = 64
     mlp_hidden: list[int] = field(default_factory=lambda: [64, 64])
     #: total environment frames to train for
     total_frames: int = 1_000_000
-    #: parallel envs in the vectorised env; frames per batch = num_envs * rollout_len
+    #: parallel envs in the vectorised env; frames per batch = num_envs * rollout_len (32 x 64 =
+    #: 2048; 2x the envs per policy step halves the policy's overhead per frame)
     num_envs: int = 32
     rollout_len: int = 64
-    #: PPO epochs over each batch and minibatches per epoch
     #: training sequences are chunks of seq_len steps (LSTM state at a chunk start = the stored one)
     seq_len: int = 16
+    #: PPO epochs over each batch and minibatches per epoch
     epochs: int = 10
     num_minibatches: int = 8
-    lr: float = 3e-4
+    #: Adam learning rate, 2x CleanRL's 3e-4: our minibatches are 4x larger (2048 / 8 = 256
+    #: frames), so there are fewer steps per batch (mlp_ppo keeps 3e-4)
+    lr: float = 6e-4
     anneal_lr: bool = True
     gamma: float = 0.99
     lmbda: float = 0.95
@@ -361,9 +371,11 @@ class EvaluateConfig:
     regime: RegimeConfig = field(default_factory=RegimeConfig)
     experiment: ExperimentConfig = field(default_factory=ExperimentConfig)
     stressor: StressorConfig | None = None
-    #: a shipped agent by name (nominal, robust_single, robust_joint, adaptive) or a checkpoint.pt path (default nominal)
+    #: a shipped agent by name (nominal, robust_single, robust_joint, adaptive) or a
+    #: checkpoint.pt path (default nominal)
     checkpoint: str | None = None
-    #: the name written to the agent column (default: the shipped name, or ckpt-<sha1 prefix> of a file)
+    #: the name written to the agent column (default: the shipped name, or ckpt-<sha1 prefix>
+    #: of a file)
     agent_label: str | None = None
     #: conditions to run, paired episode seeds across them
     conditions: list[str] = field(default_factory=lambda: ["C1", "C2", "C3", "C4"])
@@ -376,7 +388,8 @@ class EvaluateConfig:
     progress: bool = True
     configuration_id: str | None = None
     #: pre-trained κ estimators cached on disk, keyed by agent, env, κ config, seed (they do not
-    #: depend on the stressor): auto ($EPISTRAP_CACHE_DIR/kappa or ~/.cache/epistrap/kappa) | none | a dir
+    #: depend on the stressor): auto ($EPISTRAP_CACHE_DIR/kappa or ~/.cache/epistrap/kappa) |
+    #: none | a dir
     kappa_cache: str = "auto"
 
 

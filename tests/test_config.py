@@ -1,17 +1,18 @@
-"""Every YAML option of every config group composes against its dataclass schema."""
+"""Every YAML option of every config group composes against its dataclass schema; each default
+is written once (the schema, or the YAML that differs from it), and options that inherit compose
+to their parent except the keys they set."""
 
 from __future__ import annotations
 
 import pytest
-from hydra import compose, initialize_config_dir
 from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
 from omegaconf.errors import ValidationError
 
-from epistrap.config import register_configs
+from epistrap import config as C
+from epistrap.compose import compose_config as _compose
 from epistrap.paths import conf_dir
 
-register_configs()
 GROUPS = ["env", "stressor", "randomize", "kappa", "regime", "agent", "experiment"]
 TRAIN_PRESETS = (
     "learning_curve",
@@ -25,11 +26,6 @@ TRAIN_PRESETS = (
 
 def options(group):
     return sorted(p.stem for p in (conf_dir() / group).glob("*.yaml"))
-
-
-def _compose(name, overrides):
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        return compose(config_name=name, overrides=overrides)
 
 
 @pytest.mark.parametrize("group,option", [(g, o) for g in GROUPS for o in options(g)])
@@ -90,3 +86,126 @@ def test_learning_curve_preset():
         and cfg.agent.collector == "async"
         and cfg.env.gym_id == "Walker2d-v5"
     )
+
+
+def test_command_line_wins_over_a_preset_and_a_preset_over_the_primary_config():
+    assert _compose("train", []).seed == 0
+    assert _compose("train", ["experiment=learning_curve"]).seed == 1
+    assert _compose("train", ["experiment=learning_curve", "seed=5"]).seed == 5
+    assert _compose("calibrate", []).seed == 1024 and _compose("evaluate", []).seed == 0
+
+
+# ------------------------------------------------------------- one default, one place
+
+
+def _leaves(node, prefix=""):
+    """{dotted key: plain value} of a (Dict)Config or dict, lists as leaves."""
+    node = OmegaConf.to_container(node, resolve=False) if OmegaConf.is_config(node) else node
+    out = {}
+    for k, v in node.items():
+        if isinstance(v, dict):
+            out.update(_leaves(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def _differing(a, b):
+    la, lb = _leaves(a), _leaves(b)
+    assert la.keys() == lb.keys()
+    return {k for k in la if la[k] != lb[k]}
+
+
+@pytest.mark.parametrize(
+    "agent,differs",
+    [
+        ("gru_ppo", {"name", "memory"}),
+        ("lru_ppo", {"name", "memory"}),
+        ("maxinfo_ppo", {"name", "trainer"}),
+        ("mlp_ppo", {"name", "recurrent", "num_envs", "rollout_len", "num_minibatches", "lr"}),
+    ],
+)
+def test_agent_options_compose_to_lstm_ppo_except_the_keys_they_set(agent, differs):
+    lstm = _compose("train", [])
+    other = _compose("train", [f"agent={agent}"])
+    assert _differing(lstm.agent, other.agent) == differs
+    rest = [k for k in lstm if k != "agent"]
+    assert (
+        _differing(OmegaConf.masked_copy(lstm, rest), OmegaConf.masked_copy(other, rest)) == set()
+    )
+
+
+def test_lstm_ppo_is_the_agent_schema():
+    assert _leaves(_compose("train", []).agent) == _leaves(OmegaConf.structured(C.AgentConfig))
+
+
+def test_calibrate_is_evaluate_plus_its_rule():
+    ev, cal = _compose("evaluate", ["+stressor=combined"]), _compose("calibrate", [])
+    extra = {"q_low", "q_high", "grid"}
+    assert set(cal) - set(ev) == extra
+    OmegaConf.set_struct(cal, False)
+    for k in extra:
+        cal.pop(k)
+    assert _differing(ev, cal) == {"episodes", "trace_episodes", "seed"}
+
+
+SCHEMAS = {
+    "agent": C.AgentConfig,
+    "kappa": C.KappaConfig,
+    "regime": C.RegimeConfig,
+    "train": C.TrainConfig,
+    "evaluate": C.EvaluateConfig,
+    "calibrate": C.CalibrateConfig,
+}
+
+
+def _yaml_and_parent(path):
+    """(the keys a YAML sets, the values it would otherwise get: its schema's or its parent
+    option's)."""
+    own = OmegaConf.load(path)
+    defaults = list(own.pop("defaults", []))
+    own.pop("hydra", None)
+    group = path.parent.name if path.parent != conf_dir() else path.stem
+    parents = [d for d in defaults if isinstance(d, str) and d not in ("_self_",)]
+    if path.parent == conf_dir() or parents == ["schema"]:
+        parent = OmegaConf.structured(SCHEMAS[group])
+    else:  # another option of the group
+        (name,) = parents
+        parent = _compose("train", [f"{group}={name}"])[group]
+    return own, parent
+
+
+@pytest.mark.parametrize(
+    "path",
+    [conf_dir() / f"{p}.yaml" for p in ("train", "evaluate", "calibrate")]
+    + [p for g in ("agent", "kappa", "regime") for p in sorted((conf_dir() / g).glob("*.yaml"))],
+    ids=lambda p: f"{p.parent.name}/{p.stem}",
+)
+def test_a_yaml_sets_only_what_differs_from_its_schema_or_parent(path):
+    """A default lives in one place: the schema (epistrap/config.py documents each field) or the
+    YAML that changes it. ``name`` is an option's identity and may equal the schema's default.
+    env/, stressor/, randomize/ options stay complete descriptions (envs/registry.py reads env and
+    stressor YAMLs raw for the gym ids), so they are not held to this."""
+    own, parent = _yaml_and_parent(path)
+    mine, theirs = _leaves(own), _leaves(parent)
+    assert set(mine) <= set(theirs), "a key the schema does not have"
+    repeated = {k for k in mine if k != "name" and mine[k] == theirs[k]}
+    assert not repeated, f"{path.name} repeats its schema's / parent's value of {sorted(repeated)}"
+
+
+@pytest.mark.parametrize("name", ["train", "evaluate", "calibrate"])
+def test_top_level_configs_put_self_before_the_experiment_preset(name):
+    defaults = list(OmegaConf.load(conf_dir() / f"{name}.yaml").defaults)
+    keys = [d if isinstance(d, str) else next(iter(d)) for d in defaults]
+    assert keys.index("_self_") == keys.index("experiment") - 1 == len(keys) - 2
+
+
+@pytest.mark.parametrize("name", ["train", "evaluate", "calibrate"])
+@pytest.mark.parametrize("stressor", ["combined", "masked", "delay"])
+def test_plus_stressor_adds_the_stressor_option_as_is(name, stressor):
+    plus = "" if name == "calibrate" else "+"  # calibrate has a stressor (combined) by default
+    cfg = _compose(name, [f"{plus}stressor={stressor}"])
+    raw = OmegaConf.load(conf_dir() / "stressor" / f"{stressor}.yaml")
+    raw.pop("defaults")
+    want = OmegaConf.merge(OmegaConf.structured(C.StressorConfig), raw)
+    assert _leaves(cfg.stressor) == _leaves(want)
