@@ -151,7 +151,7 @@ def _resolve_shipped(value: str) -> tuple[Path, str]:
     path = reference_checkpoint(aid)
     if path.is_file():
         return path, aid
-    if aid == name:
+    if aid == name or not (family_seeds(name) or name in shipped_agents()):
         raise EpistrapError(
             f"checkpoint={value}: that agent is not shipped in this install "
             f"(shipped: {', '.join(shipped_agents())})"
