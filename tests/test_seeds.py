@@ -253,7 +253,7 @@ def test_family_of_several_ids():
 @pytest.fixture
 def seeded_assets(tmp_path, monkeypatch):
     """robust_single: plain folder seed 0, _s1 shipped, _s3 without checkpoint, _s01 and _s0
-    ignored; nominal: plain folder seed 1 and _s2; nothing else."""
+    ignored; nominal: plain folder seed 1 and _s2; adaptive: only an (ignored) _s0."""
     for folder, seed in (("walker2d_robust_single", 0), ("walker2d_lstm_ppo", 1)):
         (tmp_path / folder).mkdir()
         (tmp_path / folder / "summary.json").write_text(json.dumps({"seed": seed}))
@@ -265,6 +265,10 @@ def seeded_assets(tmp_path, monkeypatch):
         (tmp_path / folder).mkdir(exist_ok=True)
         (tmp_path / folder / "checkpoint.pt").write_bytes(folder.encode())
     (tmp_path / "walker2d_robust_single_s3").mkdir()
+    (tmp_path / "walker2d_adaptive").mkdir()  # default seed 0 not shipped: its _s0 is ignored
+    (tmp_path / "walker2d_adaptive" / "summary.json").write_text(json.dumps({"seed": 0}))
+    (tmp_path / "walker2d_adaptive_s0").mkdir()
+    (tmp_path / "walker2d_adaptive_s0" / "checkpoint.pt").write_bytes(b"x")
     monkeypatch.setattr(paths, "assets_dir", lambda: tmp_path)
     return tmp_path
 
