@@ -203,9 +203,10 @@ def test_per_configuration_table_takes_the_c4_kappa_validity_rows():
 def test_seed_section_writes_three_csvs_or_nothing(tmp_path):
     out = tmp_path / "analysis"
     lines = seed_section(_effects(), out, n_boot=200, seed=0)
-    assert lines[0].startswith("## Across training seeds") and "| robust_single |" in "\n".join(
-        lines
-    )
+    text = "\n".join(lines)
+    assert lines[0].startswith("## Across training seeds") and "### Probability of" in text
+    assert "| nominal | R_C1 | 1 | 1: 3150 | 3150 | n/a | 3150 |" in text  # one seed: no CI
+    assert "| robust_single | R_C1 | 2 | 0: 1150, 1: 1650 | 1400 [" in text
     names = {"seed_aggregates.csv", "seed_values.csv", "probability_of_improvement.csv"}
     assert {p.name for p in out.iterdir()} == names
     agg = pd.read_csv(out / "seed_aggregates.csv")

@@ -177,11 +177,12 @@ def poi_ci(x: np.ndarray, y: np.ndarray, n_boot: int, rng: np.random.Generator) 
 def with_family(per_agent: pd.DataFrame) -> pd.DataFrame:
     """``per_agent`` plus ``family`` and ``train_seed`` (from ``agent`` unless given)."""
     df = per_agent.copy()
-    fam = [family_of(a) for a in df["agent"].astype(str)]
+    agents = df["agent"].astype(str)
+    fam = {a: family_of(a) for a in agents.unique()}  # reads summary.json once per id
     if "family" not in df:
-        df["family"] = [f for f, _ in fam]
+        df["family"] = agents.map(lambda a: fam[a][0])
     if "train_seed" not in df:
-        df["train_seed"] = pd.array([s for _, s in fam], dtype="Int64")
+        df["train_seed"] = pd.array([fam[a][1] for a in agents], dtype="Int64")
     return df
 
 
