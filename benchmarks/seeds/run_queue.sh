@@ -7,6 +7,8 @@
 # kill (session end, SIGTERM) rerunning this script continues where it stopped.
 # Recipes: an experiment preset, or `nominal` (the shipped nominal agent's two stages:
 # experiment=learning_curve to 1M frames, then resumed to 3M, as README "Reference agents").
+# `robust_joint` fine-tunes the nominal run of the same seed (RUNS/nominal_s<seed>/checkpoint.pt)
+# as the shipped one fine-tunes the shipped nominal agent.
 set -uo pipefail
 runs=${1:-/work/runs/seeds}
 mkdir -p "$runs"
@@ -29,11 +31,16 @@ stage() {  # stage DIR TARGET_FRAMES OVERRIDES...
 }
 
 for item in "${queue[@]}"; do
-  recipe=${item%%:*}; seed=${item##*:}
+  recipe=${item%%:*}; seed=${item##*:}; start=()
   dir="$runs/${recipe}_s${seed}"
   if [ "$recipe" = nominal ]; then
     stage "$dir" 1000000 experiment=learning_curve seed="$seed" agent.total_frames=1000000 agent.checkpoint_interval=100000 || continue
     stage "$dir" 3000000 experiment=learning_curve seed="$seed" agent.total_frames=3000000 agent.checkpoint_interval=100000 || continue
+  elif [ "$recipe" = robust_joint ]; then
+    base="$runs/nominal_s${seed}/checkpoint.pt"
+    [ "$seed" = 1 ] && base=nominal  # the shipped nominal agent is seed 1
+    [ -f "$dir/checkpoint.pt" ] || [ "$(frames_done "$dir")" -gt 0 ] || start=(resume="$base")
+    stage "$dir" 6000000 experiment=robust_joint seed="$seed" "${start[@]}" || continue
   else
     total=$(python -c "import yaml,sys; print(yaml.safe_load(open(sys.argv[1]))['agent']['total_frames'])" "conf/experiment/$recipe.yaml")
     stage "$dir" "$total" experiment="$recipe" seed="$seed" || continue
