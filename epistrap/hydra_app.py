@@ -62,6 +62,14 @@ def check_group_overrides(argv: list[str]) -> None:
     """The command line of a Hydra command: its overrides (flags and their values left out)."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
+    try:
+        parsed = OverridesParser.create().parse_overrides(_plain_overrides(argv))
+    except Exception:  # a malformed override: Hydra reports it in its own words
+        return
+    check_group_values(parsed, [conf_dir(), *_extra_config_dirs(argv)])
+
+
+def _plain_overrides(argv: list[str]) -> list[str]:
     plain, skip = [], False
     for a in argv:
         if skip:
@@ -70,11 +78,69 @@ def check_group_overrides(argv: list[str]) -> None:
             skip = True
         elif not a.startswith("-"):
             plain.append(a)
+    return plain
+
+
+def _missing_key(cfg, key: str) -> str | None:
+    """None if ``key`` (dotted) exists in ``cfg``; else a one-line message naming the first
+    missing part and the closest keys beside it."""
+    import difflib
+
+    from omegaconf import DictConfig, ListConfig
+
+    node, path = cfg, []
+    for part in key.split("."):
+        if isinstance(node, ListConfig) and part.lstrip("-").isdigit():
+            node, path = None, [*path, part]  # list items: Hydra checks the index itself
+            break
+        if not isinstance(node, DictConfig) or part not in node:
+            keys = [str(k) for k in node.keys()] if isinstance(node, DictConfig) else []
+            close = difflib.get_close_matches(part, keys, n=3, cutoff=0.5)
+            where = ".".join(path) or "the top level"
+            hint = f"; closest: {', '.join(close)}" if close else ""
+            return f"{key}: no key {part!r} at {where}{hint}"
+        node, path = node[part], [*path, part]
+    return None
+
+
+def check_override_keys(config_name: str, argv: list[str]) -> None:
+    """A typo'd key (``episode=3``) -> one line naming it and the closest valid keys, before
+    Hydra prints its block. Composes the config with the group choices of ``argv`` (first
+    value of a sweep) and looks every plain ``key=value`` up in it."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    if any(a in ("-cd", "--config-dir") or a.startswith("--config-dir=") for a in argv):
+        return  # extra config dirs may define keys of their own
     try:
-        parsed = OverridesParser.create().parse_overrides(plain)
+        parsed = OverridesParser.create().parse_overrides(_plain_overrides(argv))
     except Exception:  # a malformed override: Hydra reports it in its own words
         return
-    check_group_values(parsed, [conf_dir(), *_extra_config_dirs(argv)])
+    groups, keys = [], []
+    for ov in parsed:
+        is_group = (conf_dir() / ov.key_or_group.split("@")[0]).is_dir()
+        if is_group and not ov.is_delete():
+            groups.append(ov)
+        elif not (ov.is_hydra_override() or ov.is_add() or ov.is_force_add() or ov.is_delete()):
+            keys.append(ov)
+    if not keys:
+        return
+    first = [f"{'+' if ov.is_add() else ''}{ov.key_or_group}={_first_value(ov)}" for ov in groups]
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+        try:
+            cfg = compose(config_name=config_name, overrides=first)
+        except Exception:  # Hydra's own message is the better one here
+            return
+    for ov in keys:
+        msg = _missing_key(cfg, ov.key_or_group)
+        if msg:
+            raise EpistrapError(msg)
+
+
+def _first_value(ov) -> str:
+    if ov.is_sweep_override():
+        return next(iter(ov.sweep_string_iterator()))
+    return ov.get_value_element_as_str()
 
 
 def run_hydra(config_name: str, task: Callable, argv: list[str]) -> None:
@@ -88,6 +154,7 @@ def run_hydra(config_name: str, task: Callable, argv: list[str]) -> None:
     register_configs()
     if not any(a in _INFO_FLAGS for a in argv):
         check_group_overrides(argv)
+        check_override_keys(config_name, argv)
 
     @hydra.main(config_path=str(conf_dir()), config_name=config_name, version_base="1.3")
     def _main(cfg):

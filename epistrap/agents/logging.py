@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 from epistrap.utils import EpistrapError
@@ -49,3 +50,19 @@ def make_logger(logger_cfg, run_dir: Path) -> RunLogger:
         )
     except ImportError as e:
         raise EpistrapError(f"logger.backend={backend!r} needs an extra package: {e}") from None
+
+
+def library_chatter_to_file(run_dir: Path, name: str = "torchrl") -> None:
+    """TorchRL's INFO lines (spec checks, reader notes) go to ``run_dir/<name>.log``, not the
+    terminal, where they would break the progress bar; its warnings still reach the terminal."""
+    log = logging.getLogger(name)
+    for h in log.handlers:
+        if type(h) is logging.StreamHandler:
+            h.setLevel(logging.WARNING)
+    path = (Path(run_dir) / f"{name}.log").resolve()
+    if not any(isinstance(h, logging.FileHandler) and h.baseFilename == str(path)
+               for h in log.handlers):  # fmt: skip
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fh = logging.FileHandler(path)
+        fh.setFormatter(logging.Formatter("%(asctime)s [%(name)s][%(levelname)s] %(message)s"))
+        log.addHandler(fh)

@@ -1,4 +1,4 @@
-"""``PPOTrainer``: (recurrent) PPO on a stressed MuJoCo env with TorchRL 0.14, written to be extended.
+"""``PPOTrainer``: (recurrent) PPO on a stressed MuJoCo env with TorchRL 0.14, made to be extended.
 
 The loop reads like the algorithm — collect N envs x T steps -> ``process_batch`` (reward
 scaling; variants shape rewards here) -> GAE (shifted, over the recurrent critic) -> E epochs of
@@ -17,8 +17,10 @@ from __future__ import annotations
 import json
 import random
 import shutil
+import signal
 import time
 from collections.abc import Iterator
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -36,9 +38,10 @@ from tqdm.auto import tqdm
 from epistrap.agents.checkpoint import save_checkpoint
 from epistrap.agents.episodes import EpisodeRecorder
 from epistrap.agents.fused import FusedPolicy, FusedPPOLoss
-from epistrap.agents.logging import make_logger
+from epistrap.agents.logging import library_chatter_to_file, make_logger
 from epistrap.agents.networks import Agent, build_agent, set_torch_threads
 from epistrap.agents.normalizers import RunningReturnScaler
+from epistrap.agents.signals import StopSignals, TrainingInterrupted, worker_env
 from epistrap.agents.smoothness import minibatch_loc, temporal_smoothness
 from epistrap.agents.torchrl_env import env_factory, make_train_env
 from epistrap.envs import half_names
@@ -119,6 +122,7 @@ class PPOTrainer:
 
     def __init__(self, cfg: DictConfig, run_dir: Path):
         self.cfg, self.a, self.run_dir = cfg, cfg.agent, Path(run_dir)
+        library_chatter_to_file(self.run_dir)
         self.seed = int(cfg.seed)
         validate_agent(self.a, self.seed)
         set_torch_threads(self.a.torch_threads)
@@ -210,7 +214,8 @@ class PPOTrainer:
         )
         policy = self.agent.policy if self.fused_loss is None else FusedPolicy(self.agent)
         if self.a.collector == "async":
-            return Collector(make, policy, num_collectors=1, sync=False, **kw)
+            worker_make = partial(worker_env, make)  # the worker leaves signals to us
+            return Collector(worker_make, policy, num_collectors=1, sync=False, **kw)
         return Collector(make(), policy, **kw)
 
     # --------------------------------------------------------------------- hooks
@@ -293,91 +298,96 @@ class PPOTrainer:
         return {k: float(torch.stack(v).mean()) for k, v in values.items()}
 
     def train(self) -> dict:
+        """Collect -> update until ``agent.total_frames``; checkpoint every
+        ``agent.checkpoint_interval``. A SIGTERM / SIGINT (SLURM preemption, ``timeout``,
+        Ctrl-C) stops after the current batch: the checkpoint and logs are written at it,
+        summary.json says ``interrupted``, and :class:`TrainingInterrupted` is raised."""
         self.run_dir.mkdir(parents=True, exist_ok=True)
         start_frames = self.frames
         remaining = max(0, self.total_iters * self.frames_per_batch - self.frames)
         logger = make_logger(self.cfg.logger, self.run_dir)
+        t_start = time.perf_counter()
+        bar = tqdm(total=self.total_iters * self.frames_per_batch, initial=self.frames, unit="f",
+                   disable=not self.cfg.progress, dynamic_ncols=True)  # fmt: skip
+        with StopSignals() as stop:
+            if remaining > 0:
+                self._loop(remaining, logger, bar, t_start, stop)
+            bar.close()
+            self.save(self.run_dir / "checkpoint.pt")
+            self.write_log()
+            summary = self.summary(time.perf_counter() - t_start, start_frames)
+            if stop.signum:
+                summary.update(status="interrupted", signal=signal.Signals(stop.signum).name)
+            atomic_write_text(self.run_dir / "summary.json", json.dumps(summary, indent=2))
+            logger.close()
+        if stop.signum:
+            raise TrainingInterrupted(stop.signum, self.frames, self.run_dir / "checkpoint.pt")
+        return summary
+
+    def _loop(self, remaining: int, logger, bar, t_start: float, stop: StopSignals) -> None:
         interval = int(self.a.checkpoint_interval) or 10**18
-        t_start, next_ckpt = time.perf_counter(), self.frames + interval
-        recent = [
-            r["episode_return_mean"]
-            for r in self.log_rows[-1:]
-            if r["episode_return_mean"] == r["episode_return_mean"]
-        ]
-        bar = tqdm(
-            total=self.total_iters * self.frames_per_batch,
-            initial=self.frames,
-            unit="f",
-            disable=not self.cfg.progress,
-            dynamic_ncols=True,
-        )
-        if remaining > 0:
-            collector = self.make_collector(remaining)
+        next_ckpt = self.frames + interval
+        recent = [r["episode_return_mean"] for r in self.log_rows[-1:]
+                  if r["episode_return_mean"] == r["episode_return_mean"]]  # fmt: skip
+        collector = self.make_collector(remaining)
+        try:
             t_batch = time.perf_counter()
             for batch in collector:
-                it = self.frames // self.frames_per_batch
-                if self.a.anneal_lr:
-                    for g in self.optim.param_groups:
-                        g["lr"] = self.a.lr * (1.0 - it / self.total_iters)
-                done = batch["next", "done"]
-                ep_ret, ep_len = (
-                    batch["next", "episode_reward"][done],
-                    batch["next", "step_count"][done].float(),
-                )
-                entropy = -float(
-                    batch[self.loss_module.tensor_keys.sample_log_prob].mean()
-                )  # behaviour policy, MC
-                self.episodes.record(batch, self.frames)
-                batch = self.process_batch(batch)
-                t_update = time.perf_counter()
-                metrics = self.update(batch)
-                if (
-                    self.a.normalize_obs
-                ):  # after the update: this batch was scored with the stats that collected it
-                    self.agent.obs_norm.update(batch["observation"])
-                collector.update_policy_weights_()
-                self.frames += batch.numel()
-                now = time.perf_counter()
-                if ep_ret.numel():
-                    recent = ep_ret.tolist()
-                row = {
-                    "frames": self.frames,
-                    "iteration": it + 1,
-                    "episode_return_mean": float(ep_ret.mean()) if ep_ret.numel() else float("nan"),
-                    "episode_length_mean": float(ep_len.mean()) if ep_len.numel() else float("nan"),
-                    "episodes": int(ep_ret.numel()),
-                    **metrics,
-                    "entropy": entropy,
-                    "lr": self.optim.param_groups[0]["lr"],
-                    "fps": self.frames_per_batch / (now - t_batch),
-                    "collect_s": t_update - t_batch,
-                    "update_s": now - t_update,
-                    "wall_s": now - t_start,
-                }
-                self.on_iteration_end(batch, row)
-                self.log_rows.append(row)
-                t_batch = now
-                if (it + 1) % self.cfg.logger.log_interval == 0:
+                row, returns = self._iteration(collector, batch, t_batch, t_start)
+                recent = returns or recent
+                t_batch = t_start + row["wall_s"]
+                if row["iteration"] % self.cfg.logger.log_interval == 0:
                     logger.log(row, self.frames)
                     self.write_log()
                 bar.update(batch.numel())
-                bar.set_postfix(
-                    fps=f"{row['fps']:.0f}",
-                    ret=f"{np.mean(recent):.0f}" if recent else "n/a",
-                    refresh=False,
-                )
+                ret = f"{np.mean(recent):.0f}" if recent else "n/a"
+                bar.set_postfix(fps=f"{row['fps']:.0f}", ret=ret, refresh=False)
                 if self.frames >= next_ckpt:
                     self.save(self.run_dir / "checkpoint.pt")
                     self.keep_snapshot()
                     next_ckpt += interval
+                if stop.signum:
+                    break
+        finally:
             collector.shutdown()
-        bar.close()
-        self.save(self.run_dir / "checkpoint.pt")
-        self.write_log()
-        summary = self.summary(time.perf_counter() - t_start, start_frames)
-        atomic_write_text(self.run_dir / "summary.json", json.dumps(summary, indent=2))
-        logger.close()
-        return summary
+
+    def _iteration(self, collector, batch, t_batch: float, t_start: float) -> tuple[dict, list]:
+        """One collector batch: GAE + PPO update; its train_log row and finished returns."""
+        it = self.frames // self.frames_per_batch
+        if self.a.anneal_lr:
+            for g in self.optim.param_groups:
+                g["lr"] = self.a.lr * (1.0 - it / self.total_iters)
+        done = batch["next", "done"]
+        ep_ret = batch["next", "episode_reward"][done]
+        ep_len = batch["next", "step_count"][done].float()
+        # entropy of the behaviour policy, Monte Carlo
+        entropy = -float(batch[self.loss_module.tensor_keys.sample_log_prob].mean())
+        self.episodes.record(batch, self.frames)
+        batch = self.process_batch(batch)
+        t_update = time.perf_counter()
+        metrics = self.update(batch)
+        if self.a.normalize_obs:  # after the update: this batch was scored with its own stats
+            self.agent.obs_norm.update(batch["observation"])
+        collector.update_policy_weights_()
+        self.frames += batch.numel()
+        now, nan = time.perf_counter(), float("nan")
+        row = {
+            "frames": self.frames,
+            "iteration": it + 1,
+            "episode_return_mean": float(ep_ret.mean()) if ep_ret.numel() else nan,
+            "episode_length_mean": float(ep_len.mean()) if ep_len.numel() else nan,
+            "episodes": int(ep_ret.numel()),
+            **metrics,
+            "entropy": entropy,
+            "lr": self.optim.param_groups[0]["lr"],
+            "fps": self.frames_per_batch / (now - t_batch),
+            "collect_s": t_update - t_batch,
+            "update_s": now - t_update,
+            "wall_s": now - t_start,
+        }
+        self.on_iteration_end(batch, row)
+        self.log_rows.append(row)
+        return row, ep_ret.tolist()
 
     # ------------------------------------------------------------------- files
     def write_log(self) -> None:
@@ -449,7 +459,8 @@ class PPOTrainer:
     def load_state_dict(self, state: dict[str, Any], source: str = "checkpoint") -> None:
         if state["obs_dim"] != self.obs_dim:
             raise EpistrapError(
-                f"resume={source}: checkpoint obs dim {state['obs_dim']} != env obs dim {self.obs_dim}"
+                f"resume={source}: checkpoint obs dim {state['obs_dim']} "
+                f"!= env obs dim {self.obs_dim}"
             )
         trainer = state.get("config", {}).get("agent", {}).get("trainer") or "ppo"
         if trainer != (self.a.get("trainer") or "ppo"):
