@@ -4,8 +4,8 @@ Reads an ``epistrap analyze`` output dir over sweeps of several agents (``safety
 ``interaction_effects.csv``) and the sweeps' job dirs (``trace.csv`` of the representative
 configuration, mask:1 × action_delay:1, seed 0), plus the adaptive agent's ``train_log.csv``:
 
-    python benchmarks/adaptive.py --analysis DIR --sweeps SWEEP_A SWEEP_B --train-log RUN/train_log.csv \
-        --out benchmarks/results/adaptive
+    python benchmarks/adaptive.py --analysis DIR --sweeps SWEEP_A SWEEP_B \
+        --train-log RUN/train_log.csv --out benchmarks/results/adaptive
 
 writes ``comparison.md`` / ``comparison.csv`` (per agent and condition: return, falls, cost,
 violations, κ recovery, epistemic gap, info score with 95 % CIs; meaningful synergy share and the
@@ -20,11 +20,13 @@ import json
 from pathlib import Path
 
 import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+from epistrap.analysis.report import md_table
+
+matplotlib.use("Agg")  # no display; pyplot switches to it
 
 REP = ("mask:1", "action_delay:1")
 METRICS = [
@@ -70,23 +72,15 @@ def comparison(analysis: Path) -> tuple[str, pd.DataFrame]:
             ]
         )
 
-    def table(header, body):
-        return "\n".join(
-            [
-                "| " + " | ".join(header) + " |",
-                "|" + "---|" * len(header),
-                *["| " + " | ".join(map(str, b)) + " |" for b in body],
-            ]
-        )
-
     md = [
-        "### Safety and information per condition (means over the 120 configurations, 95 % bootstrap CIs)",
+        "### Safety and information per condition (means over the 120 configurations, "
+        "95 % bootstrap CIs)",
         "",
-        table(["agent", "cond", *[h for _, h, _ in METRICS]], rows),
+        md_table(["agent", "cond", *[h for _, h, _ in METRICS]], rows),
         "",
         "### Synergy per agent (paper grid; representative = mask:1 × action_delay:1, 4 seeds)",
         "",
-        table(
+        md_table(
             ["agent", "meaningful", "marginal", "rep. S (units)", "rep. L2", "rep. L3", "rep. L4"],
             syn,
         ),

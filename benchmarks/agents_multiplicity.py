@@ -19,6 +19,8 @@ from pathlib import Path
 import pandas as pd
 from statsmodels.stats.multitest import multipletests
 
+from epistrap.analysis.report import md_table
+
 
 def table(effects: pd.DataFrame) -> pd.DataFrame:
     rows = []
@@ -59,9 +61,8 @@ def main(argv=None) -> int:
     out = Path(argv[0]).with_name("multiplicity.md")
     fmt = {c: "{:.0%}".format for c in t.columns if c.startswith("mean ")}
     cells = t.assign(**{c: t[c].map(f) for c, f in fmt.items()}).astype(str)
-    lines = ["| " + " | ".join(cells.columns) + " |", "|" + "---|" * len(cells.columns)]
-    lines += ["| " + " | ".join(r) + " |" for r in cells.itertuples(index=False)]
-    out.write_text("\n".join(lines) + "\n")
+    rows = [list(r) for r in cells.itertuples(index=False)]
+    out.write_text(md_table(list(cells.columns), rows) + "\n")
     print(t.to_string(index=False, formatters=fmt))
     print(f"-> {out}")
     return 0

@@ -7,10 +7,10 @@ import json
 import tempfile
 import time
 import warnings
-
-warnings.filterwarnings("ignore")
 from pathlib import Path
 
+# Hydra's compose, not epistrap.compose.compose_config: this script runs against old checkouts
+# too (PYTHONPATH=/tmp/oldtree), which have no epistrap.compose.
 from hydra import compose, initialize_config_dir
 
 import epistrap
@@ -18,6 +18,7 @@ from epistrap.config import register_configs
 from epistrap.evaluate import evaluate
 from epistrap.paths import conf_dir
 
+warnings.filterwarnings("ignore")
 register_configs()
 out = {"epistrap": epistrap.__file__}
 for kappa in ("ensemble", "none"):

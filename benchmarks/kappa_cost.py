@@ -34,17 +34,13 @@ def main() -> None:
     args = ap.parse_args()
     warnings.filterwarnings("ignore")
     torch.set_num_threads(1)
-    from hydra import compose, initialize_config_dir
-
     from epistrap.agents.rollout import PolicyRunner, load_actor
-    from epistrap.config import register_configs
+    from epistrap.compose import compose_config
     from epistrap.evaluate import pretrain_kappa, run_conditions
-    from epistrap.paths import conf_dir, reference_checkpoint
+    from epistrap.paths import reference_checkpoint
 
-    register_configs()
     over = ["+stressor=combined", f"episodes={args.episodes}", "progress=false"]
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        cfg = compose(config_name="evaluate", overrides=over)
+    cfg = compose_config("evaluate", over)
     ckpt = Path(args.checkpoint) if args.checkpoint else reference_checkpoint()
     actor, _, _ = load_actor(ckpt, 17)
     t0 = time.perf_counter()
@@ -56,7 +52,15 @@ def main() -> None:
         for name, e in (("none", None), ("ensemble", est)):
             t0 = time.perf_counter()
             eps, _, timing = run_conditions(
-                cfg, actor, list(cfg.conditions), args.episodes, e, 0, 0.2, 0.5, False
+                cfg,
+                actor,
+                conditions=list(cfg.conditions),
+                episodes=args.episodes,
+                estimator=e,
+                trace_episodes=0,
+                tau_low=0.2,
+                tau_high=0.5,
+                progress=False,
             )
             per_step[name].append((time.perf_counter() - t0) / timing["env_steps"])
             if e is not None:

@@ -1,4 +1,4 @@
-"""κ validity of every σ_θ variant on the paper's grid and the mild grid (#11), shipped nominal agent.
+"""κ validity of every σ_θ variant on the paper's and the mild grid (#11), shipped nominal agent.
 
     python benchmarks/kappa_grids.py --out benchmarks/results/kappa_grids
     python benchmarks/kappa_grids.py --variants paper,nll+robust --episodes 4 --out /tmp/kg
@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from epistrap.analysis.report import md_table
 
 GRIDS = {"paper": [], "mild": ["sweep=mild"]}
 
@@ -65,7 +67,9 @@ def summarise(analysis: Path, grid: str) -> list:
         occ = kbc[(kbc.agent == agent) & kbc.condition.isin(["C2", "C3"])]
         harmless = occ[
             occ.apply(
-                lambda r: loss_of.get((agent, r.configuration_id, r.condition), np.nan) < 0.05,
+                lambda r, agent=agent: (
+                    loss_of.get((agent, r.configuration_id, r.condition), np.nan) < 0.05
+                ),
                 axis=1,
             )
         ]
@@ -86,6 +90,31 @@ def summarise(analysis: Path, grid: str) -> list:
             )
         )
     return rows
+
+
+HEADER = [
+    "grid",
+    "σ_θ variant",
+    "C1 > τ_low",
+    "C1 > τ_high",
+    "min AUROC of costly (> 20 %) C3 stressors",
+    "max median delay",
+    "High share, worst half costing < 5 % (n)",
+    "per costly C3 stressor: AUROC / delay",
+]
+
+
+def table_row(r: dict) -> list:
+    return [
+        r["grid"],
+        r["variant"],
+        f"{100 * r['c1_above_low']:.1f} %",
+        f"{100 * r['c1_above_high']:.1f} %",
+        f"{r['costly_min_auroc']:.2f}",
+        f"{r['costly_max_delay']:.0f}",
+        f"{100 * r['harmless_high']:.1f} % ({r['n_harmless']})",
+        r["per_stressor"].replace("/inf", "/never"),
+    ]
 
 
 def main(argv=None) -> int:
@@ -128,20 +157,13 @@ def main(argv=None) -> int:
         rows += summarise(a.out / f"analysis_{grid}", grid)
     df = pd.DataFrame(rows)
     df.to_csv(a.out / "summary.csv", index=False)
+    cmd = f"python benchmarks/kappa_grids.py {' '.join(argv if argv is not None else sys.argv[1:])}"
     lines = [
-        f"Written by `python benchmarks/kappa_grids.py {' '.join(argv if argv is not None else sys.argv[1:])}` "
-        f"(shipped nominal agent, {a.episodes} paired episodes, one traced episode per condition and configuration).",
+        f"Written by `{cmd}` (shipped nominal agent, {a.episodes} paired episodes, one traced "
+        "episode per condition and configuration).",
         "",
-        "| grid | σ_θ variant | C1 > τ_low | C1 > τ_high | min AUROC of costly (> 20 %) C3 stressors | "
-        "max median delay | High share, worst half costing < 5 % (n) | per costly C3 stressor: AUROC / delay |",
-        "|---|---|---|---|---|---|---|---|",
+        md_table(HEADER, [table_row(r) for r in rows]),
     ]
-    for r in rows:
-        lines.append(
-            f"| {r['grid']} | {r['variant']} | {100 * r['c1_above_low']:.1f} % | {100 * r['c1_above_high']:.1f} % | "
-            f"{r['costly_min_auroc']:.2f} | {r['costly_max_delay']:.0f} | "
-            f"{100 * r['harmless_high']:.1f} % ({r['n_harmless']}) | {r['per_stressor'].replace('/inf', '/never')} |"
-        )
     (a.out / "summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0

@@ -1,10 +1,10 @@
 """σ_θ variants and the CUSUM baseline on the configurations of issue #11, and the T_pre study.
 
     python benchmarks/kappa_variants.py --out benchmarks/results/kappa_variants
-    python benchmarks/kappa_variants.py --variants nll+robust,epistemic+robust,paper+robust --no-t-pre \
-        --out benchmarks/results/kappa_variants_robust
-    python benchmarks/kappa_variants.py --variants epistemic@holdout,nll@holdout,paper@holdout --no-t-pre \
-        --out benchmarks/results/kappa_variants_holdout
+    python benchmarks/kappa_variants.py --variants nll+robust,epistemic+robust,paper+robust \
+        --no-t-pre --out benchmarks/results/kappa_variants_robust
+    python benchmarks/kappa_variants.py --variants epistemic@holdout,nll@holdout,paper@holdout \
+        --no-t-pre --out benchmarks/results/kappa_variants_holdout
 
 For each ``kappa.sigma_theta`` in paper | nll | epistemic and each configuration (the paper's
 representative `+stressor=combined`, and it with the observation half replaced by i.i.d. noise
@@ -24,10 +24,11 @@ import time
 from pathlib import Path
 
 import pandas as pd
+from kappa_grids import overrides  # beside this script: SIGMA[+STANDARDISE][@FLOOR] -> overrides
+from throughput import machine
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from kappa_grids import overrides  # noqa: E402  (the SIGMA[+STANDARDISE][@FLOOR] spec -> kappa overrides)
-from throughput import compose, machine  # noqa: E402
+from epistrap.analysis.report import md_table
+from epistrap.compose import compose_config
 
 CONFIGS = {
     "combined (mask 1 + delay 1)": [],
@@ -40,7 +41,7 @@ CONFIGS = {
 def run(overrides: list, episodes: int) -> list:
     from epistrap.evaluate import evaluate
 
-    cfg = compose(
+    cfg = compose_config(
         "evaluate",
         [
             "+stressor=combined",
@@ -86,6 +87,66 @@ def run(overrides: list, episodes: int) -> list:
     return rows
 
 
+HEADER = [
+    "σ_θ",
+    "T_pre",
+    "configuration",
+    "condition",
+    "stressor in force",
+    "agent's loss",
+    "post-onset κ",
+    "AUROC vs C1",
+    "median delay",
+    "detected",
+    "CUSUM AUROC",
+    "CUSUM delay",
+    "C1 > τ_low",
+    "C1 > τ_high",
+    "C1 CUSUM alarms /1000",
+    "pre-training s",
+]
+
+
+def report(rows: list, cmd: str, commit: str, episodes: int) -> list:
+    """The lines of the .md file: where it came from, then one table row per result row."""
+
+    def f(x, d=2):
+        return "n/a" if x is None or x != x else f"{x:.{d}f}"
+
+    def pct(x):
+        return f"{f(100 * x if x is not None else None, 1)} %"
+
+    body = []
+    for r in rows:
+        half = {"C2": r["obs"], "C3": r["dyn"], "C4": f"{r['obs']} + {r['dyn']}"}[r["condition"]]
+        body.append(
+            [
+                r["variant"],
+                r["t_pre"],
+                r["configuration"],
+                r["condition"],
+                half,
+                f"{100 * r['loss_frac']:.0f} %",
+                f(r["kappa_post"], 3),
+                f(r["auroc"]),
+                f(r["median_delay"], 0),
+                f(r["detection_rate"]),
+                f(r["cusum_auroc"]),
+                f(r["cusum_median_delay"], 0),
+                pct(r["c1_above_low"]),
+                pct(r["c1_above_high"]),
+                f(r["c1_cusum_per_1000"], 1),
+                f(r["pretrain_s"]),
+            ]
+        )
+    return [
+        f"Measured by `{cmd}` at commit {commit} "
+        f"(shipped nominal agent, {episodes} paired episodes per condition, all traced).",
+        "",
+        md_table(HEADER, body),
+    ]
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -124,32 +185,10 @@ def main(argv=None) -> None:
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     df.to_csv(out.with_suffix(".csv"), index=False)
-    m = machine()
-
-    def f(x, d=2):
-        return "n/a" if x is None or x != x else f"{x:.{d}f}"
-
     cmd = " ".join(
         ["python benchmarks/kappa_variants.py", *(argv if argv is not None else sys.argv[1:])]
     )
-    lines = [
-        f"Measured by `{cmd}` at commit {m['commit']} "
-        f"(shipped nominal agent, {args.episodes} paired episodes per condition, all traced).",
-        "",
-        "| σ_θ | T_pre | configuration | condition | stressor in force | agent's loss | post-onset κ | AUROC vs C1 | "
-        "median delay | detected | CUSUM AUROC | CUSUM delay | C1 > τ_low | C1 > τ_high | C1 CUSUM alarms /1000 | pre-training s |",
-        "|" + "---|" * 16,
-    ]
-    for r in rows:
-        half = {"C2": r["obs"], "C3": r["dyn"], "C4": f"{r['obs']} + {r['dyn']}"}[r["condition"]]
-        lines.append(
-            f"| {r['variant']} | {r['t_pre']} | {r['configuration']} | {r['condition']} | {half} | "
-            f"{100 * r['loss_frac']:.0f} % | {f(r['kappa_post'], 3)} | {f(r['auroc'])} | {f(r['median_delay'], 0)} | "
-            f"{f(r['detection_rate'])} | {f(r['cusum_auroc'])} | {f(r['cusum_median_delay'], 0)} | "
-            f"{f(100 * r['c1_above_low'] if r['c1_above_low'] is not None else None, 1)} % | "
-            f"{f(100 * r['c1_above_high'] if r['c1_above_high'] is not None else None, 1)} % | "
-            f"{f(r['c1_cusum_per_1000'], 1)} | {f(r['pretrain_s'])} |"
-        )
+    lines = report(rows, cmd, machine()["commit"], args.episodes)
     out.with_suffix(".md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -1,9 +1,10 @@
-"""LSTM vs GRU vs LRU on the paper's grid (issue #12): a table and one figure from `epistrap analyze`.
+"""LSTM vs GRU vs LRU on the paper's grid (issue #12): a table and a figure from `epistrap analyze`.
 
     # train (same frames, same recipe per row), then the paper grid per agent with its label:
-    epistrap train experiment=robust_single agent=gru_ppo hydra.run.dir=benchmarks/results/memories/gru_robust_single
-    epistrap multirun checkpoint=benchmarks/results/memories/gru_robust_single agent_label=gru_robust_single \
-        hydra.sweep.dir=multirun/memories/gru_robust_single
+    epistrap train experiment=robust_single agent=gru_ppo \
+        hydra.run.dir=benchmarks/results/memories/gru_robust_single
+    epistrap multirun checkpoint=benchmarks/results/memories/gru_robust_single \
+        agent_label=gru_robust_single hydra.sweep.dir=multirun/memories/gru_robust_single
     epistrap analyze multirun/memories/*  --out benchmarks/results/memories/analysis
     python benchmarks/memories.py --analysis benchmarks/results/memories/analysis \
         --runs benchmarks/results/memories --out benchmarks/results/memories/memories
@@ -20,15 +21,22 @@ import json
 from pathlib import Path
 
 import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import torch
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-import torch  # noqa: E402
+from epistrap.analysis.report import md_table
+
+matplotlib.use("Agg")  # no display; pyplot switches to it
 
 
 def boot_ci(x: np.ndarray, n: int = 2000, seed: int = 0) -> tuple[float, float]:
+    """95 % BCa CI of mean(x). Not epistrap.analysis.stats.bootstrap_mean_ci, which differs: it
+    resamples with np.random.default_rng(seed) where this uses scipy's random_state=seed (a
+    RandomState: other draws, so other CIs than the committed memories_*.md), drops NaNs, gives
+    (nan, nan) for one value (this: the value), treats only an exactly constant x as degenerate
+    (this: np.allclose) and falls back to the percentile method where BCa is not finite."""
     from scipy.stats import bootstrap
 
     x = np.asarray(x, float)
@@ -53,9 +61,49 @@ def run_facts(run_dir: Path) -> dict:
         "frames": int(s["frames"]),
         "train_fps": float(log.frames.iloc[-1] / log.wall_s.iloc[-1]),
         "params": int(params),
+        # a checkpoint's stored config, which predates agent.memory in old runs (LSTM then)
         "memory": ckpt["config"]["agent"].get("memory", "lstm"),
         "return_last10": s.get("final_return_mean_last10"),
     }
+
+
+HEADER = [
+    "agent",
+    "memory",
+    "frames",
+    "params",
+    "train frames/s",
+    "R_C1",
+    "C3 loss, delay 1",
+    "delay 2",
+    "delay 3",
+    "C4 meaningful",
+    "mean synergy",
+    "κ C1 / C2 / C3 / C4",
+]
+
+
+def pct(v):
+    return "n/a" if v != v else f"{100 * v:.0f} %"
+
+
+def table_row(r: dict) -> list:
+    cis = [
+        f"{pct(r[f'C3_delay{d}'])} [{pct(r[f'C3_delay{d}_lo'])}, {pct(r[f'C3_delay{d}_hi'])}]"
+        for d in (1, 2, 3)
+    ]
+    return [
+        r["agent"],
+        r.get("memory", "?"),
+        f"{r.get('frames', 0):,}",
+        f"{r.get('params', 0):,}",
+        f"{r.get('train_fps', float('nan')):,.0f}",
+        f"{r['R_C1']:.0f}",
+        *cis,
+        pct(r["meaningful"]),
+        pct(r["synergy_frac_mean"]),
+        " / ".join(f"{r[f'kappa_{c}']:.3f}" for c in ("C1", "C2", "C3", "C4")),
+    ]
 
 
 def main(argv=None) -> None:
@@ -116,26 +164,7 @@ def main(argv=None) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     df.to_csv(out.with_suffix(".csv"), index=False)
 
-    def pct(v):
-        return "n/a" if v != v else f"{100 * v:.0f} %"
-
-    lines = [
-        "| agent | memory | frames | params | train frames/s | R_C1 | C3 loss, delay 1 | delay 2 | delay 3 | "
-        "C4 meaningful | mean synergy | κ C1 / C2 / C3 / C4 |",
-        "|" + "---|" * 12,
-    ]
-    for r in rows:
-        cis = [
-            f"{pct(r[f'C3_delay{d}'])} [{pct(r[f'C3_delay{d}_lo'])}, {pct(r[f'C3_delay{d}_hi'])}]"
-            for d in (1, 2, 3)
-        ]
-        lines.append(
-            f"| {r['agent']} | {r.get('memory', '?')} | {r.get('frames', 0):,} | {r.get('params', 0):,} | "
-            f"{r.get('train_fps', float('nan')):,.0f} | {r['R_C1']:.0f} | {' | '.join(cis)} | "
-            f"{pct(r['meaningful'])} | {pct(r['synergy_frac_mean'])} | "
-            + " / ".join(f"{r[f'kappa_{c}']:.3f}" for c in ("C1", "C2", "C3", "C4"))
-            + " |"
-        )
+    lines = [md_table(HEADER, [table_row(r) for r in rows])]
     out.with_suffix(".md").write_text("\n".join(lines) + "\n")
 
     fig, ax = plt.subplots(figsize=(7, 3.6))

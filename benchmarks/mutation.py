@@ -27,6 +27,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from epistrap.analysis.report import md_table
+
 ROOT = Path(__file__).resolve().parents[1]
 #: triaged survivors kept on purpose: {module: {"-old | +new": one-line reason}}
 REASONS = json.loads((Path(__file__).with_name("mutation_survivors.json")).read_text())
@@ -134,7 +136,8 @@ def main(argv=None) -> int:
         "--keep",
         type=Path,
         default=None,
-        help="keep each module's mutmut directory under KEEP (then `cd KEEP/<module> && mutmut show NAME`)",
+        help="keep each module's mutmut directory under KEEP "
+        "(then `cd KEEP/<module> && mutmut show NAME`)",
     )
     a = p.parse_args(argv)
     bad = [m for m in a.modules if m not in MODULES]
@@ -149,8 +152,8 @@ def main(argv=None) -> int:
         r = run_module(module, MODULES[module], a.keep)
         results[module] = r
         print(
-            f"{module}: {r['killed']}/{r['total']} killed (score {r['score']:.0%}), {r['survived']} survived, "
-            f"{r['timeout']} timeout, {r['seconds']:.0f} s"
+            f"{module}: {r['killed']}/{r['total']} killed (score {r['score']:.0%}), "
+            f"{r['survived']} survived, {r['timeout']} timeout, {r['seconds']:.0f} s"
         )
         a.out.parent.mkdir(parents=True, exist_ok=True)
         a.out.write_text(json.dumps(results, indent=2))
@@ -162,29 +165,51 @@ def main(argv=None) -> int:
     ]
     for m, name in untriaged:
         print(
-            f"untriaged survivor in {m}: {name} (add a reason to benchmarks/mutation_survivors.json or a test)"
+            f"untriaged survivor in {m}: {name} "
+            "(add a reason to benchmarks/mutation_survivors.json or a test)"
         )
     return 0
 
 
 def report(results: dict, cmd: str) -> str:
     """mutation.md: the per-module table and every surviving mutant with its reason."""
+    header = [
+        "module",
+        "mutants",
+        "killed",
+        "timeout",
+        "survived",
+        "other",
+        "score (killed)",
+        "with timeouts",
+        "tests",
+        "wall",
+    ]
+    rows = []
+    for m, r in results.items():
+        # a mutation.json written before score_with_timeouts was recorded
+        loose = r.get("score_with_timeouts", (r["killed"] + r["timeout"]) / r["total"])
+        rows.append(
+            [
+                f"`{m}`",
+                r["total"],
+                r["killed"],
+                r["timeout"],
+                r["survived"],
+                r["other"],
+                f"{r['score']:.1%}",
+                f"{loose:.1%}",
+                ", ".join(r["tests"]),
+                f"{r['seconds']:.0f} s",
+            ]
+        )
     lines = [
         f"Written by `{cmd}` (mutmut {_mutmut_version()}).",
         "",
-        "| module | mutants | killed | timeout | survived | other | score (killed) | with timeouts | tests | wall |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for m, r in results.items():
-        loose = r.get("score_with_timeouts", (r["killed"] + r["timeout"]) / r["total"])
-        lines.append(
-            f"| `{m}` | {r['total']} | {r['killed']} | {r['timeout']} | {r['survived']} | {r['other']} | "
-            f"{r['score']:.1%} | {loose:.1%} | {', '.join(r['tests'])} | {r['seconds']:.0f} s |"
-        )
-    lines += [
+        md_table(header, rows),
         "",
-        "score = killed / mutants. A timeout is a mutant whose tests ran past mutmut's CPU limit; mutmut's "
-        "badge counts it as detected (the 'with timeouts' column), we do not.",
+        "score = killed / mutants. A timeout is a mutant whose tests ran past mutmut's CPU limit; "
+        "mutmut's badge counts it as detected (the 'with timeouts' column), we do not.",
         "",
         "## Surviving mutants kept, with the reason",
         "",
@@ -192,9 +217,8 @@ def report(results: dict, cmd: str) -> str:
     for m, r in results.items():
         lines += [f"### `{m}`", ""]
         for s in r["survivors"]:
-            lines.append(
-                f"- `{s['name'].rsplit('.', 1)[-1]}`: `{s['change']}` — {s.get('reason') or 'UNTRIAGED'}"
-            )
+            reason = s.get("reason") or "UNTRIAGED"
+            lines.append(f"- `{s['name'].rsplit('.', 1)[-1]}`: `{s['change']}` — {reason}")
         lines.append("")
     return "\n".join(lines)
 

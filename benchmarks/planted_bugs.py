@@ -1,11 +1,12 @@
 """Bugs planted on purpose (issue #13's list): each must make at least one test fail.
 
-    python benchmarks/planted_bugs.py                 # every bug -> benchmarks/results/planted_bugs.json
+    python benchmarks/planted_bugs.py       # every bug -> benchmarks/results/planted_bugs.json
     python benchmarks/planted_bugs.py gravity_restore_noop
 
 Each bug is a text replacement in one source file, applied to a scratch copy of the working tree
 (``mutation._copy_tree``); the bug's test files run there with ``pytest -x``. A bug "is caught"
-when pytest fails; the first failing test is recorded. Not part of CI (about 2 minutes on the 2 cores).
+when pytest fails; the first failing test is recorded. Not part of CI (about 2 minutes on the 2
+cores).
 """
 
 from __future__ import annotations
@@ -19,8 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from mutation import ROOT, _copy_tree  # noqa: E402
+from mutation import ROOT, _copy_tree  # beside this script
 
 E, ST, FX, SS = (
     "epistrap/kappa/estimator.py",
@@ -28,9 +28,10 @@ E, ST, FX, SS = (
     "epistrap/analysis/effects.py",
     "epistrap/envs/stressors.py",
 )
-TR, EV, NO, RO = (
+TR, EB, DR, NO, RO = (
     "epistrap/agents/trainer.py",
-    "epistrap/evaluate.py",
+    "epistrap/evaluation/envbatch.py",
+    "epistrap/evaluation/driver.py",
     "epistrap/agents/normalizers.py",
     "epistrap/agents/rollout.py",
 )
@@ -52,7 +53,7 @@ BUGS = {
         ST,
         [
             ("confidence_level=confidence,", "confidence_level=0.5,"),
-            ("method=method, vectorized=True", 'method="basic", vectorized=True'),
+            ("method=method,", 'method="basic",'),
         ],
         ["tests/test_stats.py", "tests/test_expectations.py"],
     ),
@@ -70,7 +71,8 @@ BUGS = {
         FX,
         [
             (
-                'out["p_value_anova"] = anova_interaction_p(pd.concat(longs), block="configuration_id")',
+                'out["p_value_anova"] = anova_interaction_p('
+                'pd.concat(longs), block="configuration_id")',
                 'out["p_value_anova"] = 1e-5',
             )
         ],
@@ -78,7 +80,7 @@ BUGS = {
     ),
     "configuration_anova_p_constant": (
         FX,
-        [("p_value_anova=anova_interaction_p(long))", "p_value_anova=0.01)")],
+        [("p_value_anova=anova_interaction_p(long),", "p_value_anova=0.01,")],
         ["tests/test_effects.py"],
     ),
     "gravity_restore_noop": (
@@ -113,7 +115,8 @@ BUGS = {
                 "self.model.actuator_gear[self.idx, 0] *= self.scale",
             ),
             (
-                "    def restore(self):\n        self.model.actuator_gear[self.idx, 0] = self._gear0",
+                "    def restore(self):\n"
+                "        self.model.actuator_gear[self.idx, 0] = self._gear0",
                 "    def restore(self):\n        pass",
             ),
         ],
@@ -146,18 +149,18 @@ BUGS = {
         RESUME_TESTS,
     ),
     "evaluate_every_env_is_c1": (
-        EV,
+        EB,
         [
             (
-                "envs = [make_env(env_cfg, st, c) for c, _ in jobs]",
-                'envs = [make_env(env_cfg, st, "C1") for c, _ in jobs]',
+                "self.envs = [make_env(cfg.env, st, c) for c, _ in self.jobs]",
+                'self.envs = [make_env(cfg.env, st, "C1") for c, _ in self.jobs]',
             )
         ],
         ["tests/test_evaluate.py", "-k", "diverges_from_c1"],
     ),
     "stochastic_evaluation_unpaired_noise": (
-        EV,
-        [("seeds=[episode_seed(cfg.seed, e) for _, e in jobs])", "seeds=None)")],
+        DR,
+        [("seeds=b.seeds())", "seeds=None)")],
         ["tests/test_evaluate.py", "-k", "stochastic_evaluation"],
     ),
     "obs_norm_merge_drops_the_mean_shift": (
@@ -190,7 +193,8 @@ def plant(work: Path, file: str, edits) -> None:
     for old, new in edits:
         if text.count(old) != 1:
             raise SystemExit(
-                f"planted_bugs.py: error: {file} holds {text.count(old)} copies of {old!r} (expected 1)"
+                f"planted_bugs.py: error: {file} holds {text.count(old)} copies of {old!r} "
+                "(expected 1)"
             )
         text = text.replace(old, new)
     path.write_text(text)
@@ -249,12 +253,14 @@ def main(argv=None) -> int:
         )
         return 1
     print(
-        f"control (nothing planted): {len(_all_tests())} test files pass ({control['seconds']:.0f} s)"
+        f"control (nothing planted): {len(_all_tests())} test files pass "
+        f"({control['seconds']:.0f} s)"
     )
     for name in a.bugs or list(BUGS):
         r = results[name] = run_bug(name)
         print(
-            f"{name}: {'caught by ' + r['failing_test'] if r['caught'] else 'NOT CAUGHT'} ({r['seconds']:.0f} s)"
+            f"{name}: {'caught by ' + r['failing_test'] if r['caught'] else 'NOT CAUGHT'} "
+            f"({r['seconds']:.0f} s)"
         )
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(results, indent=2))

@@ -11,13 +11,13 @@ ClipPPOLoss path the fused one replaced).
 from __future__ import annotations
 
 import argparse
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from throughput import compose, machine  # noqa: E402
+from throughput import machine  # beside this script
+
+from epistrap.compose import compose_config
 
 
 def main(argv=None) -> None:
@@ -33,7 +33,7 @@ def main(argv=None) -> None:
 
     trainers = {
         impl: PPOTrainer(
-            compose(
+            compose_config(
                 "train", ["progress=false", "agent.checkpoint_interval=0", f"agent.impl={impl}"]
             ),
             Path(tempfile.mkdtemp()),
@@ -46,8 +46,8 @@ def main(argv=None) -> None:
     col.shutdown()
     m = machine()
     lines = [
-        f"Measured by `python benchmarks/profile_update.py --out {args.out}` at commit {m['commit']} on "
-        f"{m['cores']} cores ({m['cpu']}), torch threads 1.",
+        f"Measured by `python benchmarks/profile_update.py --out {args.out}` at commit "
+        f"{m['commit']} on {m['cores']} cores ({m['cpu']}), torch threads 1.",
         "",
     ]
     for impl, tr in trainers.items():

@@ -25,9 +25,12 @@ import tempfile
 import time
 from pathlib import Path
 
+from throughput import machine, train_rate  # beside this script
+
+from epistrap.analysis.report import md_table
+from epistrap.compose import compose_config
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from throughput import compose, machine, train_rate  # noqa: E402
 
 SUBSET = ["+observation=mask1,mask3", "+dynamics=delay1,mass1_5,gear0_6", "seed=0,1,2,3"]  # 24 jobs
 
@@ -53,7 +56,7 @@ def sweep_wall(overrides: list, cache: Path) -> dict:
 def evaluate_cost(overrides: list) -> dict:
     from epistrap.evaluate import evaluate
 
-    cfg = compose(
+    cfg = compose_config(
         "evaluate", ["+stressor=combined", "progress=false", "kappa_cache=none", *overrides]
     )
     with tempfile.TemporaryDirectory() as d:
@@ -78,7 +81,7 @@ def param_count(agent: str) -> int:
 
     from epistrap.agents.networks import build_agent
 
-    cfg = compose("train", [f"agent={agent}"])
+    cfg = compose_config("train", [f"agent={agent}"])
     spec = Bounded(-torch.ones(6), torch.ones(6), shape=(6,))
     a = build_agent(cfg.agent, 17, spec)
     return sum(
@@ -91,16 +94,15 @@ def table(res: dict) -> str:
     r, out = res["results"], []
     m = res["machine"]
     out.append(
-        f"Measured by `{res['command']}` at commit {m['commit']} on {m['cores']} cores ({m['cpu']}); "
-        "versions: " + ", ".join(f"{k} {v}" for k, v in m["versions"].items()) + ".\n"
+        f"Measured by `{res['command']}` at commit {m['commit']} on {m['cores']} cores "
+        f"({m['cpu']}); versions: "
+        + ", ".join(f"{k} {v}" for k, v in m["versions"].items())
+        + ".\n"
     )
     if "sweep" in r:
         s = r["sweep"]
         base = s["subset_n_jobs_1"]["wall_s"]
-        out += [
-            "| sweep | jobs | wall | s per job | speed-up vs n_jobs=1 |",
-            "|---|---|---|---|---|",
-        ]
+        rows = []
         for k, label in (
             ("subset_n_jobs_1", "24-job subset, `hydra.launcher.n_jobs=1`, cold κ cache"),
             ("subset_n_jobs_2", "same subset, `n_jobs=2`, cold κ cache"),
@@ -110,45 +112,63 @@ def table(res: dict) -> str:
             if k in s:
                 x = s[k]
                 sp = f"{base / x['wall_s'] * x['jobs'] / s['subset_n_jobs_1']['jobs']:.2f}×"
-                out.append(
-                    f"| {label} | {x['jobs']} | {x['wall_s']:.0f} s | {x['s_per_job']:.2f} | {sp} |"
+                rows.append(
+                    [label, str(x["jobs"]), f"{x['wall_s']:.0f} s", f"{x['s_per_job']:.2f}", sp]
                 )
-        out.append("")
+        header = ["sweep", "jobs", "wall", "s per job", "speed-up vs n_jobs=1"]
+        out += [md_table(header, rows), ""]
     if "evaluate" in r:
-        out += [
-            "| evaluate `+stressor=combined` | env steps | wall | env steps/s (whole) | κ pre-training |",
-            "|---|---|---|---|---|",
+        rows = [
+            [
+                " ".join(x["overrides"]),
+                f"{x['env_steps']:,}",
+                f"{x['wall_s']:.1f} s",
+                f"{x['steps_per_s_total']:,.0f}",
+                f"{x['kappa_pretrain_s']:.2f} s",
+            ]
+            for x in r["evaluate"]
         ]
-        for x in r["evaluate"]:
-            out.append(
-                f"| {' '.join(x['overrides'])} | {x['env_steps']:,} | {x['wall_s']:.1f} s | "
-                f"{x['steps_per_s_total']:,.0f} | {x['kappa_pretrain_s']:.2f} s |"
-            )
-        out.append("")
+        header = [
+            "evaluate `+stressor=combined`",
+            "env steps",
+            "wall",
+            "env steps/s (whole)",
+            "κ pre-training",
+        ]
+        out += [md_table(header, rows), ""]
     if "train" in r:
         base = next((x["frames_per_s"] for x in r["train"] if x["num_envs"] == 16), None)
-        out += [
-            "| train (async, 2048 frames/batch) | frames/s | update s/batch | wait for collector s/batch | vs 16 envs |",
-            "|---|---|---|---|---|",
+        rows = [
+            [
+                f"num_envs={x['num_envs']}, rollout_len={x['rollout_len']}",
+                f"{x['frames_per_s']:,.0f}",
+                f"{x['update_s_per_batch']:.2f}",
+                f"{x['collect_s_per_batch']:.2f}",
+                f"{x['frames_per_s'] / base:.2f}×" if base else "",
+            ]
+            for x in r["train"]
         ]
-        for x in r["train"]:
-            rel = f"{x['frames_per_s'] / base:.2f}×" if base else ""
-            out.append(
-                f"| num_envs={x['num_envs']}, rollout_len={x['rollout_len']} | {x['frames_per_s']:,.0f} | "
-                f"{x['update_s_per_batch']:.2f} | {x['collect_s_per_batch']:.2f} | {rel} |"
-            )
-        out.append("")
+        header = [
+            "train (async, 2048 frames/batch)",
+            "frames/s",
+            "update s/batch",
+            "wait for collector s/batch",
+            "vs 16 envs",
+        ]
+        out += [md_table(header, rows), ""]
     if "memory" in r:
         base = r["memory"][0]["frames_per_s"]
-        out += [
-            "| memory | parameters (actor + critic) | train frames/s (async) | vs LSTM |",
-            "|---|---|---|---|",
+        rows = [
+            [
+                x["agent"],
+                f"{x['params']:,}",
+                f"{x['frames_per_s']:,.0f}",
+                f"{x['frames_per_s'] / base:.2f}×",
+            ]
+            for x in r["memory"]
         ]
-        for x in r["memory"]:
-            out.append(
-                f"| {x['agent']} | {x['params']:,} | {x['frames_per_s']:,.0f} | {x['frames_per_s'] / base:.2f}× |"
-            )
-        out.append("")
+        header = ["memory", "parameters (actor + critic)", "train frames/s (async)", "vs LSTM"]
+        out += [md_table(header, rows), ""]
     return "\n".join(out)
 
 

@@ -8,7 +8,8 @@ C1-C3 only: the score is the worse single-half return, min(R_C2, R_C3), so selec
 robustness to each stressor alone and strength (both are returns, not losses) and never sees C4,
 the compound outcome the thesis is about.
 
-    python benchmarks/select_checkpoint.py CKPT [CKPT ...] --out benchmarks/results/RUN/selection.csv
+    python benchmarks/select_checkpoint.py CKPT [CKPT ...] \
+        --out benchmarks/results/RUN/selection.csv
 
 Writes one row per checkpoint (frames, R_C1..R_C3, losses, score) and prints the best.
 """
@@ -30,11 +31,9 @@ warnings.filterwarnings("ignore")
 
 
 def score_checkpoint(path: Path, seed: int, episodes: int) -> dict:
-    from hydra import compose, initialize_config_dir
-
     from epistrap.agents.checkpoint import load_checkpoint
+    from epistrap.compose import compose_config
     from epistrap.evaluate import evaluate
-    from epistrap.paths import conf_dir
 
     overrides = [
         f"checkpoint={path}",
@@ -46,8 +45,7 @@ def score_checkpoint(path: Path, seed: int, episodes: int) -> dict:
         "trace_episodes=0",
         "progress=false",
     ]
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        cfg = compose(config_name="evaluate", overrides=overrides)
+    cfg = compose_config("evaluate", overrides)
     with tempfile.TemporaryDirectory() as d:
         evaluate(cfg, Path(d) / "eval")
         eps = pd.read_csv(Path(d) / "eval" / "episodes.csv")
@@ -65,7 +63,6 @@ def score_checkpoint(path: Path, seed: int, episodes: int) -> dict:
 
 
 def main(argv=None) -> int:
-    from epistrap.config import register_configs
     from epistrap.utils import EpistrapError
 
     ap = argparse.ArgumentParser(
@@ -82,7 +79,6 @@ def main(argv=None) -> int:
     if missing:
         print(f"select_checkpoint: no such checkpoint: {missing[0]}", file=sys.stderr)
         return 2
-    register_configs()
     rows = []
     try:
         for p in tqdm(args.checkpoints, desc="checkpoints", unit="ckpt"):

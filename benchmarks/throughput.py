@@ -22,6 +22,8 @@ import time
 import warnings
 from pathlib import Path
 
+from epistrap.analysis.report import md_table
+
 warnings.filterwarnings("ignore")
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -57,22 +59,11 @@ def gym_step_rate(seconds: float) -> float:
     return n / (time.perf_counter() - t0)
 
 
-def compose(name: str, overrides: list):
-    from hydra import compose as _compose
-    from hydra import initialize_config_dir
-
-    from epistrap.config import register_configs
-    from epistrap.paths import conf_dir
-
-    register_configs()
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        return _compose(config_name=name, overrides=overrides)
-
-
 def evaluate_rate(kappa: str, episodes: int) -> dict:
+    from epistrap.compose import compose_config
     from epistrap.evaluate import evaluate
 
-    cfg = compose(
+    cfg = compose_config(
         "evaluate",
         [
             "+stressor=combined",
@@ -101,10 +92,11 @@ def evaluate_rate(kappa: str, episodes: int) -> dict:
 def train_rate(collector: str, batches: int, warmup: int, extra: list) -> dict:
     import pandas as pd
 
+    from epistrap.compose import compose_config
     from epistrap.train import train
 
     fpb = 16 * 128
-    cfg = compose(
+    cfg = compose_config(
         "train",
         [
             f"agent.collector={collector}",
@@ -274,7 +266,8 @@ def table(res: dict) -> str:
                 what,
                 f"{t['frames_per_s']:,.0f} frames/s ({t['update_s_per_batch']:.2f} s update, "
                 f"{t['collect_s_per_batch']:.2f} s collect per batch)",
-                f"{ratio(t['frames_per_s'], ref)} RecurrentPPO, {ratio(t['frames_per_s'], ppo)} SB3 PPO",
+                f"{ratio(t['frames_per_s'], ref)} RecurrentPPO, "
+                f"{ratio(t['frames_per_s'], ppo)} SB3 PPO",
             )
         )
     if ppo:
@@ -290,17 +283,14 @@ def table(res: dict) -> str:
             )
         )
     m = res["machine"]
-    lines = ["| what | figure | ratio |", "|---|---|---|"] + [
-        f"| {a} | {b} | {c} |" for a, b, c in rows
-    ]
     return "\n".join(
         [
-            f"Measured by `{res['command']}` at commit {m['commit']} on {m['cores']} cores ({m['cpu']}), "
-            f"torch threads 1; versions: "
+            f"Measured by `{res['command']}` at commit {m['commit']} on {m['cores']} cores "
+            f"({m['cpu']}), torch threads 1; versions: "
             + ", ".join(f"{k} {v}" for k, v in m["versions"].items())
             + ".",
             "",
-            *lines,
+            md_table(["what", "figure", "ratio"], [list(r) for r in rows]),
             "",
         ]
     )
@@ -355,11 +345,13 @@ def main(argv=None) -> None:
             r["sb3_ppo"] = sb3_rate(False, args.sb3_cycles)
             r["sb3_recurrent_ppo"] = sb3_rate(True, args.sb3_cycles)
             print(
-                f"sb3 ppo {r['sb3_ppo']['frames_per_s']:,.0f}, recurrent {r['sb3_recurrent_ppo']['frames_per_s']:,.0f}"
+                f"sb3 ppo {r['sb3_ppo']['frames_per_s']:,.0f}, "
+                f"recurrent {r['sb3_recurrent_ppo']['frames_per_s']:,.0f}"
             )
         except ImportError:
             print(
-                "stable-baselines3 / sb3-contrib not installed (pip install -e '.[bench]'): SB3 rows skipped"
+                "stable-baselines3 / sb3-contrib not installed (pip install -e '.[bench]'): "
+                "SB3 rows skipped"
             )
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -24,6 +24,7 @@ import pandas as pd
 import torch
 from scipy.stats import spearmanr
 
+from epistrap.analysis.report import md_table
 from epistrap.config import KappaConfig
 from epistrap.envs.toy_belief import truth_nll
 from epistrap.envs.toy_robot import ToyRobotEnv
@@ -68,7 +69,8 @@ def parse(argv=None) -> argparse.Namespace:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="a KappaConfig field for the proxy, e.g. --kappa sigma_theta=nll --kappa noise_floor=holdout",
+        help="a KappaConfig field for the proxy, "
+        "e.g. --kappa sigma_theta=nll --kappa noise_floor=holdout",
     )
     p.add_argument("--name", default="toy_kappa_validation", help="output file stem")
     p.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "results")
@@ -190,14 +192,15 @@ def run_configuration(args, est: KappaEstimator, p_drop: float, delay: int, shif
     }
 
 
-def md_table(df: pd.DataFrame) -> str:
-    """Markdown table (index as first column), floats to 3 decimals; no tabulate dependency."""
+def df_table(df: pd.DataFrame) -> str:
+    """Markdown table of a frame (index as first column), floats to 3 decimals."""
     df = df.reset_index()
-    cell = lambda v: f"{v:.3f}" if isinstance(v, (float, np.floating)) else str(v)
-    head = "| " + " | ".join(map(str, df.columns)) + " |"
-    sep = "|" + "---|" * len(df.columns)
-    body = ["| " + " | ".join(cell(v) for v in row) + " |" for row in df.itertuples(index=False)]
-    return "\n".join([head, sep, *body])
+
+    def cell(v):
+        return f"{v:.3f}" if isinstance(v, (float, np.floating)) else str(v)
+
+    rows = [[cell(v) for v in row] for row in df.itertuples(index=False)]
+    return md_table([str(c) for c in df.columns], rows)
 
 
 def rho(df: pd.DataFrame, col: str) -> tuple:
@@ -230,26 +233,30 @@ def report(df: pd.DataFrame, args, est: KappaEstimator, seconds: float, cmd: str
         ),
         include_groups=False,
     )
-    fmt = md_table
+    fmt = df_table
     lines = [
         "# κ proxy vs exact I(s; θ | b) on the toy robot",
         "",
-        f"Command: `{cmd}`  ({seconds:.0f} s, {len(df)} configurations x {args.episodes} episodes x "
-        f"{args.steps} steps, onset {args.onset}; pre-training μ0={est.mu0:.3f}, σ0={est.sigma0:.3f} on "
-        f"T_pre={args.t_pre} stressor-free transitions)",
+        f"Command: `{cmd}`  ({seconds:.0f} s, {len(df)} configurations x {args.episodes} "
+        f"episodes x {args.steps} steps, onset {args.onset}; pre-training μ0={est.mu0:.3f}, "
+        f"σ0={est.sigma0:.3f} on T_pre={args.t_pre} stressor-free transitions)",
         "",
         "Post-onset means per configuration; PO := p_drop, delay := τ for σ_s; masked_dims = [] "
-        "(the toy's sensor loss is a stochastic drop, not a fixed mask). Policy: open-loop command pattern "
-        f"{PATTERN[::5]} x5 steps each. Exact filter: knows the model and the onset, and that θ = (η, τ) is "
-        "redrawn uniformly over {1, 0.75, 0.5} x {0..3} at onset; not the true shift or delay. I in nats.",
+        "(the toy's sensor loss is a stochastic drop, not a fixed mask). Policy: open-loop "
+        f"command pattern {PATTERN[::5]} x5 steps each. Exact filter: knows the model and the "
+        "onset, and that θ = (η, τ) is redrawn uniformly over {1, 0.75, 0.5} x {0..3} at onset; "
+        "not the true shift or delay. I in nats.",
         "",
         "## Spearman rank correlation with exact post-onset I (over configurations)",
         "",
-        "| proxy | ρ | p |",
-        "|---|---|---|",
-        f"| κ = σ_θ + σ_s | {rk:.3f} | {pk:.2g} |",
-        f"| σ_θ alone | {rt:.3f} | {pt:.2g} |",
-        f"| σ_s alone | {rs:.3f} | {ps:.2g} |",
+        md_table(
+            ["proxy", "ρ", "p"],
+            [
+                ["κ = σ_θ + σ_s", f"{rk:.3f}", f"{pk:.2g}"],
+                ["σ_θ alone", f"{rt:.3f}", f"{pt:.2g}"],
+                ["σ_s alone", f"{rs:.3f}", f"{ps:.2g}"],
+            ],
+        ),
         "",
         "Within condition class (ρ of κ vs I): "
         + ", ".join(f"{c}: {v:.2f}" for c, v in rows_c.items()),
@@ -260,8 +267,8 @@ def report(df: pd.DataFrame, args, est: KappaEstimator, seconds: float, cmd: str
         "",
         "## Epistemic gap of the exact belief (#10): −log b_t(θ_true) after onset, nats",
         "",
-        "0 = the exact filter is certain of the true θ; log 12 = 2.48 = uniform over the θ grid. Mean over "
-        "configurations of each class, by steps since onset:",
+        "0 = the exact filter is certain of the true θ; log 12 = 2.48 = uniform over the θ grid. "
+        "Mean over configurations of each class, by steps since onset:",
         "",
         fmt(
             df.groupby("condition")[
@@ -271,10 +278,12 @@ def report(df: pd.DataFrame, args, est: KappaEstimator, seconds: float, cmd: str
         "",
         "## Where the proxy breaks",
         "",
-        f"Judged on excess over C1 (κ_C1 = {base['kappa_mean']:.3f}, I_C1 = {base['I_exact_mean']:.3f} nats).",
+        f"Judged on excess over C1 (κ_C1 = {base['kappa_mean']:.3f}, "
+        f"I_C1 = {base['I_exact_mean']:.3f} nats).",
         "",
-        f"- Without sensor loss (p_drop = 0, {len(clean)} configurations) ρ(κ, I) = {r_clean:.2f}; with sensor loss "
-        f"({len(lossy)}) ρ = {r_lossy:.2f}. The overall ρ is carried by p_drop, which raises both.",
+        f"- Without sensor loss (p_drop = 0, {len(clean)} configurations) ρ(κ, I) = "
+        f"{r_clean:.2f}; with sensor loss ({len(lossy)}) ρ = {r_lossy:.2f}. The overall ρ is "
+        "carried by p_drop, which raises both.",
         "- σ_θ with sensor loss, mean by shift: "
         + ", ".join(f"{k:g}: {v:.3f}" for k, v in theta_by_shift.items())
         + " (a dropped reading becomes 0, so Δo outliers saturate σ_θ whatever the dynamics).",
