@@ -11,6 +11,7 @@ import sys
 import warnings
 from pathlib import Path
 
+import pandas as pd
 import pytest
 from hydra import compose, initialize_config_dir
 from hydra.core.hydra_config import HydraConfig
@@ -248,8 +249,14 @@ def test_tiny_joblib_sweep_completes_then_rerun_skips(tmp_path, ckpt):
     }
     assert all((sd / str(i) / f).is_file() for i in range(4) for f in ("episodes.csv", "trace.csv"))
     assert "[4/4 done]" in r.stdout and "4 complete (4 ran now, 0 skipped" in r.stdout
-    assert f"next: epistrap analyze {sd}" in r.stdout
+    assert f"epistrap analyze {sd}" in r.stdout
     assert not (tmp_path / "multirun").exists()  # hydra.sweep.dir honoured
+    # the sweep analysed itself: no second command
+    out = sd / "analysis"
+    effects = pd.read_csv(out / "interaction_effects.csv")
+    assert len(effects) == 4 and (out / "summary.md").is_file()
+    assert all((out / f).is_file() for f in ("synergy_heatmap.png", "figure2_replica.png"))
+    assert f"-> {out}/summary.md" in r.stdout
 
     files = [
         sd / str(i) / f for i in range(4) for f in ("summary.json", "episodes.csv", "trace.csv")
@@ -285,6 +292,9 @@ def test_failing_job_keeps_the_others_and_analyze_lists_it(tmp_path, ckpt):
     assert "checkpoint '/nonexistent/x.pt' does not exist" in r.stdout
     assert "1 of 2 job(s) failed" in one_error_line(r.stderr)
 
+    # the partial sweep analysed what finished and lists what failed
+    assert "1 job(s) failed or missing: analysed what finished" in r.stdout
+    assert "/nonexistent/x.pt" in (sd / "analysis" / "failed_jobs.csv").read_text()
     a = cli("analyze", str(sd), "--n-boot", "50", cwd=tmp_path)
     assert a.returncode == 0, a.stdout + a.stderr
     out = sd / "analysis"
@@ -357,3 +367,22 @@ def test_multirun_help(tmp_path):
         assert word in r.stdout, word
     r = cli("analyze", "--help", cwd=tmp_path)
     assert r.returncode == 0 and "SWEEP_DIR" in r.stdout and "--n-boot" in r.stdout
+
+
+def test_no_analyze_flag_and_a_job_held_by_another_process_is_skipped(tmp_path, ckpt):
+    from epistrap.sweep.lock import JobLock
+
+    sd = tmp_path / "sweep"
+    args = ["multirun", "sweep=tiny", "+observation=mask1", "+dynamics=delay1", *EVAL_TINY,
+            f"checkpoint={ckpt}", f"hydra.sweep.dir={sd}", "--no-analyze"]  # fmt: skip
+    with JobLock(sd / "0") as held:  # as a second `epistrap multirun` running job 0 would
+        assert held
+        r = cli(*args, cwd=tmp_path)
+        assert "skip (another process is running it)" in r.stdout, r.stdout + r.stderr
+        assert r.returncode == 1 and not (sd / "0" / "summary.json").exists()
+        with JobLock(sd / "0") as second:  # the lock is exclusive within one process too
+            assert not second
+    r = cli(*args, cwd=tmp_path)  # released: the job runs
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert summaries(sd)[0]["status"] == "ok"
+    assert not (sd / "analysis").exists()  # --no-analyze

@@ -39,14 +39,16 @@ def _sweep_dir(run_dir: Path) -> Path:
 
 def run_evaluate(cfg, run_dir):
     """One configuration under C1-C4. Skips a job dir that is already complete with the same
-    overrides. Multirun: any error becomes ``summary.json`` ``status: failed`` and the job
-    returns normally, so the other jobs go on. Single run: EpistrapError propagates (one line),
-    an unexpected error is recorded in a failed ``summary.json`` and re-raised."""
+    overrides, or (multirun) that another process holds (:class:`epistrap.sweep.lock.JobLock`:
+    two sweeps into one dir share the work). Multirun: any error becomes ``summary.json``
+    ``status: failed`` and the job returns normally, so the other jobs go on. Single run:
+    EpistrapError propagates (one line), an unexpected error is recorded in a failed
+    ``summary.json`` and re-raised."""
     import warnings
 
     warnings.filterwarnings("ignore")
     from epistrap import sweep
-    from epistrap.utils import EpistrapError
+    from epistrap.sweep.lock import JobLock
 
     run_dir = Path(run_dir)
     multirun = _is_multirun()
@@ -57,16 +59,37 @@ def run_evaluate(cfg, run_dir):
             print(sweep.progress_line(_sweep_dir(run_dir), cid, status), flush=True)
 
     if sweep.is_complete(run_dir, overrides):
-        summary = sweep.read_summary(run_dir)
-        if multirun:
-            progress(summary.get("configuration_id", "?"), "skip (complete)")
-        else:
-            print(
-                f"epistrap evaluate: {summary.get('configuration_id', '?')}: skip (complete), "
-                f"{run_dir} already holds it",
-                flush=True,
-            )
-        return summary
+        return _skip_complete(run_dir, multirun, progress)
+    if not multirun:
+        return _run_job(cfg, run_dir, overrides, multirun, progress)
+    with JobLock(run_dir) as held:
+        if not held:
+            progress(run_dir.name, "skip (another process is running it)")
+            return {"status": "busy"}
+        if sweep.is_complete(run_dir, overrides):  # finished while we waited for the lock
+            return _skip_complete(run_dir, multirun, progress)
+        return _run_job(cfg, run_dir, overrides, multirun, progress)
+
+
+def _skip_complete(run_dir: Path, multirun: bool, progress) -> dict:
+    from epistrap import sweep
+
+    summary = sweep.read_summary(run_dir)
+    if multirun:
+        progress(summary.get("configuration_id", "?"), "skip (complete)")
+    else:
+        print(
+            f"epistrap evaluate: {summary.get('configuration_id', '?')}: skip (complete), "
+            f"{run_dir} already holds it",
+            flush=True,
+        )
+    return summary
+
+
+def _run_job(cfg, run_dir: Path, overrides, multirun: bool, progress) -> dict:
+    from epistrap import sweep
+    from epistrap.utils import EpistrapError
+
     for name in ("summary.json", "error.txt"):  # another configuration's or a failed try's
         stale = run_dir / name
         if stale.exists():

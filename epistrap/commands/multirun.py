@@ -28,8 +28,8 @@ MULTIRUN_HELP = textwrap.dedent(
     Any grid can be given on the command line; a swept key replaces that axis of the sweep:
       epistrap multirun +observation=mask1,mask2 +dynamics=delay1,gear0_6 seed=0,1
       epistrap multirun episodes=5 checkpoint=outputs/train/walker2d/DATE/checkpoint.pt
-      epistrap multirun checkpoint=nominal,robust_single,robust_joint   (the grid for each shipped agent;
-                       `epistrap analyze` then compares the agents side by side)
+      epistrap multirun checkpoint=nominal,robust_single,robust_joint
+                       (the grid for each shipped agent, compared side by side)
     Halves: conf/observation/ (mask1..mask6, noise0_1), conf/dynamics/ (delay1..3, mass1_5,
     mass2_0, gear0_6, friction0_5); they patch the +stressor's halves.
 
@@ -50,9 +50,33 @@ MULTIRUN_HELP = textwrap.dedent(
     resume: rerun the same command with hydra.sweep.dir=DIR: jobs whose summary.json is ok and
     whose overrides match are skipped ("skip (complete)"); failed or missing ones run again.
 
+    analysis: when the jobs end, the sweep analyses itself into SWEEP_DIR/analysis/ (the same
+    code as `epistrap analyze`: interaction_effects.csv, summary.md, tables.tex, the plots); a
+    partial or failed sweep analyses what finished and lists what is missing. --no-analyze
+    skips it; `epistrap analyze DIR` re-runs or combines analyses.
+
+    two multiruns into one sweep dir share the work: a job another process is running is
+    skipped ("skip (another process is running it)") and counted missing by this one.
+
     Other Hydra flags: `epistrap evaluate --help` lists the config groups and fields.
     """
 )
+
+
+def analyse_sweep(sweep_dir: Path, missing: int) -> None:
+    """The sweep's own analysis (``epistrap analyze``'s code) into SWEEP_DIR/analysis; a sweep
+    with nothing usable says so in one line and keeps its exit status."""
+    from epistrap.analysis import run_analyze
+    from epistrap.utils import EpistrapError
+
+    note = f" ({missing} job(s) failed or missing: analysed what finished)" if missing else ""
+    print(f"epistrap multirun: analysing {sweep_dir}{note} ...", flush=True)
+    try:
+        out = run_analyze(sweep_dir)
+    except EpistrapError as e:
+        print(f"epistrap multirun: no analysis: {e}", file=sys.stderr, flush=True)
+        return
+    print(f"  -> {out}/summary.md, interaction_effects.csv, tables.tex, *.png", flush=True)
 
 
 def main(argv):
@@ -62,6 +86,8 @@ def main(argv):
     if any(a in ("-h", "--help") for a in argv):
         print(MULTIRUN_HELP)
         return
+    analyze = "--no-analyze" not in argv
+    argv = [a for a in argv if a != "--no-analyze"]
     plan = sweep.plan(argv)
     axes = " x ".join(f"{k.lstrip('+')} {n}" for k, n in plan.axes.items()) or "a single job"
     total = "?" if plan.total is None else str(plan.total)
@@ -90,6 +116,8 @@ def main(argv):
     stale = sweep.stale_job_dirs(sweep_dir, start) if sweep_dir.is_dir() else 0
     text, bad = sweep.report(plan.sweep_dir, statuses, plan.total, stale=stale)
     print(text, flush=True)
+    if analyze and hydra_exit in (None, 0) and sweep_dir.is_dir():
+        analyse_sweep(sweep_dir, missing=bad)
     if hydra_exit not in (None, 0):
         print(
             f"epistrap: error: the multirun stopped early (Hydra exit status {hydra_exit})",

@@ -121,7 +121,8 @@ def write_failed(run_dir: Path, cfg, exc: BaseException, overrides: list[str]) -
 
 
 def find_job_dirs(sweep_dir: Path) -> list[Path]:
-    """Dirs holding ``.hydra/`` under ``sweep_dir`` (not the sweep dir itself, not ``analysis/``)."""
+    """Dirs holding ``.hydra/`` under ``sweep_dir`` (not the sweep dir itself nor
+    ``analysis/``)."""
     return _find_job_dirs(sweep_dir, include_root=False)
 
 
@@ -304,5 +305,5 @@ def report(
             f"  note: {stale} other job dir(s) in this sweep dir are from an earlier, "
             "different grid; `epistrap analyze` reads them too"
         )
-    lines.append(f"  next: epistrap analyze {sweep_dir}")
+    lines.append(f"  re-analyse or combine sweeps: epistrap analyze {sweep_dir}")
     return "\n".join(lines), bad
