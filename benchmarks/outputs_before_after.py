@@ -8,7 +8,8 @@
 Writes episodes.csv / trace.csv of three runs: the representative evaluate (``+stressor=combined``),
 an adaptive evaluate (``checkpoint=adaptive regime=adaptive kappa=dual_ensemble``: DIS, the
 online ensemble, λ and α from the checkpoint) and the tiny sweep (4 jobs, in process). ``compare``
-checks every CSV byte for byte and prints one line per file; exit 1 on any difference. Bitwise
+checks every CSV byte for byte, else only the columns of :data:`TOLERANCE` may differ, within
+it; one line per file; exit 1 on any other difference. Bitwise
 equality holds only on one machine and one torch build (float kernels differ across CPUs), which
 is why this is a before/after script and not a test against committed files.
 """
@@ -26,10 +27,17 @@ warnings.filterwarnings("ignore")
 COMMON = ["episodes=3", "trace_episodes=2", "progress=false", "env.max_episode_steps=300"]
 RUNS = {
     "representative": ["+stressor=combined"],
-    "adaptive": ["checkpoint=adaptive", "+stressor=combined", "regime=adaptive",
-                 "kappa=dual_ensemble"],
-    **{f"tiny_{o}_{d}": ["+stressor=combined", f"+observation={o}", f"+dynamics={d}", "seed=0"]
-       for o in ("mask1", "mask2") for d in ("delay1", "mass1_5")},
+    "adaptive": [
+        "checkpoint=adaptive",
+        "+stressor=combined",
+        "regime=adaptive",
+        "kappa=dual_ensemble",
+    ],
+    **{
+        f"tiny_{o}_{d}": ["+stressor=combined", f"+observation={o}", f"+dynamics={d}", "seed=0"]
+        for o in ("mask1", "mask2")
+        for d in ("delay1", "mass1_5")
+    },
 }
 
 
@@ -48,13 +56,51 @@ def write(out: Path) -> None:
         print(f"wrote {out / name}")
 
 
+def _columns_differing(fa: Path, fb: Path) -> dict[str, float]:
+    """Column -> max relative difference, for the columns that are not byte-identical."""
+    import numpy as np
+    import pandas as pd
+
+    x, y = pd.read_csv(fa), pd.read_csv(fb)
+    if list(x.columns) != list(y.columns) or len(x) != len(y):
+        return {"<shape or columns>": float("inf")}
+    out = {}
+    for c in x.columns:
+        if x[c].astype(str).equals(y[c].astype(str)):
+            continue
+        if x[c].dtype.kind not in "fi" or y[c].dtype.kind not in "fi":
+            out[c] = float("inf")
+            continue
+        u, v = x[c].to_numpy(float), y[c].to_numpy(float)
+        rel = np.abs(u - v) / np.maximum(np.abs(v), 1e-300)
+        out[c] = float(np.nanmax(np.where(np.isnan(u) & np.isnan(v), 0.0, rel)))
+    return out
+
+
+#: columns allowed to differ, and by how much (relative): the epistemic-gap probe now solves its
+#: ridge fits in float64 (it solved in the actor state's float32 before, ~1e-4 relative error on
+#: these runs; the float64 solve agrees with a float64 per-fold fit to 1e-14)
+TOLERANCE = {
+    "epistemic_gap_0_50": 1e-3,
+    "epistemic_gap_50_200": 1e-3,
+    "epistemic_gap_200_end": 1e-3,
+}
+
+
 def compare(a: Path, b: Path) -> int:
+    """Byte-identical, or only :data:`TOLERANCE` columns differ, within their tolerance."""
     bad = 0
     for name in RUNS:
         for f in ("episodes.csv", "trace.csv"):
-            same = filecmp.cmp(a / name / f, b / name / f, shallow=False)
-            bad += not same
-            print(f"{'same' if same else 'DIFFERENT'}  {name}/{f}")
+            if filecmp.cmp(a / name / f, b / name / f, shallow=False):
+                print(f"same  {name}/{f}")
+                continue
+            cols = _columns_differing(a / name / f, b / name / f)
+            ok = all(r <= TOLERANCE.get(c, 0.0) for c, r in cols.items())
+            bad += not ok
+            verdict = "within tolerance" if ok else "DIFFERENT"
+            detail = ", ".join(f"{c} {r:.1e}" for c, r in cols.items())
+            print(f"{verdict}  {name}/{f}: {detail}")
     return 1 if bad else 0
 
 

@@ -137,3 +137,18 @@ def test_trainer_hook_gives_lambda_and_alpha_only_for_maxinfo():
           "maxinfo": {"pid": {"value": 3.0}, "log_alpha": np.log(0.25)}}  # fmt: skip
     info = trainer_evaluation_info(mi)
     assert info["lambda"] == 3.0 and info["alpha_auto"] == pytest.approx(0.25)
+
+
+def test_fast_probe_equals_one_ridge_fit_per_held_out_episode():
+    """The epistemic-gap probe from per-episode sufficient statistics is the direct
+    leave-one-episode-out ridge fit, to float rounding (off-centre, correlated features)."""
+    from epistrap.analysis.probe import probe_gap, probe_gap_direct
+
+    rng = np.random.default_rng(3)
+    episode = rng.integers(0, 5, 900)
+    theta = np.stack([rng.choice([1.0, 1.5, 2.0], 900), rng.choice([0.0, 2.0], 900)], 1)
+    hidden = 5.0 + rng.normal(size=(900, 6)) @ rng.normal(size=(6, 6))
+    hidden[:, 0] += theta[:, 0]
+    fast, direct = probe_gap(hidden, theta, episode), probe_gap_direct(hidden, theta, episode)
+    np.testing.assert_allclose(fast, direct, rtol=1e-8, atol=1e-10)
+    assert np.nanmean(fast) < 0.2  # θ_0 is readable from the hidden state: a real signal

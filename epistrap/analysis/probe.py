@@ -74,7 +74,44 @@ def ridge_fit(x: np.ndarray, y: np.ndarray, l2: float = 1.0) -> np.ndarray:
 def probe_gap(
     hidden: np.ndarray, theta: np.ndarray, episode: np.ndarray, l2: float = 1.0
 ) -> np.ndarray:
-    """Leave-one-episode-out probe gap per row (module doc); NaN where θ never varies."""
+    """Leave-one-episode-out probe gap per row (module doc); NaN where θ never varies.
+
+    Each fold's ridge fit (:func:`ridge_fit` on the other episodes' rows) is solved from
+    per-episode sufficient statistics (row counts, sums, X^T X, X^T Y on globally centred data):
+    one pass over the rows instead of one per episode. The same solution as fitting each fold
+    directly, to float rounding (``tests/test_maxinfo.py`` compares the two)."""
+    y = np.asarray(theta, dtype=np.float64)
+    rng = y.max(0) - y.min(0) if len(y) else np.zeros(y.shape[1:])
+    keep = rng > 1e-12
+    gap = np.full(len(y), np.nan)
+    if not keep.any() or len(np.unique(episode)) < 2:
+        return gap
+    y = (y[:, keep] - y[:, keep].min(0)) / rng[keep]
+    x = np.asarray(hidden, dtype=np.float64)
+    x, y = x - x.mean(0), y - y.mean(0)  # shifts leave every fold's fit unchanged
+    eps = np.unique(episode)
+    rows = [episode == e for e in eps]
+    n_e = np.array([m.sum() for m in rows], dtype=np.float64)
+    sx = np.stack([x[m].sum(0) for m in rows])
+    sy = np.stack([y[m].sum(0) for m in rows])
+    sxx = np.stack([x[m].T @ x[m] for m in rows])
+    sxy = np.stack([x[m].T @ y[m] for m in rows])
+    eye = l2 * np.eye(x.shape[1])
+    for j, test in enumerate(rows):
+        n = n_e.sum() - n_e[j]
+        mx, my = (sx.sum(0) - sx[j]) / n, (sy.sum(0) - sy[j]) / n
+        a = sxx.sum(0) - sxx[j] - n * np.outer(mx, mx) + eye
+        b = sxy.sum(0) - sxy[j] - n * np.outer(mx, my)
+        w = np.linalg.solve(a, b)
+        pred = (my - mx @ w) + x[test] @ w
+        gap[test] = ((pred - y[test]) ** 2).sum(1) / keep.sum()
+    return gap
+
+
+def probe_gap_direct(
+    hidden: np.ndarray, theta: np.ndarray, episode: np.ndarray, l2: float = 1.0
+) -> np.ndarray:
+    """:func:`probe_gap` by one :func:`ridge_fit` per held-out episode (the reference)."""
     y = np.asarray(theta, dtype=np.float64)
     rng = y.max(0) - y.min(0) if len(y) else np.zeros(y.shape[1:])
     keep = rng > 1e-12
