@@ -11,19 +11,17 @@ the compound outcome the thesis is about.
     python benchmarks/select_checkpoint.py CKPT [CKPT ...] \
         --out benchmarks/results/RUN/selection.csv
 
-Writes one row per checkpoint (frames, R_C1..R_C3, losses, score) and prints the best.
+Writes one row per checkpoint (frames, R_C1..R_C3, losses, score) and prints the best. A thin
+wrapper over epistrap/ship.py (score_checkpoint / score_candidates): `epistrap ship RUN_DIR NAME
+--select` applies the whole rule (the R_C1 bar too) and ships the pick.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-import tempfile
 import warnings
 from pathlib import Path
-
-import pandas as pd
-from tqdm.auto import tqdm
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -31,39 +29,15 @@ warnings.filterwarnings("ignore")
 
 
 def score_checkpoint(path: Path, seed: int, episodes: int) -> dict:
-    from epistrap.agents.checkpoint import load_checkpoint
-    from epistrap.compose import compose_config
-    from epistrap.evaluate import evaluate
+    """:func:`epistrap.ship.score_checkpoint` (``epistrap ship --select`` uses it too)."""
+    from epistrap.ship import score_checkpoint as score
 
-    overrides = [
-        f"checkpoint={path}",
-        "+stressor=combined",
-        "conditions=[C1,C2,C3]",
-        "kappa=none",
-        f"seed={seed}",
-        f"episodes={episodes}",
-        "trace_episodes=0",
-        "progress=false",
-    ]
-    cfg = compose_config("evaluate", overrides)
-    with tempfile.TemporaryDirectory() as d:
-        evaluate(cfg, Path(d) / "eval")
-        eps = pd.read_csv(Path(d) / "eval" / "episodes.csv")
-    ret = eps.groupby("condition")["return"].mean()
-    fell = eps.groupby("condition")["fell"].mean()
-    return {
-        "checkpoint": str(path),
-        "frames": int(load_checkpoint(path)["frames"]),
-        **{f"R_{c}": float(ret[c]) for c in ("C1", "C2", "C3")},
-        "loss_C2": float(1 - ret["C2"] / ret["C1"]),
-        "loss_C3": float(1 - ret["C3"] / ret["C1"]),
-        **{f"fell_{c}": float(fell[c]) for c in ("C1", "C2", "C3")},
-        "score": float(min(ret["C2"], ret["C3"])),
-    }
+    return score(path, seed, episodes)
 
 
 def main(argv=None) -> int:
-    from epistrap.utils import EpistrapError
+    from epistrap.ship import score_candidates
+    from epistrap.utils import EpistrapError, atomic_write_csv
 
     ap = argparse.ArgumentParser(
         description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
@@ -79,18 +53,12 @@ def main(argv=None) -> int:
     if missing:
         print(f"select_checkpoint: no such checkpoint: {missing[0]}", file=sys.stderr)
         return 2
-    rows = []
     try:
-        for p in tqdm(args.checkpoints, desc="checkpoints", unit="ckpt"):
-            rows.append(score_checkpoint(p, args.seed, args.episodes))
+        df = score_candidates(args.checkpoints, args.seed, args.episodes)
     except EpistrapError as e:
         print(f"select_checkpoint: {e}", file=sys.stderr)
         return 2
-    df = pd.DataFrame(rows).sort_values("frames")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.out.with_suffix(".tmp")
-    df.to_csv(tmp, index=False)
-    tmp.replace(args.out)
+    atomic_write_csv(df, args.out)
     best = df.loc[df.score.idxmax()]
     print(df.drop(columns="checkpoint").round(3).to_string(index=False))
     print(

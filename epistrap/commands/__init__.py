@@ -12,4 +12,5 @@ COMMANDS = {
     "multirun": "sweep evaluate over a grid of configurations (Hydra multirun; joblib or SLURM)",
     "calibrate": "calibrate tau_low / tau_high from kappa under C1 and single stressors (paper App. B)",
     "analyze": "interaction-effect tables, statistics and plots from a sweep dir",
+    "ship": "ship a training run as a named agent (--select: its checkpoint by validation seeds)",
 }

@@ -1,0 +1,138 @@
+"""``epistrap ship RUN_DIR NAME``: a training run becomes a shipped agent
+(:func:`epistrap.ship.ship`)."""
+
+from __future__ import annotations
+
+import textwrap
+
+
+def parser():
+    import argparse
+
+    from epistrap.paths import AGENTS
+
+    p = argparse.ArgumentParser(
+        prog="epistrap ship",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description=textwrap.dedent(
+            f"""\
+            Ship a training run as a reference agent: checkpoint, .hydra/config.yaml and
+            overrides.yaml, train_log.csv and train_episodes.csv.gz cut at the checkpoint's
+            frames, summary.json (run_frames, selected_checkpoint_frames, ...) and the App. B
+            calibration (regime/calibrated.yaml, calibration.csv/.json) into
+            epistrap/assets/<folder>/ (<folder>_s<SEED> for another training seed of the
+            family). Built in a temp dir beside it and renamed into place only when every step
+            succeeded; an existing folder is replaced only then.
+
+            --select (benchmarks/results/robust_single_select/RULE.md): score every saved
+            checkpoint (RUN_DIR/checkpoints/frames_*.pt, written with
+            agent.keep_checkpoints=true, and RUN_DIR/checkpoint.pt) on +stressor=combined with
+            validation episode seeds, C1-C3 only (C4 is never run); among those with
+            R_C1 >= --min-r-c1 ship the highest min(R_C2, R_C3) (a tie: fewer frames). The
+            table goes to DEST/selection.csv. Without --select: RUN_DIR/checkpoint.pt.
+
+            NAME: {", ".join(AGENTS)}, or NAME@SEED for another training seed."""
+        ),
+        epilog="example: epistrap ship /work/runs/robust_single robust_single --select",
+    )
+    p.add_argument("run_dir", metavar="RUN_DIR", help="an `epistrap train` run dir")
+    p.add_argument("name", metavar="NAME", help="shipped agent name, or NAME@SEED")
+    p.add_argument(
+        "--select", action="store_true", help="ship the rule's pick among the run's checkpoints"
+    )
+    p.add_argument(
+        "--candidates",
+        metavar="PATH",
+        nargs="+",
+        default=None,
+        help="score these checkpoints instead of the run's (implies --select)",
+    )
+    p.add_argument(
+        "--checkpoint",
+        metavar="PATH",
+        default=None,
+        help="ship this checkpoint, unscored, instead of RUN_DIR/checkpoint.pt",
+    )
+    p.add_argument(
+        "--seed-of-family",
+        metavar="S",
+        type=int,
+        default=None,
+        help="the run is training seed S of the family (same as NAME@S)",
+    )
+    p.add_argument(
+        "--validation-seed",
+        metavar="S",
+        type=int,
+        default=1000,
+        help="episode seeds of the score (default 1000; reported tables use 0)",
+    )
+    p.add_argument(
+        "--episodes", metavar="N", type=int, default=10, help="episodes per condition (10)"
+    )
+    p.add_argument(
+        "--min-r-c1",
+        metavar="R",
+        type=float,
+        default=3000.0,
+        help="validation R_C1 a candidate needs (default 3000)",
+    )
+    p.add_argument(
+        "--dry-run", action="store_true", help="score and print the table; write nothing"
+    )
+    p.add_argument(
+        "--max-episode-steps",
+        metavar="N",
+        type=int,
+        default=None,
+        help="env.max_episode_steps of scoring and calibration (smoke tests only)",
+    )
+    p.add_argument(
+        "--override",
+        metavar="KEY=VALUE",
+        action="append",
+        default=[],
+        help="a Hydra override appended to the scoring and calibration configs, repeatable "
+        "(smoke tests only; recorded in summary.json as ship_overrides)",
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def main(argv):
+    args = parser().parse_args(argv)
+
+    from epistrap.ship import ship
+    from epistrap.utils import EpistrapError
+
+    if args.validation_seed < 0:
+        raise EpistrapError(f"--validation-seed {args.validation_seed}: must be >= 0")
+    if args.episodes < 1:
+        raise EpistrapError(f"--episodes {args.episodes}: must be >= 1")
+    if args.max_episode_steps is not None and args.max_episode_steps < 1:
+        raise EpistrapError(f"--max-episode-steps {args.max_episode_steps}: must be >= 1")
+    overrides = list(args.override)
+    if args.max_episode_steps is not None:
+        overrides.insert(0, f"env.max_episode_steps={args.max_episode_steps}")
+    res = ship(
+        args.run_dir,
+        args.name,
+        select=args.select,
+        candidates=args.candidates,
+        checkpoint=args.checkpoint,
+        seed_of_family=args.seed_of_family,
+        validation_seed=args.validation_seed,
+        episodes=args.episodes,
+        min_r_c1=args.min_r_c1,
+        dry_run=args.dry_run,
+        overrides=overrides,
+        progress=not args.no_progress,
+    )
+    if res.shipped:
+        cal = res.calibration
+        print(
+            f"epistrap ship: {res.checkpoint} (frames {res.frames}) as {res.agent} -> {res.dest}"
+            f"  (tau_low {cal.get('tau_low', float('nan')):.3g}, "
+            f"tau_high {cal.get('tau_high', float('nan')):.3g}; "
+            f"checkpoint={res.agent})"
+        )
