@@ -267,7 +267,8 @@ def _cut_logs(run_dir: Path, dest: Path, frames: int) -> float | None:
     eps_path = run_dir / "train_episodes.csv"
     if eps_path.is_file():
         eps = pd.read_csv(eps_path)
-        atomic_write_csv(eps[eps.frames <= frames], dest / "train_episodes.csv.gz")
+        gz = dest / "train_episodes.csv.gz"  # the temp name hides the suffix from pandas
+        atomic_write_csv(eps[eps.frames <= frames], gz, compression="gzip")
     kept = log[(log.frames <= frames) & (log.episodes > 0)].tail(10)
     return float(kept.episode_return_mean.mean()) if len(kept) else None
 

@@ -9,13 +9,11 @@ import textwrap
 def parser():
     import argparse
 
-    from epistrap.paths import AGENTS
-
     p = argparse.ArgumentParser(
         prog="epistrap ship",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description=textwrap.dedent(
-            f"""\
+            """\
             Ship a training run as a reference agent: checkpoint, .hydra/config.yaml and
             overrides.yaml, train_log.csv and train_episodes.csv.gz cut at the checkpoint's
             frames, summary.json (run_frames, selected_checkpoint_frames, ...) and the App. B
@@ -31,7 +29,8 @@ def parser():
             R_C1 >= --min-r-c1 ship the highest min(R_C2, R_C3) (a tie: fewer frames). The
             table goes to DEST/selection.csv. Without --select: RUN_DIR/checkpoint.pt.
 
-            NAME: {", ".join(AGENTS)}, or NAME@SEED for another training seed."""
+            NAME: a family of epistrap/paths.py's AGENTS (an unknown one lists them), or
+            NAME@SEED for another training seed of it."""
         ),
         epilog="example: epistrap ship /work/runs/robust_single robust_single --select",
     )
