@@ -4,8 +4,9 @@ Paper Sec. 3 (MaxInfoRL objective, κ-adaptive safety budget), Table 1, Sec. 5.1
 PPO on the reward ``R_task + α(κ_t)·IG_t`` under the constraint ``E[R_risk,t − δ(κ_t)] ≤ 0``:
 
 1. ``process_batch`` (before GAE), per batch of N envs × T steps:
-   - κ_t: the paper's frozen ensemble streamed over the batch (:class:`~epistrap.agents.safety.TrainKappa`,
-     re-fitted every ``maxinfo.kappa_refit_every`` batches on nominal transitions);
+   - κ_t: the paper's frozen ensemble streamed over the batch
+     (:class:`~epistrap.agents.safety.TrainKappa`, re-fitted every
+     ``maxinfo.kappa_refit_every`` batches on nominal transitions);
    - IG_t: MaxInfoRL's information gain of each transition under the online probabilistic
      ensemble *before* it learns from the batch, then standardised by its running mean/std
      (centred, so entering High is not rewarded by itself); then the ensemble learns the batch;
@@ -199,7 +200,7 @@ class MaxInfoPPOTrainer(PPOTrainer):
 
     # --------------------------------------------------------------------- hooks
     def process_batch(self, batch: TensorDictBase) -> TensorDictBase:
-        r, d = self.cfg.regime, self.env_obs_dim
+        d = self.env_obs_dim
         obs, nxt = batch["observation"][..., :d], batch["next", "observation"][..., :d]
         act = batch["action"]
         is_init = batch["is_init"].squeeze(-1)
@@ -208,10 +209,25 @@ class MaxInfoPPOTrainer(PPOTrainer):
         kappa = self.kappa.score(obs, act, nxt, is_init)
         self.kappa.add_nominal(obs, act, nxt, nominal, is_init)
         self.kappa.end_batch()
-        scored = self.ig.fitted  # the first batch only fits the model: no IG yet
-        ig = self.ig.info_gain(
-            obs, act
-        )  # before learning this batch: the expected gain of its outcomes
+        info, budget = self._info_gain_bonus(batch, obs, act, nxt, kappa)
+        mean_cost, mean_budget = float(cost.mean()), float(budget.mean())
+        self._update_lagrangian(mean_cost, mean_budget)
+        lam = self.pid.value
+        batch = super().process_batch(batch)
+        batch.set(
+            ("next", "cost_scaled"), self.cost_scaler(cost.unsqueeze(-1), batch["next", "done"])
+        )
+        self.stats = self._batch_stats(batch, lam, mean_cost, mean_budget, info, kappa, nominal)
+        return batch
+
+    def _info_gain_bonus(self, batch, obs, act, nxt, kappa) -> tuple[dict[str, Any], Any]:
+        """IG_t under the online ensemble *before* it learns this batch (the expected gain of
+        its outcomes), then the ensemble learns it; α(κ_t) and the budget δ(κ_t); the task
+        reward gets α·IG_norm added (not on the first batch: it only fits the model, no IG
+        yet); ``auto`` α moves. Returns the logged IG quantities and δ(κ_t)."""
+        r = self.cfg.regime
+        scored = self.ig.fitted
+        ig = self.ig.info_gain(obs, act)
         if scored:
             self.ig_norm.update(ig)
         ig_nll = self.ig.learn(obs, act, nxt)
@@ -223,48 +239,54 @@ class MaxInfoPPOTrainer(PPOTrainer):
         else:
             bonus = torch.zeros_like(bonus)
         if r.alpha_schedule == "auto" and scored:
-            self.ig_ref = self.ig_ref or float(ig.mean())
-            step = float(r.alpha_lr) * (
-                float(r.alpha_target) - float(ig.mean()) / max(self.ig_ref, 1e-12)
-            )
-            self.log_alpha = min(self.log_alpha + step, math.log(max(float(r.alpha_max), 1e-8)))
-        horizon = int(self.a.maxinfo.cost_horizon)
-        mean_cost, mean_budget = float(cost.mean()), float(budget.mean())
-        if self.frames >= int(self.a.maxinfo.constraint_warmup_frames):  # before: λ stays at λ₀
+            self._step_auto_alpha(float(ig.mean()))
+        return dict(ig=ig, ig_n=ig_n, ig_nll=ig_nll, alpha=alpha, bonus=bonus), budget
+
+    def _step_auto_alpha(self, mean_ig: float) -> None:
+        """``alpha_schedule=auto``: log α towards realised IG = ``alpha_target`` × the first
+        scored batch's IG, capped at ``alpha_max``."""
+        r = self.cfg.regime
+        self.ig_ref = self.ig_ref or mean_ig
+        step = float(r.alpha_lr) * (float(r.alpha_target) - mean_ig / max(self.ig_ref, 1e-12))
+        self.log_alpha = min(self.log_alpha + step, math.log(max(float(r.alpha_max), 1e-8)))
+
+    def _update_lagrangian(self, mean_cost: float, mean_budget: float) -> None:
+        """Queue this batch's (cost, budget) once past the warm-up (before it λ stays at λ₀);
+        every ``pid_every`` batches, one PID update on their means in per-episode units."""
+        m = self.a.maxinfo
+        if self.frames >= int(m.constraint_warmup_frames):
             self.pending.append((mean_cost, mean_budget))
-        if len(self.pending) >= int(self.a.maxinfo.pid_every):  # OmniSafe updates λ once per epoch
+        if len(self.pending) >= int(m.pid_every):  # OmniSafe updates λ once per epoch
             c, b = np.mean(self.pending, axis=0)
+            horizon = int(m.cost_horizon)
             self.pid.update(horizon * c, horizon * b)
             self.pending = []
-        lam = self.pid.value
-        batch = super().process_batch(batch)
-        batch.set(
-            ("next", "cost_scaled"), self.cost_scaler(cost.unsqueeze(-1), batch["next", "done"])
-        )
+
+    def _batch_stats(self, batch, lam, mean_cost, mean_budget, info, kappa, nominal) -> dict:
+        """The ``train_log.csv`` columns of this batch."""
         regime = np.asarray(select_regime(kappa, self.tau_low, self.tau_high))
-        self.stats = {
+        any_nominal = bool(nominal.any())
+        nan = float("nan")
+        return {
             "lambda": lam,
             "cost": mean_cost,
             "cost_budget": mean_budget,
-            "cost_excess": horizon * (mean_cost - mean_budget),
+            "cost_excess": int(self.a.maxinfo.cost_horizon) * (mean_cost - mean_budget),
             "falls": int(batch["next", "terminated"].sum()),
-            "info_gain": float(ig.mean()),
-            "info_gain_norm": float(ig_n.mean()),
-            "ig_nll": ig_nll,
-            "alpha": float(np.mean(alpha)),
-            "bonus": float(bonus.mean()),
+            "info_gain": float(info["ig"].mean()),
+            "info_gain_norm": float(info["ig_n"].mean()),
+            "ig_nll": info["ig_nll"],
+            "alpha": float(np.mean(info["alpha"])),
+            "bonus": float(info["bonus"].mean()),
             "kappa": float(kappa.mean()),
             "frac_high": float((regime == 2).mean()),
-            "kappa_nominal": float(kappa[nominal.numpy()].mean())
-            if bool(nominal.any())
-            else float("nan"),
-            "frac_high_nominal": float((regime[nominal.numpy()] == 2).mean())
-            if bool(nominal.any())
-            else float("nan"),
+            "kappa_nominal": float(kappa[nominal.numpy()].mean()) if any_nominal else nan,
+            "frac_high_nominal": (
+                float((regime[nominal.numpy()] == 2).mean()) if any_nominal else nan
+            ),
             "frac_transition": float((regime == 1).mean()),
             "kappa_fits": self.kappa.fits,
         }
-        return batch
 
     def estimate_advantages(self, batch: TensorDictBase) -> None:
         super().estimate_advantages(batch)

@@ -4,8 +4,9 @@ Actor: observation -> RunningObsNorm -> memory -> MLP -> loc, state-independent 
 Critic: the same normaliser -> its own memory -> MLP -> state_value.
 A memory (``agent.memory``, registered in :data:`MEMORIES`) keeps its state in the tensordict;
 the keys and shapes are whatever its ``make_tensordict_primer()`` declares, so no caller names
-them: the env gets :meth:`Agent.primers`, the evaluator's :class:`~epistrap.agents.rollout.PolicyRunner`
-reads the actor's primers, and losses run under ``set_recurrent_mode(True)`` over sequences.
+them: the env gets :meth:`Agent.primers`, the evaluator's
+:class:`~epistrap.agents.rollout.PolicyRunner` reads the actor's primers, and losses run under
+``set_recurrent_mode(True)`` over sequences.
 """
 
 from __future__ import annotations
@@ -112,7 +113,8 @@ class Agent:
     dist_kwargs: dict[str, Any] | None = None  # TanhNormal's low/high/tanh_loc
 
     def primers(self, module: nn.Module | None = None):
-        """TensorDictPrimer of every recurrent state under ``module`` (default the policy), or None."""
+        """TensorDictPrimer of every recurrent state under ``module`` (default the policy), or
+        None."""
         from torchrl.modules.utils import get_primers_from_module
 
         return get_primers_from_module(module if module is not None else self.policy, warn=False)
@@ -125,36 +127,19 @@ def build_agent(agent_cfg: Any, obs_dim: int, action_spec) -> Agent:
     cells = list(agent_cfg.mlp_hidden)
     obs_norm = RunningObsNorm(obs_dim) if agent_cfg.normalize_obs else nn.Identity()
     norm = TensorDictModule(obs_norm, in_keys=["observation"], out_keys=["observation_norm"])
-    if recurrent:
-        name = memory_of(agent_cfg)
-        if name not in MEMORIES:
-            raise EpistrapError(f"agent.memory={name!r}: expected one of {', '.join(MEMORIES)}")
-        h = int(agent_cfg.lstm_hidden)
-        mem_a, mem_c = MEMORIES[name](obs_dim, h, "actor"), MEMORIES[name](obs_dim, h, "critic")
-        a_in, c_in, a_dim = "embed_actor", "embed_critic", h
-    else:
-        mem_a = mem_c = None
-        a_in, c_in, a_dim = "observation_norm", "observation_norm", obs_dim
-
+    mem_a, mem_c, a_in, c_in, a_dim = _memories(agent_cfg, obs_dim, recurrent)
+    # built in this order (actor memory, critic memory, actor head, critic head): the seed's
+    # initial weights depend on it
     loc_scale = nn.Sequential(
         _mlp(a_dim, act_dim, cells, gain=0.01),
         AddStateIndependentNormalScale(
             act_dim, scale_lb=1e-4, init_value=float(agent_cfg.init_log_std)
         ),
     )
-    loc_net = TensorDictModule(
-        loc_scale,
-        in_keys=[a_in],
-        out_keys=["loc", "scale"],
-    )
-    actor_body = (
-        TensorDictSequential(norm, mem_a, loc_net)
-        if recurrent
-        else TensorDictSequential(norm, loc_net)
-    )
+    loc_net = TensorDictModule(loc_scale, in_keys=[a_in], out_keys=["loc", "scale"])
     dist_kwargs = {"low": action_spec.space.low, "high": action_spec.space.high, "tanh_loc": False}
     actor = ProbabilisticActor(
-        actor_body,
+        _chain(norm, mem_a, loc_net),
         in_keys=["loc", "scale"],
         spec=action_spec,
         distribution_class=TanhNormal,
@@ -162,12 +147,7 @@ def build_agent(agent_cfg: Any, obs_dim: int, action_spec) -> Agent:
         return_log_prob=True,
     )
     value_mlp = _mlp(a_dim, 1, cells, gain=1.0)
-    value_head = ValueOperator(value_mlp, in_keys=[c_in])
-    critic = (
-        TensorDictSequential(norm, mem_c, value_head)
-        if recurrent
-        else TensorDictSequential(norm, value_head)
-    )
+    critic = _chain(norm, mem_c, ValueOperator(value_mlp, in_keys=[c_in]))
     return Agent(
         actor,
         critic,
@@ -180,6 +160,26 @@ def build_agent(agent_cfg: Any, obs_dim: int, action_spec) -> Agent:
         value_net=value_mlp,
         dist_kwargs=dist_kwargs,
     )
+
+
+def _memories(agent_cfg: Any, obs_dim: int, recurrent: bool):
+    """(actor memory, critic memory, actor head's input key, critic head's input key, head
+    width): the ``agent.memory`` modules, or none and the normalised observation (MLP agent)."""
+    if not recurrent:
+        return None, None, "observation_norm", "observation_norm", obs_dim
+    name = memory_of(agent_cfg)
+    if name not in MEMORIES:
+        raise EpistrapError(f"agent.memory={name!r}: expected one of {', '.join(MEMORIES)}")
+    h = int(agent_cfg.lstm_hidden)
+    mem_a, mem_c = MEMORIES[name](obs_dim, h, "actor"), MEMORIES[name](obs_dim, h, "critic")
+    return mem_a, mem_c, "embed_actor", "embed_critic", h
+
+
+def _chain(norm: TensorDictModule, memory: nn.Module | None, head) -> TensorDictSequential:
+    """normaliser -> memory (when recurrent) -> head."""
+    if memory is None:
+        return TensorDictSequential(norm, head)
+    return TensorDictSequential(norm, memory, head)
 
 
 def set_torch_threads(n: int) -> None:

@@ -1,4 +1,5 @@
-"""``epistrap analyze SWEEP_DIR``: tables, statistics and plots (:func:`epistrap.analysis.run_analyze`)."""
+"""``epistrap analyze SWEEP_DIR``: tables, statistics and plots
+(:func:`epistrap.analysis.run_analyze`)."""
 
 from __future__ import annotations
 
@@ -7,11 +8,22 @@ from pathlib import Path
 
 
 def main(argv):
+    args = parser().parse_args(argv)
+    from epistrap.analysis import run_analyze  # after parsing: --help stays fast
+
+    out = run_analyze(args.sweep_dir, args.out, n_boot=args.n_boot, seed=args.seed, k=args.k)
+    print(f"epistrap analyze: {args.sweep_dir} -> {out}")
+    failed = _failed_jobs(out)
+    _print_failed(failed)
+    print(f"  summary: {out / 'summary.md'}")
+    _raise_if_malformed(failed)
+
+
+def parser():
+    """``epistrap analyze``'s argument parser."""
     import argparse
 
-    from epistrap.utils import EpistrapError
-
-    parser = argparse.ArgumentParser(
+    p = argparse.ArgumentParser(
         prog="epistrap analyze",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description=textwrap.dedent(
@@ -31,50 +43,51 @@ def main(argv):
         ),
         epilog="example: epistrap analyze multirun/evaluate/paper/2026-01-01_12-00-00",
     )
-    parser.add_argument(
+    p.add_argument(
         "sweep_dir", metavar="SWEEP_DIR", help="the sweep dir `epistrap multirun` printed"
     )
-    parser.add_argument(
+    p.add_argument(
         "--out", metavar="DIR", default=None, help="output dir (default SWEEP_DIR/analysis)"
     )
-    parser.add_argument(
+    p.add_argument(
         "--n-boot",
         metavar="N",
         type=int,
         default=2000,
         help="bootstrap resamples for the CIs (default 2000)",
     )
-    parser.add_argument(
+    p.add_argument(
         "--seed", metavar="S", type=int, default=0, help="bootstrap / permutation seed (default 0)"
     )
-    parser.add_argument(
+    p.add_argument(
         "--k",
         metavar="K",
         type=int,
         default=5,
         help="kappa validity: steps kappa must stay >= tau_low to count as a detection (default 5)",
     )
-    args = parser.parse_args(argv)
+    return p
 
-    from epistrap.analysis import run_analyze
 
-    out = run_analyze(args.sweep_dir, args.out, n_boot=args.n_boot, seed=args.seed, k=args.k)
-    print(f"epistrap analyze: {args.sweep_dir} -> {out}")
-    failed = _failed_jobs(out)
-    if failed:
+def _print_failed(failed: list, shown: int = 20) -> None:
+    """The first ``shown`` failed / missing jobs, one line each."""
+    if not failed:
+        return
+    print(f"  {len(failed)} failed / missing job(s) (listed in failed_jobs.csv and summary.md):")
+    for row in failed[:shown]:
         print(
-            f"  {len(failed)} failed / missing job(s) (listed in failed_jobs.csv and summary.md):"
+            f"    {row.get('job')}: {row.get('configuration_id') or '?'}: "
+            f"{row.get('status')}: {row.get('reason')}"
         )
-        for row in failed[:20]:
-            print(
-                f"    {row.get('job')}: {row.get('configuration_id') or '?'}: "
-                f"{row.get('status')}: {row.get('reason')}"
-            )
-        if len(failed) > 20:
-            print(f"    ... and {len(failed) - 20} more")
-    print(f"  summary: {out / 'summary.md'}")
-    # a crashed job is an expected sweep outcome (listed, exit 0); a corrupt results file is bad
-    # input: the rest is analysed and written, and the command still fails in one line
+    if len(failed) > shown:
+        print(f"    ... and {len(failed) - shown} more")
+
+
+def _raise_if_malformed(failed: list) -> None:
+    """A crashed job is an expected sweep outcome (listed, exit 0); a corrupt results file is bad
+    input: the rest is analysed and written, and the command still fails in one line."""
+    from epistrap.utils import EpistrapError
+
     malformed = [r for r in failed if "episodes.csv" in (r.get("reason") or "")]
     if malformed:
         first = malformed[0]
