@@ -70,8 +70,10 @@ def print_calibration(res: dict, run_dir: Path) -> None:
     d = r["details"]
     print(f"tau_low  = {r['tau_low']:.3g}  (C1 q{d['q_low']:.0%} = {d['baseline_quantile']:.3f})")
     print(
-        f"tau_high = {r['tau_high']:.3g}  ({d['most_demanding_single']} q{d['q_high']:.0%} = {d['single_quantile']:.3f})"
+        f"tau_high = {r['tau_high']:.3g}  "
+        f"({d['most_demanding_single']} q{d['q_high']:.0%} = {d['single_quantile']:.3f})"
     )
     print(
-        f"  -> {run_dir}/regime/calibrated.yaml  (epistrap evaluate -cd {run_dir} regime=calibrated)"
+        f"  -> {run_dir}/regime/calibrated.yaml  "
+        f"(epistrap evaluate -cd {run_dir} regime=calibrated)"
     )

@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> None:
         fail("interrupted", 130)
     except BrokenPipeError:  # `epistrap ... --help | head`: the reader left, nothing to report
         sys.stderr.close()
-        raise SystemExit(0)
+        raise SystemExit(0) from None
 
 
 if __name__ == "__main__":

@@ -39,7 +39,8 @@ class EpisodeRecorder:
 
     def start(self, sampler_seed: int) -> None:
         """A new collector: fresh envs, episode counters from 0, draws from ``sampler_seed``
-        (recorded per row: (sampler_seed, env, episode) is unique across resumes and names the draw)."""
+        (recorded per row: (sampler_seed, env, episode) is unique across resumes and names the
+        draw)."""
         self.sampler_seed = int(sampler_seed)
         if self.cfg.get("randomize") is not None:
             from epistrap.envs.randomize import StressorSampler
@@ -91,7 +92,8 @@ class EpisodeRecorder:
             self.counts[i] += 1
 
     def carry_from(self, resume_path: str, frames: int) -> None:
-        """On resume: the rows the checkpoint's run wrote up to its frame count (if its file is there)."""
+        """On resume: the rows the checkpoint's run wrote up to its frame count (if its file is
+        there)."""
         for name in (
             "train_episodes.csv",
             "train_episodes.csv.gz",

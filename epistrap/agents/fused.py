@@ -180,7 +180,8 @@ class FusedPPOLoss(nn.Module):
 
 def _memory_step(memory: nn.Module, x: torch.Tensor, td: TensorDictBase) -> torch.Tensor:
     """One step of the memory for every env of ``td [N]``: reads its state (zeroed where
-    ``is_init``, as TorchRL's sequential mode does), writes ``("next", state)``, returns the output."""
+    ``is_init``, as TorchRL's sequential mode does), writes ``("next", state)``, returns the
+    output."""
     if isinstance(memory, (LSTMModule, GRUModule)):
         is_init = td["is_init"].reshape(-1, 1, 1)
         keys = memory.in_keys[1:3] if isinstance(memory, LSTMModule) else memory.in_keys[1:2]

@@ -1,10 +1,11 @@
-"""Linear Recurrent Unit (Orvieto et al. 2023) as a TorchRL-style recurrent module (``agent.memory=lru``).
+"""Linear Recurrent Unit (Orvieto et al. 2023) as a TorchRL-style recurrent module
+(``agent.memory=lru``).
 
-One layer: ``h_t = λ ⊙ h_{t-1} + γ ⊙ (B x_t)`` with a diagonal complex ``λ = exp(−exp(ν) + i·exp(θ))``
-(so ``|λ| = exp(−exp(ν)) < 1`` for every parameter value: stable by construction), ``γ = sqrt(1 − |λ|²)``
-normalisation, ring initialisation (``|λ|`` uniform on [r_min, r_max], phase on [0, max_phase]);
-output ``y_t = Re(C h_t) + D ⊙ x_t`` followed by a GLU. ``is_init`` cuts the recurrence: the state
-entering a step with ``is_init`` is zero.
+One layer: ``h_t = λ ⊙ h_{t-1} + γ ⊙ (B x_t)`` with a diagonal complex
+``λ = exp(−exp(ν) + i·exp(θ))`` (so ``|λ| = exp(−exp(ν)) < 1`` for every parameter value: stable
+by construction), ``γ = sqrt(1 − |λ|²)`` normalisation, ring initialisation (``|λ|`` uniform
+on [r_min, r_max], phase on [0, max_phase]); output ``y_t = Re(C h_t) + D ⊙ x_t`` followed by a
+GLU. ``is_init`` cuts the recurrence: the state entering a step with ``is_init`` is zero.
 
 Recurrent mode (training, ``set_recurrent_mode(True)``, input ``[B, T, F]``): a parallel
 associative scan over T (Hillis–Steele, log2 T steps; the reset enters as a zero decay), equal to
@@ -25,7 +26,8 @@ from torch import nn
 
 def scan_linear(a: torch.Tensor, b: torch.Tensor, h0: torch.Tensor) -> torch.Tensor:
     """All h_t of h_t = a_t ⊙ h_{t-1} + b_t (t = 0..T-1, h_{-1} = h0) by a parallel prefix scan.
-    a, b: [B, T, N] (complex); h0: [B, N]. Composition (a1, b1) then (a2, b2) = (a1 a2, a2 b1 + b2)."""
+    a, b: [B, T, N] (complex); h0: [B, N]. Composition (a1, b1) then (a2, b2) =
+    (a1 a2, a2 b1 + b2)."""
     b = b.clone()
     b[:, 0] = b[:, 0] + a[:, 0] * h0
     a = a.clone()
@@ -93,7 +95,8 @@ class LRU(nn.Module):
 
 
 class LRUModule(TensorDictModuleBase):
-    """TorchRL-style wrapper: in_keys ``[input, state, "is_init"]``, out_keys ``[output, ("next", state)]``."""
+    """TorchRL-style wrapper: in_keys ``[input, state, "is_init"]``, out_keys
+    ``[output, ("next", state)]``."""
 
     def __init__(
         self, input_size: int, hidden_size: int, in_keys, out_keys, state_dim: int | None = None

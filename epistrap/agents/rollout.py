@@ -175,8 +175,8 @@ def load_actor(path, obs_dim: int | None = None, env_name: str | None = None):
     if obs_dim is not None and int(ckpt["obs_dim"]) != int(obs_dim) + prev:
         trained = ckpt["config"].get("env", {}).get("gym_id", "?")
         raise EpistrapError(
-            f"checkpoint {str(path)!r} was trained on {trained} (obs dim {int(ckpt['obs_dim']) - prev}), "
-            f"but env {env_name} has obs dim {obs_dim}"
+            f"checkpoint {str(path)!r} was trained on {trained} "
+            f"(obs dim {int(ckpt['obs_dim']) - prev}), but env {env_name} has obs dim {obs_dim}"
         )
     low = torch.tensor(ckpt.get("action_low", [-1.0] * act_dim), dtype=torch.float32).reshape(-1)[
         -act_dim:

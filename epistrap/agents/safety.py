@@ -235,7 +235,8 @@ class TrainKappa:
         self.est, self.fits = est, self.fits + 1
 
     def add_nominal(self, obs, act, next_obs, nominal, is_init) -> None:
-        """Cut each env's rollout ``[N, T, ·]`` into nominal pieces (restarting at episode starts)."""
+        """Cut each env's rollout ``[N, T, ·]`` into nominal pieces (restarting at episode
+        starts)."""
         obs, act, nxt = (np.asarray(x, dtype=np.float64) for x in (obs, act, next_obs))
         nominal, is_init = np.asarray(nominal, dtype=bool), np.asarray(is_init, dtype=bool)
         for i in range(obs.shape[0]):

@@ -21,7 +21,8 @@ from torchrl.modules import set_recurrent_mode
 
 
 def mean_action(loc: torch.Tensor) -> torch.Tensor:
-    """TanhNormal's squashed mean direction in [−1, 1] (the greedy action up to the env's affine map)."""
+    """TanhNormal's squashed mean direction in [−1, 1] (the greedy action up to the env's
+    affine map)."""
     return torch.tanh(loc)
 
 

@@ -8,9 +8,13 @@ drive; nothing imports a command module but the dispatcher (and ``multirun``, wh
 #: command -> one-line description (``epistrap --help``)
 COMMANDS = {
     "train": "train (LSTM-)PPO on an env with an optional stressor (Hydra overrides)",
-    "evaluate": "evaluate a checkpoint under C1-C4 of a stressor with kappa traced (Hydra overrides)",
+    "evaluate": (
+        "evaluate a checkpoint under C1-C4 of a stressor with kappa traced (Hydra overrides)"
+    ),
     "multirun": "sweep evaluate over a grid of configurations (Hydra multirun; joblib or SLURM)",
-    "calibrate": "calibrate tau_low / tau_high from kappa under C1 and single stressors (paper App. B)",
+    "calibrate": (
+        "calibrate tau_low / tau_high from kappa under C1 and single stressors (paper App. B)"
+    ),
     "analyze": "interaction-effect tables, statistics and plots from a sweep dir",
     "ship": "ship a training run as a named agent (--select: its checkpoint by validation seeds)",
 }
