@@ -186,6 +186,19 @@ def check_run_dir(run_dir: Path) -> None:
             f"run dir {str(run_dir)!r} lacks {', '.join(missing)} "
             "(not an `epistrap train` run dir?)"
         )
+    try:
+        summary = json.loads((run_dir / "summary.json").read_text())
+        columns = set(pd.read_csv(run_dir / "train_log.csv", nrows=0).columns)
+    except (OSError, ValueError) as e:
+        raise EpistrapError(
+            f"run dir {str(run_dir)!r}: unreadable summary.json or train_log.csv "
+            f"({type(e).__name__})"
+        ) from None
+    if not isinstance(summary, dict) or "frames" not in columns:
+        raise EpistrapError(
+            f"run dir {str(run_dir)!r}: summary.json is not an object or train_log.csv has no "
+            "frames column"
+        )
 
 
 def _expected_env(overrides: Sequence[str]):
@@ -269,6 +282,8 @@ def _cut_logs(run_dir: Path, dest: Path, frames: int) -> float | None:
         eps = pd.read_csv(eps_path)
         gz = dest / "train_episodes.csv.gz"  # the temp name hides the suffix from pandas
         atomic_write_csv(eps[eps.frames <= frames], gz, compression="gzip")
+    if not {"episodes", "episode_return_mean"} <= set(log.columns):
+        return None
     kept = log[(log.frames <= frames) & (log.episodes > 0)].tail(10)
     return float(kept.episode_return_mean.mean()) if len(kept) else None
 

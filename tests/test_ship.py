@@ -273,6 +273,7 @@ def _foreign(run: Path, state: dict, **changes) -> Path:
         ("other_env", "was trained on Hopper-v5"),
         ("other_obs", "has obs dim 11"),
         ("no_summary", "lacks summary.json"),
+        ("bad_log", "train_log.csv has no frames column"),
         ("two_seeds", "name two different seeds"),
         ("wrong_seed", "trained with seed 1, not 2"),
         ("default_seed", "shipped default seed is 0"),
@@ -306,6 +307,8 @@ def test_bad_input_is_one_line_exit_2_and_nothing_written(
         _foreign(run, source_state, obs_dim=11)
     elif case == "no_summary":
         (run / "summary.json").unlink()
+    elif case == "bad_log":
+        (run / "train_log.csv").write_text("step,return\n1,2\n")
     elif case == "two_seeds":
         name, extra = "nominal@1", ["--seed-of-family", "2"]
     elif case == "wrong_seed":
