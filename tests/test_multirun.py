@@ -386,3 +386,18 @@ def test_no_analyze_flag_and_a_job_held_by_another_process_is_skipped(tmp_path, 
     assert r.returncode == 0, r.stdout + r.stderr
     assert summaries(sd)[0]["status"] == "ok"
     assert not (sd / "analysis").exists()  # --no-analyze
+
+
+def test_job_overrides_are_hydras_basic_sweeper_jobs_in_its_order():
+    """plan() counts and orders jobs without Hydra's private BasicSweeper: same jobs, same
+    order (checked against it here, where importing it is harmless)."""
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    from epistrap.sweep.plan import job_overrides
+
+    lines = ["+stressor=combined", "+observation=mask1,mask2,mask3", "+dynamics=delay1,gear0_6",
+             "seed=0,1", "episodes=4"]  # fmt: skip
+    overrides = OverridesParser.create().parse_overrides(lines)
+    (hydra_jobs,) = BasicSweeper.split_arguments(overrides, None)
+    assert job_overrides(overrides) == [list(j) for j in hydra_jobs] and len(hydra_jobs) == 12

@@ -79,6 +79,28 @@ def analyse_sweep(sweep_dir: Path, missing: int) -> None:
     print(f"  -> {out}/summary.md, interaction_effects.csv, tables.tex, *.png", flush=True)
 
 
+class _ValidateFirstJobOnly:
+    """Hydra's sweeper composes every job of a batch in the parent before launching any (0.36 s
+    a job: 43 s of a 120-job sweep on one core while the workers wait). ``sweep.plan`` has
+    checked every group choice and key already; the first job stays validated so a config
+    that cannot compose still fails before the launch, and every job composes again in its
+    worker, where a failure is that job's alone."""
+
+    def __enter__(self):
+        from hydra.plugins.sweeper import Sweeper
+
+        self._orig = Sweeper.validate_batch_is_legal
+        orig = self._orig
+        Sweeper.validate_batch_is_legal = lambda self, batch: orig(self, list(batch)[:1])
+        return self
+
+    def __exit__(self, *exc):
+        from hydra.plugins.sweeper import Sweeper
+
+        Sweeper.validate_batch_is_legal = self._orig
+        return False
+
+
 def main(argv):
     from epistrap import sweep
 
@@ -104,11 +126,12 @@ def main(argv):
     # joblib/basic jobs print their own progress line; submitit jobs print to their log files
     watch = plan.launcher.startswith("submitit")
     try:
-        if watch:
-            with sweep.ProgressWatcher(Path(plan.sweep_dir), plan.total, start):
+        with _ValidateFirstJobOnly():
+            if watch:
+                with sweep.ProgressWatcher(Path(plan.sweep_dir), plan.total, start):
+                    run_hydra("evaluate", run_evaluate, plan.args)
+            else:
                 run_hydra("evaluate", run_evaluate, plan.args)
-        else:
-            run_hydra("evaluate", run_evaluate, plan.args)
     except SystemExit as e:  # Hydra reports its own errors and exits; still report what is on disk
         hydra_exit = e.code
     sweep_dir = Path(plan.sweep_dir)

@@ -7,6 +7,7 @@ from __future__ import annotations
 from functools import partial
 
 import numpy as np
+from omegaconf import DictConfig, OmegaConf
 
 from epistrap.evaluation.step import KappaOut
 from epistrap.regime import schedules, select_regime
@@ -71,6 +72,8 @@ class RegimeTracker:
     that ``regime=adaptive`` acts on."""
 
     def __init__(self, regime_cfg, n: int, tau_low: float, tau_high: float, alpha_auto: float):
+        if isinstance(regime_cfg, DictConfig):  # read 4x per step: a plain dict is 20x cheaper
+            regime_cfg = OmegaConf.to_container(regime_cfg, resolve=True)
         self.cfg, self.tau_low, self.tau_high, self.alpha_auto = (
             regime_cfg,
             tau_low,

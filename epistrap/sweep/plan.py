@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import itertools
 import re
 from collections import OrderedDict
 from dataclasses import dataclass, field
@@ -61,23 +62,25 @@ def _hydra_message(e: BaseException) -> str:
     return one_line(text, join=True).replace(":;", ":")
 
 
-def plan(argv: list[str]) -> Plan:
-    """Resolve the sweep name, sweep dir, grid and job count for ``epistrap multirun ARGV``.
+def job_overrides(overrides) -> list[list[str]]:
+    """Every job's override lines: the cartesian product of the swept values, first override
+    slowest, as Hydra's basic sweeper orders its jobs (``key=v1,v2`` is two jobs)."""
+    lists = []
+    for o in overrides:
+        key = o.get_key_element()
+        if o.is_sweep_override():
+            lists.append([f"{key}={v}" for v in o.sweep_string_iterator()])
+        else:
+            lists.append([f"{key}={o.get_value_element_as_str()}"])
+    return [list(x) for x in itertools.product(*lists)]
 
-    The grid goes to Hydra on the command line (the sweep's ``hydra.sweeper.params`` first, in
-    their order, each replaced by a command-line override of the same key, whatever its ``+``
-    prefix; then ``+sweep=NAME``; then the other overrides), because Hydra composes the
-    multirun's own config from the command line only: ``stressor.onset=20`` needs the
-    ``+stressor`` of the sweep there. The first job's config is composed here so a typo fails
-    in one line before anything starts."""
-    from hydra import compose, initialize_config_dir
-    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
-    from hydra.core.global_hydra import GlobalHydra
+
+def _parse_user(argv: list[str]) -> tuple[str, list]:
+    """(sweep name, parsed overrides) of ``epistrap multirun ARGV``; one-line errors."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.errors import HydraException
-    from omegaconf import OmegaConf
 
-    from epistrap.config import register_configs
+    from epistrap.hydra_app import check_group_values
 
     name, user = _split_sweep_arg(argv)
     user = [a for a in user if a not in ("--multirun", "-m")]
@@ -90,9 +93,57 @@ def plan(argv: list[str]) -> Plan:
         parsed = OverridesParser.create().parse_overrides(user)
     except HydraException as e:
         raise EpistrapError(f"bad override: {one_line(str(e))}") from None
-    from epistrap.hydra_app import check_group_values
-
     check_group_values(parsed)
+    return name, parsed
+
+
+def _settings(cfg) -> tuple[str, str, str, dict]:
+    """(sweep dir, sweeper target, launcher choice, sweeper params) of a composed config."""
+    from omegaconf import OmegaConf
+
+    sweep_dir = str(OmegaConf.select(cfg, "hydra.sweep.dir"))
+    sweeper = str(OmegaConf.select(cfg, "hydra.sweeper._target_") or "")
+    choices = OmegaConf.select(cfg, "hydra.runtime.choices")
+    launcher = str(choices["hydra/launcher"]) if choices is not None else ""
+    node = OmegaConf.select(cfg, "hydra.sweeper.params")
+    params = OmegaConf.to_container(node, resolve=True) if node is not None else {}
+    return sweep_dir, sweeper, launcher, {str(k): str(v) for k, v in (params or {}).items()}
+
+
+def _task_grid(name: str, params: dict, parsed) -> list[str]:
+    """The sweep's params in their order, each replaced by a command-line override of the same
+    key (keeping the sweep's ``+`` prefix), then ``+sweep=NAME``, then the other overrides."""
+    grid: OrderedDict[str, str] = OrderedDict()  # bare key -> override line
+    for k, v in params.items():
+        grid[k.lstrip("+~")] = f"{k}={v}"
+    grid["sweep"] = f"+sweep={name}"
+    for o in parsed:
+        if o.is_hydra_override():
+            continue
+        k = o.get_key_element()
+        bare, line = k.lstrip("+~"), o.input_line
+        prev = grid.get(bare)
+        if prev is not None and not o.is_delete():  # keep the sweep's prefix (+group)
+            line = prev.split("=", 1)[0] + line[len(k) :]
+        grid[bare] = line
+    return list(grid.values())
+
+
+def plan(argv: list[str]) -> Plan:
+    """Resolve the sweep name, sweep dir, grid and job count for ``epistrap multirun ARGV``.
+
+    The grid goes to Hydra on the command line (:func:`_task_grid`), because Hydra composes the
+    multirun's own config from the command line only: ``stressor.onset=20`` needs the
+    ``+stressor`` of the sweep there. The first job's config is composed here so a typo fails
+    in one line before anything starts."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+
+    from epistrap.config import register_configs
+
+    name, parsed = _parse_user(argv)
     hydra_ovs = [o for o in parsed if o.is_hydra_override() and o.key_or_group != "hydra.sweep.dir"]
     hydra_plain = [
         o.input_line for o in parsed if o.is_hydra_override() and not o.is_sweep_override()
@@ -102,41 +153,19 @@ def plan(argv: list[str]) -> Plan:
     try:
         with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
             cfg = compose("evaluate", [f"+sweep={name}", *hydra_plain], return_hydra_config=True)
-            sweep_dir = str(OmegaConf.select(cfg, "hydra.sweep.dir"))
-            sweeper = str(OmegaConf.select(cfg, "hydra.sweeper._target_") or "")
-            launcher = str(
-                OmegaConf.select(cfg, "hydra.runtime.choices")["hydra/launcher"]
-                if OmegaConf.select(cfg, "hydra.runtime.choices") is not None
-                else ""
-            )
-            node = OmegaConf.select(cfg, "hydra.sweeper.params")
-            params = OmegaConf.to_container(node, resolve=True) if node is not None else {}
-            params = {str(k): str(v) for k, v in (params or {}).items()}
-            grid: OrderedDict[str, str] = OrderedDict()  # bare key -> override line
-            for k, v in params.items():
-                grid[k.lstrip("+~")] = f"{k}={v}"
-            grid["sweep"] = f"+sweep={name}"
-            for o in parsed:
-                if o.is_hydra_override():
-                    continue
-                k = o.get_key_element()
-                bare, line = k.lstrip("+~"), o.input_line
-                prev = grid.get(bare)
-                if prev is not None and not o.is_delete():  # keep the sweep's prefix (+group)
-                    line = prev.split("=", 1)[0] + line[len(k) :]
-                grid[bare] = line
-            task = list(grid.values())
+            sweep_dir, sweeper, launcher, params = _settings(cfg)
+            task = _task_grid(name, params, parsed)
             loader = GlobalHydra.instance().config_loader()
             overrides = OverridesParser.create(config_loader=loader).parse_overrides(task)
-            batches = BasicSweeper.split_arguments(overrides, None)
+            jobs = job_overrides(overrides)
             axes: OrderedDict[str, int] = OrderedDict(
                 (o.get_key_element(), len(list(o.sweep_string_iterator())))
                 for o in overrides
                 if o.is_sweep_override()
             )
-            total = sum(len(b) for b in batches) if sweeper.endswith("BasicSweeper") else None
-            if batches and batches[0]:
-                compose("evaluate", [*batches[0][0], *hydra_plain])
+            total = len(jobs) if sweeper.endswith("BasicSweeper") else None
+            if jobs:
+                compose("evaluate", [*jobs[0], *hydra_plain])
     except HydraException as e:
         raise EpistrapError(_hydra_message(e)) from None
     except Exception as e:  # OmegaConf asserts on some bad overrides (a key under a null node)
@@ -149,11 +178,5 @@ def plan(argv: list[str]) -> Plan:
         *[o.input_line for o in hydra_ovs],
         f"hydra.sweep.dir={_quote(sweep_dir)}",
     ]
-    return Plan(
-        sweep=name,
-        args=args,
-        sweep_dir=sweep_dir,
-        total=total,
-        axes=OrderedDict((k, n) for k, n in axes.items() if n > 1),
-        launcher=launcher,
-    )
+    axes = OrderedDict((k, n) for k, n in axes.items() if n > 1)
+    return Plan(name, args, sweep_dir, total, axes, launcher)
