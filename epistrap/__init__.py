@@ -6,6 +6,8 @@ TorchRL, the Compound Uncertainty Coefficient kappa, regimes, sweeps and interac
 MuJoCo and torch load when they are used). Layout and data flow: ``docs/architecture.md``.
 """
 
+#: the one version source: pyproject.toml reads it (``[tool.setuptools.dynamic]``) without
+#: importing the package, so it stays a plain string literal
 __version__ = "0.2.0"
 
 from epistrap.gym_ids import register_envs as _register_envs
