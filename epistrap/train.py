@@ -10,9 +10,9 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-import epistrap.agents.maxinfo  # noqa: F401,E402  (registers agent.trainer=maxinfo_ppo)
+import epistrap.agents.maxinfo  # noqa: F401  (registers agent.trainer=maxinfo_ppo)
 from epistrap.agents.checkpoint import load_checkpoint
-from epistrap.agents.trainer import PPOTrainer, seed_everything, trainer_class, validate_agent  # noqa: F401
+from epistrap.agents.trainer import PPOTrainer, trainer_class
 from epistrap.config import RegimeConfig
 from epistrap.envs import validate_stressor
 from epistrap.regime import validate_regime_config
@@ -60,13 +60,19 @@ def check_train_config(cfg: DictConfig) -> None:
 
 
 def resume_path(value) -> str | None:
-    """``resume=`` value -> checkpoint path: a shipped agent's name (``resume=nominal``
-    fine-tunes the shipped nominal agent from any directory) or a path as given."""
-    from epistrap.paths import AGENTS, resolve_checkpoint
+    """``resume=`` value -> checkpoint path: a shipped agent's name or ``NAME@SEED``
+    (``resume=nominal`` fine-tunes the shipped nominal agent from any directory; an unshipped
+    seed is a one-line error listing the shipped ones), or a path as given."""
+    from epistrap.paths import is_agent_ref, resolve_checkpoint
 
     if not value:
         return None
-    return str(resolve_checkpoint(value)[0]) if str(value) in AGENTS else str(value)
+    if not is_agent_ref(value):
+        return str(value)
+    try:
+        return str(resolve_checkpoint(value)[0])
+    except EpistrapError as e:  # the same message, naming the key it came from
+        raise EpistrapError(str(e).replace("checkpoint=", "resume=", 1)) from None
 
 
 def make_trainer(cfg: DictConfig, run_dir: Path) -> PPOTrainer:
