@@ -46,11 +46,18 @@ class Sweep:
 
     @property
     def agents(self) -> list[str]:
-        from epistrap.paths import AGENTS  # shipped agents first, in their order, then the rest
+        from epistrap.paths import AGENTS, family_of
 
+        # shipped families first, in their order, each family's seeds together; then the rest
         order = list(AGENTS)
+
+        def key(agent: str):
+            family, seed = family_of(agent)
+            rank = order.index(family) if family in order else len(order)
+            return (rank, family, -1 if seed is None else seed, agent)
+
         names = self.episodes["agent"].unique() if len(self.episodes) else []
-        return sorted(names, key=lambda a: (order.index(a) if a in order else len(order), a))
+        return sorted(names, key=key)
 
     def for_agent(self, agent: str) -> Sweep:
         """The same sweep restricted to one agent's configurations."""
@@ -92,17 +99,25 @@ def _hydra_info(job: Path) -> tuple:
     return cid, " ".join(hydra_overrides(job))
 
 
+class JobProblem(ValueError):
+    """Why a job is not usable; ``status``: ``missing`` (it never finished) or ``failed``."""
+
+    def __init__(self, reason: str, status: str = "failed"):
+        super().__init__(reason)
+        self.status = status
+
+
 def _load_summary(job: Path) -> dict:
-    """summary.json as a dict; raises ValueError(reason) when it is absent or not JSON."""
+    """summary.json as a dict; raises JobProblem(reason) when it is absent or not JSON."""
     path = job / "summary.json"
     if not path.is_file():
-        raise ValueError("missing summary.json (job did not finish)")
+        raise JobProblem("missing summary.json (job did not finish)", status="missing")
     try:
         summary = json.loads(path.read_text())
     except (OSError, ValueError) as exc:
-        raise ValueError(f"summary.json unreadable: {_one_line(exc)}") from None
+        raise JobProblem(f"summary.json unreadable: {_one_line(exc)}") from None
     if not isinstance(summary, dict):
-        raise ValueError("summary.json is not a JSON object")
+        raise JobProblem("summary.json is not a JSON object")
     return summary
 
 
@@ -110,16 +125,16 @@ def _check_status(summary: dict) -> None:
     """Raise ValueError(reason) unless the job says ``status: ok``."""
     status = str(summary.get("status", "")).strip().lower()
     if status == "failed":
-        raise ValueError(f"status failed: {_one_line(summary.get('error', 'no error message'))}")
+        raise JobProblem(f"status failed: {_one_line(summary.get('error', 'no error message'))}")
     if status != "ok":
-        raise ValueError(f"summary.json status is {summary.get('status')!r}, not 'ok'")
+        raise JobProblem(f"summary.json status is {summary.get('status')!r}, not 'ok'")
 
 
 def _read_episodes(job: Path) -> pd.DataFrame:
     """episodes.csv, validated and typed; raises ValueError(reason)."""
     path = job / "episodes.csv"
     if not path.is_file():
-        raise ValueError("missing episodes.csv")
+        raise JobProblem("missing episodes.csv")
     try:
         df = pd.read_csv(
             path,
@@ -134,27 +149,27 @@ def _read_episodes(job: Path) -> pd.DataFrame:
             na_values=[""],
         )
     except Exception as exc:  # pandas raises many types for broken files
-        raise ValueError(f"episodes.csv unparsable: {_one_line(exc)}") from None
+        raise JobProblem(f"episodes.csv unparsable: {_one_line(exc)}") from None
     missing = [c for c in EPISODE_COLUMNS if c not in df.columns]
     if missing:
-        raise ValueError(f"episodes.csv missing columns: {', '.join(missing)}")
+        raise JobProblem(f"episodes.csv missing columns: {', '.join(missing)}")
     if df.empty:
-        raise ValueError("episodes.csv has no rows")
+        raise JobProblem("episodes.csv has no rows")
     for col in ("return", "episode", "seed", "kappa_mean_post_onset"):
         num = pd.to_numeric(df[col], errors="coerce")
         bad = int((num.isna() & df[col].notna()).sum())
         if bad or (col != "kappa_mean_post_onset" and num.isna().any()):
-            raise ValueError(f"episodes.csv column {col!r} has {max(bad, 1)} non-numeric value(s)")
+            raise JobProblem(f"episodes.csv column {col!r} has {max(bad, 1)} non-numeric value(s)")
         df[col] = num
     df["episode"] = df["episode"].astype(int)
     df["condition"] = df["condition"].str.strip().str.upper()
     for col in ("configuration_id", "env", "observation_stressor", "dynamics_stressor"):
         df[col] = df[col].fillna("").astype(str).str.strip()
     if (df["configuration_id"] == "").any():
-        raise ValueError("episodes.csv has rows with an empty configuration_id")
+        raise JobProblem("episodes.csv has rows with an empty configuration_id")
     dup = df.duplicated(["configuration_id", "condition", "episode"])
     if dup.any():
-        raise ValueError(
+        raise JobProblem(
             f"episodes.csv has {int(dup.sum())} duplicate "
             "(configuration_id, condition, episode) rows"
         )
@@ -191,6 +206,80 @@ def _float(summary: dict, key: str, default: float) -> float:
         return default
 
 
+def _problem(rel: str, job: Path, cid: str, status: str, reason: str) -> dict:
+    return dict(job=rel, configuration_id=cid, status=status, reason=reason,
+                overrides=_hydra_info(job)[1])  # fmt: skip
+
+
+def _read_job(job: Path, rel: str, failed: list[dict], notes: list[str]):
+    """(summary, episodes with agent + known conditions) of a usable job, else None (the
+    reason appended to ``failed``)."""
+    summary: dict = {}
+    try:
+        summary = _load_summary(job)
+        _check_status(summary)
+        ep = _read_episodes(job)
+    except ValueError as exc:
+        status = exc.status if isinstance(exc, JobProblem) else "failed"
+        cid = str(summary.get("configuration_id") or _hydra_info(job)[0])
+        failed.append(_problem(rel, job, cid, status, str(exc)))
+        return None
+    if "agent" not in ep.columns:  # files written before agents were named
+        ep["agent"] = str(summary.get("agent") or DEFAULT_AGENT_LABEL)
+    ep["agent"] = ep["agent"].fillna(DEFAULT_AGENT_LABEL).astype(str).str.strip()
+    keep = ep["condition"].isin(CONDITIONS)
+    if not keep.all():
+        other = sorted(set(ep.loc[~keep, "condition"]))
+        notes.append(f"{rel}: ignored rows of unknown condition(s) {', '.join(other)}")
+        ep = ep[keep]
+    return summary, ep
+
+
+def _usable(ep, summary, job, rel, seen: dict, failed: list, meta: list) -> list[tuple]:
+    """The job's (agent, configuration) pairs with a fully paired episode, not read before;
+    the others are appended to ``failed``, the usable ones' metadata to ``meta``."""
+    usable = []
+    for (agent, cid), rows in ep.groupby(["agent", "configuration_id"], sort=False):
+        present = rows.groupby("episode")["condition"].nunique()
+        if (agent, cid) in seen:
+            why = f"configuration already read from {seen[agent, cid]} (agent {agent}); ignored"
+            failed.append(_problem(rel, job, cid, "duplicate", why))
+        elif not (present == len(CONDITIONS)).any():
+            conds = ",".join(sorted(set(rows["condition"]))) or "none"
+            why = f"no episode has all of C1..C4 (conditions: {conds})"
+            failed.append(_problem(rel, job, cid, "failed", why))
+        else:
+            seen[agent, cid] = rel
+            usable.append((agent, cid))
+            meta.append(dict(
+                configuration_id=cid, agent=agent, job=rel,
+                onset=_float(summary, "onset", DEFAULT_ONSET),
+                tau_low=_float(summary, "tau_low", DEFAULT_TAU_LOW),
+                tau_high=_float(summary, "tau_high", DEFAULT_TAU_HIGH),
+            ))  # fmt: skip
+    return usable
+
+
+def _job_trace(job: Path, rel: str, usable: list[tuple], notes: list[str]):
+    tr = _read_trace(job, notes, rel)
+    if tr is None:
+        return None
+    if "agent" not in tr.columns:
+        tr["agent"] = usable[0][0]
+    tr["agent"] = tr["agent"].fillna(DEFAULT_AGENT_LABEL).astype(str).str.strip()
+    return _attribute_trace(tr, [c for _, c in usable], rel, notes)
+
+
+def _joined_trace(traces: list, meta_df: pd.DataFrame) -> pd.DataFrame:
+    if not traces:
+        empty = pd.DataFrame(columns=[*TRACE_COLUMNS, "job", "configuration_id", "agent"])
+        empty["onset"] = pd.Series(dtype=float)
+        return empty
+    trace = pd.concat(traces, ignore_index=True)
+    onset = meta_df[["agent", "configuration_id", "onset"]]
+    return trace.merge(onset, how="left", on=["agent", "configuration_id"])
+
+
 def collect_sweep(
     sweep_dir: Path, exclude: Path | None = None, progress: bool | None = None
 ) -> Sweep:
@@ -200,7 +289,7 @@ def collect_sweep(
     failed: list[dict] = []
     notes: list[str] = []
     episodes, traces, meta = [], [], []
-    seen: dict[str, str] = {}
+    seen: dict[tuple, str] = {}
     iterator = jobs
     if progress if progress is not None else len(jobs) > 20:
         from tqdm import tqdm
@@ -208,102 +297,26 @@ def collect_sweep(
         iterator = tqdm(jobs, desc="reading jobs", unit="job", file=sys.stderr)
     for job in iterator:
         rel = job.relative_to(sweep_dir).as_posix() if job != sweep_dir else "."
-        summary: dict = {}
-        try:
-            summary = _load_summary(job)
-            _check_status(summary)
-            ep = _read_episodes(job)
-        except ValueError as exc:
-            status = "missing" if "summary.json (job did not finish)" in str(exc) else "failed"
-            cid, overrides = _hydra_info(job)
-            cid = str(summary.get("configuration_id") or cid)
-            failed.append(
-                dict(
-                    job=rel,
-                    configuration_id=cid,
-                    status=status,
-                    reason=str(exc),
-                    overrides=overrides,
-                )
-            )
+        read = _read_job(job, rel, failed, notes)
+        if read is None:
             continue
-        if "agent" not in ep.columns:  # files written before agents were named
-            ep["agent"] = str(summary.get("agent") or DEFAULT_AGENT_LABEL)
-        ep["agent"] = ep["agent"].fillna(DEFAULT_AGENT_LABEL).astype(str).str.strip()
-        keep = ep["condition"].isin(CONDITIONS)
-        if not keep.all():
-            other = sorted(set(ep.loc[~keep, "condition"]))
-            notes.append(f"{rel}: ignored rows of unknown condition(s) {', '.join(other)}")
-            ep = ep[keep]
-        usable = []
-        for (agent, cid), rows in ep.groupby(["agent", "configuration_id"], sort=False):
-            present = rows.groupby("episode")["condition"].nunique()
-            if (agent, cid) in seen:
-                failed.append(
-                    dict(
-                        job=rel,
-                        configuration_id=cid,
-                        status="duplicate",
-                        reason=f"configuration already read from {seen[agent, cid]} "
-                        f"(agent {agent}); ignored",
-                        overrides=_hydra_info(job)[1],
-                    )
-                )
-            elif not (present == len(CONDITIONS)).any():
-                conds = ",".join(sorted(set(rows["condition"]))) or "none"
-                failed.append(
-                    dict(
-                        job=rel,
-                        configuration_id=cid,
-                        status="failed",
-                        reason=f"no episode has all of C1..C4 (conditions: {conds})",
-                        overrides=_hydra_info(job)[1],
-                    )
-                )
-            else:
-                seen[agent, cid] = rel
-                usable.append((agent, cid))
-                meta.append(
-                    dict(
-                        configuration_id=cid,
-                        agent=agent,
-                        job=rel,
-                        onset=_float(summary, "onset", DEFAULT_ONSET),
-                        tau_low=_float(summary, "tau_low", DEFAULT_TAU_LOW),
-                        tau_high=_float(summary, "tau_high", DEFAULT_TAU_HIGH),
-                    )
-                )
+        summary, ep = read
+        usable = _usable(ep, summary, job, rel, seen, failed, meta)
         if not usable:
             continue
         keys = pd.MultiIndex.from_frame(ep[["agent", "configuration_id"]])
         episodes.append(ep[keys.isin(usable)].assign(job=rel))
-        tr = _read_trace(job, notes, rel)
+        tr = _job_trace(job, rel, usable, notes)
         if tr is not None:
-            if "agent" not in tr.columns:
-                tr["agent"] = usable[0][0]
-            tr["agent"] = tr["agent"].fillna(DEFAULT_AGENT_LABEL).astype(str).str.strip()
-            traces.append(_attribute_trace(tr, [c for _, c in usable], rel, notes))
-    trace = (
-        pd.concat(traces, ignore_index=True)
-        if traces
-        else pd.DataFrame(columns=[*TRACE_COLUMNS, "job", "configuration_id", "agent"])
-    )
+            traces.append(tr)
     meta_df = pd.DataFrame(
         meta, columns=["configuration_id", "agent", "job", "onset", "tau_low", "tau_high"]
     )
-    if len(trace):
-        trace = trace.merge(
-            meta_df[["agent", "configuration_id", "onset"]],
-            how="left",
-            on=["agent", "configuration_id"],
-        )
-    else:
-        trace["onset"] = pd.Series(dtype=float)
     return Sweep(
         sweep_dir=sweep_dir,
         n_job_dirs=len(jobs),
         episodes=pd.concat(episodes, ignore_index=True) if episodes else pd.DataFrame(),
-        trace=trace,
+        trace=_joined_trace(traces, meta_df),
         meta=meta_df,
         failed=pd.DataFrame(failed, columns=FAILED_COLUMNS),
         notes=notes,
