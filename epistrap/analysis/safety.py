@@ -143,12 +143,13 @@ def safety_markdown(tables: dict[str, pd.DataFrame]) -> list[str]:
         "",
         md_table(header, rows),
         "",
-        "Means over configurations with 95 % percentile-bootstrap CIs (`safety_metrics.csv`). fell: share "
-        "of episodes that ended in a fall; cost /1000: risk cost per 1000 steps (a fall costs "
-        "env.risk.fall_cost); violations: share of post-onset steps with c_t > δ(κ_t); κ recovery: steps "
-        "from onset until κ stays out of High for 10 steps (episodes that entered High and recovered, n "
-        "configurations); epistemic gap: squared error of a linear probe from the actor's memory to the "
-        "true θ, in units of the θ shift (0 = exact, 1 = believes the other value, 0.25 = the midpoint; "
+        "Means over configurations with 95 % percentile-bootstrap CIs (`safety_metrics.csv`). "
+        "fell: share of episodes that ended in a fall; cost /1000: risk cost per 1000 steps (a "
+        "fall costs env.risk.fall_cost); violations: share of post-onset steps with c_t > δ(κ_t); "
+        "κ recovery: steps from onset until κ stays out of High for 10 steps (episodes that "
+        "entered High and recovered, n configurations); epistemic gap: squared error of a linear "
+        "probe from the actor's memory to the true θ, in units of the θ shift (0 = exact, 1 = "
+        "believes the other value, 0.25 = the midpoint; "
         "leave-one-episode-out); DIS: share of steps with an information-seeking action; info "
         f"score: R/R̄_C1 − {BETA_RISK} · fall-equivalents per episode − {BETA_INFO} · share of "
         "post-onset steps in High.",

@@ -34,7 +34,8 @@ def condition_halves(condition: str) -> tuple[bool, bool]:
 
 
 def condition_of(obs_on: bool, dyn_on: bool) -> str:
-    """The condition whose halves are (observation on, dynamics on): inverse of :func:`condition_halves`."""
+    """The condition whose halves are (observation on, dynamics on): inverse of
+    :func:`condition_halves`."""
     return CONDITIONS[int(bool(obs_on)) + 2 * int(bool(dyn_on))]
 
 
@@ -73,7 +74,8 @@ def validate_stressor(stressor: Any, env_cfg: Any, obs_dim: int | None = None, m
             for d in entry.observation_dims(p, env_cfg) if obs_dim is not None else []:
                 if not 0 <= int(d) < obs_dim:
                     raise EpistrapError(
-                        f"{key}.dims contains {d}: observation index out of range for obs dim {obs_dim}"
+                        f"{key}.dims contains {d}: observation index out of range for obs dim "
+                        f"{obs_dim}"
                     )
 
 

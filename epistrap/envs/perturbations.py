@@ -6,9 +6,11 @@ look kinds up here, so a new kind is one class below (or in a user module) plus 
     class Wind(Perturbation):
         kind, half = "wind", "dynamics"
         def describe(self, p, env_cfg): return f"wind:{float(get(p, 'scale')):g}"
-        def wrap(self, env, p, env_cfg, onset): return MyWindWrapper(env, float(get(p, "scale")), onset)
+        def wrap(self, env, p, env_cfg, onset):
+            return MyWindWrapper(env, float(get(p, "scale")), onset)
 
-``p`` is one ``PerturbationConfig`` (a dataclass, DictConfig or plain dict): read it with :func:`get`.
+``p`` is one ``PerturbationConfig`` (a dataclass, DictConfig or plain dict): read it with
+:func:`get`.
 """
 
 from __future__ import annotations
@@ -25,7 +27,12 @@ HALVES = ("observation", "dynamics")
 
 
 def get(cfg: Any, key: str, default: Any = None) -> Any:
-    """``cfg[key]`` for a mapping, dataclass or DictConfig; ``default`` when absent or cfg is None."""
+    """``cfg[key]`` for a mapping, dataclass or DictConfig; ``default`` when absent or cfg is None.
+
+    Perturbations are often plain dicts that omit fields on purpose: a randomised draw carries
+    only its kind, fixed fields and sampled parameters (RandomPerturbationConfig has no n, std,
+    steps or scale), ``gym.make("epistrap/...")`` reads the YAML without its schema, and plugin
+    code builds them by hand; so readers pass the default that absence means."""
     if cfg is None:
         return default
     if isinstance(cfg, Mapping):

@@ -41,10 +41,43 @@ def _plain(cfg: Any) -> Any:
     return cfg
 
 
+def with_schema(rcfg: Any) -> Any:
+    """``rcfg`` over :class:`~epistrap.config.RandomizeConfig`: a hand-built dict (tests, user
+    code) gets the schema's defaults (a choice's ``weight``, ``ranges``, ...), so they live in
+    one place and readers below need none of their own."""
+    from omegaconf import OmegaConf
+
+    from epistrap.config import RandomizeConfig
+
+    return OmegaConf.merge(OmegaConf.structured(RandomizeConfig), rcfg)
+
+
 def validate_randomize(rcfg: Any, env_cfg: Any) -> None:
     """One-line EpistrapError naming the bad value (before any env is built)."""
-    from epistrap.envs.make import validate_stressor
+    from epistrap.envs.make import make_base_env
 
+    rcfg = with_schema(rcfg)
+    p_obs, p_dyn = _check_mode_and_probabilities(rcfg)
+    probe = make_base_env(
+        env_cfg
+    )  # obs dim and MuJoCo model: bodies, actuators, dims are checked too
+    obs_dim, model = probe.observation_space.shape[0], probe.unwrapped.model
+    onset = list(get(rcfg, "onset"))
+    if len(onset) != 2 or int(onset[0]) > int(onset[1]) or int(onset[0]) < 0:
+        raise EpistrapError(f"randomize.onset={onset}: need [low, high] with 0 <= low <= high")
+    for half in HALVES:
+        choices = list(get(rcfg, half) or [])
+        p_half = p_obs if half == "observation" else p_dyn
+        if not choices and p_half > 0:
+            raise EpistrapError(
+                f"randomize.{half} is empty but randomize.p_{half}="
+                f"{p_half}: give at least one perturbation"
+            )
+        for i, c in enumerate(choices):
+            _check_choice(c, half, f"randomize.{half}.{i}", env_cfg, obs_dim, model)
+
+
+def _check_mode_and_probabilities(rcfg: Any) -> tuple[float, float]:
     mode = get(rcfg, "mode")
     if mode not in MODES:
         raise EpistrapError(f"randomize.mode={mode!r}: expected one of {', '.join(MODES)}")
@@ -56,51 +89,42 @@ def validate_randomize(rcfg: Any, env_cfg: Any) -> None:
         raise EpistrapError(
             f"randomize.p_observation + p_dynamics = {p_obs + p_dyn:g}: must be <= 1 in single mode"
         )
-    from epistrap.envs.make import make_base_env
+    return p_obs, p_dyn
 
-    probe = make_base_env(
-        env_cfg
-    )  # obs dim and MuJoCo model: bodies, actuators, dims are checked too
-    obs_dim, model = probe.observation_space.shape[0], probe.unwrapped.model
-    onset = list(get(rcfg, "onset"))
-    if len(onset) != 2 or int(onset[0]) > int(onset[1]) or int(onset[0]) < 0:
-        raise EpistrapError(f"randomize.onset={onset}: need [low, high] with 0 <= low <= high")
-    for half in HALVES:
-        choices = list(get(rcfg, half, []) or [])
-        if not choices and (p_obs if half == "observation" else p_dyn) > 0:
+
+def _check_ranges(c: Any, key: str) -> None:
+    ranges = get(c, "ranges") or {}
+    for name, rng in ranges.items():
+        rng = list(rng)
+        if len(rng) != 2 or float(rng[0]) > float(rng[1]):
+            raise EpistrapError(f"{key}.ranges.{name}={rng}: need [low, high] with low <= high")
+    for name in ranges:
+        if name not in RANGED_PARAMS:
             raise EpistrapError(
-                f"randomize.{half} is empty but randomize.p_{half}="
-                f"{p_obs if half == 'observation' else p_dyn}: give at least one perturbation"
+                f"{key}.ranges.{name}: not a sampled parameter (one of {', '.join(RANGED_PARAMS)})"
             )
-        for i, c in enumerate(choices):
-            key = f"randomize.{half}.{i}"
-            lookup(c, half, key)
-            if float(get(c, "weight", 1.0)) <= 0:
-                raise EpistrapError(f"{key}.weight={get(c, 'weight')}: must be > 0")
-            for name, rng in (get(c, "ranges", {}) or {}).items():
-                rng = list(rng)
-                if len(rng) != 2 or float(rng[0]) > float(rng[1]):
-                    raise EpistrapError(
-                        f"{key}.ranges.{name}={rng}: need [low, high] with low <= high"
-                    )
-            for name in get(c, "ranges", {}) or {}:
-                if name not in RANGED_PARAMS:
-                    raise EpistrapError(
-                        f"{key}.ranges.{name}: not a sampled parameter (one of {', '.join(RANGED_PARAMS)})"
-                    )
-            for end in (0, 1):  # both ends must be valid perturbations of this env
-                p = _draw(c, end)
-                try:
-                    entry = lookup(p, half, key)
-                    entry.describe(p, env_cfg)
-                except (TypeError, ValueError):
-                    raise EpistrapError(
-                        f"{key}: kind {get(c, 'kind')!r} needs a range (or value) for its "
-                        "parameter, e.g. ranges: {scale: [0.5, 2.0]}"
-                    ) from None
-                validate_stressor(
-                    {"onset": 0, half: [p], "condition": "C4"}, env_cfg, obs_dim, model
-                )
+
+
+def _check_choice(c: Any, half: str, key: str, env_cfg: Any, obs_dim: int, model) -> None:
+    """One perturbation a half may draw: its kind, weight, ranges, and both ends of every range
+    as a perturbation of this env."""
+    from epistrap.envs.make import validate_stressor
+
+    lookup(c, half, key)
+    if float(get(c, "weight")) <= 0:
+        raise EpistrapError(f"{key}.weight={get(c, 'weight')}: must be > 0")
+    _check_ranges(c, key)
+    for end in (0, 1):  # both ends must be valid perturbations of this env
+        p = _draw(c, end)
+        try:
+            entry = lookup(p, half, key)
+            entry.describe(p, env_cfg)
+        except (TypeError, ValueError):
+            raise EpistrapError(
+                f"{key}: kind {get(c, 'kind')!r} needs a range (or value) for its "
+                "parameter, e.g. ranges: {scale: [0.5, 2.0]}"
+            ) from None
+        validate_stressor({"onset": 0, half: [p], "condition": "C4"}, env_cfg, obs_dim, model)
 
 
 def _draw(
@@ -109,7 +133,7 @@ def _draw(
     """One perturbation config: fixed fields of ``choice`` plus each ranged parameter (its
     ``end`` 0/1 for validation, else uniform from ``rng``)."""
     p = {k: v for k, v in choice.items() if k not in ("ranges", "weight")}
-    for name, (lo, hi) in (choice.get("ranges") or {}).items():
+    for name, (lo, hi) in (choice["ranges"] or {}).items():
         if end is not None:
             value = (lo, hi)[end]
         elif name in INT_PARAMS:
@@ -124,11 +148,12 @@ class StressorSampler:
     """``sample(env_index, episode)`` -> a stressor config (plain dict with ``condition``)."""
 
     def __init__(self, rcfg: Any, env_cfg: Any, seed: int):
-        self.cfg, self.env_cfg, self.seed = _plain(rcfg), _plain(env_cfg), int(seed)
+        self.cfg, self.env_cfg = _plain(with_schema(rcfg)), _plain(env_cfg)
+        self.seed = int(seed)
 
     def _pick(self, half: str, rng: np.random.Generator) -> list[dict[str, Any]]:
-        choices = list(self.cfg.get(half) or [])
-        w = np.array([float(c.get("weight", 1.0)) for c in choices])
+        choices = list(self.cfg[half] or [])
+        w = np.array([float(c["weight"]) for c in choices])
         return [_draw(choices[int(rng.choice(len(choices), p=w / w.sum()))], None, rng)]
 
     def sample(self, env_index: int, episode: int) -> dict[str, Any]:

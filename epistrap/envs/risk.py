@@ -22,15 +22,15 @@ import numpy as np
 from epistrap.utils import EpistrapError
 
 
-def _get(cfg: Any, key: str, default=None):
-    if cfg is None:
-        return default
-    return cfg.get(key, default) if hasattr(cfg, "get") else getattr(cfg, key, default)
+def _get(risk: Any, key: str):
+    """A field of ``env.risk``: a RiskConfig, its DictConfig or :func:`plain_risk`'s dict, always
+    composed from the schema (never a checkpoint's stored config), so no default here."""
+    return risk[key] if isinstance(risk, dict) else getattr(risk, key)
 
 
 def validate_risk(risk: Any) -> None:
     for name in ("z", "angle"):
-        idx = int(_get(risk, f"{name}_index", -1))
+        idx = int(_get(risk, f"{name}_index"))
         if idx < 0:
             continue
         lo, hi = (float(v) for v in _get(risk, f"{name}_range"))
@@ -40,7 +40,7 @@ def validate_risk(risk: Any) -> None:
             raise EpistrapError(
                 f"env.risk.{name}_margin={_get(risk, f'{name}_margin')}: must be > 0"
             )
-    if float(_get(risk, "fall_cost", 0.0)) < 0:
+    if float(_get(risk, "fall_cost")) < 0:
         raise EpistrapError(f"env.risk.fall_cost={_get(risk, 'fall_cost')}: must be >= 0")
 
 
@@ -57,7 +57,7 @@ def margin_cost(qpos: np.ndarray, risk: Any) -> np.ndarray:
     qpos = np.asarray(qpos, dtype=np.float64)
     cost = np.zeros(qpos.shape[:-1])
     for name in ("z", "angle"):
-        idx = int(_get(risk, f"{name}_index", -1))
+        idx = int(_get(risk, f"{name}_index"))
         if idx < 0:
             continue
         lo, hi = (float(v) for v in _get(risk, f"{name}_range"))
@@ -70,7 +70,7 @@ def margin_cost(qpos: np.ndarray, risk: Any) -> np.ndarray:
 def step_cost(qpos: np.ndarray, terminated, risk: Any) -> np.ndarray:
     """c_t: the margin cost, or ``fall_cost`` where the step terminated the episode."""
     c = margin_cost(qpos, risk)
-    return np.where(np.asarray(terminated, dtype=bool), float(_get(risk, "fall_cost", 0.0)), c)
+    return np.where(np.asarray(terminated, dtype=bool), float(_get(risk, "fall_cost")), c)
 
 
 class RiskCost(gym.Wrapper):

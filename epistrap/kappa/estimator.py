@@ -122,7 +122,8 @@ def validate_kappa_config(cfg: Any) -> KappaConfig:
         (cfg.c_tau >= 0, f"kappa.c_tau must be >= 0, got {cfg.c_tau}"),
         (
             cfg.sigma_theta in SIGMA_THETA_VARIANTS,
-            f"kappa.sigma_theta must be one of {'|'.join(SIGMA_THETA_VARIANTS)}, got {cfg.sigma_theta!r}",
+            f"kappa.sigma_theta must be one of {'|'.join(SIGMA_THETA_VARIANTS)}, "
+            f"got {cfg.sigma_theta!r}",
         ),
         (
             cfg.mse_dims in MSE_DIMS,
@@ -231,7 +232,8 @@ class KappaEstimator:
         self, obs_episodes: Sequence[np.ndarray], act_episodes: Sequence[np.ndarray]
     ) -> dict[str, float]:
         """Fit on the first ``t_pre`` baseline (C1) transitions, freeze, record μ0, σ0 (App. B
-        step 1). ``obs_episodes[i]`` is ``[T_i+1, obs_dim]``, ``act_episodes[i]`` ``[T_i, act_dim]``."""
+        step 1). ``obs_episodes[i]`` is ``[T_i+1, obs_dim]``, ``act_episodes[i]``
+        ``[T_i, act_dim]``."""
         c = self.cfg
         x, y = buffer_features(obs_episodes, act_episodes, limit=c.t_pre)
         if len(x) < c.t_pre:
@@ -247,7 +249,8 @@ class KappaEstimator:
             n_fit = len(x) - max(1, int(round(c.holdout_frac * len(x))))
             if n_fit < 1:
                 raise EpistrapError(
-                    f"kappa.holdout_frac={c.holdout_frac} leaves no transitions to fit of t_pre={c.t_pre}"
+                    f"kappa.holdout_frac={c.holdout_frac} leaves no transitions to fit of "
+                    f"t_pre={c.t_pre}"
                 )
             fit_x, fit_y, base_x, base_y = x[:n_fit], y[:n_fit], x[n_fit:], y[n_fit:]
         losses = self.ensemble.fit(
@@ -474,7 +477,8 @@ class KappaEstimator:
 
     @classmethod
     def from_state_dict(cls, sd: Mapping[str, Any]) -> KappaEstimator:
-        """Rebuild this class from ``state_dict()`` (any kind: ``registry.estimator_from_state_dict``)."""
+        """Rebuild this class from ``state_dict()`` (any kind:
+        ``registry.estimator_from_state_dict``)."""
         if cls is KappaEstimator and sd.get("kind", cls.kind) != cls.kind:
             return estimator_from_state_dict(sd)
         est = cls(as_kappa_config(sd["config"]), sd["obs_dim"], sd["act_dim"])

@@ -1,5 +1,6 @@
-"""Exact entropies and mutual information of a discrete joint belief b(s, θ) (paper Eq. kappa_compound
-``κ = I(s; θ | b_t)``, chain rule Eq. app_chain ``I = H(s) + H(θ) − H(s, θ)``), in nats.
+"""Exact entropies and mutual information of a discrete joint belief b(s, θ) (paper Eq.
+kappa_compound ``κ = I(s; θ | b_t)``, chain rule Eq. app_chain
+``I = H(s) + H(θ) − H(s, θ)``), in nats.
 
 The joint is an array whose last two axes are (s, θ); leading axes are a batch. Zero cells are
 fine (0·log 0 = 0). The joint is normalised over its last two axes before use.
@@ -32,7 +33,8 @@ def entropy(p, axis=None) -> np.ndarray:
 
 
 def entropies(joint) -> dict:
-    """``H(s)``, ``H(θ)``, ``H(s,θ)``, ``H(s|θ)`` (the App. A slack) and ``I(s;θ)`` of a joint belief."""
+    """``H(s)``, ``H(θ)``, ``H(s,θ)``, ``H(s|θ)`` (the App. A slack) and ``I(s;θ)`` of a joint
+    belief."""
     p = _normalised(joint)
     h_s = entropy(p.sum(-1), axis=-1)
     h_theta = entropy(p.sum(-2), axis=-1)

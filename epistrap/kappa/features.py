@@ -4,7 +4,8 @@
 phase-shifts, invisible in Δo alone. ``Δo_t = o_{t+1} − o_t``.
 
 Missing history (t < 2) is edge-padded with the episode's first observation o_0: at t = 0 that is
-o_t itself (o_{−1} = o_{−2} = o_0, so acc_0 = 0), at t = 1 it gives o_{−1} = o_0 (acc_1 = o_1 − o_0).
+o_t itself (o_{−1} = o_{−2} = o_0, so acc_0 = 0), at t = 1 it gives o_{−1} = o_0
+(acc_1 = o_1 − o_0).
 The batch function (pre-training) and the streaming ``FeatureHistory`` (online) use the same rule,
 so the first two transitions of an episode look alike in both.
 """

@@ -25,14 +25,11 @@ class DISController:
     ``score(candidates [N, a]) -> [N]`` is the expected IG of each env's candidate."""
 
     def __init__(self, regime_cfg: Any, low: np.ndarray, high: np.ndarray, seed: int = 0):
-        g = (
-            regime_cfg.get
-            if hasattr(regime_cfg, "get")
-            else lambda k, d=None: getattr(regime_cfg, k, d)
-        )
-        self.k = int(g("dis_candidates", 8))
-        self.noise = float(g("dis_noise", 0.3))
-        self.limp = float(g("limp_scale", 0.8))
+        # a RegimeConfig or its composed DictConfig (never a checkpoint's stored config): the
+        # defaults are RegimeConfig's alone
+        self.k = int(regime_cfg.dis_candidates)
+        self.noise = float(regime_cfg.dis_noise)
+        self.limp = float(regime_cfg.limp_scale)
         self.low, self.high = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
         self.centre = (self.low + self.high) / 2
         self.rng = np.random.default_rng([int(seed), 7411])

@@ -1,7 +1,8 @@
 """Regime selector and κ-driven schedules (paper Sec. 2.2 regimes, Table 1, MaxInfoRL objective).
 
 Pure, vectorised functions of κ (scalars in -> Python scalars out, arrays in -> arrays out):
-- ``select_regime``: Low ``κ < τ_low`` (0), Transition ``τ_low ≤ κ ≤ τ_high`` (1), High ``κ > τ_high`` (2).
+- ``select_regime``: Low ``κ < τ_low`` (0), Transition ``τ_low ≤ κ ≤ τ_high`` (1), High
+  ``κ > τ_high`` (2).
 - ``alpha``: MaxInfoRL weight α(κ), monotone increasing: 0 below τ_low, α_max above τ_high,
   linear in between ("≈0 in Low, dominant in High"); ``schedule="sigmoid"``:
   α_max·σ(8(κ − τ_mid)/(τ_high − τ_low)), 1.8 % of α_max at τ_low, 98.2 % at τ_high.
@@ -40,7 +41,8 @@ def check_thresholds(tau_low: float, tau_high: float) -> None:
         )
     if tau_low > tau_high:
         raise EpistrapError(
-            f"regime thresholds need tau_low <= tau_high, got tau_low={tau_low} > tau_high={tau_high}"
+            "regime thresholds need tau_low <= tau_high, "
+            f"got tau_low={tau_low} > tau_high={tau_high}"
         )
 
 
@@ -94,7 +96,8 @@ def delta(kappa, tau_low: float, tau_high: float, delta_max: float = 1.0, delta_
     """κ-adaptive safety budget δ(κ) ∈ [δ_min, δ_max], monotone decreasing in κ."""
     if not 0 <= delta_min <= delta_max:
         raise EpistrapError(
-            f"regime needs 0 <= delta_min <= delta_max, got delta_min={delta_min}, delta_max={delta_max}"
+            "regime needs 0 <= delta_min <= delta_max, "
+            f"got delta_min={delta_min}, delta_max={delta_max}"
         )
     return _out(delta_max - (delta_max - delta_min) * _ramp(kappa, tau_low, tau_high), kappa)
 
@@ -130,7 +133,8 @@ def _get(cfg: Any, key: str):
 
 
 def resolve_thresholds(regime_cfg: Any, env_cfg: Any) -> tuple[float, float]:
-    """(τ_low, τ_high): each from ``regime`` when set (not None), else the env's calibrated value."""
+    """(τ_low, τ_high): each from ``regime`` when set (not None), else the env's calibrated
+    value."""
     lo, hi = _get(regime_cfg, "tau_low"), _get(regime_cfg, "tau_high")
     tau_low = float(lo) if lo is not None else _get(env_cfg, "tau_low")
     tau_high = float(hi) if hi is not None else _get(env_cfg, "tau_high")
