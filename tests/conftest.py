@@ -1,6 +1,6 @@
-"""Session-wide test settings: evaluate's κ pre-training cache goes to a throw-away dir, never ~/.cache;
-one intra-op thread per test process (the tests' tensors are tiny: threads only add start-up and
-contention, most of all under mutmut's parallel workers)."""
+"""Session-wide test settings: evaluate's κ pre-training cache goes to a throw-away dir, never
+~/.cache; one intra-op thread per test process (the tests' tensors are tiny: threads only add
+start-up and contention, most of all under mutmut's parallel workers)."""
 
 import os
 

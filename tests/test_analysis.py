@@ -11,19 +11,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from analysis_fixtures import EXPECTED, build_sweep, paired, write_job
 
-sys.path.insert(0, str(Path(__file__).parent))  # analysis_fixtures
-sys.path.insert(1, str(Path(__file__).resolve().parents[1]))  # epistrap, if not pip-installed
-from analysis_fixtures import EXPECTED, build_sweep, paired, write_job  # noqa: E402
-
-from epistrap.analysis import load_analysis, run_analyze  # noqa: E402
-from epistrap.analysis.effects import classify, headline  # noqa: E402
+from epistrap.analysis import load_analysis, run_analyze
+from epistrap.analysis.effects import classify, headline
 from epistrap.analysis.stats import (
     anova_interaction_p,
-    bootstrap_mean_ci,  # noqa: E402
+    bootstrap_mean_ci,
     sign_flip_pvalue,
 )
-from epistrap.utils import EpistrapError  # noqa: E402
+from epistrap.utils import EpistrapError
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

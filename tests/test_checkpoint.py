@@ -31,6 +31,7 @@ def test_round_trip_marks_the_format_and_leaves_no_temporary_file(tmp_path):
     assert state["format"] == FORMAT == "epistrap.checkpoint.v1"
     assert state["frames"] == 1024 and state["obs_dim"] == 17 and state["extra"] == [1, 2]
     assert state["stats"].tolist() == [0, 1, 2]
+    # exact: a saved and reloaded tensor keeps its bytes
     assert torch.equal(state["actor"]["w"], torch.ones(2))
     assert load_checkpoint(str(path))["critic"]["w"].shape == (3,)  # a str path works too
 

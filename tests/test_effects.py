@@ -38,7 +38,8 @@ def _ret(r1, r2, r3, r4):
     return {"C1": r1, "C2": r2, "C3": r3, "C4": r4}
 
 
-# three paired episodes (S_e by episode 0, 1, 2: 40, 160, 100 -> S = 100) and an incomplete one (no C4)
+# three paired episodes (S_e by episode 0, 1, 2: 40, 160, 100 -> S = 100) and an incomplete one
+# (no C4)
 RETURNS = {
     2: _ret(1000, 900, 800, 600),
     0: _ret(1100, 1000, 900, 760),
@@ -51,6 +52,7 @@ def test_has_delay_and_config_rng():
     assert fx.has_delay("action_delay:1") and fx.has_delay("mass:1.5+action_delay:2")
     assert not fx.has_delay("mass:1.5") and not fx.has_delay("none") and not fx.has_delay(None)
     a = fx.config_rng(3, "cfg-a").random(4)
+    # exact: the same seed in the same generator draws the same bits
     assert np.array_equal(a, np.random.default_rng([3, zlib.crc32(b"cfg-a")]).random(4))
     assert not np.array_equal(a, fx.config_rng(3, "cfg-b").random(4))
     assert not np.array_equal(a, fx.config_rng(4, "cfg-a").random(4))

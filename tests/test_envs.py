@@ -19,6 +19,11 @@ from epistrap.utils import EpistrapError
 
 warnings.filterwarnings("ignore")
 
+# Bitwise comparisons here (assert_array_equal) are exact by construction: one env at a
+# time, which MuJoCo steps deterministically from the same state with the same actions,
+# arrays a wrapper copies, zeroes or writes back, or the same seeded noise draws; no batch
+# rows, threads or kernels.
+
 
 def load(group, name):
     cfg = OmegaConf.load(conf_dir() / group / f"{name}.yaml")

@@ -375,6 +375,7 @@ def test_state_round_trip_and_clone_give_the_same_scores():
             for k in ("mse", "sigma_theta", "kappa", "z_theta"):
                 np.testing.assert_allclose(g[k], r[k], rtol=1e-6)
         assert other.mu0 == est.mu0 and other.sigma0 == est.sigma0
+        # exact: copied by state_dict / clone, not recomputed
         np.testing.assert_array_equal(other.ale_var, est.ale_var)
         np.testing.assert_array_equal(other.err_cov, est.err_cov)
         assert not any(p.requires_grad for p in other.ensemble.parameters())
@@ -423,6 +424,7 @@ def test_robust_standardisation_is_the_median_and_mad_of_the_selected_buffer_sco
         est.state_dict()
     )  # the buffer scores travel with the state
     assert back.cfg.standardise == "robust"
+    # exact: the buffer travels in the state dict
     np.testing.assert_array_equal(back.err_buffer, buf)
     np.testing.assert_allclose(
         _stream(back, obs, act, active=np.array([True, True]), masked_dims=masked)[-1]["z_theta"],
@@ -485,6 +487,7 @@ def test_pretraining_fits_the_ensemble_as_configured():
     x, y = buffer_features(*_episodes(), limit=cfg.t_pre)
     ref = BatchedEnsemble(8, 3, cfg.members, cfg.hidden, 3)
     losses = ref.fit(x, y, cfg.epochs, cfg.lr, cfg.weight_decay, 8, 3)
+    # integer indices
     assert torch.equal(est.ensemble.bootstrap_indices, ref.bootstrap_indices)
     for k, v in ref.state_dict().items():
         torch.testing.assert_close(est.ensemble.state_dict()[k], v)

@@ -24,6 +24,7 @@ def _by_hand(obs, act):
 
 
 def test_acceleration_is_the_second_difference():
+    # exact: small integers in float64
     assert np.array_equal(acceleration(np.array([5.0]), np.array([3.0]), np.array([2.0])), [1.0])
 
 

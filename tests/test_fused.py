@@ -8,18 +8,15 @@ from pathlib import Path
 
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.modules import set_recurrent_mode
 
 from epistrap.agents.fused import FusedPolicy, FusedPPOLoss, segments
 from epistrap.agents.trainer import PPOTrainer
-from epistrap.config import register_configs
-from epistrap.paths import conf_dir
+from epistrap.compose import compose_config
 from epistrap.utils import EpistrapError
 
 warnings.filterwarnings("ignore")
-register_configs()
 TINY = [
     "agent.num_envs=2",
     "agent.rollout_len=32",
@@ -35,8 +32,7 @@ AGENTS = ["agent=lstm_ppo", "agent=gru_ppo", "agent=lru_ppo", "agent=mlp_ppo"]
 
 
 def cfg_of(*overrides):
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        return compose(config_name="train", overrides=[*TINY, *overrides])
+    return compose_config("train", [*TINY, *overrides])
 
 
 def batch_after_gae(tr: PPOTrainer):
@@ -129,6 +125,7 @@ def test_fused_policy_equals_torchrl_policy(tmp_path, agent):
             outs.append(pol(td.clone()))
     for key in fused.out_keys:
         torch.testing.assert_close(outs[1][key], outs[0][key], msg=str(key))
+    # an inequality: rounding can only add differences, never hide a resample
     assert not torch.equal(outs[1]["action"], td.get("action"))  # freshly sampled
 
 
@@ -149,6 +146,7 @@ def test_fused_and_torchrl_updates_end_at_the_same_weights(tmp_path):
         a, b = (getattr(tr.agent, part).state_dict() for tr in trainers)
         for k in a:
             torch.testing.assert_close(a[k], b[k], rtol=1e-4, atol=1e-5, msg=f"{part}.{k}")
+    # an inequality: any update at all moves some weight
     assert any(
         not torch.equal(before[k], v) for k, v in trainers[0].agent.actor.state_dict().items()
     )

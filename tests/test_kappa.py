@@ -128,6 +128,7 @@ def test_bootstrap_resamples_differ_and_make_members_differ():
     ens.fit(x, y, epochs=5, batch_size=16, seed=3)
     idx = ens.bootstrap_indices
     assert idx.shape == (3, len(x))
+    # integer indices
     assert not torch.equal(idx[0], idx[1]) and not torch.equal(idx[1], idx[2])
     assert 0.5 < len(torch.unique(idx[0])) / len(x) < 0.8  # ≈ 1 − 1/e of rows per resample
     assert not torch.allclose(ens.w1[0], ens.w1[1]) and not torch.allclose(ens.w2[1], ens.w2[2])
@@ -170,6 +171,7 @@ def test_frozen_weights_bit_identical_after_steps():
     out = run(est, n_steps=40)
     assert all(not p.requires_grad for p in est.ensemble.parameters())
     for k, v in est.ensemble.state_dict().items():
+        # exact: a frozen ensemble is never written (no optimiser step touches it)
         assert torch.equal(v, before[k]), k
     assert out["kappa"].shape == (40, 2)
     np.testing.assert_allclose(out["kappa"], out["sigma_theta"] + out["sigma_s"])
@@ -184,6 +186,7 @@ def test_dual_frozen_part_identical_online_part_learns():
     online = {k: v.clone() for k, v in est.online.state_dict().items()}
     out = run(est, n_steps=40, gain=3.0)
     for k, v in est.ensemble.state_dict().items():
+        # exact: the frozen part is never written; the online part must move (an inequality)
         assert torch.equal(v, frozen[k]), k
     assert any(not torch.equal(v, online[k]) for k, v in est.online.state_dict().items())
     assert est.buf_n == 2 * 30  # post-onset transitions of both envs
@@ -201,6 +204,7 @@ def test_mse_dims_observed_vs_all_differ_exactly_on_masked_dims():
     )
     masked = [1, 3]
     a, b = run(obs_est, masked=masked), run(all_est, masked=masked)
+    # exact: same weights, same inputs, an all-ones selection in both: the same ops and shapes
     np.testing.assert_array_equal(a["mse"][:10], b["mse"][:10])  # pre-onset nothing is masked
     # reference: per-dim member-mean squared normalised error of the masked dims
     (o1, o2), (a1, a2) = episodes(2, 30, gain=2.0, seed=5)
@@ -244,6 +248,7 @@ def test_state_dict_round_trip_gives_identical_kappa(tmp_path, kind):
     assert type(again) is type(est)
     a, b = run(est), run(again)
     for k in a:
+        # exact: the same weights (round trip) on the same inputs and shapes, in one process
         np.testing.assert_array_equal(a[k], b[k])
 
 
@@ -381,6 +386,7 @@ def test_epistemic_sigma_theta_ignores_the_outcome():
     est = make(sigma_theta="epistemic")
     a = run(est, gain=1.0)
     b = run(est, gain=1.0)
+    # exact: the same estimator on the same inputs and shapes twice
     np.testing.assert_array_equal(a["sigma_theta"], b["sigma_theta"])
     x = est.history  # same inputs, a different next observation: epistemic σ_θ unchanged
     est.reset(1)
@@ -399,6 +405,7 @@ def test_sigma_theta_variant_round_trips_through_saved_state(tmp_path, variant):
     assert again.cfg.sigma_theta == variant and again.ensemble.probabilistic
     a, b = run(est), run(again)
     for k in a:
+        # exact: the same weights (round trip) on the same inputs and shapes, in one process
         np.testing.assert_array_equal(a[k], b[k])
 
 
@@ -418,5 +425,6 @@ def test_dual_ring_buffer_write_equals_a_row_by_row_ring():
             (torch.rand(M, generator=g) < est.cfg.online_mask_prob).float(),
         )
         pos = (pos + 1) % 7
+    # exact: copies of the same rows and of the same generator's draws
     assert torch.equal(est.buf_x, ref_x) and torch.equal(est.buf_mask, ref_m)
     assert est.buf_pos == 10 % 7 and est.buf_n == 7

@@ -12,20 +12,18 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
 
 from epistrap.agents.safety import InfoGainModel, PIDLagrangian, info_gain, masked_standardise
 from epistrap.analysis.probe import probe_gap, theta_matrix
 from epistrap.analysis.safety import BETA_INFO, BETA_RISK, info_score, safety_table
-from epistrap.config import RegimeConfig, RiskConfig, register_configs
+from epistrap.compose import compose_config
+from epistrap.config import RegimeConfig, RiskConfig
 from epistrap.envs.risk import RiskCost, margin_cost, step_cost
-from epistrap.paths import conf_dir
 from epistrap.regime import alpha, delta, select_regime, validate_regime_config
 from epistrap.regime.adaptive import DISController
 from epistrap.utils import EpistrapError
 
 warnings.filterwarnings("ignore")
-register_configs()
 KAPPA = np.linspace(0.0, 1.5, 601)
 TINY = [
     "agent.num_envs=2",
@@ -44,18 +42,17 @@ TINY = [
 
 
 def cfg_of(*overrides):
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        return compose(
-            config_name="train",
-            overrides=[
-                "agent=maxinfo_ppo",
-                "regime=adaptive",
-                "kappa=ensemble",
-                "+randomize=single",
-                *TINY,
-                *overrides,
-            ],
-        )
+    return compose_config(
+        "train",
+        [
+            "agent=maxinfo_ppo",
+            "regime=adaptive",
+            "kappa=ensemble",
+            "+randomize=single",
+            *TINY,
+            *overrides,
+        ],
+    )
 
 
 # ------------------------------------------------------------------ schedules and regimes
@@ -75,6 +72,7 @@ def test_alpha_and_delta_are_monotone_with_their_limits(schedule):
 def test_regime_switches_exactly_at_the_thresholds():
     eps = 1e-9
     codes = select_regime(np.array([0.2 - eps, 0.2, 0.5, 0.5 + eps]), 0.2, 0.5)
+    # integer codes
     np.testing.assert_array_equal(codes, [0, 1, 1, 2])
 
 
@@ -97,6 +95,7 @@ def test_dis_takes_the_candidate_with_the_largest_information_gain():
     best = np.argmax(np.stack([-((c - target) ** 2).sum(1) for c in cand]), 0)
     np.testing.assert_allclose(act[0], 0.5 * cand[best[0], 0], atol=1e-6)  # High: limp (centre 0)
     np.testing.assert_allclose(act[1], cand[best[1], 1], atol=1e-6)  # Transition: full scale
+    # exact: Low passes the policy's action through, candidate 0 is a copy of it
     np.testing.assert_array_equal(act[2], policy[2])  # Low: the task policy
     assert list(dis) == [True, True, False]
     np.testing.assert_array_equal(cand[0], policy)
@@ -221,7 +220,8 @@ def test_probe_gap_is_near_zero_when_memory_encodes_theta_and_near_one_when_not(
     assert blind[rare[:, 0] == 2.0].mean() == pytest.approx(
         0.81, abs=0.05
     )  # predicts ≈ 1.1 for 2.0
-    # C1 rows carry no θ: they get the pre-onset (nominal) value, even when shifted rows outnumber it
+    # C1 rows carry no θ: they get the pre-onset (nominal) value, even when shifted rows
+    # outnumber it
     rows = [
         {},
         {"action_delay": 0},
@@ -289,6 +289,7 @@ def test_two_iteration_maxinfo_run_writes_its_columns_and_resumes(tmp_path):
     assert s2["frames"] == 192 and len(log2) == 3 and log2["frames"].tolist() == [64, 128, 192]
     ck2 = load_checkpoint(tmp_path / "resumed" / "checkpoint.pt")
     assert ck2["maxinfo"]["kappa"]["fits"] >= ck["maxinfo"]["kappa"]["fits"]
+    # an inequality: training moved the cost critic
     assert not torch.equal(
         ck2["maxinfo"]["cost_critic"]["0.weight"], ck["maxinfo"]["cost_critic"]["0.weight"]
     )
@@ -353,20 +354,19 @@ def maxinfo_checkpoint(tmp_path_factory):
 
 
 def _eval_cfg(*overrides):
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        return compose(
-            config_name="evaluate",
-            overrides=[
-                "episodes=2",
-                "trace_episodes=2",
-                "kappa.t_pre=60",
-                "kappa.epochs=5",
-                "env.max_episode_steps=80",
-                "kappa_cache=none",
-                "progress=false",
-                *overrides,
-            ],
-        )
+    return compose_config(
+        "evaluate",
+        [
+            "episodes=2",
+            "trace_episodes=2",
+            "kappa.t_pre=60",
+            "kappa.epochs=5",
+            "env.max_episode_steps=80",
+            "kappa_cache=none",
+            "progress=false",
+            *overrides,
+        ],
+    )
 
 
 def test_adaptive_evaluation_logs_regime_alpha_lambda_delta_and_dis_per_step(
@@ -403,6 +403,7 @@ def test_adaptive_evaluation_logs_regime_alpha_lambda_delta_and_dis_per_step(
         ["condition", "episode"]
     ):  # DIS at t exactly where regime(t-1) was not low
         prev_not_low = (g["regime"].shift(1).fillna("low") != "low").to_numpy()
+        # booleans
         np.testing.assert_array_equal(g["dis"].to_numpy(), prev_not_low)
     assert tr["dis"].any()  # the low thresholds make it act
     for col in (

@@ -8,15 +8,12 @@ import warnings
 import numpy as np
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
 
 from epistrap.agents.lru import LRU, LRUModule, scan_linear
-from epistrap.config import register_configs
-from epistrap.paths import conf_dir
+from epistrap.compose import compose_config
 from epistrap.utils import EpistrapError
 
 warnings.filterwarnings("ignore")
-register_configs()
 TINY = [
     "agent.num_envs=2",
     "agent.rollout_len=32",
@@ -94,8 +91,7 @@ def test_lru_module_resets_its_state_at_is_init_in_sequential_mode():
 
 
 def _cfg(name, overrides):
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        return compose(config_name=name, overrides=overrides)
+    return compose_config(name, overrides)
 
 
 @pytest.mark.parametrize("agent", ["lru_ppo", "gru_ppo"])

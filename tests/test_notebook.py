@@ -7,18 +7,15 @@ import sys
 from pathlib import Path
 
 import pytest
+from analysis_fixtures import build_sweep
+
+from epistrap.analysis import run_analyze
 
 nbformat = pytest.importorskip("nbformat")
 nbclient = pytest.importorskip("nbclient")
 pytest.importorskip("ipykernel")
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(Path(__file__).parent))  # analysis_fixtures
-sys.path.insert(1, str(ROOT))  # epistrap, if not pip-installed
-from analysis_fixtures import build_sweep  # noqa: E402
-
-from epistrap.analysis import run_analyze  # noqa: E402
-
 NOTEBOOK = ROOT / "notebooks" / "analysis.ipynb"
 
 

@@ -11,16 +11,13 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-from epistrap.config import register_configs
+from epistrap.compose import compose_config
 from epistrap.envs.randomize import StressorSampler, validate_randomize
-from epistrap.paths import conf_dir
 from epistrap.utils import EpistrapError
 
 warnings.filterwarnings("ignore")
-register_configs()
 TINY = [
     "agent.num_envs=2",
     "agent.rollout_len=32",
@@ -34,8 +31,7 @@ TINY = [
 
 
 def cfg_of(*overrides, tiny=True):
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        return compose(config_name="train", overrides=[*(TINY if tiny else []), *overrides])
+    return compose_config("train", [*(TINY if tiny else []), *overrides])
 
 
 @pytest.fixture(scope="module")
@@ -133,6 +129,7 @@ def test_randomized_env_restores_the_nominal_model_between_episodes(single):
     kinds = set()
     for ep in range(12):
         env.reset(seed=ep)
+        # exact: the previous stack wrote its saved nominal arrays back
         assert np.array_equal(model.body_mass, mass0) and np.array_equal(model.geom_friction, fric0)
         assert np.array_equal(model.actuator_gear, gear0)
         p = env.current["dynamics"][0]
@@ -277,4 +274,5 @@ def test_noise_draws_are_reproducible_across_redrawn_episodes(single):
         return np.array(out)
 
     a, b = run(), run()
+    # exact: the same seeds, env and steps twice in one process (one env, no batching)
     np.testing.assert_array_equal(a, b)

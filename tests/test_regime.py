@@ -1,4 +1,4 @@
-"""Regime selector and κ schedules (paper Table 1): boundaries, monotonicity, threshold resolution."""
+"""Regime selector and κ schedules (paper Table 1): boundaries, monotonicity, thresholds."""
 
 from __future__ import annotations
 
@@ -22,6 +22,7 @@ KAPPA = np.linspace(0.0, 1.5, 301)
 
 def test_regime_boundaries_are_inclusive_for_transition():
     k = np.array([0.0, 0.1999, 0.2, 0.35, 0.5, 0.5001, 4.0])
+    # integer codes
     np.testing.assert_array_equal(select_regime(k, 0.2, 0.5), [0, 0, 1, 1, 1, 2, 2])
     assert REGIME_NAMES == ("low", "transition", "high")
     assert select_regime(0.036, 0.2, 0.5) == 0 and isinstance(select_regime(0.6, 0.2, 0.5), int)
@@ -49,6 +50,7 @@ def test_delta_decreasing_with_endpoints():
 
 
 def test_equal_thresholds_give_a_step():
+    # exact: a step gives 0 or alpha_max itself, no arithmetic in between
     np.testing.assert_array_equal(alpha([0.29, 0.3, 0.31], 0.3, 0.3, 1.0), [0.0, 1.0, 1.0])
     np.testing.assert_array_equal(select_regime([0.29, 0.3, 0.31], 0.3, 0.3), [0, 1, 2])
 

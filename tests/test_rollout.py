@@ -7,7 +7,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
 from tensordict import TensorDict
 from torchrl.data import Bounded
 from torchrl.envs.utils import ExplorationType, set_exploration_type
@@ -15,17 +14,11 @@ from torchrl.modules import set_recurrent_mode
 
 from epistrap.agents.networks import build_agent
 from epistrap.agents.rollout import GreedyLSTMActor, PolicyRunner, recurrent_state_spec
-from epistrap.config import register_configs
-from epistrap.paths import conf_dir
-
-register_configs()
+from epistrap.compose import compose_config
 
 
 def _actor(memory: str, obs_dim=5, act_dim=3):
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        agent_cfg = compose(
-            config_name="train", overrides=[f"agent={memory}_ppo", "agent.lstm_hidden=8"]
-        ).agent
+    agent_cfg = compose_config("train", [f"agent={memory}_ppo", "agent.lstm_hidden=8"]).agent
     torch.manual_seed(0)
     agent = build_agent(
         agent_cfg,
@@ -94,15 +87,19 @@ def test_fast_path_is_only_for_the_greedy_lstm():
 
 def test_seeded_stochastic_runner_pairs_envs_with_the_same_seed():
     actor = _actor("lstm")
-    obs = torch.randn(6, 5).numpy()
+    obs = torch.randn(6, 5, generator=torch.Generator().manual_seed(0)).numpy()
     same = np.stack([obs[0]] * 3)  # three envs that see the same observations
     paired = PolicyRunner(actor, 3, deterministic=False, seeds=[11, 11, 12])
     unseeded = PolicyRunner(actor, 3, deterministic=False)
     for t in range(6):
         a = paired.act(same + t)
-        assert np.array_equal(a[0], a[1]) and not np.allclose(a[0], a[2])
+        # rows 0 and 1 draw the same noise, but the batched matmul need not give two rows the same
+        # last bit (AVX-512 kernels do not): equal to float32 rounding, while another seed (row 2)
+        # or a shared stream (below) moves the action by orders of magnitude more
+        np.testing.assert_allclose(a[0], a[1], rtol=0, atol=1e-5)
+        assert np.abs(a[0] - a[2]).max() > 1e-3
         b = unseeded.act(same + t)
-        assert not np.allclose(b[0], b[1])  # one global stream: paired envs would drift apart
+        assert np.abs(b[0] - b[1]).max() > 1e-3  # one global stream: paired envs would drift apart
         assert np.all(np.abs(a) < 1.0)
 
 

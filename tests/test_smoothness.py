@@ -57,8 +57,8 @@ def test_the_fused_loss_keeps_the_loc_the_torchrl_actor_computes(tmp_path, memor
 
 @pytest.mark.parametrize("impl", ["fused", "torchrl"])
 def test_training_with_the_term_logs_it_and_makes_the_policy_smoother(tmp_path, impl):
-    """Same seed, same first batch: a λ_T that dominates the loss drives the step-to-step change of the mean action
-    on that batch below what the plain update leaves."""
+    """Same seed, same first batch: a λ_T that dominates the loss drives the step-to-step change
+    of the mean action on that batch below what the plain update leaves."""
     rough = {}
     for coeff in (0.0, 1e4):
         cfg = cfg_of(f"agent.impl={impl}", f"agent.smooth_coeff={coeff}", "agent.epochs=8")

@@ -11,6 +11,11 @@ import pytest
 
 from epistrap.envs import stressors as S
 
+# Bitwise comparisons here (assert_array_equal) are exact by construction: one env at a
+# time, which MuJoCo steps deterministically from the same state with the same actions,
+# arrays a wrapper copies, zeroes or writes back, or the same seeded noise draws; no batch
+# rows, threads or kernels.
+
 ONSET = 3
 
 

@@ -1,4 +1,5 @@
-"""The structure next agents build on: a trainer variant by hooks only, registries, no import circles."""
+"""The structure next agents build on: a trainer variant by hooks only, registries, no import
+circles."""
 
 from __future__ import annotations
 
@@ -9,17 +10,14 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import torch
-from hydra import compose, initialize_config_dir
 
 from epistrap.agents.checkpoint import load_checkpoint
 from epistrap.agents.trainer import PPOTrainer, register_trainer
-from epistrap.config import register_configs
-from epistrap.paths import conf_dir
+from epistrap.compose import compose_config
 from epistrap.train import make_trainer, train
 from epistrap.utils import EpistrapError
 
 warnings.filterwarnings("ignore")
-register_configs()
 TINY = [
     "agent.num_envs=2",
     "agent.rollout_len=32",
@@ -33,8 +31,7 @@ TINY = [
 
 
 def cfg_of(*overrides):
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
-        return compose(config_name="train", overrides=[*TINY, *overrides])
+    return compose_config("train", [*TINY, *overrides])
 
 
 # ---- the example variant: reward shaping + an extra loss term, the base trainer untouched ----
@@ -90,6 +87,7 @@ def test_variant_shapes_rewards_adds_a_loss_trains_and_resumes(tmp_path):
     # the extra loss changed the learning: the same seed without the variant ends elsewhere
     train(cfg_of(), tmp_path / "plain")
     plain = load_checkpoint(tmp_path / "plain" / "checkpoint.pt")["actor"]
+    # an inequality: rounding cannot hide a different run
     assert any(not torch.equal(plain[k], ckpt["actor"][k]) for k in plain)
 
 
@@ -102,6 +100,7 @@ def test_resume_restores_every_piece_of_trainer_state(tmp_path):
     )
     state = again.state_dict()
     for key in ("actor", "critic"):
+        # exact: loaded from the checkpoint, the same bytes
         assert all(torch.equal(state[key][k], saved[key][k]) for k in saved[key])
     assert torch.equal(state["generator"], saved["generator"]) and torch.equal(
         state["torch_rng"], saved["torch_rng"]
@@ -130,6 +129,7 @@ def test_first_update_after_a_resume_equals_the_uninterrupted_one_on_the_same_ba
         )  # the same entropy draws for both (the torch RNG state is checked above)
         metrics = trainer.update(trainer.process_batch(batch.clone()))
         out.append((metrics, [p.detach().clone() for p in trainer.parameters()]))
+    # exact: one process, the same batch, state, shapes and torch seed: the same ops in order
     assert out[0][0] == out[1][0] and out[0][0]["loss_objective"] != 0.0
     assert all(torch.equal(a, b) for a, b in zip(out[0][1], out[1][1], strict=False))
 
@@ -331,8 +331,12 @@ def test_policy_runner_takes_state_keys_from_primers_and_fast_path_equals_torchr
             slow.reset(np.array([0, 2]))
         obs = rng.normal(size=(4, 17)).astype(np.float32)
         a, b = fast.act(obs), slow.act(obs)
-        assert np.array_equal(a, b), t
-        assert all(torch.equal(fast.state[k], slow.state[k]) for k in fast.state)
+        # the same modules on the same [4, 1, F] inputs, but two code paths (the fast one and
+        # TorchRL's wrappers) that no contract keeps bitwise equal across kernels and versions:
+        # float32 rounding apart; a wrong state or op differs by orders of magnitude more
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-6, err_msg=str(t))
+        for k in fast.state:
+            torch.testing.assert_close(fast.state[k], slow.state[k], rtol=0, atol=1e-6)
         first = a if first is None else first
     # the state is carried: the same observation after 30 steps gives another action than at t = 0
     again = PolicyRunner(actor, 4)
@@ -342,6 +346,7 @@ def test_policy_runner_takes_state_keys_from_primers_and_fast_path_equals_torchr
         again.act(rng.normal(size=(4, 17)).astype(np.float32))
     assert not np.allclose(again.act(obs0), a0)
     again.reset()
+    # exact: the same runner, input and shapes after a full reset
     assert np.array_equal(again.act(obs0), a0)  # ... and a full reset forgets it
 
 

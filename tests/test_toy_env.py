@@ -135,7 +135,8 @@ def test_calibration_on_synthetic_kappa():
     cal = calibrate_thresholds(samples)
     assert cal["tau_low"] == 0.15 and cal["tau_high"] == 0.45
     assert cal["details"]["most_demanding_single"] == "C3"
-    # the paper's case: C1's q95 ≈ 0.15 -> τ_low = 0.2; a mild single stressor floors τ_high at τ_low + grid
+    # the paper's case: C1's q95 ≈ 0.15 -> τ_low = 0.2; a mild single stressor floors τ_high at
+    # τ_low + grid
     paper = {"C1": rng.uniform(0.0, 0.16, 20000), "C2": rng.uniform(0.0, 0.1, 20000)}
     cal = calibrate_thresholds(paper, singles=("C2", "C3"))
     assert cal["tau_low"] == 0.2 and cal["tau_high"] == 0.25 and cal["details"]["tau_high_floored"]

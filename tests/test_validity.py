@@ -2,24 +2,19 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 import pytest
+from analysis_fixtures import build_sweep
 
-sys.path.insert(0, str(Path(__file__).parent))
-from analysis_fixtures import build_sweep  # noqa: E402
-
-from epistrap.analysis import load_analysis, run_analyze  # noqa: E402
+from epistrap.analysis import load_analysis, run_analyze
 from epistrap.analysis.validity import (
     auroc,
     detection_delay,
     false_alarms,
     harm_correlation,
     kappa_validity,
-)  # noqa: E402
+)
 
 
 def test_auroc_known_values():
@@ -116,7 +111,8 @@ def test_analyze_writes_kappa_validity(tmp_path):
     t = load_analysis(out)
     v = t["kappa_validity"]
     assert set(v.condition) == {"C2", "C3", "C4"} and set(v.agent) == {"nominal"}
-    # the fixtures' traces: C1 always 0.05 (low), C3 0.3 from onset, C4 0.3 then 0.9 -> detected at 0
+    # the fixtures' traces: C1 always 0.05 (low), C3 0.3 from onset, C4 0.3 then 0.9 -> detected
+    # at 0
     c4 = v[v.condition == "C4"]
     assert (
         (c4.median_delay == 0).all()
