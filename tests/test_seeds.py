@@ -4,6 +4,7 @@ epistrap.analysis.seeds (Agarwal et al. 2021; rliable's IQM and probability of i
 from __future__ import annotations
 
 import json
+import shutil
 import sys
 from pathlib import Path
 
@@ -23,7 +24,6 @@ from epistrap.analysis.seeds import (  # noqa: E402
     probability_of_improvement,
     probability_of_improvement_table,
     seed_aggregates,
-    seed_section,
     seed_values,
 )
 from epistrap.utils import EpistrapError  # noqa: E402
@@ -200,6 +200,21 @@ def test_per_configuration_table_takes_the_c4_kappa_validity_rows():
     assert list(per.loc[per["agent"] == "robust_single@1", "train_seed"]) == [1] * 4
 
 
+def seed_section(effects, out, n_boot, seed):
+    """What run_analyze does with the seed tables: render them and write the three CSVs."""
+    from epistrap.analysis.report import seed_markdown
+    from epistrap.analysis.seeds import METRICS, SEED_FILES, seed_tables
+
+    tables = seed_tables(effects, n_boot, seed)
+    if not tables:
+        return []
+    out.mkdir(parents=True, exist_ok=True)
+    for key, df in tables.items():
+        df.to_csv(out / SEED_FILES[key], index=False)
+    return seed_markdown(tables["seed_aggregates"], tables["probability_of_improvement"],
+                         n_boot, seed, metrics=METRICS)  # fmt: skip
+
+
 def test_seed_section_writes_three_csvs_or_nothing(tmp_path):
     out = tmp_path / "analysis"
     lines = seed_section(_effects(), out, n_boot=200, seed=0)
@@ -300,3 +315,37 @@ def test_is_agent_ref_tells_names_from_paths(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "nominal@3").mkdir()  # an existing run dir of that name stays a path
     assert not paths.is_agent_ref("nominal@3")
+
+
+def test_run_analyze_writes_the_seed_section_for_a_family_with_two_seeds(tmp_path):
+    """A sweep with robust_single@0 (its plain name), robust_single@1 and nominal: the seed
+    CSVs and the summary.md section appear, the families' rows are right; with one seed per
+    family neither does."""
+    from analysis_fixtures import paired, write_job
+
+    from epistrap.analysis import run_analyze
+
+    sd = tmp_path / "sweep"
+    sd.mkdir()
+    for agent, r1 in [("robust_single", 1000), ("robust_single@1", 1200), ("nominal", 3000)]:
+        for s in (0, 1):
+            write_job(sd, f"{agent}_{s}", cid=f"A{s}", seed=s, agent=agent,
+                      returns=paired(r1, 0.9 * r1, 0.8 * r1, 0.5 * r1))  # fmt: skip
+    out = run_analyze(sd, n_boot=50)
+    agg = pd.read_csv(out / "seed_aggregates.csv")
+    rs = agg[(agg.family == "robust_single") & (agg.metric == "R_C1")].iloc[0]
+    assert rs.n_seeds == 2 and rs["mean"] == pytest.approx(1100.0)
+    assert agg[(agg.family == "nominal") & (agg.metric == "R_C1")].n_seeds.item() == 1
+    assert (out / "probability_of_improvement.csv").is_file()
+    text = (out / "summary.md").read_text()
+    heads = [ln for ln in text.splitlines() if ln.startswith("## ")]
+    assert heads.index("## Across training seeds (issue #23; Agarwal et al. 2021)") < next(
+        i for i, h in enumerate(heads) if h.startswith("## epistrap analysis of")
+    )  # the section sits with the side-by-side tables, before the per-agent sections
+    # one seed per family: no seed files, no section
+    for job in sd.glob("robust_single@1_*"):
+        shutil.rmtree(job)
+    shutil.rmtree(out)
+    out = run_analyze(sd, n_boot=50)
+    assert not (out / "seed_aggregates.csv").exists()
+    assert "Across training seeds" not in (out / "summary.md").read_text()

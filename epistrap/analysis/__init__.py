@@ -15,7 +15,6 @@ fast. :func:`run_analyze` computes everything first, then writes each output ato
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional, Union
 
 from epistrap.analysis.outputs import CSV_FILES, FIGURES, figure_paths, load_analysis
 from epistrap.utils import EpistrapError, atomic_write_bytes, atomic_write_csv, atomic_write_text
@@ -91,6 +90,82 @@ def _with_agent(df, agent: str):
     return df.assign(agent=agent)[["agent", *[c for c in df.columns if c != "agent"]]]
 
 
+def _texts(sweep, results: dict, sections: list[str], n_boot: int, seed: int, k: int) -> dict:
+    """summary.md and tables.tex: one agent's, or the agents side by side."""
+    from epistrap.analysis import report
+
+    agents = list(results)
+    if len(agents) > 1:
+        md = report.agents_markdown(sweep.sweep_dir, results, sweep.failed, sweep.n_job_dirs,
+                                    sweep.notes, n_boot, seed, sections=sections)  # fmt: skip
+        return {"summary.md": md, "tables.tex": report.agents_tex(results)}
+    r = results[agents[0]]
+    md = report.summary_markdown(
+        sweep.sweep_dir, r["h"], r["rep"], r["effects"], r["by_cond"], r["rep_kappa"],
+        sweep.failed, sweep.n_job_dirs, sweep.notes, n_boot, seed, agent=agents[0],
+        validity=(r["validity_summary"], r["harm"], k), sections=sections,
+    )  # fmt: skip
+    tex = report.tables_tex(r["h"], r["rep"], r["by_cond"], r["rep_kappa"])
+    return {"summary.md": md, "tables.tex": tex}
+
+
+def _figures(results: dict) -> dict[str, bytes]:
+    from epistrap.analysis import plots
+
+    first = next(iter(results.values()))
+    figures = {
+        "figure2_replica.png": _figure2(first["sweep"], first["effects"], first["rep"]),
+        "synergy_heatmap.png": plots.synergy_heatmap(first["effects"]),
+        "kappa_by_condition.png": plots.kappa_bars(first["by_cond"]),
+        "loss_bars.png": plots.loss_bars(first["effects"]),
+        "kappa_vs_loss.png": plots.kappa_vs_loss(
+            {a: (r["effects"], r["by_cfg"]) for a, r in results.items()}
+        ),
+    }
+    if len(results) > 1:
+        figures["agents_representative.png"] = plots.agents_representative(
+            {a: r["rep"] for a, r in results.items()}
+        )
+        for a, r in results.items():
+            figures[f"synergy_heatmap_{a}.png"] = plots.synergy_heatmap(
+                r["effects"], title_prefix=f"{a}: "
+            )
+            figures[f"figure2_replica_{a}.png"] = _figure2(r["sweep"], r["effects"], r["rep"])
+    return figures
+
+
+def _frames(results: dict, failed) -> dict:
+    import pandas as pd
+
+    frames = {
+        key: pd.concat([_with_agent(r[col], a) for a, r in results.items()], ignore_index=True)
+        for key, col in (
+            ("interaction_effects", "effects"),
+            ("kappa_by_condition", "by_cond"),
+            ("kappa_by_configuration", "by_cfg"),
+            ("kappa_validity", "validity"),
+            ("safety_metrics", "safety"),
+        )
+    }
+    frames["failed_jobs"] = failed
+    return frames
+
+
+def _sections(results: dict, frames: dict, n_boot: int, seed: int) -> tuple[list[str], dict]:
+    """summary.md's sections across agents (safety and information; across training seeds
+    when a family has several seeds) and the seed tables' CSVs (file name -> frame)."""
+    from epistrap.analysis.report import seed_markdown
+    from epistrap.analysis.safety import safety_markdown
+    from epistrap.analysis.seeds import METRICS, SEED_FILES, seed_tables
+
+    lines = list(safety_markdown({a: r["safety"] for a, r in results.items()}))
+    tables = seed_tables(frames["interaction_effects"], n_boot, seed, frames["kappa_validity"])
+    if tables:
+        lines += seed_markdown(tables["seed_aggregates"], tables["probability_of_improvement"],
+                               n_boot, seed, metrics=METRICS)  # fmt: skip
+    return lines, {SEED_FILES[k]: df for k, df in tables.items()}
+
+
 def run_analyze(
     sweep_dir: str | Path,
     out_dir: str | Path | None = None,
@@ -106,8 +181,9 @@ def run_analyze(
     Configurations of different agents (``episodes.csv`` column ``agent``) are never merged:
     each agent is analysed on its own, every CSV carries an ``agent`` column, and with several
     agents ``summary.md`` and ``tables.tex`` open with the agents side by side, beside the paper,
-    and ``agents_representative.png`` plus ``synergy_heatmap_<agent>.png`` compare them."""
-    from epistrap.analysis import plots, report
+    and ``agents_representative.png`` plus ``synergy_heatmap_<agent>.png`` compare them. When a
+    family has several training seeds (``NAME@SEED``), ``seed_aggregates.csv``,
+    ``seed_values.csv`` and ``probability_of_improvement.csv`` aggregate across them."""
     from epistrap.analysis.collect import collect_sweep
 
     sweep_dir = Path(sweep_dir)
@@ -116,6 +192,26 @@ def run_analyze(
     if isinstance(k, bool) or not isinstance(k, int) or k < 1:
         raise EpistrapError(f"k must be a positive integer, got {k!r}")
     sweep = collect_sweep(sweep_dir, exclude=out)
+    _check_usable(sweep, sweep_dir)
+    # compute everything, then write: an error above leaves the previous outputs untouched
+    results = {a: _analyse(sweep.for_agent(a), n_boot, seed, k) for a in sweep.agents}
+    frames = _frames(results, sweep.failed)
+    sections, seed_csvs = _sections(results, frames, n_boot, seed)
+    texts = _texts(sweep, results, sections, n_boot, seed, k)
+    figures = _figures(results)
+    out.mkdir(parents=True, exist_ok=True)
+    for key, df in frames.items():
+        atomic_write_csv(df, out / CSV_FILES[key])
+    for name, df in seed_csvs.items():
+        atomic_write_csv(df, out / name)
+    for name, text in texts.items():
+        atomic_write_text(out / name, text)
+    for name, data in figures.items():
+        atomic_write_bytes(out / name, data)
+    return out
+
+
+def _check_usable(sweep, sweep_dir: Path) -> None:
     if sweep.n_job_dirs == 0:
         raise EpistrapError(f"no job dirs (subdirectories with .hydra/) under {sweep_dir}")
     if sweep.episodes.empty:
@@ -125,82 +221,3 @@ def run_analyze(
             f"no usable evaluate job under {sweep_dir} "
             f"({sweep.n_job_dirs} job dir(s), none usable{why})"
         )
-
-    # compute everything, then write: an error above leaves the previous outputs untouched
-    agents = sweep.agents
-    results = {a: _analyse(sweep.for_agent(a), n_boot, seed, k) for a in agents}
-    first = results[agents[0]]
-    from epistrap.analysis.safety import safety_markdown
-
-    safety_md = "\n".join(safety_markdown({a: r["safety"] for a, r in results.items()}))
-    if len(agents) == 1:
-        r = first
-        texts = {
-            "summary.md": report.summary_markdown(
-                sweep_dir,
-                r["h"],
-                r["rep"],
-                r["effects"],
-                r["by_cond"],
-                r["rep_kappa"],
-                sweep.failed,
-                sweep.n_job_dirs,
-                sweep.notes,
-                n_boot,
-                seed,
-                agent=agents[0],
-                validity=(r["validity_summary"], r["harm"], k),
-            ),
-            "tables.tex": report.tables_tex(r["h"], r["rep"], r["by_cond"], r["rep_kappa"]),
-        }
-    else:
-        texts = {
-            "summary.md": report.agents_markdown(
-                sweep_dir, results, sweep.failed, sweep.n_job_dirs, sweep.notes, n_boot, seed
-            ),
-            "tables.tex": report.agents_tex(results),
-        }
-    if safety_md:  # after the headline tables: before the per-agent sections / the failed jobs
-        marker = "\n## epistrap analysis of" if len(agents) > 1 else "\n## Failed / missing jobs"
-        head, sep, rest = texts["summary.md"].partition(marker)
-        texts["summary.md"] = head + "\n" + safety_md + sep + rest
-    figures = {
-        "figure2_replica.png": _figure2(first["sweep"], first["effects"], first["rep"]),
-        "synergy_heatmap.png": plots.synergy_heatmap(first["effects"]),
-        "kappa_by_condition.png": plots.kappa_bars(first["by_cond"]),
-        "loss_bars.png": plots.loss_bars(first["effects"]),
-        "kappa_vs_loss.png": plots.kappa_vs_loss(
-            {a: (r["effects"], r["by_cfg"]) for a, r in results.items()}
-        ),
-    }
-    if len(agents) > 1:
-        figures["agents_representative.png"] = plots.agents_representative(
-            {a: r["rep"] for a, r in results.items()}
-        )
-        for a, r in results.items():
-            figures[f"synergy_heatmap_{a}.png"] = plots.synergy_heatmap(
-                r["effects"], title_prefix=f"{a}: "
-            )
-            figures[f"figure2_replica_{a}.png"] = _figure2(r["sweep"], r["effects"], r["rep"])
-    import pandas as pd
-
-    frames = {
-        key: pd.concat([_with_agent(results[a][col], a) for a in agents], ignore_index=True)
-        for key, col in (
-            ("interaction_effects", "effects"),
-            ("kappa_by_condition", "by_cond"),
-            ("kappa_by_configuration", "by_cfg"),
-            ("kappa_validity", "validity"),
-            ("safety_metrics", "safety"),
-        )
-    }
-    frames["failed_jobs"] = sweep.failed
-
-    out.mkdir(parents=True, exist_ok=True)
-    for key, df in frames.items():
-        atomic_write_csv(df, out / CSV_FILES[key])
-    for name, text in texts.items():
-        atomic_write_text(out / name, text)
-    for name, data in figures.items():
-        atomic_write_bytes(out / name, data)
-    return out

@@ -1,5 +1,5 @@
 """summary.md's across-training-seeds section (issue #23; Agarwal et al. 2021): the tables that
-:func:`epistrap.analysis.seeds.seed_section` computes, as Markdown."""
+:func:`epistrap.analysis.seeds.seed_tables` computes, as Markdown."""
 
 from __future__ import annotations
 
@@ -13,11 +13,14 @@ def _seed_cell(x: float, kind: str) -> str:
     return {"share": pct(x, 1), "flag": pct(x, 1), "return": num(x, 0)}.get(kind, num(x, 2))
 
 
-def seed_markdown(aggregates: pd.DataFrame, poi: pd.DataFrame, n_boot: int, seed: int) -> list[str]:
-    """summary.md section of :func:`epistrap.analysis.seeds.seed_section`: per family and
+def seed_markdown(
+    aggregates: pd.DataFrame, poi: pd.DataFrame, n_boot: int, seed: int, metrics: dict
+) -> list[str]:
+    """summary.md section of :func:`epistrap.analysis.seeds.seed_tables`: per family and
     metric the per-seed values, mean [95 % CI], seed SD and IQM [95 % CI], then the probability
-    of improvement of every pair of families (Agarwal et al. 2021)."""
-    from epistrap.analysis.seeds import METRICS
+    of improvement of every pair of families (Agarwal et al. 2021). ``metrics``:
+    :data:`epistrap.analysis.seeds.METRICS` (passed in: seeds computes, this module renders)."""
+    METRICS = metrics  # noqa: N806
 
     def fmt(metric: str, x: float) -> str:
         return _seed_cell(x, METRICS.get(metric, (None, metric, True, "prob"))[3])
@@ -56,12 +59,10 @@ def seed_markdown(aggregates: pd.DataFrame, poi: pd.DataFrame, n_boot: int, seed
         ),
         "",
     ]
-    return out + _poi_markdown(poi)
+    return out + _poi_markdown(poi, metrics)
 
 
-def _poi_markdown(poi: pd.DataFrame) -> list[str]:
-    from epistrap.analysis.seeds import METRICS
-
+def _poi_markdown(poi: pd.DataFrame, METRICS: dict) -> list[str]:  # noqa: N803
     rows = []
     for r in poi.to_dict("records"):
         lo, hi = r["ci_low"], r["ci_high"]

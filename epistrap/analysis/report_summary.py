@@ -62,14 +62,17 @@ def summary_markdown(
     seed: int,
     agent: str | None = None,
     validity: tuple | None = None,
+    sections: list[str] = (),
 ) -> str:
     """One agent's summary.md: headline vs the paper, top synergies, κ by condition, κ validity
-    (``validity``: the arguments of :func:`validity_markdown`), failed jobs, notes, definitions."""
+    (``validity``: the arguments of :func:`validity_markdown`), the extra ``sections`` (lines,
+    e.g. safety and information), failed jobs, notes, definitions."""
     parts = _header_lines(sweep_dir, h, failed, n_job_dirs, n_boot, seed, agent)
     parts += [md_table(["metric", "this sweep", "paper"], headline_rows(h, rep)), ""]
     parts += _representative_lines(rep) + _nonpositive_lines(h)
     parts += _top_synergy_lines(effects) + _kappa_lines(by_cond, rep_kappa)
     parts += validity_markdown(*validity) if validity is not None else []
+    parts += list(sections)
     parts += _failed_lines(failed)
     if notes:
         parts += ["## Notes", ""] + [f"- {n}" for n in notes] + [""]
@@ -257,8 +260,10 @@ def agents_markdown(
     notes: list[str],
     n_boot: int,
     seed: int,
+    sections: list[str] = (),
 ) -> str:
-    """Agents side by side and beside the paper, then each agent's own full summary."""
+    """Agents side by side and beside the paper, the extra ``sections`` (lines: safety and
+    information, across training seeds), then each agent's own full summary."""
     parts = [
         f"# epistrap analysis of `{sweep_dir}`: {len(results)} agents",
         "",
@@ -274,6 +279,7 @@ def agents_markdown(
         "Figures: `agents_representative.png`, `synergy_heatmap_<agent>.png`, "
         "`figure2_replica_<agent>.png`.",
         "",
+        *sections,
     ]
     for a, r in results.items():
         text = summary_markdown(

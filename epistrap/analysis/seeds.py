@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import zlib
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -353,38 +352,33 @@ def probability_of_improvement_table(
     return pd.DataFrame(rows, columns=POI_COLUMNS)
 
 
-def seed_section(
+#: the CSVs of the across-seeds section, by :func:`seed_tables` key
+SEED_FILES = {
+    "seed_aggregates": "seed_aggregates.csv",
+    "seed_values": "seed_values.csv",
+    "probability_of_improvement": "probability_of_improvement.csv",
+}
+
+
+def seed_tables(
     effects_by_agent: pd.DataFrame,
-    out_dir: Path,
     n_boot: int,
     seed: int,
     validity: pd.DataFrame | None = None,
-) -> list[str]:
-    """`epistrap analyze`'s across-seeds section: writes ``seed_aggregates.csv``,
-    ``seed_values.csv`` and ``probability_of_improvement.csv`` into ``out_dir`` (each atomically)
-    and returns summary.md lines (:func:`epistrap.analysis.report.seed_markdown`); writes
-    nothing and returns [] when no family has 2 training seeds or more. ``validity``: the
-    ``kappa_validity`` table, for the κ metrics."""
-    from epistrap.analysis.report import seed_markdown
-    from epistrap.utils import atomic_write_csv
-
+) -> dict[str, pd.DataFrame]:
+    """`epistrap analyze`'s across-seeds tables (keys of :data:`SEED_FILES`): per family and
+    metric the seed-level aggregates, the per-seed values and the probability of improvement
+    between families; {} when no family has 2 training seeds or more. ``validity``: the
+    ``kappa_validity`` table, for the κ metrics. Rendered by
+    :func:`epistrap.analysis.report_seeds.seed_markdown`."""
     if effects_by_agent is None or effects_by_agent.empty or "agent" not in effects_by_agent:
-        return []
+        return {}
     per = per_configuration_table(effects_by_agent, validity)
     if not (per.groupby("family")["agent"].nunique() >= 2).any():
-        return []
+        return {}
     metrics = [m for m in METRICS if m in per]
-    tables = {
-        "seed_aggregates.csv": seed_aggregates(per, metrics, n_boot, seed),
-        "seed_values.csv": seed_values(per, metrics),
-        "probability_of_improvement.csv": probability_of_improvement_table(
-            per, metrics, n_boot, seed
-        ),
+    return {
+        "seed_aggregates": seed_aggregates(per, metrics, n_boot, seed),
+        "seed_values": seed_values(per, metrics),
+        "probability_of_improvement": probability_of_improvement_table(per, metrics, n_boot, seed),
     }
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    for name, df in tables.items():
-        atomic_write_csv(df, out_dir / name)
-    return seed_markdown(
-        tables["seed_aggregates.csv"], tables["probability_of_improvement.csv"], n_boot, seed
-    )
