@@ -401,18 +401,10 @@ def ship(
     if dry_run:
         echo(f"dry run: would ship {pick} (frames {frames}) as {aid} -> {dest}")
         return result
-    opts = {
-        "overrides": list(overrides),
-        "selection": {
-            "rule": "max min(R_C2, R_C3) among validation R_C1 >= min_r_c1; tie: fewer frames",
-            "validation_seed": validation_seed,
-            "episodes": episodes,
-            "min_r_c1": min_r_c1,
-            "candidates": len(ckpts),
-        }
-        if table is not None
-        else None,
-    }
+    selection = None
+    if table is not None:
+        selection = _selection_record(validation_seed, episodes, min_r_c1, len(ckpts))
+    opts = {"overrides": list(overrides), "selection": selection}
     dest.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.ship-", dir=dest.parent))
     try:
@@ -423,6 +415,17 @@ def ship(
         raise
     result.shipped = True
     return result
+
+
+def _selection_record(validation_seed: int, episodes: int, min_r_c1: float, n: int) -> dict:
+    """How the shipped checkpoint was chosen (summary.json ``selection``)."""
+    return {
+        "rule": "max min(R_C2, R_C3) among validation R_C1 >= min_r_c1; tie: fewer frames",
+        "validation_seed": validation_seed,
+        "episodes": episodes,
+        "min_r_c1": min_r_c1,
+        "candidates": n,
+    }
 
 
 def _pool(run_dir: Path, select: bool, candidates, checkpoint) -> list[Path]:

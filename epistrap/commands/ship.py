@@ -34,68 +34,45 @@ def parser():
         ),
         epilog="example: epistrap ship /work/runs/robust_single robust_single --select",
     )
+    _add_arguments(p)
+    return p
+
+
+def _add_arguments(p) -> None:
+    """RUN_DIR, NAME and the options (a table: flag, argparse keywords)."""
     p.add_argument("run_dir", metavar="RUN_DIR", help="an `epistrap train` run dir")
     p.add_argument("name", metavar="NAME", help="shipped agent name, or NAME@SEED")
-    p.add_argument(
-        "--select", action="store_true", help="ship the rule's pick among the run's checkpoints"
-    )
-    p.add_argument(
-        "--candidates",
-        metavar="PATH",
-        nargs="+",
-        default=None,
-        help="score these checkpoints instead of the run's (implies --select)",
-    )
-    p.add_argument(
-        "--checkpoint",
-        metavar="PATH",
-        default=None,
-        help="ship this checkpoint, unscored, instead of RUN_DIR/checkpoint.pt",
-    )
-    p.add_argument(
-        "--seed-of-family",
-        metavar="S",
-        type=int,
-        default=None,
-        help="the run is training seed S of the family (same as NAME@S)",
-    )
-    p.add_argument(
-        "--validation-seed",
-        metavar="S",
-        type=int,
-        default=1000,
-        help="episode seeds of the score (default 1000; reported tables use 0)",
-    )
-    p.add_argument(
-        "--episodes", metavar="N", type=int, default=10, help="episodes per condition (10)"
-    )
-    p.add_argument(
-        "--min-r-c1",
-        metavar="R",
-        type=float,
-        default=3000.0,
-        help="validation R_C1 a candidate needs (default 3000)",
-    )
-    p.add_argument(
-        "--dry-run", action="store_true", help="score and print the table; write nothing"
-    )
-    p.add_argument(
-        "--max-episode-steps",
-        metavar="N",
-        type=int,
-        default=None,
-        help="env.max_episode_steps of scoring and calibration (smoke tests only)",
-    )
-    p.add_argument(
-        "--override",
-        metavar="KEY=VALUE",
-        action="append",
-        default=[],
-        help="a Hydra override appended to the scoring and calibration configs, repeatable "
-        "(smoke tests only; recorded in summary.json as ship_overrides)",
-    )
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    return p
+    options = [
+        ("--select", dict(action="store_true",
+                          help="ship the rule's pick among the run's checkpoints")),
+        ("--candidates", dict(metavar="PATH", nargs="+", default=None,
+                              help="score these checkpoints instead of the run's "
+                              "(implies --select)")),
+        ("--checkpoint", dict(metavar="PATH", default=None,
+                              help="ship this checkpoint, unscored, instead of "
+                              "RUN_DIR/checkpoint.pt")),
+        ("--seed-of-family", dict(metavar="S", type=int, default=None,
+                                  help="the run is training seed S of the family "
+                                  "(same as NAME@S)")),
+        ("--validation-seed", dict(metavar="S", type=int, default=1000,
+                                   help="episode seeds of the score "
+                                   "(default 1000; reported tables use 0)")),
+        ("--episodes", dict(metavar="N", type=int, default=10,
+                            help="episodes per condition (10)")),
+        ("--min-r-c1", dict(metavar="R", type=float, default=3000.0,
+                            help="validation R_C1 a candidate needs (default 3000)")),
+        ("--dry-run", dict(action="store_true", help="score and print the table; write nothing")),
+        ("--max-episode-steps", dict(metavar="N", type=int, default=None,
+                                     help="env.max_episode_steps of scoring and "
+                                     "calibration (smoke tests only)")),
+        ("--override", dict(metavar="KEY=VALUE", action="append", default=[],
+                            help="a Hydra override appended to the scoring and "
+                            "calibration configs, repeatable (smoke tests only; recorded "
+                            "in summary.json as ship_overrides)")),
+        ("--no-progress", dict(action="store_true", help="no progress bar")),
+    ]  # fmt: skip
+    for flag, kw in options:
+        p.add_argument(flag, **kw)
 
 
 def main(argv):
