@@ -157,6 +157,24 @@ def find_candidates(run_dir: Path) -> list[Path]:
     return [*found, last] if last.is_file() else found
 
 
+def write_average(run_dir: Path, k: int) -> Path:
+    """``RUN_DIR/checkpoints/average_last<K>_<frames>.pt``: the weight average of the last ``k``
+    kept checkpoints (:func:`epistrap.agents.checkpoint.average_checkpoints`), written
+    atomically; one-line errors for k < 2 or fewer kept checkpoints."""
+    from epistrap.agents.checkpoint import average_checkpoints, save_checkpoint
+
+    kept = sorted((Path(run_dir) / "checkpoints").glob("frames_*.pt"))
+    if k < 2 or len(kept) < k:
+        raise EpistrapError(
+            f"--average-last {k}: needs 2 <= K <= the run's kept checkpoints ({len(kept)} in "
+            f"{Path(run_dir) / 'checkpoints'}; train with agent.keep_checkpoints=true)"
+        )
+    state = average_checkpoints(kept[-k:])
+    path = Path(run_dir) / "checkpoints" / f"average_last{k}_{int(state['frames']):08d}.pt"
+    state.pop("format", None)
+    return save_checkpoint(path, **state)
+
+
 def resolve_target(name: str, seed_of_family: int | None = None) -> tuple[str, int | None, str]:
     """``NAME`` / ``NAME@SEED`` (+ ``--seed-of-family``) -> (family, seed or None, agent id as
     written to the ``agent`` column). Unknown names are a one-line error listing the valid ones."""
@@ -376,15 +394,21 @@ def ship(
     overrides: Sequence[str] = (),
     progress: bool = True,
     echo: Callable[[str], None] = print,
+    average_last: int = 0,
 ) -> ShipResult:
     """Ship ``run_dir`` as agent ``name`` (module docstring). ``select`` or ``candidates``:
     score the candidates and ship the rule's pick; ``checkpoint``: ship that file; else
-    ``RUN_DIR/checkpoint.pt``. ``dry_run``: score and print, write nothing. ``overrides``:
+    ``RUN_DIR/checkpoint.pt``; ``average_last`` K: the weight average of the run's last K kept
+    checkpoints (:func:`write_average`) is shipped, or with ``select`` scored beside the
+    others. ``dry_run``: score and print, write nothing. ``overrides``:
     Hydra overrides appended to the scoring and calibration configs (smoke tests only)."""
     run_dir = Path(run_dir).expanduser()
     family, seed, aid = resolve_target(name, seed_of_family)
     check_run_dir(run_dir)
     pool = _pool(run_dir, select, candidates, checkpoint)
+    if average_last:  # the average joins the candidates (--select) or is what ships
+        avg = write_average(run_dir, average_last)
+        pool = [*pool, avg] if (select or candidates) else [avg]
     ckpts = check_candidates(pool, overrides)
     for ckpt in ckpts.values():
         check_seed(family, seed, name, (ckpt.get("config") or {}).get("seed"))

@@ -376,3 +376,35 @@ def test_select_checkpoint_script_keeps_its_cli_and_csv(run, tmp_path, monkeypat
     assert df.columns.tolist() == ship_mod.SCORE_COLUMNS and df.frames.tolist() == [1000, 2000]
     assert "best (max min(R_C2, R_C3) on seed 1000)" in capsys.readouterr().out
     assert mod.main([str(run / "nope.pt"), "--out", str(out)]) == 2
+
+
+def test_average_checkpoints_means_the_weights_and_keeps_the_last_normaliser(tmp_path):
+    import torch
+
+    from epistrap.agents.checkpoint import average_checkpoints, load_checkpoint, save_checkpoint
+    from epistrap.paths import reference_checkpoint
+    from epistrap.ship import write_average
+    from epistrap.utils import EpistrapError
+
+    base = load_checkpoint(reference_checkpoint("robust_single"))
+    base.pop("format")
+    (tmp_path / "checkpoints").mkdir()
+    for frames, shift in ((300, 3.0), (100, 1.0), (200, 2.0)):  # written out of order
+        st = {**base, "frames": frames}
+        st["actor"] = {k: (v + shift if k.endswith("weight_hh_l0") else v.clone())
+                       for k, v in base["actor"].items()}  # fmt: skip
+        st["actor"]["module.0.module.0.module.mean"] = torch.full_like(
+            base["actor"]["module.0.module.0.module.mean"], float(frames)
+        )
+        save_checkpoint(tmp_path / "checkpoints" / f"frames_{frames:08d}.pt", **st)
+    kept = sorted((tmp_path / "checkpoints").glob("frames_*.pt"))
+    avg = average_checkpoints(kept[-2:])  # frames 200 and 300
+    key = "module.0.module.1.lstm.weight_hh_l0"
+    torch.testing.assert_close(avg["actor"][key], base["actor"][key] + 2.5)
+    assert (avg["actor"]["module.0.module.0.module.mean"] == 300.0).all()  # the last's statistics
+    assert avg["frames"] == 300 and avg["averaged_from"] == [200, 300]
+    path = write_average(tmp_path, 3)
+    assert path.name == "average_last3_00000300.pt"
+    torch.testing.assert_close(load_checkpoint(path)["actor"][key], base["actor"][key] + 2.0)
+    with pytest.raises(EpistrapError, match="--average-last 4"):
+        write_average(tmp_path, 4)

@@ -69,6 +69,9 @@ def _add_arguments(p) -> None:
                             help="a Hydra override appended to the scoring and "
                             "calibration configs, repeatable (smoke tests only; recorded "
                             "in summary.json as ship_overrides)")),
+        ("--average-last", dict(metavar="K", type=int, default=0,
+                                help="ship the weight average of the run's last K kept "
+                                "checkpoints (with --select: score it beside them)")),
         ("--no-progress", dict(action="store_true", help="no progress bar")),
     ]  # fmt: skip
     for flag, kw in options:
@@ -103,6 +106,7 @@ def main(argv):
         dry_run=args.dry_run,
         overrides=overrides,
         progress=not args.no_progress,
+        average_last=args.average_last,
     )
     if res.shipped:
         cal = res.calibration
