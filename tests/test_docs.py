@@ -120,7 +120,7 @@ def _inline_commands(path: Path):
     for n, span in _spans_and_links(path)[0]:
         words = span.split()
         if len(words) > 2 and words[0] == "epistrap" and words[1] in COMMANDS:  # not a mention
-            usage = any(re.match(r"^\[[\w ]+\]$", w) for w in words)  # `[overrides]`
+            usage = any(re.match(r"^\[[-\w ]+\]$", w) for w in words)  # `[overrides]`
             if "…" not in span and "..." not in span and not usage:
                 out.append((n, shlex.split(span)[1:]))
     return out
@@ -158,6 +158,9 @@ def _hydra_overrides(cmd: str, argv: list[str]) -> tuple[str, list[str]]:
             d = PLACEHOLDERS.get(argv[i + 1], argv[i + 1])
             overrides.append(f"hydra.searchpath=[file://{Path(d).resolve()}]")
             i += 2
+            continue
+        if cmd == "multirun" and a == "--no-analyze":  # multirun's own flag, not Hydra's
+            i += 1
             continue
         assert not a.startswith("-"), f"unexpected flag {a!r}"
         if not (a.startswith("hydra.") or a.startswith("hydra/")):
