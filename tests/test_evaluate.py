@@ -139,7 +139,8 @@ def test_paired_episode_seeds_give_identical_initial_states():
 
 def test_every_condition_before_onset_is_the_c1_episode(evaluated):
     """Same seed, same policy: the trace only diverges once the stressor starts (that it does
-    diverge after onset: test_each_condition_runs_its_own_halves_and_diverges_from_c1_after_onset)."""
+    diverge after onset:
+    test_each_condition_runs_its_own_halves_and_diverges_from_c1_after_onset)."""
     _, d = evaluated
     trace = pd.read_csv(d / "trace.csv")
     c1 = trace[(trace.condition == "C1") & (trace.episode == 0) & (trace.t < 20)]
