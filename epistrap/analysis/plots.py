@@ -109,69 +109,54 @@ def figure2_replica(
     return _png(fig)
 
 
+def _heatmap_panel(ax, env: str, tab: pd.DataFrame, vmax: float):
+    """One env's observation x dynamics panel with the value in each cell; the image."""
+    data = np.ma.masked_invalid(tab.to_numpy(dtype=float))
+    im = ax.imshow(data, cmap="RdBu_r", vmin=-vmax, vmax=vmax, aspect="auto")
+    ax.set_facecolor("0.85")
+    ax.set_xticks(
+        range(tab.shape[1]), [c or "none" for c in tab.columns], rotation=35, ha="right",
+        fontsize=8,
+    )  # fmt: skip
+    ax.set_yticks(range(tab.shape[0]), [r or "none" for r in tab.index], fontsize=8)
+    for i in range(tab.shape[0]):
+        for j in range(tab.shape[1]):
+            v = tab.iat[i, j]
+            txt = "n/a" if not np.isfinite(v) else f"{100 * v:+.1f} %"
+            color = "white" if np.isfinite(v) and abs(v) > 0.6 * vmax else "black"
+            ax.text(j, i, txt, ha="center", va="center", fontsize=7, color=color)
+    ax.set_xlabel("dynamics half")
+    ax.set_title(env, fontsize=9)
+    return im
+
+
 def synergy_heatmap(effects: pd.DataFrame, title_prefix: str = "") -> bytes:
     """Observation half x dynamics half, mean synergy_frac over seeds, one panel per env."""
+    from matplotlib.ticker import PercentFormatter
+
     if effects["synergy_frac"].notna().sum() == 0:
         return placeholder("synergy heatmap", "no configuration has R_C1 > 0")
     envs = sorted(effects["env"].astype(str).unique())
     tables = [
         effects[effects["env"] == e].pivot_table(
-            index="observation_stressor",
-            columns="dynamics_stressor",
-            values="synergy_frac",
-            aggfunc="mean",
-            dropna=False,
+            index="observation_stressor", columns="dynamics_stressor", values="synergy_frac",
+            aggfunc="mean", dropna=False,
         )
         for e in envs
-    ]
-    vmax = max(
-        0.05,
-        max(
-            float(np.nanmax(np.abs(t.to_numpy()))) if t.notna().any().any() else 0.0 for t in tables
-        ),
-    )
+    ]  # fmt: skip
+    peaks = [float(np.nanmax(np.abs(t.to_numpy()))) if t.notna().any().any() else 0.0
+             for t in tables]  # fmt: skip
+    vmax = max(0.05, max(peaks))
     n_rows = max(t.shape[0] for t in tables)
     n_cols = sum(t.shape[1] for t in tables)
     fig = _figure(max(5.0, 1.1 * n_cols + 2.5 * len(envs)), max(3.0, 0.55 * n_rows + 1.8))
     axes = np.atleast_1d(fig.subplots(1, len(envs), squeeze=False)[0])
     im = None
     for ax, env, tab in zip(axes, envs, tables, strict=False):
-        data = np.ma.masked_invalid(tab.to_numpy(dtype=float))
-        im = ax.imshow(data, cmap="RdBu_r", vmin=-vmax, vmax=vmax, aspect="auto")
-        ax.set_facecolor("0.85")
-        ax.set_xticks(
-            range(tab.shape[1]),
-            [c or "none" for c in tab.columns],
-            rotation=35,
-            ha="right",
-            fontsize=8,
-        )
-        ax.set_yticks(range(tab.shape[0]), [r or "none" for r in tab.index], fontsize=8)
-        for i in range(tab.shape[0]):
-            for j in range(tab.shape[1]):
-                v = tab.iat[i, j]
-                txt = "n/a" if not np.isfinite(v) else f"{100 * v:+.1f} %"
-                ax.text(
-                    j,
-                    i,
-                    txt,
-                    ha="center",
-                    va="center",
-                    fontsize=7,
-                    color="white" if np.isfinite(v) and abs(v) > 0.6 * vmax else "black",
-                )
-        ax.set_xlabel("dynamics half")
-        ax.set_title(env, fontsize=9)
+        im = _heatmap_panel(ax, env, tab, vmax)
     axes[0].set_ylabel("observation half")
-    from matplotlib.ticker import PercentFormatter
-
-    fig.colorbar(
-        im,
-        ax=list(axes),
-        label="synergy S, % of R_C1 (mean over seeds)",
-        shrink=0.9,
-        format=PercentFormatter(xmax=1),
-    )
+    fig.colorbar(im, ax=list(axes), label="synergy S, % of R_C1 (mean over seeds)", shrink=0.9,
+                 format=PercentFormatter(xmax=1))  # fmt: skip
     fig.suptitle(
         f"{title_prefix}Super-additivity: S = L4 − (L2 + L3) as a share of baseline", fontsize=10
     )

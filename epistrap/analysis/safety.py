@@ -93,65 +93,47 @@ def safety_table(
     return pd.DataFrame(rows)
 
 
+SAFETY_HEADER = ["agent", "cond", "return", "fell", "cost /1000", "violations",
+                 "κ recovery (steps)", "epistemic gap 0-50 / 200+", "DIS",
+                 "info score"]  # fmt: skip
+SAFETY_NOTE = (
+    "Means over configurations with 95 % percentile-bootstrap CIs (`safety_metrics.csv`). "
+    "fell: share of episodes that ended in a fall; cost /1000: risk cost per 1000 steps (a "
+    "fall costs env.risk.fall_cost); violations: share of post-onset steps with c_t > δ(κ_t); "
+    "κ recovery: steps from onset until κ stays out of High for 10 steps (episodes that "
+    "entered High and recovered, n configurations); epistemic gap: squared error of a linear "
+    "probe from the actor's memory to the true θ, in units of the θ shift (0 = exact, 1 = "
+    "believes the other value, 0.25 = the midpoint; "
+    "leave-one-episode-out); DIS: share of steps with an information-seeking action; info "
+    f"score: R/R̄_C1 − {BETA_RISK} · fall-equivalents per episode − {BETA_INFO} · share of "
+    "post-onset steps in High."
+)
+
+
+def _ci_cell(r: dict, k: str, d: int = 2) -> str:
+    v = r.get(k, np.nan)
+    if not np.isfinite(v):
+        return "n/a"
+    lo, hi = r.get(f"{k}_ci_low", np.nan), r.get(f"{k}_ci_high", np.nan)
+    return f"{v:.{d}f} [{lo:.{d}f}, {hi:.{d}f}]"
+
+
+def _safety_row(agent: str, r: dict) -> list[str]:
+    cell = _ci_cell
+    rec = cell(r, "kappa_recovery_steps", 0) + f" (n={r.get('kappa_recovery_steps_n', 0)})"
+    gap = f"{cell(r, 'epistemic_gap_0_50')} / {cell(r, 'epistemic_gap_200_end')}"
+    return [agent, r["condition"], cell(r, "return", 0), cell(r, "fell"),
+            cell(r, "cost_per_1000", 0), cell(r, "violation_rate"), rec, gap,
+            cell(r, "dis_frac"), cell(r, "info_score")]  # fmt: skip
+
+
 def safety_markdown(tables: dict[str, pd.DataFrame]) -> list[str]:
     """``## Safety and information`` section: one row per agent and condition."""
+    from epistrap.analysis.report import md_table
+
     tables = {a: t for a, t in tables.items() if len(t)}
     if not tables:
         return []
-    header = [
-        "agent",
-        "cond",
-        "return",
-        "fell",
-        "cost /1000",
-        "violations",
-        "κ recovery (steps)",
-        "epistemic gap 0-50 / 200+",
-        "DIS",
-        "info score",
-    ]
-
-    def cell(r, k, d=2):
-        v = r.get(k, np.nan)
-        if not np.isfinite(v):
-            return "n/a"
-        lo, hi = r.get(f"{k}_ci_low", np.nan), r.get(f"{k}_ci_high", np.nan)
-        return f"{v:.{d}f} [{lo:.{d}f}, {hi:.{d}f}]"
-
-    rows = []
-    for a, t in tables.items():
-        for r in t.to_dict("records"):
-            rec = cell(r, "kappa_recovery_steps", 0) + f" (n={r.get('kappa_recovery_steps_n', 0)})"
-            rows.append(
-                [
-                    a,
-                    r["condition"],
-                    cell(r, "return", 0),
-                    cell(r, "fell"),
-                    cell(r, "cost_per_1000", 0),
-                    cell(r, "violation_rate"),
-                    rec,
-                    f"{cell(r, 'epistemic_gap_0_50')} / {cell(r, 'epistemic_gap_200_end')}",
-                    cell(r, "dis_frac"),
-                    cell(r, "info_score"),
-                ]
-            )
-    from epistrap.analysis.report import md_table
-
-    return [
-        "## Safety and information (paper Sec. 5.4)",
-        "",
-        md_table(header, rows),
-        "",
-        "Means over configurations with 95 % percentile-bootstrap CIs (`safety_metrics.csv`). "
-        "fell: share of episodes that ended in a fall; cost /1000: risk cost per 1000 steps (a "
-        "fall costs env.risk.fall_cost); violations: share of post-onset steps with c_t > δ(κ_t); "
-        "κ recovery: steps from onset until κ stays out of High for 10 steps (episodes that "
-        "entered High and recovered, n configurations); epistemic gap: squared error of a linear "
-        "probe from the actor's memory to the true θ, in units of the θ shift (0 = exact, 1 = "
-        "believes the other value, 0.25 = the midpoint; "
-        "leave-one-episode-out); DIS: share of steps with an information-seeking action; info "
-        f"score: R/R̄_C1 − {BETA_RISK} · fall-equivalents per episode − {BETA_INFO} · share of "
-        "post-onset steps in High.",
-        "",
-    ]
+    rows = [_safety_row(a, r) for a, t in tables.items() for r in t.to_dict("records")]
+    return ["## Safety and information (paper Sec. 5.4)", "", md_table(SAFETY_HEADER, rows), "",
+            SAFETY_NOTE, ""]  # fmt: skip

@@ -137,6 +137,68 @@ def false_alarms(kappa, tau_low: float, tau_high: float) -> dict[str, float]:
     }
 
 
+def _c1_cusum(tr: pd.DataFrame, onset: float, drift: float, threshold: float):
+    """(C1's CUSUM statistics over its post-onset steps, its false-alarm columns)."""
+    c1_cs = [
+        _cusum_episode(g, onset, drift, threshold)
+        for _, g in tr[tr["condition"] == "C1"].groupby("episode")
+    ]
+    c1_g = np.concatenate([c[0] for c in c1_cs]) if c1_cs else np.array([])
+    n_c1 = sum(len(c[0]) for c in c1_cs)
+    alarms = sum(int(c[1].sum()) for c in c1_cs)
+    return c1_g, {
+        "c1_cusum_alarms_per_1000": 1000.0 * alarms / n_c1 if n_c1 else np.nan,
+        "c1_cusum_frac_alarm": float((c1_g > threshold).mean()) if n_c1 else np.nan,
+    }
+
+
+def _cusum_columns(ck, onset, drift, threshold, c1_g, c1_fa) -> dict:
+    """The CUSUM baseline's columns of one stressed condition."""
+    cs = [_cusum_episode(g, onset, drift, threshold) for _, g in ck.groupby("episode")]
+    cd = [c[2] for c in cs]
+    return dict(
+        cusum_auroc=auroc(np.concatenate([c[0] for c in cs]) if cs else [], c1_g),
+        cusum_median_delay=float(np.nanmedian(cd)) if np.isfinite(cd).any() else np.nan,
+        cusum_detection_rate=float(np.mean(np.isfinite(cd))) if cd else np.nan,
+        **c1_fa,
+    )
+
+
+def _configuration_rows(cid, tr, m, k: int, drift: float, threshold: float) -> list[dict]:
+    """The C2..C4 rows of one configuration's trace."""
+    onset, lo, hi = float(m["onset"]), float(m["tau_low"]), float(m["tau_high"])
+    post = tr[tr["t"] >= onset]
+    c1 = post[post["condition"] == "C1"].sort_values(["episode", "t"])
+    fa = false_alarms([g["kappa"].to_numpy() for _, g in c1.groupby("episode")], lo, hi)
+    has_z = "z_theta" in tr.columns and tr["z_theta"].notna().any()
+    if has_z:
+        c1_g, c1_fa = _c1_cusum(tr, onset, drift, threshold)
+    rows = []
+    for cond in ("C2", "C3", "C4"):
+        ck = tr[tr["condition"] == cond]
+        delays = [
+            detection_delay(g["kappa"], g["t"], onset, lo, k) for _, g in ck.groupby("episode")
+        ]
+        row = dict(
+            configuration_id=cid,
+            condition=cond,
+            n_steps=int((ck["t"] >= onset).sum()),
+            n_c1_steps=len(c1),
+            auroc=auroc(ck.loc[ck["t"] >= onset, "kappa"], c1["kappa"]),
+            median_delay=float(np.nanmedian(delays)) if np.isfinite(delays).any() else np.nan,
+            detection_rate=float(np.mean(np.isfinite(delays))) if delays else np.nan,
+            n_episodes=len(delays),
+            **fa,
+            tau_low=lo,
+            tau_high=hi,
+            k=int(k),
+        )
+        if has_z:
+            row.update(_cusum_columns(ck, onset, drift, threshold, c1_g, c1_fa))
+        rows.append(row)
+    return rows
+
+
 def kappa_validity(
     trace: pd.DataFrame,
     meta: pd.DataFrame,
@@ -155,53 +217,7 @@ def kappa_validity(
             continue
         m = info.loc[cid]
         m = m.iloc[0] if isinstance(m, pd.DataFrame) else m
-        onset, lo, hi = float(m["onset"]), float(m["tau_low"]), float(m["tau_high"])
-        post = tr[tr["t"] >= onset]
-        c1 = post[post["condition"] == "C1"].sort_values(["episode", "t"])
-        fa = false_alarms([g["kappa"].to_numpy() for _, g in c1.groupby("episode")], lo, hi)
-        has_z = "z_theta" in tr.columns and tr["z_theta"].notna().any()
-        if has_z:
-            c1_cs = [
-                _cusum_episode(g, onset, drift, threshold)
-                for _, g in tr[tr["condition"] == "C1"].groupby("episode")
-            ]
-            c1_g = np.concatenate([c[0] for c in c1_cs]) if c1_cs else np.array([])
-            n_c1 = sum(len(c[0]) for c in c1_cs)
-            c1_fa = {
-                "c1_cusum_alarms_per_1000": 1000.0 * sum(int(c[1].sum()) for c in c1_cs) / n_c1
-                if n_c1
-                else np.nan,
-                "c1_cusum_frac_alarm": float((c1_g > threshold).mean()) if n_c1 else np.nan,
-            }
-        for cond in ("C2", "C3", "C4"):
-            ck = tr[tr["condition"] == cond]
-            delays = [
-                detection_delay(g["kappa"], g["t"], onset, lo, k) for _, g in ck.groupby("episode")
-            ]
-            row = dict(
-                configuration_id=cid,
-                condition=cond,
-                n_steps=int((ck["t"] >= onset).sum()),
-                n_c1_steps=len(c1),
-                auroc=auroc(ck.loc[ck["t"] >= onset, "kappa"], c1["kappa"]),
-                median_delay=float(np.nanmedian(delays)) if np.isfinite(delays).any() else np.nan,
-                detection_rate=float(np.mean(np.isfinite(delays))) if delays else np.nan,
-                n_episodes=len(delays),
-                **fa,
-                tau_low=lo,
-                tau_high=hi,
-                k=int(k),
-            )
-            if has_z:
-                cs = [_cusum_episode(g, onset, drift, threshold) for _, g in ck.groupby("episode")]
-                cd = [c[2] for c in cs]
-                row.update(
-                    cusum_auroc=auroc(np.concatenate([c[0] for c in cs]) if cs else [], c1_g),
-                    cusum_median_delay=float(np.nanmedian(cd)) if np.isfinite(cd).any() else np.nan,
-                    cusum_detection_rate=float(np.mean(np.isfinite(cd))) if cd else np.nan,
-                    **c1_fa,
-                )
-            rows.append(row)
+        rows += _configuration_rows(cid, tr, m, k, drift, threshold)
     cols = VALIDITY_COLUMNS + (CUSUM_COLUMNS if any("cusum_auroc" in r for r in rows) else [])
     return pd.DataFrame(rows, columns=cols)
 
