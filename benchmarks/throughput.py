@@ -213,6 +213,21 @@ def machine() -> dict:
     }
 
 
+def _issue_ratios(r: dict, gym_rate: float) -> list[str]:
+    """The three ratios of issue #24 (targets: sweep <= 1.3x its floor, evaluate's loop >= 0.80
+    and async training >= 0.85 of the gymnasium rate), measured in this run."""
+    out = []
+    if "sweep" in r:
+        out.append(f"- sweep: {r['sweep']['ratio_to_floor']:.2f}× its floor (target ≤ 1.3×)")
+    if "evaluate_kappa_on" in r:
+        loop = r["evaluate_kappa_on"]["steps_per_s_loop"] / gym_rate
+        out.append(f"- evaluate (κ on), rollout loop: {loop:.2f}× gym (target ≥ 0.80×)")
+    if "train_async" in r:
+        tr = r["train_async"]["frames_per_s"] / gym_rate
+        out.append(f"- async training: {tr:.2f}× one core's gym rate (target ≥ 0.85×)")
+    return [*out, ""] if out else []
+
+
 def table(res: dict) -> str:
     r, rows = res["results"], []
     ref = r.get("sb3_recurrent_ppo", {}).get("frames_per_s")
@@ -270,6 +285,17 @@ def table(res: dict) -> str:
                 f"{ratio(t['frames_per_s'], ppo)} SB3 PPO",
             )
         )
+    if "sweep" in r:
+        sw = r["sweep"]
+        rows.append(
+            (
+                f"`epistrap multirun` ({sw['n_jobs_run']} jobs, {sw['jobs']} workers, "
+                f"{sw['env_steps']:,} env steps)",
+                f"{sw['wall_s']:.0f} s; floor {sw['floor_s']:.0f} s = steps / "
+                f"({sw['jobs']} x {sw['gym_rate']:,.0f} gym steps/s)",
+                f"{sw['ratio_to_floor']:.2f}× its floor",
+            )
+        )
     if ppo:
         rows.append(
             ("SB3 PPO MlpPolicy (n_steps 2048, batch 64, 10 epochs)", f"{ppo:,.0f} frames/s", "")
@@ -285,6 +311,7 @@ def table(res: dict) -> str:
     m = res["machine"]
     return "\n".join(
         [
+            *_issue_ratios(r, gym_rate),
             f"Measured by `{res['command']}` at commit {m['commit']} on {m['cores']} cores "
             f"({m['cpu']}), torch threads 1; versions: "
             + ", ".join(f"{k} {v}" for k, v in m["versions"].items())
@@ -312,7 +339,11 @@ def main(argv=None) -> None:
     )
     ap.add_argument("--warmup", type=int, default=3, help="training batches excluded as start-up")
     ap.add_argument("--sb3-cycles", type=int, default=3, help="SB3 rollout+update cycles timed")
-    ap.add_argument("--skip", nargs="*", default=[], help="parts to skip: evaluate train sb3")
+    ap.add_argument("--skip", nargs="*", default=[], help="parts to skip: evaluate train sweep sb3")
+    ap.add_argument(
+        "--sweep-grid", nargs="*", default=[],
+        help="multirun overrides of the sweep row (default: the paper's 120 configurations)",
+    )  # fmt: skip
     args = ap.parse_args(argv)
     res = {
         "command": "python benchmarks/throughput.py "
@@ -340,6 +371,11 @@ def main(argv=None) -> None:
                 name = f"train_{k}" if impl == "fused" else f"train_{k}_torchrl"
                 r[name] = train_rate(k, args.batches, args.warmup, [f"agent.impl={impl}"])
                 print(f"train {k} impl={impl}: {r[name]['frames_per_s']:,.0f} frames/s", flush=True)
+    if "sweep" not in args.skip:
+        from sweep_floor import run as sweep_run
+
+        r["sweep"] = sweep_run(args.sweep_grid, 2, args.seconds)
+        print(f"sweep: {r['sweep']['ratio_to_floor']:.2f}x its floor", flush=True)
     if "sb3" not in args.skip:
         try:
             r["sb3_ppo"] = sb3_rate(False, args.sb3_cycles)
