@@ -1,0 +1,4 @@
+- experiment=robust_single
+- seed=1
+- agent.keep_checkpoints=true
+- progress=false
