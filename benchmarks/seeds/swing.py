@@ -1,6 +1,6 @@
 """The checkpoint swing across training seeds, and what each remedy leaves of it (issue #23).
 
-    python benchmarks/seeds/swing.py RUN_DIR [RUN_DIR ...] --out benchmarks/results/seeds/swing
+    python benchmarks/seeds/swing.py RUN_DIR[=SELECTION_CSV] ... --out benchmarks/results/seeds/swing
 
 For every run (a training seed, with ``agent.keep_checkpoints=true``) four ways to pick its
 policy: the last checkpoint, the committed selection rule (``epistrap ship --select``: max
@@ -25,11 +25,15 @@ from epistrap.ship import choose, find_candidates, score_candidates, score_check
 REPORT_SEED = 0
 
 
-def picks(run: Path, min_r_c1: float, progress: bool) -> dict[str, Path]:
-    """method -> checkpoint path of one run."""
-    cands = find_candidates(run)
-    table = score_candidates([c for c in cands if c.name.startswith("frames_")],
-                             progress=progress)  # fmt: skip
+def picks(run: Path, min_r_c1: float, progress: bool, selection: Path | None) -> dict[str, Path]:
+    """method -> checkpoint path of one run (``selection``: a validation table already scored,
+    e.g. the ``selection.csv`` that ``epistrap ship --select`` shipped, instead of rescoring)."""
+    if selection is not None:
+        table = pd.read_csv(selection).drop(columns=["eligible", "chosen"], errors="ignore")
+        table = table[table.checkpoint.map(lambda c: Path(c).name.startswith("frames_"))]
+    else:
+        cands = [c for c in find_candidates(run) if c.name.startswith("frames_")]
+        table = score_candidates(cands, progress=progress)
     try:
         _, row = choose(table, min_r_c1)
         rule = Path(row.checkpoint)
@@ -43,14 +47,17 @@ def picks(run: Path, min_r_c1: float, progress: bool) -> dict[str, Path]:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("runs", nargs="+", type=Path)
+    ap.add_argument("runs", nargs="+", help="RUN_DIR or RUN_DIR=SELECTION_CSV (already scored)")
     ap.add_argument("--min-r-c1", type=float, default=3000.0)
     ap.add_argument("--out", required=True)
     ap.add_argument("--no-progress", action="store_true")
     args = ap.parse_args(argv)
     rows = []
-    for run in args.runs:
-        for method, path in picks(run, args.min_r_c1, not args.no_progress).items():
+    for spec in args.runs:
+        run, _, sel = str(spec).partition("=")
+        run = Path(run)
+        found = picks(run, args.min_r_c1, not args.no_progress, Path(sel) if sel else None)
+        for method, path in found.items():
             r = score_checkpoint(path, seed=REPORT_SEED)
             rows.append({"run": str(run), "method": method, **r})
     df = pd.DataFrame(rows)
