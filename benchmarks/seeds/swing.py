@@ -1,6 +1,6 @@
 """The checkpoint swing across training seeds, and what each remedy leaves of it (issue #23).
 
-    python benchmarks/seeds/swing.py RUN_DIR[=SELECTION_CSV] ... --out benchmarks/results/seeds/swing
+    python benchmarks/seeds/swing.py RUN_DIR[=SELECTION_CSV] ... --out OUT_STEM
 
 For every run (a training seed, with ``agent.keep_checkpoints=true``) four ways to pick its
 policy: the last checkpoint, the committed selection rule (``epistrap ship --select``: max
