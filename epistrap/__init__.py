@@ -13,3 +13,14 @@ __version__ = "0.2.0"
 from epistrap.gym_ids import register_envs as _register_envs
 
 _register_envs()
+
+#: the Python API (:mod:`epistrap.api`), imported on first use: ``import epistrap`` stays light
+_API = {"evaluate_agent": "evaluate", "analyze_sweep": "analyze"}
+
+
+def __getattr__(name: str):
+    if name in _API:
+        from epistrap import api
+
+        return getattr(api, _API[name])
+    raise AttributeError(f"module 'epistrap' has no attribute {name!r}")

@@ -1,6 +1,7 @@
 """`epistrap evaluate`: a checkpoint under C1-C4 of one configuration, with kappa traced.
 
-1. Load the actor (observation normaliser inside) and check the env's observation size.
+1. Load the agent: a checkpoint's actor (observation normaliser inside), or any agent of the
+   protocol (``agent_source=``, docs/protocol.md), and check the env's spaces.
 2. kappa pre-training (paper Sec. 2.2, App. B step 1): roll out the agent on nominal C1 for
    T_pre transitions, fit the bootstrapped ensemble, freeze it, record mu0 / sigma0.
 3. Run every condition x episode in one batch of envs (:mod:`epistrap.evaluation`: a driver and
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import json
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +24,10 @@ import pandas as pd
 import torch
 from omegaconf import DictConfig
 
-from epistrap.agents.rollout import PolicyRunner, load_actor
+from epistrap.agents.adapters import checkpoint as checkpoint_adapter
+from epistrap.agents.adapters import load_source
+from epistrap.agents.protocol import EnvInfo, LoadedAgent, check_agent, set_deterministic
+from epistrap.agents.rollout import PolicyRunner
 from epistrap.contracts import CONDITIONS
 from epistrap.envs import configuration_id, half_names, make_env, validate_stressor
 from epistrap.evaluation import episode_seed, run_conditions  # noqa: F401 (re-exported)
@@ -65,18 +70,60 @@ def validate_evaluate(cfg: DictConfig) -> tuple[float, float]:
     return thresholds
 
 
+def check_label(cfg: DictConfig) -> str | None:
+    """``agent_label`` (None when unset); a one-line error for an unusable name."""
+    label = cfg.get("agent_label")
+    if label is not None and (not str(label).strip() or any(ch in str(label) for ch in ",/ ")):
+        raise EpistrapError(
+            f"agent_label={label!r}: expected a non-empty name without commas, slashes or spaces"
+        )
+    return None if label is None else str(label)
+
+
 def agent_identity(cfg: DictConfig) -> tuple[Path, str]:
     """(checkpoint path, agent id for the files' ``agent`` column; ``agent_label`` overrides)."""
     ckpt_path, agent_id = resolve_checkpoint(cfg.checkpoint)
-    label = cfg.get("agent_label")
-    if label is not None:
-        if not str(label).strip() or any(ch in str(label) for ch in ",/ "):
-            raise EpistrapError(
-                f"agent_label={label!r}: expected a non-empty name without commas, slashes "
-                "or spaces"
-            )
-        agent_id = str(label)
-    return ckpt_path, agent_id
+    return ckpt_path, check_label(cfg) or agent_id
+
+
+@dataclass
+class EvaluatedAgent:
+    """The agent of one evaluation: ``policy`` is what the driver steps (a checkpoint's actor
+    module, else the protocol agent itself), ``loaded.agent`` what κ pre-training rolls out."""
+
+    policy: object
+    loaded: LoadedAgent
+    frames: int | None
+    trained: dict
+
+
+def python_agent_id(agent) -> str:
+    """The default id of an agent object handed over from Python (``epistrap.api``)."""
+    name = getattr(agent, "agent_id", None) or f"python-{type(agent).__name__}"
+    return "".join(ch if ch.isalnum() or ch in "-_.@" else "-" for ch in str(name))
+
+
+def load_evaluated_agent(cfg: DictConfig, env: EnvInfo, agent=None) -> EvaluatedAgent:
+    """``checkpoint=`` (default), ``agent_source=`` or an agent object (never cached); the id
+    is ``agent_label`` where given. Both keys at once are a one-line error."""
+    source, det, label = cfg.get("agent_source"), bool(cfg.deterministic), check_label(cfg)
+    if source is not None and cfg.checkpoint is not None:
+        raise EpistrapError(
+            f"agent_source={source} and checkpoint={cfg.checkpoint}: give one of them"
+        )
+    if agent is not None:
+        check_agent(agent, "evaluate(agent=...)")
+        loaded = LoadedAgent(agent, python_agent_id(agent), None, f"python:{type(agent).__name__}")
+        ev = EvaluatedAgent(agent, loaded, None, {})
+    elif source is None:
+        loaded, actor, ckpt = checkpoint_adapter.load(cfg.checkpoint, env, det, PolicyRunner)
+        ev = EvaluatedAgent(actor, loaded, int(ckpt["frames"]), trainer_evaluation_info(ckpt))
+    else:
+        loaded = load_source(str(source), env, det)
+        ev = EvaluatedAgent(loaded.agent, loaded, None, {})
+    set_deterministic(loaded.agent, det)
+    loaded.agent_id = label or loaded.agent_id
+    return ev
 
 
 def trainer_evaluation_info(ckpt: dict) -> dict:
@@ -87,32 +134,30 @@ def trainer_evaluation_info(ckpt: dict) -> dict:
     return trainer_class(ckpt["config"]["agent"]).evaluation_info(ckpt)
 
 
-def evaluate_frames(cfg: DictConfig, run_dir: Path) -> tuple[dict, pd.DataFrame, pd.DataFrame]:
-    """:func:`evaluate`, also handing back the episodes and trace frames it wrote."""
+def evaluate_frames(
+    cfg: DictConfig, run_dir: Path, agent=None
+) -> tuple[dict, pd.DataFrame, pd.DataFrame]:
+    """:func:`evaluate`, also handing back the episodes and trace frames it wrote; ``agent``: a
+    protocol agent object to evaluate instead of ``checkpoint`` / ``agent_source``."""
     t_start = time.perf_counter()
     torch.set_num_threads(1)  # tiny batched nets: threads only add overhead (and fight sweep jobs)
     run_dir = Path(run_dir)
     tau_low, tau_high = validate_evaluate(cfg)
     torch.manual_seed(int(cfg.seed))  # deterministic=false samples actions: reproducible per seed
-    ckpt_path, agent_id = agent_identity(cfg)
     probe = make_env(cfg.env, None)
-    obs_dim, act_dim = probe.observation_space.shape[0], probe.action_space.shape[0]
+    env = EnvInfo(str(cfg.env.gym_id), probe.observation_space, probe.action_space)
     probe.close()
-    actor, _, ckpt = load_actor(ckpt_path, obs_dim, cfg.env.gym_id)
-
-    def runner_factory(n):
-        return PolicyRunner(actor, n, deterministic=bool(cfg.deterministic))
-
+    ev = load_evaluated_agent(cfg, env, agent)
+    obs_dim, act_dim, agent_id = env.obs_shape[0], env.act_shape[0], ev.loaded.agent_id
     t_pre = time.perf_counter()
     estimator, cache_status = cached_pretrain_kappa(
-        cfg, ckpt_path, runner_factory, obs_dim, act_dim
+        cfg, ev.loaded.cache_key, ev.loaded.agent, obs_dim, act_dim
     )
     t_pre = time.perf_counter() - t_pre
-    trained = trainer_evaluation_info(ckpt)
     eps, trace, timing = run_conditions(
-        cfg, actor, conditions=list(cfg.conditions), episodes=int(cfg.episodes),
+        cfg, ev.policy, conditions=list(cfg.conditions), episodes=int(cfg.episodes),
         estimator=estimator, trace_episodes=int(cfg.trace_episodes), tau_low=tau_low,
-        tau_high=tau_high, progress=bool(cfg.progress), trained=trained,
+        tau_high=tau_high, progress=bool(cfg.progress), trained=ev.trained,
     )  # fmt: skip
     timing.update(kappa_pretrain_s=t_pre, kappa_cache=cache_status)
     meta = _meta(cfg, agent_id)
@@ -120,8 +165,7 @@ def evaluate_frames(cfg: DictConfig, run_dir: Path) -> tuple[dict, pd.DataFrame,
     atomic_write_csv(eps, run_dir / "episodes.csv")
     trace.insert(0, "agent", agent_id)
     atomic_write_csv(trace, run_dir / "trace.csv")
-    summary = _summary(cfg, meta, eps, trace, timing, estimator, trained,
-                       ckpt_path=ckpt_path, ckpt_frames=int(ckpt["frames"]),
+    summary = _summary(cfg, meta, eps, trace, timing, estimator, ev,
                        thresholds=(tau_low, tau_high))  # fmt: skip
     summary["wall_s"] = time.perf_counter() - t_start
     atomic_write_text(run_dir / "summary.json", json.dumps(summary, indent=2, default=float))
@@ -144,10 +188,11 @@ def _by_condition(eps: pd.DataFrame, column: str) -> dict:
     return {c: float(v) for c, v in eps.groupby("condition")[column].mean().items()}
 
 
-def _summary(cfg, meta, eps, trace, timing, estimator, trained, *, ckpt_path, ckpt_frames,
+def _summary(cfg, meta, eps, trace, timing, estimator, ev: EvaluatedAgent, *,
              thresholds) -> dict[str, Any]:  # fmt: skip
     """summary.json of one evaluation (``wall_s`` is added by the caller)."""
-    st, (tau_low, tau_high) = cfg.stressor, thresholds
+    st, (tau_low, tau_high), trained = cfg.stressor, thresholds, ev.trained
+    is_ckpt = ev.frames is not None
     onset = int(st.onset) if st is not None else 0
     epistemic_gap = timing.pop("epistemic_gap")
     validity = None
@@ -159,8 +204,9 @@ def _summary(cfg, meta, eps, trace, timing, estimator, trained, *, ckpt_path, ck
         "onset": onset,
         "tau_low": tau_low,
         "tau_high": tau_high,
-        "checkpoint": str(ckpt_path),
-        "checkpoint_frames": ckpt_frames,
+        "checkpoint": ev.loaded.source if is_ckpt else None,
+        "checkpoint_frames": ev.frames,
+        "agent_source": None if is_ckpt else ev.loaded.source,
         "episodes": int(cfg.episodes),
         "kappa": cfg.kappa.name,
         "mse_dims": cfg.kappa.mse_dims,

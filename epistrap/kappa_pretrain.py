@@ -26,21 +26,36 @@ KAPPA_CACHE_VERSION = 1  # bump when pre-training changes what it produces
 PRETRAIN_SEED_OFFSET = 1_000_003  # baseline episodes never share a seed with evaluation episodes
 
 
-def pretrain_kappa(kappa_cfg, env_cfg, runner_factory, obs_dim: int, act_dim: int, seed: int):
-    """Fit and freeze the ensemble on T_pre nominal transitions of the agent being evaluated."""
+def pretrain_agent(agent):
+    """A protocol agent (:mod:`epistrap.agents.protocol`); the older argument, a runner factory
+    ``n -> PolicyRunner``, is wrapped into one."""
+    from epistrap.agents.protocol import is_agent
+
+    if is_agent(agent):
+        return agent
+    from epistrap.agents.adapters.checkpoint import RunnerAgent
+
+    return RunnerAgent(lambda n, **_: agent(n))
+
+
+def pretrain_kappa(kappa_cfg, env_cfg, agent, obs_dim: int, act_dim: int, seed: int):
+    """Fit and freeze the ensemble on T_pre nominal transitions of the agent being evaluated
+    (``agent``: a protocol agent, rolled out in one env: ``reset(1)`` at each episode start)."""
+    from epistrap.agents.protocol import act_batch
+
     est = make_estimator(kappa_cfg, obs_dim, act_dim)
     if est is None:
         return None
     t_pre = int(kappa_cfg.t_pre)
     obs_eps, act_eps, n, k = [], [], 0, 0
-    env, runner = make_env(env_cfg, None), runner_factory(1)
+    env, agent = make_env(env_cfg, None), pretrain_agent(agent)
     while n < t_pre:
-        runner.reset()
+        agent.reset(1)
         obs, _ = env.reset(seed=PRETRAIN_SEED_OFFSET + seed * 101 + k)
         o, a = [obs], []
         done = False
         while not done and n + len(a) < t_pre:
-            act = runner.act(obs[None])[0]
+            act = act_batch(agent, obs[None], act_dim)[0]
             obs, _, term, trunc, _ = env.step(act)
             o.append(obs)
             a.append(act)
@@ -66,21 +81,21 @@ def kappa_cache_dir(setting: str | None) -> Path | None:
     return Path(setting)
 
 
-def cached_pretrain_kappa(cfg, ckpt_path: Path, runner_factory, obs_dim: int, act_dim: int):
-    """:func:`pretrain_kappa`, cached on disk. The pre-trained estimator depends on the agent,
+def cached_pretrain_kappa(cfg, agent_key, agent, obs_dim: int, act_dim: int):
+    """:func:`pretrain_kappa`, cached on disk. ``agent_key``: the agent's identity in the cache
+    key (a checkpoint path: its file's sha1; a string: as given; None: no cache, status "off").
+    The pre-trained estimator depends on the agent,
     the env, the κ config, the seed and greedy/sampled actions only — not on the stressor — so
     the jobs of a sweep that share a seed share one fit (a paper sweep fits 4 per agent, not 120).
     A hit also restores torch's RNG state as the fit left it, so what follows is unchanged.
     Returns (estimator, "hit" | "miss" | "off")."""
     cache = kappa_cache_dir(cfg.get("kappa_cache", "auto"))
-    if cache is None or cfg.kappa.name == "none":
-        return pretrain_kappa(
-            cfg.kappa, cfg.env, runner_factory, obs_dim, act_dim, int(cfg.seed)
-        ), "off"
+    if cache is None or cfg.kappa.name == "none" or agent_key is None:
+        return pretrain_kappa(cfg.kappa, cfg.env, agent, obs_dim, act_dim, int(cfg.seed)), "off"
     key_src = json.dumps(
         {
             "v": KAPPA_CACHE_VERSION,
-            "ckpt": file_sha1(ckpt_path),
+            "ckpt": agent_key if isinstance(agent_key, str) else file_sha1(agent_key),
             "env": OmegaConf.to_container(cfg.env, resolve=True),
             "kappa": OmegaConf.to_container(cfg.kappa, resolve=True),
             "seed": int(cfg.seed),
@@ -98,7 +113,7 @@ def cached_pretrain_kappa(cfg, ckpt_path: Path, runner_factory, obs_dim: int, ac
             return est, "hit"
         except Exception:  # a damaged or foreign file: fit again and overwrite it
             pass
-    est = pretrain_kappa(cfg.kappa, cfg.env, runner_factory, obs_dim, act_dim, int(cfg.seed))
+    est = pretrain_kappa(cfg.kappa, cfg.env, agent, obs_dim, act_dim, int(cfg.seed))
     try:
         cache.mkdir(parents=True, exist_ok=True)
         atomic_torch_save(

@@ -11,6 +11,14 @@ import pandas as pd
 import torch
 from tqdm.auto import tqdm
 
+from epistrap.agents.adapters.checkpoint import RunnerAgent
+from epistrap.agents.protocol import (
+    act_batch,
+    agent_memory,
+    check_agent,
+    set_deterministic,
+    start_batch,
+)
 from epistrap.agents.rollout import PolicyRunner
 from epistrap.evaluation.components import DISStep, KappaTracker, RegimeTracker
 from epistrap.evaluation.envbatch import EnvBatch
@@ -27,8 +35,9 @@ class Evaluation:
     def __init__(self, cfg, actor, *, conditions, episodes, estimator, trace_episodes,
                  tau_low, tau_high, trained, metrics):  # fmt: skip
         self.batch = b = EnvBatch(cfg, conditions, episodes)
-        self.runner = PolicyRunner(actor, b.n, deterministic=bool(cfg.deterministic),
-                                   seeds=b.seeds())  # fmt: skip  # paired action noise too
+        self.runner = policy_agent(actor, bool(cfg.deterministic))
+        start_batch(self.runner, b.n, seeds=b.seeds())  # paired action noise too
+        self.act_dim = int(b.action_space.shape[0])
         self.kappa = KappaTracker(estimator, b.jobs, b.info_of, b.obs_dim)
         lam, alpha_auto = trained.get("lambda", np.nan), trained.get("alpha_auto", np.nan)
         self.regime = RegimeTracker(cfg.regime, b.n, tau_low, tau_high, alpha_auto)
@@ -40,21 +49,15 @@ class Evaluation:
         self.timing = dict.fromkeys(TIMERS, 0.0)
         self.max_t = int(cfg.env.max_episode_steps)
 
-    def _memory(self) -> np.ndarray | None:
-        state = self.runner.state
-        if not state:
-            return None
-        return torch.cat([v.reshape(self.batch.n, -1) for v in state.values()], -1).numpy()
-
     def step(self, t: int, obs: np.ndarray) -> StepData:
         b, clock = self.batch, time.perf_counter
         t0 = clock()
         stepped = b.alive.copy()
-        act = self.runner.act(obs)
+        act = act_batch(self.runner, obs, self.act_dim)
         dis = np.zeros(b.n, dtype=bool)
         if self.dis is not None:
             act, dis = self.dis.choose(obs, act, self.regime.previous, stepped)
-        memory = self._memory()
+        memory = agent_memory(self.runner, b.n)
         t1 = clock()
         env = b.step(obs, act)
         t2 = clock()
@@ -106,6 +109,16 @@ class Evaluation:
         return out
 
 
+def policy_agent(actor, deterministic: bool):
+    """The protocol agent (:mod:`epistrap.agents.protocol`) the driver steps: ``actor`` itself
+    when it is one, else an epistrap actor module (``load_actor``) in a :class:`PolicyRunner`,
+    whose ``memory()`` is its recurrent state."""
+    if isinstance(actor, torch.nn.Module):
+        return RunnerAgent.of_actor(actor, deterministic, runner_cls=PolicyRunner)
+    set_deterministic(check_agent(actor, "run_conditions"), deterministic)
+    return actor
+
+
 def run_conditions(
     cfg,
     actor,
@@ -121,6 +134,7 @@ def run_conditions(
     metrics: list[type[Metric]] | None = None,
 ) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
     """Roll out |conditions| x episodes envs in lockstep. Returns (episodes, trace, timing).
+    ``actor``: an epistrap actor module or a protocol agent (docs/protocol.md).
     ``regime=adaptive`` acts on the previous step's regime (:mod:`epistrap.regime.adaptive`).
     ``trained``: the trainer's evaluation data (``lambda``: its λ, logged only; ``alpha_auto``:
     its tuned α under ``alpha_schedule=auto``, logged instead of α(κ)); ``metrics``: the metric
