@@ -93,6 +93,22 @@ def evaluate_overrides(agent, *, stressor, episodes, kappa, seed, label, progres
     return [*ovs, *map(str, overrides)], obj
 
 
+def compose_evaluate(overrides: list[str]):
+    """The ``epistrap evaluate`` config of ``overrides``, with the command line's one-line
+    checks first (unknown group options, unknown keys) and any other composition error in one
+    line too."""
+    from epistrap.compose import compose_config
+    from epistrap.hydra_app import check_group_overrides, check_override_keys
+
+    check_group_overrides(overrides)
+    check_override_keys("evaluate", overrides)
+    try:
+        return compose_config("evaluate", overrides)
+    except Exception as e:  # noqa: BLE001 - Hydra's and OmegaConf's errors, in one line
+        first = (str(e).strip().splitlines() or [type(e).__name__])[0]
+        raise EpistrapError(f"cannot compose the evaluate config: {first}") from None
+
+
 def evaluate(
     agent=None,
     *,
@@ -112,13 +128,12 @@ def evaluate(
     on the command line); ``episodes``, ``kappa`` (a ``conf/kappa`` option), ``seed``,
     ``label`` (``agent_label``): those keys; ``overrides``: any other Hydra overrides, applied
     last. The files go to ``out_dir`` when given, else to a temporary dir removed afterwards."""
-    from epistrap.compose import compose_config
     from epistrap.evaluate import evaluate_frames
 
     ovs, obj = evaluate_overrides(agent, stressor=stressor, episodes=episodes, kappa=kappa,
                                   seed=seed, label=label, progress=progress,
                                   overrides=overrides)  # fmt: skip
-    cfg = compose_config("evaluate", ovs)
+    cfg = compose_evaluate(ovs)
     if out_dir is not None:
         summary, eps, trace = evaluate_frames(cfg, Path(out_dir), agent=obj)
         return Result(eps, trace, summary, Path(out_dir))
