@@ -17,4 +17,18 @@ COMMANDS = {
     ),
     "analyze": "interaction-effect tables, statistics and plots from a sweep dir",
     "ship": "ship a training run as a named agent (--select: its checkpoint by validation seeds)",
+    "train-belief": "train (and ship=true: ship) an amortised belief over theta (Hydra overrides)",
 }
+
+
+def _alias_hyphenated() -> None:
+    """``epistrap train-belief`` -> :mod:`epistrap.commands.train_belief`: the dispatcher imports
+    ``epistrap.commands.<command>`` as written, and a module name cannot hold a hyphen."""
+    import sys
+
+    from epistrap.commands import train_belief
+
+    sys.modules[f"{__name__}.train-belief"] = train_belief
+
+
+_alias_hyphenated()

@@ -1,0 +1,227 @@
+"""Training data for the belief (paper Sec. 5.3: the prior p(θ) of randomised training): N envs
+in lockstep, each episode's stressor drawn by :class:`~epistrap.envs.randomize.StressorSampler`
+from the prior (so θ comes from the privileged channel of the real wrappers), each episode's
+behaviour drawn from a policy mixture — the shipped agents (``load_actor`` + ``PolicyRunner``,
+greedy) with Gaussian action noise of a few levels, and uniformly random actions — so the
+belief is not tied to one gait. Every draw is a function of (seed, env index, episode index),
+and the policies are deterministic given their inputs: the same seed gives the same data.
+
+The data is one dict of arrays (rows of all episodes back to back; :data:`ROW_FIELDS`,
+:data:`EPISODE_FIELDS`), saved as ``data.npz``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from epistrap.belief.spec import BeliefSpec
+from epistrap.belief.targets import row_targets
+
+#: per row: o_t, a_t (sent after o_t; 0 on an episode's last row), θ of the transition into o_t,
+#: observation kind and hidden dims of o_t
+ROW_FIELDS = ("obs", "act", "theta", "obs_kind", "hidden")
+EPISODE_FIELDS = (
+    "ep_start",
+    "ep_len",
+    "ep_env",
+    "ep_episode",
+    "ep_policy",
+    "ep_noise",
+    "ep_onset",
+    "ep_observation",
+    "ep_dynamics",
+)
+RANDOM = "random"
+
+
+class PolicyMixture:
+    """Greedy actions of every named shipped agent for all N envs at once (their memories see
+    every env's observations; only the drawn one's action is sent)."""
+
+    def __init__(self, names, n: int, obs_dim: int, env_name: str):
+        from epistrap.agents.rollout import PolicyRunner, load_actor
+        from epistrap.paths import resolve_checkpoint
+
+        self.runners = {}
+        for name in names:
+            if name != RANDOM:
+                actor = load_actor(resolve_checkpoint(name)[0], obs_dim, env_name)[0]
+                self.runners[name] = PolicyRunner(actor, n)
+
+    def act(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+        return {name: r.act(obs) for name, r in self.runners.items()}
+
+    def sent(self, i: int, action: np.ndarray) -> None:
+        """The action env i really sent (noise included) is each agent's previous action."""
+        import torch
+
+        for r in self.runners.values():
+            if r.prev_action_dim:
+                r.last_action[i] = torch.as_tensor(action, dtype=torch.float32)
+
+    def reset(self, i: int) -> None:
+        for r in self.runners.values():
+            r.reset(np.array([i]))
+
+
+def draw_behaviour(seed: int, env_index: int, episode: int, policies, noise_levels):
+    """(policy name, action-noise std, noise generator) of one episode."""
+    rng = np.random.default_rng([int(seed), int(env_index), int(episode), 0xBE11])
+    w = np.array([float(p["weight"]) for p in policies])
+    name = str(policies[int(rng.choice(len(policies), p=w / w.sum()))]["name"])
+    noise = float(noise_levels[int(rng.integers(len(noise_levels)))]) if noise_levels else 0.0
+    return name, (0.0 if name == RANDOM else noise), rng
+
+
+class _Episode:
+    def __init__(self, meta: dict):
+        self.meta = meta
+        self.rows: dict[str, list] = {k: [] for k in ROW_FIELDS}
+
+    def add(self, obs, privileged: dict, spec: BeliefSpec, first: bool) -> None:
+        tg = row_targets(privileged, spec, first)
+        self.rows["obs"].append(np.asarray(obs, dtype=np.float32))
+        self.rows["theta"].append(tg["theta"].astype(np.float32))
+        self.rows["obs_kind"].append(tg["obs_kind"])
+        self.rows["hidden"].append(tg["hidden"])
+
+    def arrays(self, act_dim: int) -> dict[str, np.ndarray]:
+        act = self.rows["act"] + [np.zeros(act_dim, dtype=np.float32)]
+        out = {k: np.stack(v) for k, v in self.rows.items() if k != "act"}
+        out["act"] = np.stack(act).astype(np.float32)
+        out["obs_kind"] = out["obs_kind"].astype(np.int8)
+        return out
+
+
+def pack(episodes: list[dict], metas: list[dict]) -> dict[str, np.ndarray]:
+    """Episodes (dicts of row arrays) and their metadata -> one data dict."""
+    lens = np.array([len(e["obs"]) for e in episodes], dtype=np.int64)
+    data = {k: np.concatenate([e[k] for e in episodes]) for k in ROW_FIELDS}
+    data["ep_len"] = lens
+    data["ep_start"] = np.concatenate([[0], np.cumsum(lens)[:-1]]).astype(np.int64)
+    for k in EPISODE_FIELDS[2:]:
+        data[k] = np.asarray([m[k[3:]] for m in metas])
+    return data
+
+
+def save_data(data: dict, path: Path, spec: BeliefSpec, key: str) -> None:
+    import json
+
+    from epistrap.utils.io import _atomic
+
+    extra = {"spec_json": np.asarray(json.dumps(spec.to_dict())), "key": np.asarray(key)}
+
+    def write(tmp: str) -> None:
+        with open(tmp, "wb") as f:  # a file object: numpy adds no .npz suffix
+            np.savez_compressed(f, **data, **extra)
+
+    _atomic(Path(path), write)
+
+
+def load_data(path: Path) -> tuple[dict[str, np.ndarray], dict, str]:
+    """(data, spec dict, key) of a ``data.npz``."""
+    import json
+
+    with np.load(path, allow_pickle=False) as z:
+        data = {k: z[k] for k in z.files if k not in ("spec_json", "key")}
+        return data, json.loads(str(z["spec_json"])), str(z["key"])
+
+
+def _meta(env, i: int, policy: str, noise: float) -> dict[str, Any]:
+    from epistrap.envs.make import describe_half
+
+    cur = env.current
+    return {
+        "env": i,
+        "episode": env.episode,
+        "policy": policy,
+        "noise": noise,
+        "onset": int(cur["onset"]),
+        "observation": describe_half(cur["observation"], env.env_cfg),
+        "dynamics": describe_half(cur["dynamics"], env.env_cfg),
+    }
+
+
+class _Collector:
+    """The lockstep loop of :func:`collect` (one object so each piece stays small)."""
+
+    def __init__(self, bcfg, prior, env_cfg, spec: BeliefSpec, seed: int):
+        from epistrap.envs.make import make_base_env
+        from epistrap.envs.randomize import RandomizedStressorEnv, StressorSampler
+
+        self.bcfg, self.spec, self.seed = bcfg, spec, int(seed)
+        self.n = int(bcfg.envs)
+        self.policies = [dict(name=str(p.name), weight=float(p.weight)) for p in bcfg.policies]
+        self.noise = [float(x) for x in bcfg.action_noise]
+        sampler = StressorSampler(prior, env_cfg, self.seed)
+        self.envs = [
+            RandomizedStressorEnv(make_base_env(env_cfg), env_cfg, sampler, i)
+            for i in range(self.n)
+        ]
+        self.space = self.envs[0].action_space
+        self.mix = PolicyMixture(
+            [p["name"] for p in self.policies], self.n, spec.obs_dim, str(env_cfg.name)
+        )
+        self.done: list[dict] = []
+        self.metas: list[dict] = []
+        self.rows = 0
+
+    def start(self, i: int, seed: int | None = None) -> np.ndarray:
+        obs, info = self.envs[i].reset(seed=seed)
+        ep = self.envs[i].episode
+        policy, noise, rng = draw_behaviour(self.seed, i, ep, self.policies, self.noise)
+        self.cur[i] = _Episode(_meta(self.envs[i], i, policy, noise))
+        self.rng[i] = rng
+        self.cur[i].add(obs, info["privileged"], self.spec, first=True)
+        self.mix.reset(i)
+        return obs
+
+    def action(self, i: int, greedy: dict[str, np.ndarray]) -> np.ndarray:
+        meta, rng = self.cur[i].meta, self.rng[i]
+        lo, hi = self.space.low, self.space.high
+        if meta["policy"] == RANDOM:
+            return rng.uniform(lo, hi).astype(np.float32)
+        a = greedy[meta["policy"]][i] + meta["noise"] * rng.standard_normal(lo.shape)
+        return np.clip(a, lo, hi).astype(np.float32)
+
+    def finish(self, i: int) -> None:
+        ep = self.cur[i]
+        self.done.append(ep.arrays(self.spec.act_dim))
+        self.metas.append(ep.meta)
+        self.rows += len(ep.rows["obs"])
+
+    def run(self, steps: int, bar) -> dict[str, np.ndarray]:
+        self.cur: list[_Episode | None] = [None] * self.n
+        self.rng: list = [None] * self.n
+        obs = np.stack([self.start(i, seed=self.seed * 1000 + i) for i in range(self.n)])
+        active = np.ones(self.n, dtype=bool)
+        while active.any():
+            greedy = self.mix.act(obs)
+            for i in np.flatnonzero(active):
+                a = self.action(i, greedy)
+                self.cur[i].rows["act"].append(a)
+                self.mix.sent(i, a)
+                o, _, term, trunc, info = self.envs[i].step(a)
+                self.cur[i].add(o, info["privileged"], self.spec, first=False)
+                obs[i] = o
+                bar.update(1)
+                if term or trunc:
+                    self.finish(i)
+                    if self.rows + sum(len(c.rows["obs"]) for c in self.cur if c) < steps:
+                        obs[i] = self.start(i)
+                    else:
+                        active[i], self.cur[i] = False, None
+        return pack(self.done, self.metas)
+
+
+def collect(bcfg, prior, env_cfg, spec: BeliefSpec, seed: int, progress: bool = False):
+    """About ``bcfg.data_steps`` rows (whole episodes; the run stops starting new ones once the
+    rows collected and under way reach it) from the prior and the policy mixture."""
+    from tqdm.auto import tqdm
+
+    steps = int(bcfg.data_steps)
+    with tqdm(total=steps, desc="belief data", unit="step", disable=not progress) as bar:
+        return _Collector(bcfg, prior, env_cfg, spec, seed).run(steps, bar)
