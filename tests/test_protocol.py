@@ -189,6 +189,23 @@ def test_agent_source_with_checkpoint_or_unknown_kind_is_one_line(tmp_path):
         run(tmp_path, "agent_source=onnx:x.onnx")
 
 
+def test_multirun_sweeps_over_agent_sources_like_checkpoints(sb3_models, tmp_path):
+    import json
+
+    sd, zips = tmp_path / "sweep", [sb3_models / "ppo.zip", sb3_models / "rec.zip"]
+    r = subprocess.run(
+        [sys.executable, "-m", "epistrap.cli", "multirun", "sweep=tiny", "+observation=mask1",
+         "+dynamics=delay1", *TINY[1:], f"agent_source=sb3:{zips[0]},sb3:{zips[1]}",
+         f"hydra.sweep.dir={sd}", "hydra.launcher.n_jobs=1"],
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stdout + r.stderr
+    agents = [json.loads((sd / str(i) / "summary.json").read_text())["agent"] for i in (0, 1)]
+    assert agents == [f"sb3-{sha8(z)}" for z in zips]
+    effects = pd.read_csv(sd / "analysis" / "interaction_effects.csv")
+    assert sorted(effects.agent) == sorted(agents)  # one configuration per agent, not merged
+
+
 # ------------------------------------------------------------------ Python callables
 class ZeroAgent:
     """Zero torques; counts its resets (a protocol agent without memory())."""
