@@ -112,6 +112,11 @@ def load_evaluated_agent(cfg: DictConfig, env: EnvInfo, agent=None) -> Evaluated
             f"agent_source={source} and checkpoint={cfg.checkpoint}: give one of them"
         )
     if agent is not None:
+        if source is not None or cfg.checkpoint is not None:
+            raise EpistrapError(
+                f"an agent object and {'agent_source' if source else 'checkpoint'}="
+                f"{source or cfg.checkpoint}: give one of them"
+            )
         check_agent(agent, "evaluate(agent=...)")
         loaded = LoadedAgent(agent, python_agent_id(agent), None, f"python:{type(agent).__name__}")
         ev = EvaluatedAgent(agent, loaded, None, {})

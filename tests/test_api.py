@@ -85,6 +85,8 @@ def test_bad_input_is_one_line():
         api.evaluate(Constant(), overrides=TINY)  # no stressor: no stressor.onset either
     with pytest.raises(EpistrapError, match="unknown kappa"):
         api.evaluate(Constant(), kappa="nope", overrides=TINY)
+    with pytest.raises(EpistrapError, match="an agent object and checkpoint=nominal"):
+        api.evaluate(Constant(), stressor="combined", overrides=[*TINY, "checkpoint=nominal"])
     with pytest.raises(EpistrapError, match="not a shipped agent"):
         api.evaluate("no_such_agent", stressor="combined", overrides=TINY)
 
