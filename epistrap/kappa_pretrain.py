@@ -84,9 +84,9 @@ def kappa_cache_dir(setting: str | None) -> Path | None:
 def cached_pretrain_kappa(cfg, agent_key, agent, obs_dim: int, act_dim: int):
     """:func:`pretrain_kappa`, cached on disk. ``agent_key``: the agent's identity in the cache
     key (a checkpoint path: its file's sha1; a string: as given; None: no cache, status "off").
-    The pre-trained estimator depends on the agent,
-    the env, the κ config, the seed and greedy/sampled actions only — not on the stressor — so
-    the jobs of a sweep that share a seed share one fit (a paper sweep fits 4 per agent, not 120).
+    The pre-trained estimator depends on the agent, the env, the κ config, the seed and
+    greedy/sampled actions only — not on the stressor — so the jobs of a sweep that share a
+    seed share one fit (a paper sweep fits 4 per agent, not 120).
     A hit also restores torch's RNG state as the fit left it, so what follows is unchanged.
     Returns (estimator, "hit" | "miss" | "off")."""
     cache = kappa_cache_dir(cfg.get("kappa_cache", "auto"))
