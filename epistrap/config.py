@@ -451,6 +451,12 @@ class BeliefConfig:
     action_lags: int = 4
     delta_features: bool = True
     zero_flags: bool = True
+    #: innovation features: residuals of a frozen nominal one-step model for each action lag
+    #: (epistrap/belief/nominal.py; needs delta_features and action_lags >= 1)
+    residuals: bool = False
+    #: the nominal model: hidden width of its two layers, epochs of its fit (stage 1)
+    nominal_width: int = 128
+    nominal_epochs: int = 8
     #: p(theta): the randomize distribution episodes are drawn from (+randomize=NAME replaces it)
     prior: RandomizeConfig = field(default_factory=RandomizeConfig)
     #: training data: rows (env steps, whole episodes), envs in lockstep, behaviour mixture and

@@ -278,3 +278,81 @@ def test_cli_bad_name_exits_2_with_one_line_and_writes_nothing(tmp_path):
     assert r.returncode == 2 and len(lines) == 1, r.stderr[-500:]
     assert "belief.heads contains 'nope'" in lines[0]
     assert not {"data.npz", "belief.pt", "train_state.pt"} & {p.name for p in run.glob("*")}
+
+
+# ------------------------------------------------------------------ train-belief end to end
+TINY = [
+    "belief.data_steps=300",
+    "belief.envs=2",
+    "belief.policies=[{name: random, weight: 1}]",
+    "belief.epochs=1",
+    "belief.batch_episodes=4",
+    "belief.chunk=20",
+    "belief.hidden=16",
+    "belief.eval_every=4",
+    "belief.checkpoint_every=4",
+    "belief.residuals=true",
+    "progress=false",
+]
+
+
+def test_train_belief_writes_resumes_and_ships(tmp_path, monkeypatch):
+    import pandas as pd
+
+    from epistrap.belief import train as T
+    from epistrap.compose import compose_config
+
+    first = T.train_belief(compose_config("train_belief", TINY), tmp_path / "a")
+    files = {p.name for p in (tmp_path / "a").iterdir()}
+    assert {"data.npz", "train_state.pt", "belief_log.csv", "belief.pt", "summary.json"} <= files
+    log = pd.read_csv(tmp_path / "a" / "belief_log.csv")
+    assert {
+        "step",
+        "loss",
+        "loss_dyn_kind",
+        "loss_delay",
+        "loss_scale_mass",
+        "loss_hidden",
+        "val_nll",
+        "val_kind_acc",
+        "val_obs_kind_acc",
+    } <= set(log.columns)
+    again = compose_config("train_belief", [*TINY, "belief.epochs=2", f"resume={tmp_path / 'a'}"])
+    second = T.train_belief(again, tmp_path / "b")
+    assert second["updates"] > first["updates"] and second["epochs"] == 2
+    log2 = pd.read_csv(tmp_path / "b" / "belief_log.csv")
+    pd.testing.assert_frame_equal(log2.iloc[: len(log) - 1], log.iloc[: len(log) - 1])
+    with pytest.raises(EpistrapError, match="another belief model"):
+        T.train_belief(
+            compose_config("train_belief", [*TINY, "belief.hidden=8", f"resume={tmp_path / 'a'}"]),
+            tmp_path / "c",
+        )
+    monkeypatch.setattr(T, "belief_dir", lambda name: tmp_path / "assets" / f"{name}_belief")
+    T.ship_belief(tmp_path / "b", "walker2d")
+    b = Belief.load(tmp_path / "assets" / "walker2d_belief", obs_dim=17, env_id="Walker2d-v5")
+    b.reset(3)
+    post = b.step(np.ones((3, 17)), np.zeros((3, 6)))
+    assert post.p_kind.shape == (3, 5) and post.p_hidden.shape == (3, 17)
+
+
+def test_the_shipped_belief_streams_on_walker2d_and_refuses_hopper():
+    from epistrap.belief.api import belief_dir
+    from epistrap.compose import compose_config
+    from epistrap.envs import make_env
+
+    if not (belief_dir("walker2d") / "belief.pt").is_file():
+        pytest.skip("no shipped belief in this install")
+    with pytest.raises(EpistrapError, match="but env Hopper-v5 has obs dim 11"):
+        Belief.load("walker2d", obs_dim=11, env_id="Hopper-v5")
+    b = Belief.load("walker2d", obs_dim=17, env_id="Walker2d-v5")
+    cfg = compose_config("evaluate", ["+stressor=combined", "stressor.onset=5"])
+    env = make_env(cfg.env, cfg.stressor, "C4")
+    obs, _ = env.reset(seed=0)
+    b.reset(1)
+    prev, rng = np.zeros(6), np.random.default_rng(0)
+    for _ in range(30):
+        post = b.step(obs[None], prev[None])
+        prev = rng.uniform(-1, 1, 6)
+        obs = env.step(prev)[0]
+    cols = summary_columns(post)
+    assert cols["belief_obs_kind"][0] == "mask" and cols["belief_masked_max"][0] > 0.5

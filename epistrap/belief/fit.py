@@ -18,6 +18,7 @@ import torch
 
 from epistrap.belief.features import episode_features
 from epistrap.belief.model import BeliefNet
+from epistrap.belief.nominal import fit_nominal, nominal_rows
 from epistrap.belief.targets import targets_from_theta
 
 
@@ -53,7 +54,7 @@ def group_by_length(lens: np.ndarray, episodes: np.ndarray, size: int) -> list[n
 class BeliefFitter:
     """Truncated-BPTT training of ``net`` on ``data`` (see the module docstring)."""
 
-    def __init__(self, net: BeliefNet, data: dict, tcfg, seed: int = 0):
+    def __init__(self, net: BeliefNet, data: dict, tcfg, seed: int = 0, fresh: bool = True):
         self.net, self.cfg, self.seed = net, tcfg, int(seed)
         self.rows = prepare(net, data)
         self.start, self.lens = data["ep_start"], data["ep_len"]
@@ -63,8 +64,16 @@ class BeliefFitter:
             [np.arange(self.start[e], self.start[e] + self.lens[e]) for e in self.train_eps]
         )
         net.set_normaliser(self.rows["x"][torch.from_numpy(train_rows)])
+        self.nominal_mse = float("nan")
+        if net.nominal is not None:  # stage 1 (``nominal.py``); a resumed state brings its own
+            idx = nominal_rows(self.rows, self.start, self.lens, self.train_eps)
+            epochs = int(getattr(tcfg, "nominal_epochs", 8))
+            self.nominal_mse = fit_nominal(net, self.rows, idx, epochs, seed) if fresh else 0.0
+            for p in net.nominal.parameters():
+                p.requires_grad_(False)
+        params = [p for n, p in net.named_parameters() if not n.startswith("nominal.")]
         self.opt = torch.optim.Adam(
-            net.parameters(), lr=float(tcfg.lr), weight_decay=float(tcfg.weight_decay)
+            params, lr=float(tcfg.lr), weight_decay=float(tcfg.weight_decay)
         )
         chunk = int(tcfg.chunk)
         per_epoch = sum(-(-int(self.lens[b].max()) // chunk) for b in self.batches)

@@ -15,19 +15,32 @@ from torch import nn
 
 from epistrap.belief.features import FeatureSpec
 from epistrap.belief.heads import BernoulliHead, CategoricalHead, ScaleHead
+from epistrap.belief.nominal import NominalModel
 from epistrap.belief.spec import BeliefSpec
 
 FORMAT = "epistrap-belief-v1"
 
 
 class BeliefNet(nn.Module):
-    def __init__(self, spec: BeliefSpec, fs: FeatureSpec, hidden: int = 128, components: int = 1):
+    def __init__(
+        self,
+        spec: BeliefSpec,
+        fs: FeatureSpec,
+        hidden: int = 128,
+        components: int = 1,
+        residuals: bool = False,
+        nominal_width: int = 128,
+    ):
         super().__init__()
         self.spec, self.fs = spec, fs
         self.hidden, self.components = int(hidden), int(components)
         self.register_buffer("f_mean", torch.zeros(fs.dim))
         self.register_buffer("f_std", torch.ones(fs.dim))
-        self.inp = nn.Sequential(nn.Linear(fs.dim, hidden), nn.ELU())
+        #: innovation features of a frozen nominal model (``nominal.py``), or None
+        self.nominal = NominalModel(fs, nominal_width) if residuals else None
+        self.nominal_width = int(nominal_width)
+        extra = fs.action_lags * fs.obs_dim if residuals else 0
+        self.inp = nn.Sequential(nn.Linear(fs.dim + extra, hidden), nn.ELU())
         self.gru = nn.GRU(hidden, hidden, batch_first=True)
         self.trunk = nn.Sequential(nn.Linear(hidden, hidden), nn.ELU())
         heads = {"dyn_kind": CategoricalHead(hidden, len(spec.dyn_kinds))}
@@ -49,7 +62,10 @@ class BeliefNet(nn.Module):
     def forward(self, x: torch.Tensor, h0: torch.Tensor | None = None):
         """``x [B, T, dim]`` raw features -> (head outputs ``[B, T, ...]``, h ``[1, B, H]``);
         normalised features are clipped to ±10 (a flag never on in training stays bounded)."""
-        z = self.inp(((x - self.f_mean) / self.f_std).clamp(-10.0, 10.0))
+        z = ((x - self.f_mean) / self.f_std).clamp(-10.0, 10.0)
+        if self.nominal is not None:
+            z = torch.cat([z, self.nominal.residuals(x, self.f_mean, self.f_std)], -1)
+        z = self.inp(z)
         y, h = self.gru(z, h0)
         y = self.trunk(y)
         return {name: head(y) for name, head in self.heads.items()}, h
@@ -80,7 +96,12 @@ class BeliefNet(nn.Module):
         return per
 
     def describe(self) -> dict:
-        return {"hidden": self.hidden, "components": self.components}
+        return {
+            "hidden": self.hidden,
+            "components": self.components,
+            "residuals": self.nominal is not None,
+            "nominal_width": self.nominal_width,
+        }
 
 
 def save_belief(net: BeliefNet, path, extra: dict) -> None:

@@ -27,6 +27,8 @@ from epistrap.belief.spec import BeliefSpec, check_heads, spec_from_prior
 from epistrap.utils import EpistrapError, atomic_torch_save, atomic_write_text
 
 POSITIVE = (
+    "nominal_width",
+    "nominal_epochs",
     "data_steps",
     "envs",
     "hidden",
@@ -62,6 +64,11 @@ def check_config(cfg) -> None:
         raise EpistrapError(
             f"belief.action_lags={b.action_lags} / val_frac={b.val_frac}: "
             "need action_lags >= 0 and 0 <= val_frac < 1"
+        )
+    if b.residuals and (int(b.action_lags) < 1 or not b.delta_features):
+        raise EpistrapError(
+            f"belief.residuals=true needs delta_features=true and action_lags >= 1 "
+            f"(got {b.delta_features}, {b.action_lags})"
         )
     for i, p in enumerate(b.policies):
         if p.name not in (*AGENTS, RANDOM) or float(p.weight) <= 0:
@@ -147,7 +154,9 @@ def build_net(cfg, spec: BeliefSpec) -> BeliefNet:
     fs = FeatureSpec(
         spec.obs_dim, spec.act_dim, int(b.action_lags), bool(b.delta_features), bool(b.zero_flags)
     )
-    return BeliefNet(spec, fs, int(b.hidden), int(b.scale_components))
+    return BeliefNet(
+        spec, fs, int(b.hidden), int(b.scale_components), bool(b.residuals), int(b.nominal_width)
+    )
 
 
 def resume_state(value) -> tuple[dict | None, Path | None]:
@@ -186,6 +195,7 @@ def write_outputs(cfg, run_dir: Path, fitter: BeliefFitter, data_src: str) -> di
         "epochs": fitter.epoch,
         "wall_s": round(fitter.wall, 1),
         "data": data_src,
+        "nominal_mse": fitter.nominal_mse,
         **{k: last[k] for k in last if k.startswith("val_")},
     }
     atomic_write_csv(pd.DataFrame(fitter.log), run_dir / "belief_log.csv")
@@ -224,7 +234,7 @@ def train_belief(cfg, run_dir: Path) -> dict:
     if state is not None:
         _check_resume(state, net, cfg.resume)
     data, data_src = get_data(cfg, run_dir, spec, source)
-    fitter = BeliefFitter(net, data, cfg.belief, int(cfg.seed))
+    fitter = BeliefFitter(net, data, cfg.belief, int(cfg.seed), fresh=state is None)
     if state is not None:
         fitter.load_state_dict(state["fitter"])
 
