@@ -479,6 +479,8 @@ class BeliefConfig:
     #: train_state.pt every N updates; a belief_log.csv row (validation) every N updates
     checkpoint_every: int = 500
     eval_every: int = 250
+    #: ship the weights of the logged step with the lowest validation NLL (false: the last)
+    select_best: bool = False
     torch_threads: int = 1
 
 

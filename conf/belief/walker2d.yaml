@@ -4,11 +4,18 @@
 defaults: [schema, _self_]
 name: walker2d
 checkpoint: walker2d
+# innovation features of a frozen nominal one-step model (epistrap/belief/nominal.py)
+residuals: true
+nominal_width: 256
+nominal_epochs: 30
+data_steps: 800000
+epochs: 30
+select_best: true
 # p(theta) (paper Sec. 5.3): the `joint` randomize preset (each half on independently) widened
-# to every mask of the paper grid (1-6 joint angles) and shifted off the values that are
-# nominal (a 0-step delay, a 0-dim mask, noise below 0.02 are no perturbation to identify);
-# onset in [0, 200] instead of [0, 300]: many episodes end in a fall, so an earlier onset gives
-# more shifted rows to learn from.
+# to every mask of the paper grid (1-6 joint angles), without the shifts no sensor can tell from
+# nominal (a 0-step delay, a 0-dim mask, noise below 0.02; mass within x[0.85, 1.15]; more grip
+# than nominal; gear above x0.85: docs/belief.md, "alternatives"), onset in [0, 200] (many
+# episodes end in a fall: an earlier onset gives more shifted rows to learn from).
 prior:
   name: belief_walker2d
   mode: joint
@@ -20,6 +27,7 @@ prior:
     - {kind: noise, ranges: {std: [0.02, 0.1]}, weight: 1.0}
   dynamics:
     - {kind: action_delay, ranges: {steps: [1.0, 3.0]}}
-    - {kind: mass, ranges: {scale: [0.5, 2.0]}}
-    - {kind: friction, ranges: {scale: [0.3, 1.5]}}
-    - {kind: gear, ranges: {scale: [0.5, 1.0]}}
+    - {kind: mass, ranges: {scale: [0.5, 0.85]}, weight: 0.4}
+    - {kind: mass, ranges: {scale: [1.15, 2.0]}, weight: 0.6}
+    - {kind: friction, ranges: {scale: [0.3, 0.7]}}
+    - {kind: gear, ranges: {scale: [0.5, 0.85]}}

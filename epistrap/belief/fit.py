@@ -80,6 +80,8 @@ class BeliefFitter:
         self.total = max(1, per_epoch * int(tcfg.epochs))
         self.update, self.epoch, self.pos, self.rows_seen, self.wall = 0, 0, 0, 0, 0.0
         self.log: list[dict] = []
+        #: the weights of the logged step with the lowest validation NLL (``select_best``)
+        self.best: dict | None = None
         self._window: list[dict] = []
 
     def batch(self, eps: np.ndarray) -> tuple[dict, torch.Tensor]:
@@ -150,6 +152,9 @@ class BeliefFitter:
             row[name] = float(np.mean([w[k] for w in window]))
         row.update(self.validate())
         row["lr"], row["wall_s"] = self.lr_now(), round(self.wall, 2)
+        if self.best is None or row["val_nll"] < self.best["val_nll"]:
+            state = {k: v.clone() for k, v in self.net.state_dict().items()}
+            self.best = {"step": self.update, "val_nll": row["val_nll"], "net": state}
         self.log.append(row)
         self.last_eval = self.update
         return row
@@ -189,7 +194,17 @@ class BeliefFitter:
         return self.log
 
     def state_dict(self) -> dict:
-        keys = ("update", "epoch", "pos", "rows_seen", "wall", "log", "last_eval", "last_ckpt")
+        keys = (
+            "update",
+            "epoch",
+            "pos",
+            "rows_seen",
+            "wall",
+            "log",
+            "last_eval",
+            "last_ckpt",
+            "best",
+        )
         return {
             "net": self.net.state_dict(),
             "opt": self.opt.state_dict(),
@@ -201,3 +216,4 @@ class BeliefFitter:
         self.opt.load_state_dict(state["opt"])
         for k in ("update", "epoch", "pos", "rows_seen", "wall", "log", "last_eval", "last_ckpt"):
             setattr(self, k, state[k])
+        self.best = state.get("best")

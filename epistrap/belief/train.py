@@ -184,7 +184,8 @@ def write_outputs(cfg, run_dir: Path, fitter: BeliefFitter, data_src: str) -> di
 
     from epistrap.utils import atomic_write_csv
 
-    last = fitter.log[-1]
+    best = fitter.best if cfg.belief.select_best else None
+    last = next(r for r in fitter.log if r["step"] == best["step"]) if best else fitter.log[-1]
     summary = {
         "belief": cfg.belief.name,
         "env": cfg.env.gym_id,
@@ -198,6 +199,10 @@ def write_outputs(cfg, run_dir: Path, fitter: BeliefFitter, data_src: str) -> di
         "nominal_mse": fitter.nominal_mse,
         **{k: last[k] for k in last if k.startswith("val_")},
     }
+    if cfg.belief.select_best and fitter.best is not None:  # the best logged step's weights
+        fitter.net.load_state_dict(fitter.best["net"])
+        summary["selected_step"] = fitter.best["step"]
+        summary["selected_val_nll"] = fitter.best["val_nll"]
     atomic_write_csv(pd.DataFrame(fitter.log), run_dir / "belief_log.csv")
     atomic_write_text(run_dir / "belief_config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
     atomic_write_text(run_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
