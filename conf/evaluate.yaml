@@ -4,6 +4,7 @@ defaults:
   - env: walker2d
   - kappa: ensemble
   - regime: passive
+  - belief: none
   - _self_
   - experiment: default   # last, as in train.yaml: a preset's values win over those above
 # Top-level fields (checkpoint = the nominal agent, C1-C4, 10 episodes, 1 traced, seed 0, greedy

@@ -67,7 +67,22 @@ def validate_evaluate(cfg: DictConfig) -> tuple[float, float]:
         raise EpistrapError(f"seed={cfg.seed}: must be >= 0")
     if int(cfg.episodes) < 1:
         raise EpistrapError(f"episodes={cfg.episodes}: must be >= 1")
+    _validate_belief_kappa(cfg)
     return thresholds
+
+
+def _validate_belief_kappa(cfg: DictConfig) -> None:
+    """kappa.sigma_s / sigma_theta_source: known values, and a belief to read them from."""
+    k, has_belief = cfg.kappa, cfg.get("belief") is not None and cfg.belief.name != "none"
+    for key, allowed in (("sigma_s", ("told", "measured")),
+                         ("sigma_theta_source", ("ensemble", "belief"))):  # fmt: skip
+        value = k.get(key, allowed[0])
+        if value not in allowed:
+            raise EpistrapError(f"kappa.{key}={value!r}: expected one of {', '.join(allowed)}")
+        if value != allowed[0] and not has_belief:
+            raise EpistrapError(
+                f"kappa.{key}={value}: reads the belief over θ; add belief=walker2d (or another)"
+            )
 
 
 def check_label(cfg: DictConfig) -> str | None:
@@ -159,10 +174,11 @@ def evaluate_frames(
         cfg, ev.loaded.cache_key, ev.loaded.agent, obs_dim, act_dim
     )
     t_pre = time.perf_counter() - t_pre
+    belief = _load_belief(cfg, obs_dim)
     eps, trace, timing = run_conditions(
         cfg, ev.policy, conditions=list(cfg.conditions), episodes=int(cfg.episodes),
         estimator=estimator, trace_episodes=int(cfg.trace_episodes), tau_low=tau_low,
-        tau_high=tau_high, progress=bool(cfg.progress), trained=ev.trained,
+        tau_high=tau_high, progress=bool(cfg.progress), trained=ev.trained, belief=belief,
     )  # fmt: skip
     timing.update(kappa_pretrain_s=t_pre, kappa_cache=cache_status)
     meta = _meta(cfg, agent_id)
@@ -175,6 +191,15 @@ def evaluate_frames(
     summary["wall_s"] = time.perf_counter() - t_start
     atomic_write_text(run_dir / "summary.json", json.dumps(summary, indent=2, default=float))
     return summary, eps, trace
+
+
+def _load_belief(cfg: DictConfig, obs_dim: int):
+    """The belief ``belief=`` names (None for belief=none); one-line errors for another env."""
+    if cfg.get("belief") is None or cfg.belief.name == "none":
+        return None
+    from epistrap.belief import load_belief
+
+    return load_belief(cfg.belief, cfg.env, obs_dim)
 
 
 def _meta(cfg: DictConfig, agent_id: str) -> dict:

@@ -19,9 +19,14 @@ class KappaTracker:
     with its own stressor description); one that learns online gets a copy per condition, so
     each adapts to its own dynamics."""
 
-    def __init__(self, estimator, jobs, info_of, obs_dim: int):
+    def __init__(self, estimator, jobs, info_of, obs_dim: int, kappa_cfg=None):
         self.groups: list[tuple] = []  # (env indices, estimator copy, masked dims, delays)
         self.gives_info_gain = False
+        get = (lambda k, d: kappa_cfg.get(k, d)) if kappa_cfg is not None else (lambda k, d: d)
+        #: kappa.sigma_s=measured / sigma_theta_source=belief: from the belief (#20), not told
+        self.measured = get("sigma_s", "told") == "measured"
+        self.theta_from_belief = get("sigma_theta_source", "ensemble") == "belief"
+        self.c_tau = float(get("c_tau", 0.3))
         if estimator is None:
             return
         conditions = list(dict.fromkeys(c for c, _ in jobs))
@@ -40,14 +45,22 @@ class KappaTracker:
     def active(self) -> bool:
         return bool(self.groups)
 
-    def step(self, t: int, onset: int, obs, act, next_obs, stepped) -> KappaOut:
+    def step(self, t: int, onset: int, obs, act, next_obs, stepped, post=None) -> KappaOut:
+        """κ of step t; ``post``: the belief's posterior (kappa.sigma_s=measured and
+        sigma_theta_source=belief read it instead of the stressor description)."""
         out = KappaOut.empty(len(obs))
+        told = not self.measured or post is None
         for idx, est_c, masked, delays in self.groups:
+            if not told:  # what the belief measures: hidden dims, delay, from step 0 on
+                masked = post.p_hidden[idx] > 0.5
+                delays = measured_inputs(post)["delay_steps"][idx]
             # σ_s from the stressor in force at t; masked dims leave the MSE once o_{t+1} is
             # masked; ended envs feed no transition (the dual ensemble must not learn Δo = 0)
+            active = (t >= onset) if told else True
+            mask_active = (t + 1 >= onset) if told else True
             o = est_c.step(
-                obs[idx], act[idx], next_obs[idx], (t >= onset) & stepped[idx],
-                masked_dims=masked, delay_steps=delays, mask_active=(t + 1 >= onset) & stepped[idx],
+                obs[idx], act[idx], next_obs[idx], active & stepped[idx],
+                masked_dims=masked, delay_steps=delays, mask_active=mask_active & stepped[idx],
             )  # fmt: skip
             out.sigma_theta[idx], out.sigma_s[idx], out.kappa[idx] = (
                 o["sigma_theta"],
@@ -57,7 +70,23 @@ class KappaTracker:
             out.z_theta[idx] = o["z_theta"]
             if "info_gain" in o:  # estimators with gives_info_gain: online disagreement (Sec. 5.1)
                 out.info_gain[idx] = o["info_gain"]
+        if post is not None and (self.measured or self.theta_from_belief):
+            self._from_belief(out, post, stepped)
         return out
+
+    def _from_belief(self, out: KappaOut, post, stepped) -> None:
+        """σ_s (measured |M_t|/d and τ_t, Eq. sigma_s) and/or σ_θ (1 − P(nominal)) from the
+        belief; κ = σ_θ + σ_s again."""
+        from epistrap.belief.metrics import sigma_theta_from_belief
+        from epistrap.kappa.estimator import sigma_s
+
+        if self.measured:
+            m = measured_inputs(post)
+            s_s = sigma_s(m["po"], m["delay_steps"], self.c_tau)
+            out.sigma_s[:] = np.where(stepped, s_s, np.nan)
+        if self.theta_from_belief:
+            out.sigma_theta[:] = np.where(stepped, sigma_theta_from_belief(post), np.nan)
+        out.kappa[:] = out.sigma_theta + out.sigma_s
 
     def candidate_info_gain(self, obs: np.ndarray, cand: np.ndarray) -> np.ndarray:
         """Expected information of candidate actions ``cand`` [N, act] at ``obs`` (DIS)."""
@@ -65,6 +94,12 @@ class KappaTracker:
         for idx, est_c, _, _ in self.groups:
             out[idx] = est_c.candidate_info_gain(obs[idx], cand[idx])
         return out
+
+
+def measured_inputs(post) -> dict:
+    from epistrap.belief.metrics import measured_sigma_s_inputs
+
+    return measured_sigma_s_inputs(post)
 
 
 class RegimeTracker:

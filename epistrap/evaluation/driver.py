@@ -33,20 +33,28 @@ class Evaluation:
     """The components of one run, built once; :meth:`run` rolls it out."""
 
     def __init__(self, cfg, actor, *, conditions, episodes, estimator, trace_episodes,
-                 tau_low, tau_high, trained, metrics):  # fmt: skip
+                 tau_low, tau_high, trained, metrics, belief=None):  # fmt: skip
         self.batch = b = EnvBatch(cfg, conditions, episodes)
         self.runner = policy_agent(actor, bool(cfg.deterministic))
         start_batch(self.runner, b.n, seeds=b.seeds())  # paired action noise too
         self.act_dim = int(b.action_space.shape[0])
-        self.kappa = KappaTracker(estimator, b.jobs, b.info_of, b.obs_dim)
+        self.kappa = KappaTracker(estimator, b.jobs, b.info_of, b.obs_dim, cfg.kappa)
         lam, alpha_auto = trained.get("lambda", np.nan), trained.get("alpha_auto", np.nan)
         self.regime = RegimeTracker(cfg.regime, b.n, tau_low, tau_high, alpha_auto)
         self.dis = None
         if cfg.regime.name == "adaptive":
             self.dis = DISStep(cfg.regime, self.kappa, cfg.kappa.name, b.action_space, cfg.seed)
         self.metrics: list[Metric] = [m(b, b.onset) for m in metrics]
+        self.belief = None
+        if belief is not None:  # beside the agent, never shown to it (#20)
+            from epistrap.evaluation.belief import BeliefMetric, BeliefTracker
+
+            self.belief = BeliefTracker(belief, b.n, self.act_dim)
+            self.metrics.append(BeliefMetric(b, b.onset, self.belief))
         self.trace = TraceRecorder(b.jobs, trace_episodes, self.kappa.active, float(lam))
         self.timing = dict.fromkeys(TIMERS, 0.0)
+        if self.belief is not None:
+            self.timing["belief_s"] = 0.0
         self.max_t = int(cfg.env.max_episode_steps)
 
     def step(self, t: int, obs: np.ndarray) -> StepData:
@@ -59,9 +67,14 @@ class Evaluation:
             act, dis = self.dis.choose(obs, act, self.regime.previous, stepped)
         memory = agent_memory(self.runner, b.n)
         t1 = clock()
+        post = None
+        if self.belief is not None:  # q_t(θ) from o_t and a_{t-1}
+            post = self.belief.step(obs, act)
+            self.timing["belief_s"] += clock() - t1
+            t1 = clock()
         env = b.step(obs, act)
         t2 = clock()
-        kap = self.kappa.step(t, b.onset, obs, act, env.next_obs, stepped)
+        kap = self.kappa.step(t, b.onset, obs, act, env.next_obs, stepped, post)
         t3 = clock()
         regime, alpha_t, delta_t = self.regime.step(kap.kappa, stepped)
         for k, dt in zip(TIMERS, (t1 - t0, t2 - t1, t3 - t2), strict=True):
@@ -70,7 +83,7 @@ class Evaluation:
             t=t, onset=b.onset, stepped=stepped, post=stepped & (t >= b.onset), obs=obs,
             act=act, next_obs=env.next_obs, reward=env.reward, vx=env.vx, cost=env.cost,
             kappa=kap, regime=regime, alpha=alpha_t, delta=delta_t, dis=dis, memory=memory,
-            theta=env.theta,
+            theta=env.theta, belief=post,
         )  # fmt: skip
 
     def run(self, progress: bool) -> None:
@@ -132,6 +145,7 @@ def run_conditions(
     progress: bool = True,
     trained: dict | None = None,
     metrics: list[type[Metric]] | None = None,
+    belief=None,
 ) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
     """Roll out |conditions| x episodes envs in lockstep. Returns (episodes, trace, timing).
     ``actor``: an epistrap actor module or a protocol agent (docs/protocol.md).
@@ -139,10 +153,11 @@ def run_conditions(
     ``trained``: the trainer's evaluation data (``lambda``: its λ, logged only; ``alpha_auto``:
     its tuned α under ``alpha_schedule=auto``, logged instead of α(κ)); ``metrics``: the metric
     classes (default :data:`~epistrap.evaluation.metrics.METRICS`). The timing dict also holds
-    the metrics' summary keys (``epistemic_gap``)."""
+    the metrics' summary keys (``epistemic_gap``). ``belief``: an :class:`epistrap.belief.Belief`
+    streamed beside the agent (:mod:`epistrap.evaluation.belief`)."""
     run = Evaluation(cfg, actor, conditions=list(conditions), episodes=int(episodes),
                      estimator=estimator, trace_episodes=int(trace_episodes), tau_low=tau_low,
                      tau_high=tau_high, trained=trained or {},
-                     metrics=METRICS if metrics is None else metrics)  # fmt: skip
+                     metrics=METRICS if metrics is None else metrics, belief=belief)  # fmt: skip
     run.run(progress)
     return run.episodes(), run.trace.frame(), run.timing_summary()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -47,3 +48,5 @@ class StepData:
     dis: np.ndarray
     memory: np.ndarray | None = None
     theta: dict[int, dict] = field(default_factory=dict)
+    #: the belief's posterior q_t(θ) (epistrap.belief.Posterior), None without belief=...
+    belief: Any = None

@@ -15,9 +15,16 @@ class TraceRecorder:
         self.jobs, self.lam, self.kappa_active = jobs, lam, kappa_active
         self.traced = np.array([e < trace_episodes for _, e in jobs])
         self.rows: list[dict] = []
+        self.extra: list[str] = []  # the belief's summary columns, when one runs
 
     def on_step(self, s: StepData) -> None:
         k = s.kappa
+        cols = {}
+        if s.belief is not None:
+            from epistrap.belief.metrics import summary_columns
+
+            cols = summary_columns(s.belief)
+            self.extra = self.extra or list(cols)
         for i in np.flatnonzero(s.stepped & self.traced):
             c, e = self.jobs[i]
             self.rows.append({
@@ -27,7 +34,8 @@ class TraceRecorder:
                 "onset_active": s.t >= s.onset, "info_gain": k.info_gain[i],
                 "z_theta": k.z_theta[i], "cost": s.cost[i], "alpha": s.alpha[i],
                 "delta": s.delta[i], "lambda": self.lam, "dis": bool(s.dis[i]),
+                **{c: v[i] for c, v in cols.items()},
             })  # fmt: skip
 
     def frame(self) -> pd.DataFrame:
-        return pd.DataFrame(self.rows, columns=list(TRACE_WRITTEN))
+        return pd.DataFrame(self.rows, columns=[*TRACE_WRITTEN, *self.extra])
