@@ -177,6 +177,13 @@ class KappaConfig:
     #: (Bernoulli mask)
     online_mask_prob: float = 0.5
     seed: int = 0
+    #: where σ_s's masked set |M_t| and delay τ_t come from (Eq. sigma_s): told (the stressor
+    #: description, the paper's reading) | measured (the belief's sensor and delay heads: needs
+    #: belief=..., epistrap.belief.metrics.measured_sigma_s_inputs)
+    sigma_s: str = "told"
+    #: where σ_θ comes from: ensemble (the ensemble's standardised error, Eq. sigma_theta) |
+    #: belief (1 - P(nominal) of the belief: needs belief=...)
+    sigma_theta_source: str = "ensemble"
 
 
 # ------------------------------------------------------------------------ regime
@@ -377,6 +384,9 @@ class EvaluateConfig:
     #: another agent instead of a checkpoint (docs/protocol.md): sb3:MODEL.zip[+STATS.pkl],
     #: torchrl:MODULE.pt or callable:MODULE:FUNCTION; with checkpoint= a one-line error
     agent_source: str | None = None
+    #: a belief over θ run beside the agent (belief=walker2d: the shipped one; none: off): its
+    #: posterior summary goes to trace.csv, its gap / identification to episodes.csv (#20)
+    belief: BeliefConfig = field(default_factory=lambda: BeliefConfig())
     #: the name written to the agent column (default: the shipped name, or ckpt-<sha1 prefix>
     #: of a file, sb3-/torchrl-/callable-<sha1 prefix> of an agent_source)
     agent_label: str | None = None
