@@ -96,3 +96,38 @@ def test_belief_kappa_bad_values_are_one_line(tmp_path, over, msg):
     with pytest.raises(EpistrapError, match=msg):
         _run(tmp_path, over)
     assert not (tmp_path / "episodes.csv").exists()
+
+
+def test_identification_table_by_hand():
+    from epistrap.analysis.identification import identification_table, kind_confusion
+
+    ep = pd.DataFrame({
+        "agent": "a", "condition": ["C3", "C3", "C3", "C4", "C1"],
+        "belief_true_kind": ["mass", "mass", "mass", "mass", "nominal"],
+        "belief_kind_at_50": ["mass", "gear", "mass", "gear", "nominal"],
+        "belief_time_to_identify": [10.0, np.nan, 30.0, np.nan, 0.0],
+        "belief_gap_0_50": [0.1, 0.3, 0.2, 0.4, 0.0], "belief_gap_200_end": 0.0,
+        "belief_coverage90": 0.9, "belief_neg_log_q": 1.0,
+    })  # fmt: skip
+    t = identification_table(ep).set_index("condition")
+    assert list(t.index) == ["C3", "C4"]  # C1 has no shift in force
+    c3 = t.loc["C3"]
+    assert c3.episodes == 3 and c3.attribution_at_50 == pytest.approx(2 / 3)
+    assert c3.identified == pytest.approx(2 / 3) and c3.time_to_identify_median == 20.0
+    assert c3.gap_0_50 == pytest.approx(0.2) and t.loc["C4"].attribution_at_50 == 0.0
+    conf = kind_confusion(ep).set_index(["condition"])
+    assert conf.loc["C3", "gear"] == pytest.approx(1 / 3) and conf.loc["C4", "gear"] == 1.0
+
+
+def test_analyze_writes_the_identification_table(tmp_path, belief_path):
+    from epistrap.analysis import run_analyze
+
+    job = tmp_path / "sweep" / "0"
+    (job / ".hydra").mkdir(parents=True)
+    (job / ".hydra" / "overrides.yaml").write_text("- seed=0\n")
+    _run(job, ["belief=walker2d", f"belief.checkpoint={belief_path}"])
+    out = run_analyze(tmp_path / "sweep", n_boot=20)
+    ident = pd.read_csv(out / "identification.csv")
+    assert set(ident.condition) == {"C3", "C4"} and set(ident.true_kind) == {"action_delay"}
+    assert "## Identification of θ by the belief" in (out / "summary.md").read_text()
+    assert (out / "kind_confusion.csv").is_file()

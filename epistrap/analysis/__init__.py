@@ -152,18 +152,32 @@ def _frames(results: dict, failed) -> dict:
 
 
 def _sections(results: dict, frames: dict, n_boot: int, seed: int) -> tuple[list[str], dict]:
-    """summary.md's sections across agents (safety and information; across training seeds
-    when a family has several seeds) and the seed tables' CSVs (file name -> frame)."""
+    """summary.md's sections across agents (safety and information; identification of θ when
+    the jobs ran a belief; across training seeds when a family has several seeds) and their
+    CSVs (file name -> frame)."""
+    import pandas as pd
+
+    from epistrap.analysis.identification import (
+        identification_markdown,
+        identification_table,
+        kind_confusion,
+    )
     from epistrap.analysis.report import seed_markdown
     from epistrap.analysis.safety import safety_markdown
     from epistrap.analysis.seeds import METRICS, SEED_FILES, seed_tables
 
     lines = list(safety_markdown({a: r["safety"] for a, r in results.items()}))
+    episodes = pd.concat([r["sweep"].episodes for r in results.values()], ignore_index=True)
+    ident = identification_table(episodes)
+    csvs = {}
+    if len(ident):
+        lines += identification_markdown(ident)
+        csvs = {"identification.csv": ident, "kind_confusion.csv": kind_confusion(episodes)}
     tables = seed_tables(frames["interaction_effects"], n_boot, seed, frames["kappa_validity"])
     if tables:
         lines += seed_markdown(tables["seed_aggregates"], tables["probability_of_improvement"],
                                n_boot, seed, metrics=METRICS)  # fmt: skip
-    return lines, {SEED_FILES[k]: df for k, df in tables.items()}
+    return lines, {**csvs, **{SEED_FILES[k]: df for k, df in tables.items()}}
 
 
 def run_analyze(
