@@ -34,7 +34,12 @@ import epistrap.paths
 ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "epistrap"
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
-HYDRA_COMMANDS = {"train": "train", "evaluate": "evaluate", "calibrate": "calibrate"}
+HYDRA_COMMANDS = {
+    "train": "train",
+    "evaluate": "evaluate",
+    "calibrate": "calibrate",
+    "train-belief": "train_belief",
+}
 
 #: placeholders a command needs replaced before it can be composed, and with what
 PLACEHOLDERS = {
@@ -571,7 +576,7 @@ def test_readme_lists_every_command_and_every_config_group_option():
 
     readme = ROOT / "README.md"
     commands = [
-        re.match(r"`epistrap (\w+)", r[0]).group(1) for r in _table_rows(readme, "Commands")
+        re.match(r"`epistrap ([\w-]+)", r[0]).group(1) for r in _table_rows(readme, "Commands")
     ]
     assert sorted(commands) == sorted(COMMANDS), "README 'Commands' table vs epistrap.commands"
     groups = {}
