@@ -467,6 +467,9 @@ class BeliefConfig:
     #: the nominal model: hidden width of its two layers, epochs of its fit (stage 1)
     nominal_width: int = 128
     nominal_epochs: int = 8
+    #: the nominal model reads which dims read exactly 0 and is fit with the data's hidden-dim
+    #: patterns dropped at random, so a masked sensor does not spoil the other dims' residuals
+    nominal_masks: bool = False
     #: p(theta): the randomize distribution episodes are drawn from (+randomize=NAME replaces it)
     prior: RandomizeConfig = field(default_factory=RandomizeConfig)
     #: training data: rows (env steps, whole episodes), envs in lockstep, behaviour mixture and

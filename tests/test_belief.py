@@ -292,6 +292,8 @@ TINY = [
     "belief.eval_every=4",
     "belief.checkpoint_every=4",
     "belief.residuals=true",
+    "belief.nominal_masks=true",
+    "belief.nominal_epochs=2",
     "progress=false",
 ]
 
@@ -303,6 +305,7 @@ def test_train_belief_writes_resumes_and_ships(tmp_path, monkeypatch):
     from epistrap.compose import compose_config
 
     first = T.train_belief(compose_config("train_belief", TINY), tmp_path / "a")
+    assert "selected_step" in first  # belief=walker2d ships the best validation step
     files = {p.name for p in (tmp_path / "a").iterdir()}
     assert {"data.npz", "train_state.pt", "belief_log.csv", "belief.pt", "summary.json"} <= files
     log = pd.read_csv(tmp_path / "a" / "belief_log.csv")
@@ -356,3 +359,15 @@ def test_the_shipped_belief_streams_on_walker2d_and_refuses_hopper():
         obs = env.step(prev)[0]
     cols = summary_columns(post)
     assert cols["belief_obs_kind"][0] == "mask" and cols["belief_masked_max"][0] > 0.5
+
+
+def test_nominal_innovations_zero_the_dims_that_read_zero():
+    from epistrap.belief.nominal import NominalModel
+
+    fs = FeatureSpec(3, 1, action_lags=2)
+    model = NominalModel(fs, width=8, masks=True)
+    obs = np.array([[0.5, 0.0, 1.0], [0.7, 0.0, 1.2], [0.9, 0.0, 1.1]], dtype=np.float32)
+    x = torch.as_tensor(episode_features(fs, obs, np.ones((3, 1), np.float32)))
+    r = model.residuals(x, torch.zeros(fs.dim), torch.ones(fs.dim)).reshape(3, 2, 3)
+    assert (r[0] == 0).all()  # t = 0: no transition
+    assert (r[1:, :, 1] == 0).all() and (r[1:, :, [0, 2]] != 0).all()

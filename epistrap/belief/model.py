@@ -30,6 +30,7 @@ class BeliefNet(nn.Module):
         components: int = 1,
         residuals: bool = False,
         nominal_width: int = 128,
+        nominal_masks: bool = False,
     ):
         super().__init__()
         self.spec, self.fs = spec, fs
@@ -37,8 +38,8 @@ class BeliefNet(nn.Module):
         self.register_buffer("f_mean", torch.zeros(fs.dim))
         self.register_buffer("f_std", torch.ones(fs.dim))
         #: innovation features of a frozen nominal model (``nominal.py``), or None
-        self.nominal = NominalModel(fs, nominal_width) if residuals else None
-        self.nominal_width = int(nominal_width)
+        self.nominal = NominalModel(fs, nominal_width, nominal_masks) if residuals else None
+        self.nominal_width, self.nominal_masks = int(nominal_width), bool(nominal_masks)
         extra = fs.action_lags * fs.obs_dim if residuals else 0
         self.inp = nn.Sequential(nn.Linear(fs.dim + extra, hidden), nn.ELU())
         self.gru = nn.GRU(hidden, hidden, batch_first=True)
@@ -101,6 +102,7 @@ class BeliefNet(nn.Module):
             "components": self.components,
             "residuals": self.nominal is not None,
             "nominal_width": self.nominal_width,
+            "nominal_masks": self.nominal_masks,
         }
 
 

@@ -155,7 +155,13 @@ def build_net(cfg, spec: BeliefSpec) -> BeliefNet:
         spec.obs_dim, spec.act_dim, int(b.action_lags), bool(b.delta_features), bool(b.zero_flags)
     )
     return BeliefNet(
-        spec, fs, int(b.hidden), int(b.scale_components), bool(b.residuals), int(b.nominal_width)
+        spec,
+        fs,
+        int(b.hidden),
+        int(b.scale_components),
+        bool(b.residuals),
+        int(b.nominal_width),
+        bool(b.nominal_masks),
     )
 
 
