@@ -1,0 +1,4 @@
+- experiment=robust_single
+- seed=2
+- agent.keep_checkpoints=true
+- progress=false
