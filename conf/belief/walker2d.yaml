@@ -4,10 +4,12 @@
 defaults: [schema, _self_]
 name: walker2d
 checkpoint: walker2d
-# innovation features of a frozen nominal one-step model (epistrap/belief/nominal.py)
+# innovation features of a frozen nominal one-step model (epistrap/belief/nominal.py) that
+# knows which sensors read 0
 residuals: true
 nominal_width: 256
 nominal_epochs: 30
+nominal_masks: true
 data_steps: 800000
 epochs: 30
 select_best: true

@@ -8,6 +8,7 @@ checkpoint: null
 residuals: false
 nominal_width: 128
 nominal_epochs: 8
+nominal_masks: false
 data_steps: 400000
 epochs: 20
 select_best: false

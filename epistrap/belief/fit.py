@@ -64,11 +64,11 @@ class BeliefFitter:
             [np.arange(self.start[e], self.start[e] + self.lens[e]) for e in self.train_eps]
         )
         net.set_normaliser(self.rows["x"][torch.from_numpy(train_rows)])
-        self.nominal_mse = float("nan")
+        self.nominal_mse: float | None = None
         if net.nominal is not None:  # stage 1 (``nominal.py``); a resumed state brings its own
             idx = nominal_rows(self.rows, self.start, self.lens, self.train_eps)
             epochs = int(getattr(tcfg, "nominal_epochs", 8))
-            self.nominal_mse = fit_nominal(net, self.rows, idx, epochs, seed) if fresh else 0.0
+            self.nominal_mse = fit_nominal(net, self.rows, idx, epochs, seed) if fresh else None
             for p in net.nominal.parameters():
                 p.requires_grad_(False)
         params = [p for n, p in net.named_parameters() if not n.startswith("nominal.")]
@@ -204,6 +204,7 @@ class BeliefFitter:
             "last_eval",
             "last_ckpt",
             "best",
+            "nominal_mse",
         )
         return {
             "net": self.net.state_dict(),
@@ -217,3 +218,4 @@ class BeliefFitter:
         for k in ("update", "epoch", "pos", "rows_seen", "wall", "log", "last_eval", "last_ckpt"):
             setattr(self, k, state[k])
         self.best = state.get("best")
+        self.nominal_mse = state.get("nominal_mse", self.nominal_mse)
