@@ -339,9 +339,13 @@ def test_train_belief_writes_resumes_and_ships(tmp_path, monkeypatch):
 
 
 def test_the_shipped_belief_streams_on_walker2d_and_refuses_hopper():
+    """The shipped nominal agent under the representative C4 (1 masked angle, 1-step delay) from
+    step 5: the belief names the mask within 5 steps and the delay by 50."""
+    from epistrap.agents.rollout import PolicyRunner, load_actor
     from epistrap.belief.api import belief_dir
     from epistrap.compose import compose_config
     from epistrap.envs import make_env
+    from epistrap.paths import reference_checkpoint
 
     if not (belief_dir("walker2d") / "belief.pt").is_file():
         pytest.skip("no shipped belief in this install")
@@ -350,15 +354,16 @@ def test_the_shipped_belief_streams_on_walker2d_and_refuses_hopper():
     b = Belief.load("walker2d", obs_dim=17, env_id="Walker2d-v5")
     cfg = compose_config("evaluate", ["+stressor=combined", "stressor.onset=5"])
     env = make_env(cfg.env, cfg.stressor, "C4")
+    runner = PolicyRunner(load_actor(reference_checkpoint("nominal"), 17)[0], 1)
     obs, _ = env.reset(seed=0)
     b.reset(1)
-    prev, rng = np.zeros(6), np.random.default_rng(0)
-    for _ in range(30):
-        post = b.step(obs[None], prev[None])
-        prev = rng.uniform(-1, 1, 6)
-        obs = env.step(prev)[0]
-    cols = summary_columns(post)
-    assert cols["belief_obs_kind"][0] == "mask" and cols["belief_masked_max"][0] > 0.5
+    prev, cols = np.zeros((1, 6)), []
+    for _ in range(56):
+        cols.append(summary_columns(b.step(obs[None], prev)))
+        prev = runner.act(obs[None])
+        obs = env.step(prev[0])[0]
+    assert cols[10]["belief_obs_kind"][0] == "mask" and cols[10]["belief_masked_max"][0] > 0.5
+    assert cols[55]["belief_kind"][0] == "action_delay"
 
 
 def test_nominal_innovations_zero_the_dims_that_read_zero():
