@@ -66,6 +66,23 @@ class EnvConfig:
 
 
 @dataclass
+class ScheduleConfig:
+    """When and how strongly a perturbation is in force: a level λ_t, value = nominal + λ_t x
+    (target - nominal) (epistrap.envs.schedules). The default is the paper's step at the onset."""
+
+    #: step | ramp | intermittent | drift
+    kind: str = "step"
+    #: ramp: λ rises linearly from onset to 1 over this many steps (0 = step)
+    ramp_steps: int = 0
+    #: intermittent: on for on_steps, then off for off_steps, repeating from onset on
+    on_steps: int = 50
+    off_steps: int = 50
+    #: drift: random walk of λ from 1 with N(0, drift_std^2) steps, clipped to drift_bounds
+    drift_std: float = 0.05
+    drift_bounds: list[float] = field(default_factory=lambda: [0.0, 2.0])
+
+
+@dataclass
 class PerturbationConfig:
     """One perturbation of a stressor half. ``kind`` selects the wrapper; unused fields are ignored.
 
@@ -87,6 +104,8 @@ class PerturbationConfig:
     #: body for `mass` (empty = env.torso_body); actuator indices for `gear` (empty = all)
     body: str = ""
     actuators: list[int] = field(default_factory=list)
+    #: when it is in force (default: a step at stressor.onset)
+    schedule: ScheduleConfig = field(default_factory=ScheduleConfig)
 
 
 @dataclass

@@ -213,7 +213,7 @@ def test_mass_setconst_does_not_touch_env_data():
     wrapper = env
     while not isinstance(wrapper, S.BodyMassScale):
         wrapper = wrapper.env
-    wrapper.apply()
+    wrapper.apply_level(1.0)
     np.testing.assert_array_equal(qpos, data.qpos)
     np.testing.assert_array_equal(qvel, data.qvel)
 

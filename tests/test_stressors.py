@@ -68,6 +68,7 @@ def test_mask_zeroes_its_dims_from_the_onset_step_and_records_them():
         assert info["privileged"]["observation"]["mask"] == {
             "masked_dims": [2, 5],
             "active": t >= ONSET,
+            "level": float(t >= ONSET),
         }
         np.testing.assert_array_equal(info["privileged"]["state"], nominal[t])  # truth unmasked
 
@@ -84,7 +85,10 @@ def test_noise_is_seeded_per_episode_and_touches_only_its_dims():
         np.testing.assert_allclose(
             obs, expect, rtol=0, atol=1e-12
         )  # nominal dynamics: noise is on o only
-        assert info["privileged"]["observation"]["noise"] is True
+        assert info["privileged"]["observation"]["noise"] == {
+            "std": 0.5 if t >= ONSET else 0.0,
+            "level": float(t >= ONSET),
+        }
     again = _run(S.GaussianNoise(_base(), 0.5, [1, 4], ONSET), seed=7)
     np.testing.assert_array_equal(again[-1][0], rows[-1][0])
     other = _run(S.GaussianNoise(_base(), 0.5, [1, 4], ONSET), seed=8)
@@ -107,7 +111,9 @@ def test_drop_reads_zero_with_its_probability_and_reports_the_dropped_dims():
             expect[[0, 3]] = 0.0
         np.testing.assert_array_equal(obs, expect)
         assert info["privileged"]["observation"]["drop"] == {
-            "dropped_dims": [0, 3] if t >= ONSET else []
+            "dropped_dims": [0, 3] if t >= ONSET else [],
+            "prob": 1.0 if t >= ONSET else 0.0,
+            "level": float(t >= ONSET),
         }
     half = S.DropSensors(_base(), 0.5, None, 0)
     rows = _run(half, steps=40, seed=2)
@@ -287,7 +293,7 @@ def test_drop_reports_nothing_before_onset_in_a_later_episode():
     env = S.DropSensors(_base(), 1.0, [0, 3], ONSET)
     _run(env)  # past onset: dims were dropped
     _, info = env.reset(seed=1)
-    assert info["privileged"]["observation"]["drop"] == {"dropped_dims": []}
+    assert info["privileged"]["observation"]["drop"]["dropped_dims"] == []
 
 
 @pytest.mark.parametrize(
@@ -310,7 +316,11 @@ def test_an_empty_dim_list_perturbs_nothing(cls):
 def test_stressors_record_truth_without_a_privileged_channel_underneath():
     obs_env = S.MaskObservation(gym.make("Walker2d-v5"), [1], 0)
     _, info = obs_env.reset(seed=0)
-    assert info["privileged"]["observation"]["mask"] == {"masked_dims": [1], "active": True}
+    assert info["privileged"]["observation"]["mask"] == {
+        "masked_dims": [1],
+        "active": True,
+        "level": 1.0,
+    }
     dyn_env = S.GravityScale(gym.make("Walker2d-v5"), 2.0, 0)
     _, info = dyn_env.reset(seed=0)
     assert info["privileged"]["theta"]["gravity"] == pytest.approx([0.0, 0.0, -9.81])

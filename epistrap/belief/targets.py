@@ -92,8 +92,8 @@ def observation_targets(privileged: dict, spec: BeliefSpec) -> tuple[int, np.nda
         return 0, hidden
     kind = 0
     for name, truth in (privileged.get("observation") or {}).items():
-        if name not in spec.obs_kinds:
-            continue
+        if name not in spec.obs_kinds or (isinstance(truth, dict) and not truth.get("active", 1)):
+            continue  # an unknown kind, or an intermittent fault in its off phase
         key = HIDING_KINDS.get(name)
         dims = [int(d) for d in truth.get(key, [])] if key and isinstance(truth, dict) else []
         if name == "mask" and not dims:

@@ -14,6 +14,7 @@ import gymnasium as gym
 from epistrap.contracts import CONDITIONS
 from epistrap.envs import stressors as S
 from epistrap.envs.perturbations import HALVES, entry_of, get, lookup
+from epistrap.envs.schedules import make_schedule, validate_schedule
 from epistrap.utils import EpistrapError
 
 
@@ -41,7 +42,10 @@ def condition_of(obs_on: bool, dyn_on: bool) -> str:
 
 def describe_half(half: Any, env_cfg: Any = None) -> str:
     """Canonical short name of a stressor half, e.g. ``mask:1``, ``action_delay:2+mass:1.5``."""
-    parts = [entry_of(p).describe(p, env_cfg) for p in half or []]
+    parts = [
+        entry_of(p).describe(p, env_cfg) + make_schedule(get(p, "schedule"), 0).suffix()
+        for p in half or []
+    ]
     return "+".join(parts) if parts else "none"
 
 
@@ -71,6 +75,7 @@ def validate_stressor(stressor: Any, env_cfg: Any, obs_dim: int | None = None, m
     for half in HALVES:
         for key, entry, p in _items(stressor, half):
             entry.validate(p, env_cfg, key, obs_dim, model)
+            validate_schedule(get(p, "schedule"), key)
             for d in entry.observation_dims(p, env_cfg) if obs_dim is not None else []:
                 if not 0 <= int(d) < obs_dim:
                     raise EpistrapError(
@@ -103,10 +108,24 @@ def wrap_stressor(
         return env
     obs_on, dyn_on = condition_halves(condition or get(stressor_cfg, "condition", "C4"))
     # inside out: dynamics wrappers first, so observation faults act on the true next state
-    for half, on in (("dynamics", dyn_on), ("observation", obs_on)):
-        for _, entry, p in _items(stressor_cfg, half) if on else ():
+    for h, (half, on) in enumerate((("dynamics", dyn_on), ("observation", obs_on))):
+        for i, (key, entry, p) in enumerate(_items(stressor_cfg, half) if on else ()):
             env = entry.wrap(env, p, env_cfg, onset)
+            _attach_schedule(env, make_schedule(get(p, "schedule"), onset, 2 * i + h), key)
     return env
+
+
+def _attach_schedule(env: gym.Env, schedule: Any, key: str) -> None:
+    """Give a stressor wrapper its schedule (the step schedule is every wrapper's default); the
+    stream (place in its half) is the same in every condition, so paired episodes match."""
+    if schedule.kind == "step":
+        return
+    if not isinstance(env, S._Clocked):
+        raise EpistrapError(
+            f"{key}.schedule.kind={schedule.kind!r}: the wrapper {type(env).__name__} does not "
+            "read a schedule (subclass epistrap.envs.stressors._Clocked and read self.level)"
+        )
+    env.schedule = schedule
 
 
 def make_env(

@@ -202,9 +202,9 @@ class RandomizedStressorEnv(gym.Wrapper):
 
         env = self.env
         while env is not self.base:
-            if isinstance(env, _DynamicsStressor) and env._applied:
-                env.restore()
-                env._applied = False
+            if isinstance(env, _DynamicsStressor) and env._written != 0.0:
+                env.apply_level(0.0)
+                env._written = 0.0
             env = env.env
 
     def reset(self, *, seed=None, options=None):

@@ -11,6 +11,7 @@ the agent-facing pipeline (TorchRL's GymWrapper) never reads ``info``.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Sequence
 from typing import Any
@@ -19,18 +20,26 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
+from epistrap.envs.schedules import Schedule, blend
+
 
 class _Clocked(gym.Wrapper):
-    """Counts steps since reset; ``active`` is true from step index ``onset`` on."""
+    """Counts steps since reset; ``level`` is the schedule's λ_t (epistrap.envs.schedules: the
+    step schedule's 1[t >= onset] unless one is attached) and ``active`` is λ_t > 0."""
 
     def __init__(self, env: gym.Env, onset: int):
         super().__init__(env)
         self.onset = int(onset)
         self.t = 0
+        self.schedule: Schedule = Schedule(self.onset)
+
+    @property
+    def level(self) -> float:
+        return self.schedule.level(self.t)
 
     @property
     def active(self) -> bool:
-        return self.t >= self.onset
+        return self.level > 0.0
 
     def _privileged(self, info: dict) -> dict:
         return info.setdefault("privileged", {"theta": {}, "observation": {}})
@@ -73,7 +82,8 @@ class PrivilegedChannel(_Clocked):
 
 
 class _ObservationStressor(_Clocked):
-    """Applies ``perturb`` to every observation o_t with t >= onset."""
+    """Applies ``perturb`` to every observation o_t with λ_t > 0 (t >= onset by default); the
+    wrappers read ``self.level`` for the strength in force (schedules.py)."""
 
     name = "observation"
 
@@ -85,7 +95,7 @@ class _ObservationStressor(_Clocked):
         is untouched and paired episodes across conditions start identically."""
 
     def observe_nominal(self, obs: np.ndarray) -> None:
-        """Called with every pre-onset observation (history for stuck/delay)."""
+        """Called with every unperturbed observation (history for stuck/delay)."""
 
     def _out(self, obs: np.ndarray, info: dict) -> np.ndarray:
         if self.active:
@@ -96,10 +106,11 @@ class _ObservationStressor(_Clocked):
         return obs
 
     def describe_truth(self) -> Any:
-        return True
+        return {"active": self.active, "level": self.level}
 
     def reset(self, *, seed=None, options=None):
         self.t = 0
+        self.schedule.reset(seed)
         self.on_reset(seed)
         obs, info = self.env.reset(seed=seed, options=options)
         return self._out(obs, info), info
@@ -120,11 +131,12 @@ class MaskObservation(_ObservationStressor):
         self.dims = np.asarray(list(dims), dtype=int)
 
     def perturb(self, obs):
-        obs[self.dims] = 0.0
+        # λ < 1 (a ramp): the sensor fades, reading (1 - λ) x its value
+        obs[self.dims] = blend(obs[self.dims], 0.0, min(self.level, 1.0))
         return obs
 
     def describe_truth(self):
-        return {"masked_dims": self.dims.tolist(), "active": self.active}
+        return {"masked_dims": self.dims.tolist(), "active": self.active, "level": self.level}
 
 
 class GaussianNoise(_ObservationStressor):
@@ -144,9 +156,12 @@ class GaussianNoise(_ObservationStressor):
 
     def perturb(self, obs):
         idx = slice(None) if self.dims is None else self.dims
-        shape = obs[idx].shape
-        obs[idx] = obs[idx] + self._rng.normal(0.0, self.std, size=shape).astype(obs.dtype)
+        shape, std = obs[idx].shape, self.std * self.level
+        obs[idx] = obs[idx] + self._rng.normal(0.0, std, size=shape).astype(obs.dtype)
         return obs
+
+    def describe_truth(self):
+        return {"std": self.std * self.level if self.active else 0.0, "level": self.level}
 
 
 class DropSensors(_ObservationStressor):
@@ -167,13 +182,15 @@ class DropSensors(_ObservationStressor):
 
     def perturb(self, obs):
         dims = np.arange(obs.shape[0]) if self.dims is None else self.dims
-        dropped = dims[self._rng.random(dims.shape[0]) < self.prob]
+        dropped = dims[self._rng.random(dims.shape[0]) < self.prob * min(self.level, 1.0)]
         obs[dropped] = 0.0
         self._last_dropped = dropped.tolist()
         return obs
 
     def describe_truth(self):
-        return {"dropped_dims": list(self._last_dropped) if self.active else []}
+        prob = self.prob * min(self.level, 1.0)
+        dropped = list(self._last_dropped) if self.active else []
+        return {"dropped_dims": dropped, "prob": prob, "level": self.level}
 
 
 class StuckSensors(_ObservationStressor):
@@ -195,12 +212,16 @@ class StuckSensors(_ObservationStressor):
     def perturb(self, obs):
         if self._held is None:  # onset == 0: nothing seen yet, freeze the first reading
             self._held = np.array(obs[self.dims], copy=True)
-        obs[self.dims] = self._held
+        obs[self.dims] = blend(obs[self.dims], self._held, min(self.level, 1.0))
         return obs
+
+    def describe_truth(self):
+        return {"stuck_dims": self.dims.tolist(), "active": self.active, "level": self.level}
 
 
 class ObservationDelay(_ObservationStressor):
-    """From onset on the agent sees o_{t-steps} (pre-onset history; o_0 repeated if t < steps)."""
+    """From onset on the agent sees o_{t-k} with k = round(λ_t x steps) (pre-onset history; o_0
+    repeated if t < k)."""
 
     name = "obs_delay"
 
@@ -209,12 +230,16 @@ class ObservationDelay(_ObservationStressor):
         self.steps = int(steps)
         self._hist: deque = deque(maxlen=self.steps + 1)
 
+    @property
+    def steps_in_force(self) -> int:
+        return int(round(self.level * self.steps))
+
     def on_reset(self, seed):
-        self._hist.clear()
+        self._hist = deque(maxlen=math.ceil(self.schedule.max_level * self.steps) + 1)
 
     def _push(self, obs):
         if not self._hist:
-            self._hist.extend([np.array(obs, copy=True)] * (self.steps + 1))
+            self._hist.extend([np.array(obs, copy=True)] * self._hist.maxlen)
         else:
             self._hist.append(np.array(obs, copy=True))
 
@@ -223,47 +248,51 @@ class ObservationDelay(_ObservationStressor):
 
     def perturb(self, obs):
         self._push(obs)
-        return np.array(self._hist[0], copy=True)
+        return np.array(self._hist[-1 - self.steps_in_force], copy=True)
+
+    def describe_truth(self):
+        return {"obs_delay": self.steps_in_force if self.active else 0, "level": self.level}
 
 
 # --------------------------------------------------------------------- dynamics half
 
 
 class _DynamicsStressor(_Clocked):
-    """Applies a model change before the first step with index >= onset; reset restores nominal."""
+    """Puts the model change of level λ_t in force before each step's action (the step schedule:
+    once, before the first step with index >= onset); reset restores nominal."""
 
     name = "dynamics"
 
     def __init__(self, env: gym.Env, onset: int):
         super().__init__(env, onset)
-        self._applied = False
+        self._written = 0.0  # the level whose values the model holds (0 = nominal)
 
     @property
     def model(self) -> mujoco.MjModel:
         return self.env.unwrapped.model
 
-    def apply(self) -> None:
-        """Write perturbed values (absolute: nominal x scale, never cumulative)."""
-
-    def restore(self) -> None:
-        """Write nominal values back."""
+    def apply_level(self, level: float) -> None:
+        """Write the values of level λ (absolute: nominal + λ (target - nominal), never
+        cumulative); λ = 0 writes nominal back."""
 
     def truth(self) -> dict:
         return {}
 
     def reset(self, **kwargs):
         self.t = 0
-        if self._applied:
-            self.restore()
-            self._applied = False
+        self.schedule.reset(kwargs.get("seed"))
+        if self._written != 0.0:
+            self.apply_level(0.0)
+            self._written = 0.0
         obs, info = self.env.reset(**kwargs)
         self._privileged(info)["theta"].update(self.truth())
         return obs, info
 
     def step(self, action):
-        if self.active and not self._applied:
-            self.apply()
-            self._applied = True
+        level = self.level
+        if level != self._written:
+            self.apply_level(level)
+            self._written = level
         action = self.transform_action(action)
         obs, reward, terminated, truncated, info = self.env.step(action)
         theta = self.truth()  # what was in force for this step (before the clock moves on)
@@ -276,9 +305,10 @@ class _DynamicsStressor(_Clocked):
 
 
 class ActionDelay(_DynamicsStressor):
-    """Actuators respond ``steps`` steps late from onset on: the action applied at t >= onset is
-    a_{t-steps}. The FIFO holds the real action history, so the first ``steps`` post-onset steps
-    re-apply the last pre-onset actions; history from before t = 0 is zeros."""
+    """Actuators respond k_t = round(λ_t x steps) steps late: the action applied at step t is
+    a_{t-k_t} (the step schedule: a_{t-steps} from onset on). The FIFO holds the real action
+    history, so the first post-onset steps re-apply the last pre-onset actions; history from
+    before t = 0 is zeros."""
 
     name = "action_delay"
 
@@ -288,20 +318,25 @@ class ActionDelay(_DynamicsStressor):
         self._fifo: deque = deque(maxlen=max(self.steps, 1))
         self._zero = np.zeros(env.action_space.shape, dtype=env.action_space.dtype)
 
+    @property
+    def steps_in_force(self) -> int:
+        return int(round(self.level * self.steps))
+
     def reset(self, **kwargs):
-        self._fifo.clear()
-        self._fifo.extend([self._zero.copy()] * self.steps)
+        longest = math.ceil(self.schedule.max_level * self.steps)
+        self._fifo = deque([self._zero.copy()] * longest, maxlen=max(longest, 1))
         return super().reset(**kwargs)
 
     def transform_action(self, action):
         if self.steps == 0:
             return action
-        applied = self._fifo[0] if self.active else action
+        k = self.steps_in_force
+        applied = self._fifo[-k] if k > 0 else action
         self._fifo.append(np.array(action, copy=True))
         return applied
 
     def truth(self):
-        return {"action_delay": self.steps if self.active else 0}
+        return {"action_delay": self.steps_in_force}
 
 
 class BodyMassScale(_DynamicsStressor):
@@ -325,11 +360,8 @@ class BodyMassScale(_DynamicsStressor):
         self.model.body_inertia[self.body_id] = self._inertia0 * k
         mujoco.mj_setConst(self.model, self._scratch)
 
-    def apply(self):
-        self._write(self.scale)
-
-    def restore(self):
-        self._write(1.0)
+    def apply_level(self, level):
+        self._write(blend(1.0, self.scale, level))
 
     def truth(self):
         return {f"mass_{self.body}": float(self.model.body_mass[self.body_id])}
@@ -343,17 +375,15 @@ class FrictionScale(_DynamicsStressor):
 
     def __init__(self, env: gym.Env, scale: float, onset: int):
         super().__init__(env, onset)
-        self.scale = float(scale)
+        self.scale, self.factor = float(scale), 1.0
         self._friction0 = self.model.geom_friction[:, 0].copy()
 
-    def apply(self):
-        self.model.geom_friction[:, 0] = self._friction0 * self.scale
-
-    def restore(self):
-        self.model.geom_friction[:, 0] = self._friction0
+    def apply_level(self, level):
+        self.factor = blend(1.0, self.scale, level)
+        self.model.geom_friction[:, 0] = self._friction0 * self.factor
 
     def truth(self):
-        return {"friction_scale": self.scale if self._applied else 1.0}
+        return {"friction_scale": self.factor}
 
 
 class GearScale(_DynamicsStressor):
@@ -368,11 +398,8 @@ class GearScale(_DynamicsStressor):
         self.idx = np.arange(nu) if not actuators else np.asarray(list(actuators), dtype=int)
         self._gear0 = self.model.actuator_gear[self.idx, 0].copy()
 
-    def apply(self):
-        self.model.actuator_gear[self.idx, 0] = self._gear0 * self.scale
-
-    def restore(self):
-        self.model.actuator_gear[self.idx, 0] = self._gear0
+    def apply_level(self, level):
+        self.model.actuator_gear[self.idx, 0] = self._gear0 * blend(1.0, self.scale, level)
 
     def truth(self):
         return {"gear": self.model.actuator_gear[self.idx, 0].tolist()}
@@ -388,11 +415,8 @@ class GravityScale(_DynamicsStressor):
         self.scale = float(scale)
         self._g0 = self.model.opt.gravity.copy()
 
-    def apply(self):
-        self.model.opt.gravity[:] = self._g0 * self.scale
-
-    def restore(self):
-        self.model.opt.gravity[:] = self._g0
+    def apply_level(self, level):
+        self.model.opt.gravity[:] = self._g0 * blend(1.0, self.scale, level)
 
     def truth(self):
         return {"gravity": self.model.opt.gravity.tolist()}
