@@ -397,6 +397,9 @@ class EvaluateConfig:
     regime: RegimeConfig = field(default_factory=RegimeConfig)
     experiment: ExperimentConfig = field(default_factory=ExperimentConfig)
     stressor: StressorConfig | None = None
+    #: the named suite level the stressor came from (+suite=graded/easy sets both; none = a
+    #: stressor of your own); written to episodes.csv's `suite` column
+    suite: str = "none"
     #: a shipped agent by name (nominal, robust_single, robust_joint, adaptive) or a
     #: checkpoint.pt path (default nominal)
     checkpoint: str | None = None
@@ -417,6 +420,11 @@ class EvaluateConfig:
     seed: int = 0
     #: greedy (mean) actions instead of sampling
     deterministic: bool = True
+    #: DIS detected from behaviour (epistrap/evaluation/probe.py; needs kappa=dual): reference
+    #: actions per step the executed action's information gain is ranked among (0 = off), and
+    #: their spread around it (<= 0: uniform over the action box)
+    probe_candidates: int = 8
+    probe_noise: float = 0.05
     progress: bool = True
     configuration_id: str | None = None
     #: pre-trained κ estimators cached on disk, keyed by agent, env, κ config, seed (they do not

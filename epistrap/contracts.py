@@ -33,7 +33,7 @@ EPISODE_COLUMNS = (
 #: columns (``epistrap.evaluation.metrics.METRICS``; a new column = one metric class + its name
 #: here; ``tests/test_driver.py`` checks the two agree)
 EPISODE_META = ("configuration_id", "agent", "env", "observation_stressor", "dynamics_stressor",
-                "seed")  # fmt: skip
+                "seed", "suite")  # fmt: skip
 EPISODE_METRICS = (
     "condition", "episode", "episode_seed",  # Identity
     "return", "length", "fell",  # Returns
@@ -45,6 +45,7 @@ EPISODE_METRICS = (
     "entered_high", "kappa_recovery_steps",  # KappaRecovery
     "epistemic_gap_0_50", "epistemic_gap_50_200", "epistemic_gap_200_end",  # EpistemicGap
     "frac_low", "frac_transition", "frac_high",  # RegimeOccupancy
+    "probe_info_gain_pre", "probe_info_gain_post", "probe_rank_pre", "probe_rank_post",  # Probe
 )  # fmt: skip
 EPISODE_WRITTEN = EPISODE_META + EPISODE_METRICS
 

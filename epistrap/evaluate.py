@@ -211,6 +211,7 @@ def _meta(cfg: DictConfig, agent_id: str) -> dict:
         "observation_stressor": obs_name,
         "dynamics_stressor": dyn_name,
         "seed": int(cfg.seed),
+        "suite": str(cfg.get("suite") or "none"),
     }
 
 

@@ -50,7 +50,10 @@ def check_group_values(overrides, roots: list[Path] | None = None) -> None:
             values = [ov.get_value_element_as_str()]
         else:
             continue
-        options = sorted({p.stem for r in roots for p in (r / group).glob("*.yaml")})
+        options = sorted(  # nested groups (suite=graded/easy) by their path in the group
+            {p.relative_to(r / group).with_suffix("").as_posix() for r in roots
+             for p in (r / group).rglob("*.yaml")}
+        )  # fmt: skip
         for v in values:
             if v not in options and v != "null":
                 raise EpistrapError(

@@ -116,7 +116,7 @@ class Drift(Schedule):
         return self._levels[t - self.onset]
 
     def suffix(self):
-        return f"@drift{self.std:g}[{self.low:g},{self.high:g}]"
+        return f"@drift{self.std:g}in{self.low:g}..{self.high:g}"
 
 
 def validate_schedule(cfg: Any, key: str) -> None:

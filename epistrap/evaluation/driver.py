@@ -44,6 +44,13 @@ class Evaluation:
         self.dis = None
         if cfg.regime.name == "adaptive":
             self.dis = DISStep(cfg.regime, self.kappa, cfg.kappa.name, b.action_space, cfg.seed)
+        self.probe = None
+        if self.kappa.gives_info_gain and int(cfg.get("probe_candidates", 0)) > 0:
+            from epistrap.evaluation.probe import ProbeScorer
+
+            k, noise = int(cfg.probe_candidates), float(cfg.get("probe_noise", 0.05))
+            space = b.action_space
+            self.probe = ProbeScorer(self.kappa, k, noise, space.low, space.high, cfg.seed)
         self.metrics: list[Metric] = [m(b, b.onset) for m in metrics]
         self.belief = None
         if belief is not None:  # beside the agent, never shown to it (#20)
@@ -53,8 +60,9 @@ class Evaluation:
             self.metrics.append(BeliefMetric(b, b.onset, self.belief))
         self.trace = TraceRecorder(b.jobs, trace_episodes, self.kappa.active, float(lam))
         self.timing = dict.fromkeys(TIMERS, 0.0)
-        if self.belief is not None:
-            self.timing["belief_s"] = 0.0
+        for name, on in (("belief_s", self.belief), ("probe_s", self.probe)):
+            if on is not None:
+                self.timing[name] = 0.0
         self.max_t = int(cfg.env.max_episode_steps)
 
     def step(self, t: int, obs: np.ndarray) -> StepData:
@@ -67,6 +75,11 @@ class Evaluation:
             act, dis = self.dis.choose(obs, act, self.regime.previous, stepped)
         memory = agent_memory(self.runner, b.n)
         t1 = clock()
+        probe = None
+        if self.probe is not None:  # scored before the ensemble learns from this step
+            probe = self.probe.rank(obs, act, stepped)
+            self.timing["probe_s"] += clock() - t1
+            t1 = clock()
         post = None
         if self.belief is not None:  # q_t(θ) from o_t and a_{t-1}
             post = self.belief.step(obs, act)
@@ -83,7 +96,7 @@ class Evaluation:
             t=t, onset=b.onset, stepped=stepped, post=stepped & (t >= b.onset), obs=obs,
             act=act, next_obs=env.next_obs, reward=env.reward, vx=env.vx, cost=env.cost,
             kappa=kap, regime=regime, alpha=alpha_t, delta=delta_t, dis=dis, memory=memory,
-            theta=env.theta, belief=post,
+            theta=env.theta, belief=post, probe_rank=probe,
         )  # fmt: skip
 
     def run(self, progress: bool) -> None:

@@ -243,6 +243,36 @@ class EpistemicGap(Metric):
         return {"epistemic_gap": self.pooled}
 
 
+class ProbeBehaviour(Metric):
+    """DIS detected from behaviour (epistrap.evaluation.probe, paper Sec. 5.4): the executed
+    actions' mean information gain and rank before (``probe_*_pre``, t < onset) and after
+    (``probe_*_post``, t >= onset) the onset."""
+
+    columns = ("probe_info_gain_pre", "probe_info_gain_post", "probe_rank_pre", "probe_rank_post")
+
+    def __init__(self, batch, onset):
+        super().__init__(batch, onset)
+        self.sums = np.zeros((2, 2, self.n))  # [ig | rank, pre | post, env]
+        self.counts = np.zeros((2, 2, self.n))
+
+    def on_step(self, s):
+        pre = s.stepped & ~s.post
+        values = (s.kappa.info_gain, s.probe_rank)
+        for j, v in enumerate(values):
+            if v is None:
+                continue
+            for h, sel in enumerate((pre, s.post)):
+                ok = sel & np.isfinite(v)
+                self.sums[j, h, ok] += v[ok]
+                self.counts[j, h, ok] += 1
+
+    def row(self, i):
+        return {
+            c: _ratio(self.sums[j, h, i], self.counts[j, h, i])
+            for c, (j, h) in zip(self.columns, [(0, 0), (0, 1), (1, 0), (1, 1)], strict=True)
+        }
+
+
 #: the metrics every evaluation runs, in the order of their columns in episodes.csv
 METRICS: list[type[Metric]] = [
     Identity,
@@ -255,4 +285,5 @@ METRICS: list[type[Metric]] = [
     KappaRecovery,
     EpistemicGap,
     RegimeOccupancy,
+    ProbeBehaviour,
 ]

@@ -50,3 +50,6 @@ class StepData:
     theta: dict[int, dict] = field(default_factory=dict)
     #: the belief's posterior q_t(θ) (epistrap.belief.Posterior), None without belief=...
     belief: Any = None
+    #: the executed action's information-gain rank among reference actions
+    #: (epistrap.evaluation.probe), None without an estimator that gives an information gain
+    probe_rank: np.ndarray | None = None
