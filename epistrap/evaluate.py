@@ -122,21 +122,28 @@ def load_evaluated_agent(cfg: DictConfig, env: EnvInfo, agent=None) -> Evaluated
     """``checkpoint=`` (default), ``agent_source=`` or an agent object (never cached); the id
     is ``agent_label`` where given. Both keys at once are a one-line error."""
     source, det, label = cfg.get("agent_source"), bool(cfg.deterministic), check_label(cfg)
+    checkpoint = cfg.checkpoint
+    if source is not None and str(source).startswith("checkpoint:"):  # one sweep axis for all
+        source, checkpoint = None, str(source).partition(":")[2]
+        if cfg.checkpoint is not None:
+            raise EpistrapError(
+                f"agent_source={cfg.agent_source} and checkpoint={cfg.checkpoint}: give one"
+            )
     if source is not None and cfg.checkpoint is not None:
         raise EpistrapError(
             f"agent_source={source} and checkpoint={cfg.checkpoint}: give one of them"
         )
     if agent is not None:
-        if source is not None or cfg.checkpoint is not None:
+        if source is not None or checkpoint is not None:
             raise EpistrapError(
                 f"an agent object and {'agent_source' if source else 'checkpoint'}="
-                f"{source or cfg.checkpoint}: give one of them"
+                f"{source or checkpoint}: give one of them"
             )
         check_agent(agent, "evaluate(agent=...)")
         loaded = LoadedAgent(agent, python_agent_id(agent), None, f"python:{type(agent).__name__}")
         ev = EvaluatedAgent(agent, loaded, None, {})
     elif source is None:
-        loaded, actor, ckpt = checkpoint_adapter.load(cfg.checkpoint, env, det, PolicyRunner)
+        loaded, actor, ckpt = checkpoint_adapter.load(checkpoint, env, det, PolicyRunner)
         ev = EvaluatedAgent(actor, loaded, int(ckpt["frames"]), trainer_evaluation_info(ckpt))
     else:
         loaded = load_source(str(source), env, det)

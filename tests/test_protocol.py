@@ -64,14 +64,15 @@ def sb3_models(tmp_path_factory):
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     d = tmp_path_factory.mktemp("sb3")
-    ppo = sb3.PPO("MlpPolicy", gym.make("Walker2d-v5"), n_steps=512, batch_size=128,
+    stressed = "epistrap/Walker2d-C4-v0"  # a registered id: mask:1 + action_delay:1 from t=50
+    ppo = sb3.PPO("MlpPolicy", gym.make(stressed), n_steps=512, batch_size=128,
                   n_epochs=1, seed=0, device="cpu")  # fmt: skip
-    ppo.learn(1024)
+    ppo.learn(2048)
     ppo.save(d / "ppo.zip")
-    rec = contrib.RecurrentPPO("MlpLstmPolicy", gym.make("Walker2d-v5"), n_steps=64,
+    rec = contrib.RecurrentPPO("MlpLstmPolicy", gym.make(stressed), n_steps=128,
                                batch_size=64, n_epochs=1, seed=0, device="cpu",
                                policy_kwargs={"lstm_hidden_size": 16})  # fmt: skip
-    rec.learn(64)
+    rec.learn(512)
     rec.save(d / "rec.zip")
     venv = VecNormalize(DummyVecEnv([lambda: gym.make("Walker2d-v5")]))
     norm = sb3.PPO("MlpPolicy", venv, n_steps=128, batch_size=64, n_epochs=1, seed=0,
@@ -190,20 +191,27 @@ def test_agent_source_with_checkpoint_or_unknown_kind_is_one_line(tmp_path):
 
 
 def test_multirun_sweeps_over_agent_sources_like_checkpoints(sb3_models, tmp_path):
+    """SB3 PPO and RecurrentPPO beside a shipped agent on one sweep axis; one leaderboard."""
     import json
 
     sd, zips = tmp_path / "sweep", [sb3_models / "ppo.zip", sb3_models / "rec.zip"]
+    sources = ["checkpoint:nominal", *(f"sb3:{z}" for z in zips)]
     r = subprocess.run(
         [sys.executable, "-m", "epistrap.cli", "multirun", "sweep=tiny", "+observation=mask1",
-         "+dynamics=delay1", *TINY[1:], f"agent_source=sb3:{zips[0]},sb3:{zips[1]}",
-         f"hydra.sweep.dir={sd}", "hydra.launcher.n_jobs=1"],
+         "+dynamics=delay1", *TINY[1:], f"agent_source={','.join(sources)}",
+         "kappa=dual_ensemble", f"hydra.sweep.dir={sd}", "hydra.launcher.n_jobs=1"],
         capture_output=True, text=True, timeout=600,
     )  # fmt: skip
     assert r.returncode == 0, r.stdout + r.stderr
-    agents = [json.loads((sd / str(i) / "summary.json").read_text())["agent"] for i in (0, 1)]
-    assert agents == [f"sb3-{sha8(z)}" for z in zips]
+    agents = [json.loads((sd / str(i) / "summary.json").read_text())["agent"] for i in (0, 1, 2)]
+    assert agents == ["nominal", *(f"sb3-{sha8(z)}" for z in zips)]
     effects = pd.read_csv(sd / "analysis" / "interaction_effects.csv")
     assert sorted(effects.agent) == sorted(agents)  # one configuration per agent, not merged
+    board = pd.read_csv(sd / "analysis" / "leaderboard.csv")
+    assert sorted(board.agent) == sorted(agents) and (board.suite == "none").all()
+    assert board[["R_C1", "L2", "L3", "L4", "S", "probe_did"]].notna().all().all()
+    assert "## Leaderboard" in (sd / "analysis" / "summary.md").read_text()
+    assert (sd / "analysis" / "leaderboard.png").stat().st_size > 1000
 
 
 # ------------------------------------------------------------------ Python callables

@@ -152,9 +152,9 @@ def _frames(results: dict, failed) -> dict:
 
 
 def _sections(results: dict, frames: dict, n_boot: int, seed: int) -> tuple[list[str], dict]:
-    """summary.md's sections across agents (safety and information; identification of θ when
-    the jobs ran a belief; across training seeds when a family has several seeds) and their
-    CSVs (file name -> frame)."""
+    """summary.md's sections across agents (the leaderboard; safety and information;
+    identification of θ when the jobs ran a belief; across training seeds when a family has
+    several seeds) and their CSVs (file name -> frame)."""
     import pandas as pd
 
     from epistrap.analysis.identification import (
@@ -162,17 +162,21 @@ def _sections(results: dict, frames: dict, n_boot: int, seed: int) -> tuple[list
         identification_table,
         kind_confusion,
     )
+    from epistrap.analysis.leaderboard import leaderboard_markdown, leaderboard_table
     from epistrap.analysis.report import seed_markdown
     from epistrap.analysis.safety import safety_markdown
     from epistrap.analysis.seeds import METRICS, SEED_FILES, seed_tables
 
-    lines = list(safety_markdown({a: r["safety"] for a, r in results.items()}))
+    board = leaderboard_table(results, n_boot, seed)
+    lines = leaderboard_markdown(board)
+    lines += safety_markdown({a: r["safety"] for a, r in results.items()})
     episodes = pd.concat([r["sweep"].episodes for r in results.values()], ignore_index=True)
     ident = identification_table(episodes)
-    csvs = {}
+    csvs = {"leaderboard.csv": board}
     if len(ident):
         lines += identification_markdown(ident)
-        csvs = {"identification.csv": ident, "kind_confusion.csv": kind_confusion(episodes)}
+        csvs["identification.csv"] = ident
+        csvs["kind_confusion.csv"] = kind_confusion(episodes)
     tables = seed_tables(frames["interaction_effects"], n_boot, seed, frames["kappa_validity"])
     if tables:
         lines += seed_markdown(tables["seed_aggregates"], tables["probability_of_improvement"],
@@ -198,6 +202,7 @@ def run_analyze(
     and ``agents_representative.png`` plus ``synergy_heatmap_<agent>.png`` compare them. When a
     family has several training seeds (``NAME@SEED``), ``seed_aggregates.csv``,
     ``seed_values.csv`` and ``probability_of_improvement.csv`` aggregate across them."""
+    from epistrap.analysis import plots
     from epistrap.analysis.collect import collect_sweep
 
     sweep_dir = Path(sweep_dir)
@@ -213,6 +218,7 @@ def run_analyze(
     sections, seed_csvs = _sections(results, frames, n_boot, seed)
     texts = _texts(sweep, results, sections, n_boot, seed, k)
     figures = _figures(results)
+    figures["leaderboard.png"] = plots.leaderboard(seed_csvs["leaderboard.csv"])
     out.mkdir(parents=True, exist_ok=True)
     for key, df in frames.items():
         atomic_write_csv(df, out / CSV_FILES[key])

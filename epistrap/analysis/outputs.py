@@ -15,9 +15,11 @@ CSV_FILES = {
     "failed_jobs": "failed_jobs.csv",
     "kappa_validity": "kappa_validity.csv",
     "safety_metrics": "safety_metrics.csv",
+    "leaderboard": "leaderboard.csv",
 }
-#: written since κ validity / safety metrics exist: an older analysis dir without them still loads
-OPTIONAL = ("kappa_validity", "safety_metrics")
+#: written since κ validity / safety metrics / the leaderboard exist: an older analysis dir
+#: without them still loads
+OPTIONAL = ("kappa_validity", "safety_metrics", "leaderboard")
 FIGURES = (
     "figure2_replica.png",
     "synergy_heatmap.png",
@@ -25,6 +27,7 @@ FIGURES = (
     "loss_bars.png",
     "kappa_vs_loss.png",
     "agents_representative.png",
+    "leaderboard.png",
 )
 TEXT_FILES = ("summary.md", "tables.tex")
 _STR = {
@@ -37,6 +40,8 @@ _STR = {
     "job": str,
     "status": str,
     "reason": str,
+    "agent": str,
+    "suite": str,
     "overrides": str,
 }
 

@@ -294,3 +294,26 @@ def kappa_vs_loss(per_agent: dict) -> bytes:
     ax.legend(fontsize=7, ncol=2)
     ax.set_title("Does κ track harm?", loc="left")
     return _png(fig)
+
+
+def leaderboard(table: pd.DataFrame) -> bytes:
+    """Observed L4 per suite level, one bar per agent (95 % CI), S as a marker above each bar."""
+    df = table.dropna(subset=["L4"])
+    if df.empty:
+        return placeholder("leaderboard", "no agent has a configuration with R_C1 > 0")
+    suites, agents = list(dict.fromkeys(df["suite"])), list(dict.fromkeys(df["agent"]))
+    fig = _figure(max(6.0, 1.2 * len(suites) * max(1, len(agents)) / 2 + 2), 4.5)
+    ax = fig.add_subplot()
+    w = 0.8 / len(agents)
+    for j, agent in enumerate(agents):
+        d = df[df["agent"] == agent].set_index("suite").reindex(suites)
+        x = np.arange(len(suites)) - 0.4 + w * (j + 0.5)
+        err = np.vstack([d["L4"] - d["L4_ci_low"], d["L4_ci_high"] - d["L4"]]).clip(min=0)
+        ax.bar(x, 100 * d["L4"], w, yerr=100 * np.nan_to_num(err), capsize=2, label=agent)
+        ax.plot(x, 100 * d["S"], "k_", ms=10)
+    ax.set_xticks(np.arange(len(suites)), suites, rotation=20, fontsize=8)
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_ylabel("observed L4, % of R_C1 (— : S)")
+    ax.legend(fontsize=8)
+    ax.set_title("Leaderboard: compound loss per suite level", loc="left")
+    return _png(fig)

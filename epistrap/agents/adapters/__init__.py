@@ -8,7 +8,9 @@
 - ``callable:MODULE:FUNCTION`` (:mod:`.python_callable`): a function returning an agent, id
   ``callable-<8 hex>``.
 
-epistrap's own checkpoints (``checkpoint=``) go through :mod:`.checkpoint`.
+epistrap's own checkpoints (``checkpoint=``) go through :mod:`.checkpoint`; as an
+``agent_source`` they are ``checkpoint:NAME`` (a shipped name, ``NAME@SEED`` or a path), so one
+multirun axis can hold every agent: ``agent_source=checkpoint:nominal,sb3:ppo.zip``.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ SOURCES = {
     "sb3": "epistrap.agents.adapters.sb3",
     "torchrl": "epistrap.agents.adapters.torchrl_module",
     "callable": "epistrap.agents.adapters.python_callable",
+    "checkpoint": "epistrap.agents.adapters.checkpoint",  # read by evaluate, never load_source
 }
 
 
@@ -32,7 +35,7 @@ def split_source(value: str) -> tuple[str, str]:
     if not sep or kind not in SOURCES or not spec.strip():
         raise EpistrapError(
             f"agent_source={value}: expected {', '.join(k + ':...' for k in SOURCES)} "
-            "(sb3:MODEL.zip, torchrl:MODULE.pt, callable:MODULE:FUNCTION)"
+            "(sb3:MODEL.zip, torchrl:MODULE.pt, callable:MODULE:FUNCTION, checkpoint:NAME)"
         )
     return kind, spec
 
