@@ -584,7 +584,11 @@ def test_readme_lists_every_command_and_every_config_group_option():
         group = cells[0].strip("`")
         groups[group] = {t for t in re.findall(r"`([^`]+)`", cells[1]) if not t.startswith("-")}
     conf = epistrap.paths.conf_dir()
-    on_disk = {d.name: {p.stem for p in d.glob("*.yaml")} for d in conf.iterdir() if d.is_dir()}
+    on_disk = {  # nested groups (suite/graded/easy.yaml) by their path in the group
+        d.name: {p.relative_to(d).with_suffix("").as_posix() for p in d.rglob("*.yaml")}
+        for d in conf.iterdir()
+        if d.is_dir()
+    }
     assert set(groups) == set(on_disk), "README 'Config groups' rows vs the folders of conf/"
     for g in sorted(groups):
         assert groups[g] == on_disk[g], f"README 'Config groups', {g}: {groups[g] ^ on_disk[g]}"

@@ -188,6 +188,12 @@ def test_agent_source_with_checkpoint_or_unknown_kind_is_one_line(tmp_path):
     ), r.stderr
     with pytest.raises(EpistrapError, match="expected sb3:..., torchrl:..., callable:..."):
         run(tmp_path, "agent_source=onnx:x.onnx")
+    with pytest.raises(EpistrapError, match="agent_source=checkpoint:nominal and checkpoint="):
+        run(tmp_path, "agent_source=checkpoint:nominal", "checkpoint=robust_single")
+    from epistrap.sweep import plan  # a multirun with both keys stops at planning, one line
+
+    with pytest.raises(EpistrapError, match="give one of them .one axis"):
+        plan(["sweep=tiny", "agent_source=sb3:a.zip,sb3:b.zip", "checkpoint=nominal"])
 
 
 def test_multirun_sweeps_over_agent_sources_like_checkpoints(sb3_models, tmp_path):

@@ -1,9 +1,9 @@
-"""Train the SB3 PPO agent of the README leaderboard (the "bring your own agent" example):
-rl-zoo's Walker2d-v5 PPO hyper-parameters, with VecNormalize, on the registered stressed id
-epistrap/Walker2d-C4-v0 (mask:1 + action_delay:1 from t = 50, the paper's representative case).
+"""Train the SB3 PPO agent of the README leaderboard (the "bring your own agent" example): SB3's
+default PPO (64x64 MLP) with a larger minibatch (256, cheap on 2 cores) and VecNormalize, on the
+registered stressed id epistrap/Walker2d-C4-v0 (mask:1 + action_delay:1 from t = 50).
 
-    python benchmarks/suites/train_sb3.py --steps 300000 --out /work/runs/sb3_ppo_c4
-    epistrap evaluate agent_source=sb3:/work/runs/sb3_ppo_c4/model.zip+/work/runs/sb3_ppo_c4/vecnormalize.pkl
+    python benchmarks/suites/train_sb3.py --steps 200000 --out runs/sb3_ppo_c4
+    epistrap evaluate agent_source=sb3:runs/sb3_ppo_c4/model.zip+runs/sb3_ppo_c4/vecnormalize.pkl
 
 Checkpoints every 50k steps (model + statistics), so a killed run keeps what it learned;
 ``--resume`` continues from the last one.
@@ -25,7 +25,7 @@ def main() -> None:
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=300_000)
+    ap.add_argument("--steps", type=int, default=200_000)
     ap.add_argument("--env", default="epistrap/Walker2d-C4-v0")
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--seed", type=int, default=0)
@@ -39,13 +39,7 @@ def main() -> None:
         model = PPO.load(a.out / "model.zip", env=venv)
     else:
         venv = VecNormalize(venv, gamma=0.99)
-        model = PPO(
-            "MlpPolicy", venv, seed=a.seed, batch_size=32, n_steps=512, gamma=0.99,
-            learning_rate=5.05e-5, ent_coef=0.000585, clip_range=0.1, n_epochs=20,
-            gae_lambda=0.95, max_grad_norm=1.0, vf_coef=0.871923, verbose=0,
-            policy_kwargs=dict(log_std_init=-2, ortho_init=False, activation_fn=torch.nn.ReLU,
-                               net_arch=dict(pi=[256, 256], vf=[256, 256])),
-        )  # fmt: skip
+        model = PPO("MlpPolicy", venv, seed=a.seed, batch_size=256, verbose=0)
     while model.num_timesteps < a.steps:
         model.learn(50_000, reset_num_timesteps=False)
         model.save(a.out / "model.zip")

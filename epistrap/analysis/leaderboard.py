@@ -39,6 +39,13 @@ def _suites(episodes: pd.DataFrame) -> pd.Series:
     return s.fillna("none").astype(str)
 
 
+def _level_order(episodes: pd.DataFrame, suites: pd.Series) -> list[str]:
+    """Suite levels in the order the jobs ran them (a suite's sweep lists its levels easy ->
+    hard), then any others."""
+    seen = list(dict.fromkeys(suites.reindex(episodes["configuration_id"]).dropna()))
+    return seen + sorted(set(suites) - set(seen))
+
+
 def probe_did(episodes: pd.DataFrame) -> pd.Series:
     """Per (configuration, episode): (rank_post − rank_pre) in C4 − the same in C1."""
     need = {"probe_rank_pre", "probe_rank_post"}
@@ -85,7 +92,7 @@ def leaderboard_table(results: dict, n_boot: int = 2000, seed: int = 0) -> pd.Da
         eps, eff, val = r["sweep"].episodes, r["effects"], r["validity"]
         suites = _suites(eps)
         did = probe_did(eps)
-        for suite in sorted(suites.unique()):
+        for suite in _level_order(eps, suites):
             cids = set(suites.index[suites == suite])
             d = did[did.index.get_level_values(0).isin(cids)] if len(did) else did
             v = val[val["configuration_id"].isin(cids)] if len(val) else val

@@ -302,7 +302,7 @@ def leaderboard(table: pd.DataFrame) -> bytes:
     if df.empty:
         return placeholder("leaderboard", "no agent has a configuration with R_C1 > 0")
     suites, agents = list(dict.fromkeys(df["suite"])), list(dict.fromkeys(df["agent"]))
-    fig = _figure(max(6.0, 1.2 * len(suites) * max(1, len(agents)) / 2 + 2), 4.5)
+    fig = _figure(max(7.0, 0.6 * len(suites) * max(1, len(agents)) + 4), 4.5)
     ax = fig.add_subplot()
     w = 0.8 / len(agents)
     for j, agent in enumerate(agents):
@@ -314,6 +314,6 @@ def leaderboard(table: pd.DataFrame) -> bytes:
     ax.set_xticks(np.arange(len(suites)), suites, rotation=20, fontsize=8)
     ax.axhline(0, color="k", lw=0.8)
     ax.set_ylabel("observed L4, % of R_C1 (— : S)")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     ax.set_title("Leaderboard: compound loss per suite level", loc="left")
     return _png(fig)

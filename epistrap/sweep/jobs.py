@@ -99,6 +99,8 @@ def job_fields(cfg) -> dict[str, Any]:
     put("seed", lambda: int(cfg.seed))
     put("onset", lambda: int(cfg.stressor.onset) if cfg.stressor is not None else 0)
     put("checkpoint", lambda: None if cfg.checkpoint is None else str(cfg.checkpoint))
+    put("agent_source", lambda: None if cfg.get("agent_source") is None else str(cfg.agent_source))
+    put("suite", lambda: str(cfg.get("suite") or "none"))
     return out
 
 

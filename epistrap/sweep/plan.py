@@ -129,6 +129,16 @@ def _task_grid(name: str, params: dict, parsed) -> list[str]:
     return list(grid.values())
 
 
+def _check_one_agent_key(cfg) -> None:
+    """Both agent keys in a sweep would fail every job the same way: say so before any runs."""
+    source, ckpt = cfg.get("agent_source"), cfg.get("checkpoint")
+    if source is not None and ckpt is not None:
+        raise EpistrapError(
+            f"agent_source={source} and checkpoint={ckpt}: give one of them (one axis for "
+            "several kinds: agent_source=checkpoint:NAME,sb3:MODEL.zip,...)"
+        )
+
+
 def plan(argv: list[str]) -> Plan:
     """Resolve the sweep name, sweep dir, grid and job count for ``epistrap multirun ARGV``.
 
@@ -165,7 +175,8 @@ def plan(argv: list[str]) -> Plan:
             )
             total = len(jobs) if sweeper.endswith("BasicSweeper") else None
             if jobs:
-                compose("evaluate", [*jobs[0], *hydra_plain])
+                first = compose("evaluate", [*jobs[0], *hydra_plain])
+                _check_one_agent_key(first)
     except HydraException as e:
         raise EpistrapError(_hydra_message(e)) from None
     except Exception as e:  # OmegaConf asserts on some bad overrides (a key under a null node)
