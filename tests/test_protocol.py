@@ -11,6 +11,7 @@ import hashlib
 import subprocess
 import sys
 import warnings
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -263,6 +264,46 @@ def make_memory(observation_space, action_space):
 
 def make_bad():
     return object()
+
+
+class WrongShape(ZeroAgent):
+    def act(self, obs):
+        return np.zeros((len(obs), 3))
+
+
+def make_wrong_shape(action_space):
+    return WrongShape(action_space)
+
+
+@pytest.mark.parametrize(
+    "source,match",
+    [
+        ("sb3:/nonexistent/model.zip", "model.zip"),
+        ("callable:no_such_module_xyz:make", "no_such_module_xyz"),
+        (
+            f"callable:{__name__}:make_wrong_shape",
+            "returned actions of shape (1, 3), expected (1, 6)",
+        ),
+    ],
+    ids=["missing-zip", "not-importable", "wrong-action-shape"],
+)
+def test_bad_agent_sources_exit_2_with_one_line_and_write_nothing(tmp_path, source, match):
+    import os
+
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parent)}
+    r = subprocess.run(
+        [sys.executable, "-m", "epistrap.cli", "evaluate", f"agent_source={source}",
+         f"hydra.run.dir={tmp_path / 'run'}", *TINY],
+        capture_output=True, text=True, timeout=300, env=env,
+    )  # fmt: skip
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip() and "[torchrl]" not in ln]
+    assert r.returncode == 2, r.stderr
+    assert lines[-1].startswith("epistrap: error:") and match in lines[-1], r.stderr
+    assert "Traceback" not in r.stderr
+    written = (
+        {p.name for p in (tmp_path / "run").rglob("*")} if (tmp_path / "run").exists() else set()
+    )
+    assert not written & {"episodes.csv", "trace.csv", "summary.json"}, written
 
 
 def test_callable_agent_end_to_end_and_memory_fills_the_gap(tmp_path):
