@@ -2,6 +2,8 @@
 
     python benchmarks/kappa_grids.py --out benchmarks/results/kappa_grids
     python benchmarks/kappa_grids.py --variants paper,nll+robust --episodes 4 --out /tmp/kg
+    python benchmarks/kappa_grids.py --variants paper,belief,belief_theta,measured \
+        --out benchmarks/results/kappa_grids_belief          # the κ that reads the belief (#20)
 
 For each variant (``SIGMA[+STANDARDISE][@NOISE_FLOOR]``, as in ``kappa_variants.py``) and grid, one
 ``epistrap multirun`` with ``agent_label=<variant>`` under ``OUT/<grid>/<variant>``, then one
@@ -28,7 +30,18 @@ from epistrap.analysis.report import md_table
 GRIDS = {"paper": [], "mild": ["sweep=mild"]}
 
 
+#: κ variants that read the shipped belief (#20; docs/belief.md): σ_θ = 1 − P(nominal) and/or σ_s
+#: from the belief's sensor and delay heads instead of the stressor description
+BELIEF_VARIANTS = {
+    "belief": ["kappa.sigma_theta_source=belief", "kappa.sigma_s=measured"],
+    "belief_theta": ["kappa.sigma_theta_source=belief"],
+    "measured": ["kappa.sigma_s=measured"],
+}
+
+
 def overrides(variant: str) -> list:
+    if variant in BELIEF_VARIANTS:
+        return ["belief=walker2d", *BELIEF_VARIANTS[variant]]
     rest, _, floor = variant.partition("@")
     sigma, _, std = rest.partition("+")
     out = [f"kappa.sigma_theta={sigma}"]
@@ -125,6 +138,7 @@ def main(argv=None) -> int:
         "--episodes", type=int, default=4, help="paired episodes per condition and configuration"
     )
     ap.add_argument("--grids", default="paper,mild")
+    ap.add_argument("--checkpoint", default="nominal", help="the agent (a shipped name)")
     ap.add_argument(
         "--summary-only",
         action="store_true",
@@ -141,7 +155,7 @@ def main(argv=None) -> int:
                 "epistrap",
                 "multirun",
                 *GRIDS[grid],
-                "checkpoint=nominal",
+                f"checkpoint={a.checkpoint}",
                 f"agent_label={label(variant)}",
                 *overrides(variant),
                 f"episodes={a.episodes}",
@@ -159,8 +173,8 @@ def main(argv=None) -> int:
     df.to_csv(a.out / "summary.csv", index=False)
     cmd = f"python benchmarks/kappa_grids.py {' '.join(argv if argv is not None else sys.argv[1:])}"
     lines = [
-        f"Written by `{cmd}` (shipped nominal agent, {a.episodes} paired episodes, one traced "
-        "episode per condition and configuration).",
+        f"Written by `{cmd}` (shipped agent {a.checkpoint}, {a.episodes} paired episodes, one "
+        "traced episode per condition and configuration).",
         "",
         md_table(HEADER, [table_row(r) for r in rows]),
     ]
