@@ -1,0 +1,7 @@
+- experiment=learning_curve
+- seed=2
+- agent.total_frames=3000000
+- agent.checkpoint_interval=100000
+- agent.keep_checkpoints=true
+- progress=false
+- resume=/work/runs/seeds/nominal_s2/checkpoint.pt
