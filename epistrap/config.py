@@ -323,6 +323,9 @@ class AgentConfig:
     #: under an action delay the state includes the last actions, which a sampling policy cannot
     #: recover from observations (RMA, RL²); evaluate feeds the actor the same
     prev_action: bool = False
+    #: a frozen belief over θ whose posterior summary the policy also reads (#21; RMA's recipe;
+    #: epistrap.belief.conditioning): a shipped belief name (walker2d) or a belief.pt; "" = off
+    belief_input: str = ""
     #: λ_T of CAPS's temporal smoothness term (epistrap.agents.smoothness): λ_T · mean squared
     #: step-to-step change of the policy's mean action, added to the PPO loss (recurrent agents;
     #: 0 = off, the paper's PPO). In robust_single's recipe it bought robustness to a masked angle

@@ -108,6 +108,9 @@ class PolicyRunner:
         # agent.prev_action: the policy also reads its previous action (set by load_actor)
         self.prev_action_dim = int(getattr(actor, "prev_action_dim", 0))
         self.last_action = torch.zeros(self.n, self.prev_action_dim)
+        # agent.belief_input: the policy also reads the frozen belief's features (#21)
+        self.belief_name = str(getattr(actor, "belief_input", "") or "")
+        self.belief_in = None
         self.spec = recurrent_state_spec(actor)
         self.mode = ExplorationType.DETERMINISTIC if deterministic else ExplorationType.RANDOM
         self.fast = GreedyLSTMActor.of(actor) if deterministic and not actor.training else None
@@ -116,6 +119,8 @@ class PolicyRunner:
         self.reset()
 
     def reset(self, envs: np.ndarray | None = None) -> None:
+        if self.belief_in is not None:
+            self.belief_in.reset(envs)
         if envs is None:
             self.is_init[:] = True
             self.last_action.zero_()
@@ -132,6 +137,8 @@ class PolicyRunner:
         obs_t = torch.as_tensor(np.asarray(obs), dtype=torch.float32)
         if self.prev_action_dim:
             obs_t = torch.cat([obs_t, self.last_action], -1)
+        if self.belief_name:
+            obs_t = torch.cat([obs_t, torch.as_tensor(self._belief_features(obs))], -1)
         if self.fast is not None and set(self.state) == set(self.fast.keys):
             action, self.state = self.fast(obs_t, self.is_init, self.state)
         else:
@@ -148,7 +155,18 @@ class PolicyRunner:
         self.is_init[:] = False
         if self.prev_action_dim:
             self.last_action = action.clone()
+        if self.belief_in is not None:
+            self.belief_in.record(action.numpy())
         return action.numpy()
+
+    def _belief_features(self, obs: np.ndarray) -> np.ndarray:
+        if self.belief_in is None:  # built at the first step: the env's obs size is known there
+            from epistrap.belief.conditioning import BeliefInput
+
+            obs = np.asarray(obs)
+            act_dim = int(self.actor.belief_act_dim)  # set by load_actor
+            self.belief_in = BeliefInput(self.belief_name, obs.shape[1], act_dim, self.n)
+        return self.belief_in.features(obs)
 
     def _paired_sample(self, td) -> torch.Tensor:
         """The actor's distribution sampled with each env's own standard-normal draw (what
@@ -171,12 +189,14 @@ def load_actor(path, obs_dim: int | None = None, env_name: str | None = None):
     act_dim = int(ckpt.get("action_dim", 0))
     prev = (
         act_dim if agent_cfg.get("prev_action", False) else 0
-    )  # policy input = env obs + last action
-    if obs_dim is not None and int(ckpt["obs_dim"]) != int(obs_dim) + prev:
+    )  # policy input = env obs + last action (+ the belief's features)
+    belief = str(agent_cfg.get("belief_input", "") or "")
+    extra = prev + (_belief_width(belief, path) if belief else 0)
+    if obs_dim is not None and int(ckpt["obs_dim"]) != int(obs_dim) + extra:
         trained = ckpt["config"].get("env", {}).get("gym_id", "?")
         raise EpistrapError(
             f"checkpoint {str(path)!r} was trained on {trained} "
-            f"(obs dim {int(ckpt['obs_dim']) - prev}), but env {env_name} has obs dim {obs_dim}"
+            f"(obs dim {int(ckpt['obs_dim']) - extra}), but env {env_name} has obs dim {obs_dim}"
         )
     low = torch.tensor(ckpt.get("action_low", [-1.0] * act_dim), dtype=torch.float32).reshape(-1)[
         -act_dim:
@@ -195,4 +215,16 @@ def load_actor(path, obs_dim: int | None = None, env_name: str | None = None):
         ) from None
     agent.actor.eval()
     agent.actor.prev_action_dim = prev
+    agent.actor.belief_input, agent.actor.belief_act_dim = belief, act_dim
     return agent.actor, agent_cfg, ckpt
+
+
+def _belief_width(name: str, path) -> int:
+    """F of the belief's policy features (one-line error for a belief that does not load)."""
+    from epistrap.belief.conditioning import load, n_features
+
+    try:
+        belief = load(name, obs_dim=None)
+    except EpistrapError as e:
+        raise EpistrapError(f"checkpoint {str(path)!r} reads agent.belief_input: {e}") from None
+    return n_features(belief)

@@ -125,6 +125,7 @@ def make_vector_env(
     randomize=None,
     prev_action: bool = False,
     risk: bool = False,
+    belief_input: str = "",
 ) -> gym.vector.VectorEnv:
     fns = [
         partial(
@@ -140,7 +141,16 @@ def make_vector_env(
         for i in range(int(num_envs))
     ]
     cls = gym.vector.AsyncVectorEnv if vector == "async" else gym.vector.SyncVectorEnv
-    return cls(fns, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
+    venv = cls(fns, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
+    if belief_input:  # one batched belief step per vector step (epistrap.belief.conditioning)
+        from epistrap.belief.conditioning import BeliefFeatures
+        from epistrap.envs.perturbations import get
+
+        obs_dim = venv.single_observation_space.shape[0] - (
+            venv.single_action_space.shape[0] if prev_action else 0
+        )
+        venv = BeliefFeatures(venv, str(belief_input), obs_dim, get(env_cfg, "gym_id"))
+    return venv
 
 
 def make_train_env(
@@ -169,6 +179,7 @@ def make_train_env(
         randomize,
         bool(agent_cfg.get("prev_action", False)),
         risk,
+        str(agent_cfg.get("belief_input", "") or ""),
     )
     base = GymWrapper(venv, device="cpu")
     if risk:
