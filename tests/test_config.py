@@ -21,6 +21,7 @@ TRAIN_PRESETS = (
     "robust_single_v1",
     "robust_joint_v1",
     "adaptive",
+    "belief_agent",
 )
 
 
