@@ -235,6 +235,18 @@ class RegimeConfig:
     dis_candidates: int = 8
     dis_noise: float = 0.3
     limp_scale: float = 0.8
+    #: adaptive only: what scores the candidates: ensemble (the online ensemble's disagreement
+    #: about Δo, Sec. 5.1) | theta (the information about θ of o_{t+1} under the belief: a
+    #: θ-conditioned model over posterior samples; needs belief=; epistrap/regime/dis_theta.py)
+    dis_score: str = "ensemble"
+    #: adaptive only: when DIS acts: kappa (the previous step's regime outside Low) | belief (the
+    #: belief is unsure of the dynamics kind, 1 - max P(kind) > dis_uncertainty; stops once sure)
+    dis_trigger: str = "kappa"
+    dis_uncertainty: float = 0.2
+    #: dis_score=theta: θ samples per step, and the θ model (a shipped belief's name: its
+    #: theta_model.pt, or a file from benchmarks/belief/theta_model.py)
+    dis_theta_samples: int = 16
+    theta_model: str = "walker2d"
 
 
 # ------------------------------------------------------------------------- agent

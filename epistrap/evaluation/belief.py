@@ -40,9 +40,16 @@ class BeliefTracker:
     def spec(self):
         return self.belief.spec
 
-    def step(self, obs: np.ndarray, act: np.ndarray):
-        post = self.belief.step(obs, self.prev_action)
+    def observe(self, obs: np.ndarray):
+        """q_t(θ) from o_t and the action sent at t − 1 (before the agent's action at t)."""
+        return self.belief.step(obs, self.prev_action)
+
+    def record(self, act: np.ndarray) -> None:
         self.prev_action = np.asarray(act, dtype=np.float32)
+
+    def step(self, obs: np.ndarray, act: np.ndarray):
+        post = self.observe(obs)
+        self.record(act)
         return post
 
     def theta_rows(self, theta: dict[int, dict], n: int) -> np.ndarray:

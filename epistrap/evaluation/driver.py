@@ -41,9 +41,9 @@ class Evaluation:
         self.kappa = KappaTracker(estimator, b.jobs, b.info_of, b.obs_dim, cfg.kappa)
         lam, alpha_auto = trained.get("lambda", np.nan), trained.get("alpha_auto", np.nan)
         self.regime = RegimeTracker(cfg.regime, b.n, tau_low, tau_high, alpha_auto)
-        self.dis = None
+        self.dis = self.dis_theta = None
         if cfg.regime.name == "adaptive":
-            self.dis = DISStep(cfg.regime, self.kappa, cfg.kappa.name, b.action_space, cfg.seed)
+            self._make_dis(cfg, b, belief)
         self.probe = None
         if self.kappa.gives_info_gain and int(cfg.get("probe_candidates", 0)) > 0:
             from epistrap.evaluation.probe import ProbeScorer
@@ -64,26 +64,55 @@ class Evaluation:
             if on is not None:
                 self.timing[name] = 0.0
         self.max_t = int(cfg.env.max_episode_steps)
+        self.dis_trigger = cfg.regime.get("dis_trigger", "kappa")
+        self.dis_uncertainty = cfg.regime.get("dis_uncertainty", 0.2)
+
+    def _make_dis(self, cfg, b, belief) -> None:
+        """Run-time DIS (regime=adaptive): scored by the online ensemble (the paper's, Sec. 5.1)
+        or by the information about θ under the belief (dis_score=theta; #21)."""
+        from epistrap.regime.dis_theta import DISTheta, validate_dis
+
+        r = cfg.regime
+        validate_dis(r, belief is not None)
+        if str(r.dis_score) == "theta":
+            space, max_delay = b.action_space, int(belief.spec.max_delay)
+            self.dis_theta = DISTheta(r, space.low, space.high, cfg.seed, max_delay, self.act_dim,
+                                      b.n)  # fmt: skip
+        else:
+            self.dis = DISStep(r, self.kappa, cfg.kappa.name, b.action_space, cfg.seed)
+
+    def _choose(self, obs, act, stepped, post):
+        """(executed actions, DIS flags): the agent's, or DIS's where it acts."""
+        if self.dis_theta is not None:
+            return self.dis_theta.choose(obs, act, post, self.regime.previous, stepped)
+        if self.dis is None:
+            return act, np.zeros(len(act), dtype=bool)
+        regime = self.regime.previous
+        if post is not None and str(self.dis_trigger) == "belief":  # unsure -> Transition's DIS
+            unsure = 1.0 - post.p_kind.max(1) > float(self.dis_uncertainty)
+            regime = np.where(unsure, 1, 0)
+        return self.dis.choose(obs, act, regime, stepped)
 
     def step(self, t: int, obs: np.ndarray) -> StepData:
         b, clock = self.batch, time.perf_counter
         t0 = clock()
         stepped = b.alive.copy()
+        post = None
+        if self.belief is not None:  # q_t(θ) from o_t and a_{t-1}: before the action at t
+            post = self.belief.observe(obs)
+            tb = clock()
+            self.timing["belief_s"] += tb - t0
+            t0 = tb
         act = act_batch(self.runner, obs, self.act_dim)
-        dis = np.zeros(b.n, dtype=bool)
-        if self.dis is not None:
-            act, dis = self.dis.choose(obs, act, self.regime.previous, stepped)
+        act, dis = self._choose(obs, act, stepped, post)
+        if self.belief is not None:
+            self.belief.record(act)
         memory = agent_memory(self.runner, b.n)
         t1 = clock()
         probe = None
         if self.probe is not None:  # scored before the ensemble learns from this step
             probe = self.probe.rank(obs, act, stepped)
             self.timing["probe_s"] += clock() - t1
-            t1 = clock()
-        post = None
-        if self.belief is not None:  # q_t(θ) from o_t and a_{t-1}
-            post = self.belief.step(obs, act)
-            self.timing["belief_s"] += clock() - t1
             t1 = clock()
         env = b.step(obs, act)
         t2 = clock()

@@ -1,0 +1,99 @@
+"""Dynamics Information-Seeking on θ (issue #21, item 2; paper Sec. 3, π_DIS = argmax_a
+I(θ; o_{t+1} | b_t, a)): ``regime=adaptive_theta``.
+
+- **Trigger** (``dis_trigger=belief``): the belief is unsure which dynamics kind is in force,
+  1 − max_k q_t(kind) > ``dis_uncertainty``; DIS stops by itself once the belief has identified
+  the kind. (``dis_trigger=kappa`` keeps the κ regime of the previous step as the trigger.)
+- **Score** (``dis_score=theta``): for the policy's action and K − 1 Gaussian perturbations of it
+  (std ``dis_noise / 2``, Transition's), the BALD-style information about θ of o_{t+1}
+  (:func:`epistrap.belief.predictive.expected_information`) over ``dis_theta_samples`` θ drawn
+  from the belief's posterior, with the θ-conditioned model and the agent's own recent actions;
+  the best candidate is executed at full scale. Nothing here reads the simulator or the
+  privileged channel.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from epistrap.regime.selector import LOW, TRANSITION
+from epistrap.utils import EpistrapError
+
+DIS_SCORES = ("ensemble", "theta")
+DIS_TRIGGERS = ("kappa", "belief")
+
+
+def resolve_theta_model(value: str) -> Path:
+    """``regime.theta_model``: a shipped belief's name (its ``theta_model.pt``) or a file."""
+    from epistrap.belief.api import BELIEFS, belief_dir
+
+    path = belief_dir(value) / "theta_model.pt" if value in BELIEFS else Path(value).expanduser()
+    if not path.is_file():
+        raise EpistrapError(
+            f"regime.theta_model={value!r}: no θ model there (a shipped belief: "
+            f"{', '.join(BELIEFS)}, or a theta_model.pt from benchmarks/belief/theta_model.py)"
+        )
+    return path
+
+
+def validate_dis(regime_cfg, has_belief: bool) -> None:
+    score = str(regime_cfg.get("dis_score", "ensemble"))
+    trigger = str(regime_cfg.get("dis_trigger", "kappa"))
+    if score not in DIS_SCORES:
+        raise EpistrapError(f"regime.dis_score={score!r}: expected one of {', '.join(DIS_SCORES)}")
+    if trigger not in DIS_TRIGGERS:
+        raise EpistrapError(
+            f"regime.dis_trigger={trigger!r}: expected one of {', '.join(DIS_TRIGGERS)}"
+        )
+    if (score == "theta" or trigger == "belief") and not has_belief:
+        raise EpistrapError(
+            f"regime.dis_score={score} / dis_trigger={trigger} read the belief over θ: "
+            "add belief=walker2d"
+        )
+
+
+class DISTheta:
+    """``choose(obs, act, post, regime_prev, stepped) -> (executed actions, dis flags)``."""
+
+    def __init__(self, regime_cfg, low, high, seed: int, max_delay: int, act_dim: int, n: int):
+        from epistrap.belief.predictive import HISTORY, load
+        from epistrap.regime.adaptive import DISController
+
+        self.cfg = regime_cfg
+        self.model = load(resolve_theta_model(str(regime_cfg.theta_model)))
+        self.controller = DISController(regime_cfg, low, high, seed=int(seed))
+        self.rng = np.random.default_rng([int(seed), 0xD15])
+        self.m, self.max_delay = int(regime_cfg.dis_theta_samples), int(max_delay)
+        self.u_on = float(regime_cfg.dis_uncertainty)
+        self.sent = np.zeros((n, HISTORY - 1, act_dim), np.float32)  # a_{t-1} .. a_{t-H+1}
+
+    def reset(self, envs) -> None:
+        self.sent[envs] = 0.0
+
+    def triggered(self, post, regime_prev, stepped) -> np.ndarray:
+        if str(self.cfg.dis_trigger) == "belief":
+            return stepped & (1.0 - post.p_kind.max(1) > self.u_on)
+        return stepped & (np.asarray(regime_prev) != LOW)
+
+    def choose(self, obs, act, post, regime_prev, stepped):
+        from epistrap.belief.predictive import expected_information, sample_theta
+
+        act = np.asarray(act, dtype=np.float64)
+        on = self.triggered(post, regime_prev, stepped)
+        out = act.copy()
+        if on.any() and self.controller.k > 1:
+            cand = self.controller.candidates(act, np.where(on, TRANSITION, LOW))
+            theta = sample_theta(post, self.m, self.rng)
+            visible = 1.0 - post.p_hidden
+            past = self.sent.reshape(len(act), -1)
+            ig = np.stack([
+                expected_information(self.model, obs, np.concatenate([c, past], 1), theta,
+                                     visible, self.max_delay)
+                for c in cand
+            ])  # fmt: skip
+            best = cand[np.argmax(ig, 0), np.arange(len(act))]
+            out[on] = best[on]
+        self.sent = np.concatenate([out[:, None].astype(np.float32), self.sent[:, :-1]], 1)
+        return out.astype(np.float32), on
