@@ -47,8 +47,10 @@ class Identity(Metric):
     columns = ("condition", "episode", "episode_seed")
 
     def row(self, i):
+        if i == 0 or not hasattr(self, "_seeds"):  # once per batch, not once per env
+            self._seeds = self.batch.seeds()
         c, e = self.batch.jobs[i]
-        return {"condition": c, "episode": e, "episode_seed": self.batch.seeds()[i]}
+        return {"condition": c, "episode": e, "episode_seed": self._seeds[i]}
 
 
 class Returns(Metric):
