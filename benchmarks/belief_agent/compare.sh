@@ -2,7 +2,8 @@
 # Issue #21's experiment: agents and run-time DIS variants side by side on one grid, each a
 # multirun with its own agent_label into one sweep dir, then one `epistrap analyze` (the
 # cross-agent summary, the leaderboard and the identification table of the belief run beside):
-#   bash benchmarks/belief_agent/compare.sh OUT [sweep=mild] [VARIANT ...]
+#   bash benchmarks/belief_agent/compare.sh OUT [GRID] [VARIANT ...]
+# GRID: one argument of multirun overrides, e.g. "sweep=mild seed=0,1" (default sweep=mild).
 # VARIANT = LABEL:CHECKPOINT:REGIME (regime passive | adaptive | adaptive_theta). Resumable: a
 # rerun skips complete jobs. Every run reads the shipped belief beside the agent
 # (belief=walker2d: time-to-identify, belief gap) and kappa=dual_ensemble (the old DIS's
@@ -14,11 +15,11 @@ variants=("$@")
   robust_single:robust_single:passive
   robust_single.dis:robust_single:adaptive
   robust_single.dis_theta:robust_single:adaptive_theta
-  adaptive:adaptive:passive
 )
 for v in "${variants[@]}"; do
   IFS=: read -r label ckpt regime <<< "$v"
-  epistrap multirun "$grid" checkpoint="$ckpt" agent_label="$label" regime="$regime" \
+  # shellcheck disable=SC2086  # GRID is several overrides on purpose
+  epistrap multirun $grid checkpoint="$ckpt" agent_label="$label" regime="$regime" \
     belief=walker2d kappa=dual_ensemble episodes=4 --no-analyze \
     hydra.sweep.dir="$out/$label" hydra.launcher.n_jobs=2
 done
