@@ -54,8 +54,9 @@ def test_analysis_notebook_executes(tmp_path, monkeypatch):
     pngs = [o for o in outputs if "image/png" in o.get("data", {})]
     from epistrap.analysis import figure_paths
 
-    # figure2_replica, synergy_heatmap, kappa_by_condition, loss_bars, kappa_vs_loss (one agent)
-    assert len(pngs) == len(figure_paths(out)) == 5
+    # figure2_replica, synergy_heatmap, kappa_by_condition, loss_bars, kappa_vs_loss, leaderboard
+    # (one agent)
+    assert len(pngs) == len(figure_paths(out)) == 6
     text = "\n".join(
         str(o.get("data", {}).get("text/markdown", ""))
         + str(o.get("data", {}).get("text/plain", ""))
