@@ -32,6 +32,7 @@ AGENTS = {
     "robust_single": "walker2d_robust_single",
     "robust_joint": "walker2d_robust_joint",
     "adaptive": "walker2d_adaptive",
+    "belief_agent": "walker2d_belief_agent",  # reads the belief's posterior (#21)
 }
 DEFAULT_AGENT = "nominal"
 REFERENCE_AGENT = AGENTS[DEFAULT_AGENT]

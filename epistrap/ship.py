@@ -247,8 +247,10 @@ def check_candidates(checkpoints: Sequence[Path], overrides: Sequence[str] = ())
                 f"checkpoint {str(p)!r} was trained on {trained}; shipped agents run on "
                 f"{env_cfg.gym_id} (env={env_cfg.name})"
             )
+        from epistrap.agents.rollout import input_extra
+
         agent = cfg.get("agent") or {}
-        prev = int(ckpt.get("action_dim", 0)) if agent.get("prev_action", False) else 0
+        prev = input_extra(agent, int(ckpt.get("action_dim", 0)), p)
         if int(ckpt["obs_dim"]) - prev != obs_dim:
             raise EpistrapError(
                 f"checkpoint {str(p)!r} has obs dim {int(ckpt['obs_dim']) - prev}; "

@@ -187,11 +187,9 @@ def load_actor(path, obs_dim: int | None = None, env_name: str | None = None):
     ckpt = load_checkpoint(path)
     agent_cfg = OmegaConf.create(ckpt["config"]["agent"])
     act_dim = int(ckpt.get("action_dim", 0))
-    prev = (
-        act_dim if agent_cfg.get("prev_action", False) else 0
-    )  # policy input = env obs + last action (+ the belief's features)
+    prev = act_dim if agent_cfg.get("prev_action", False) else 0
     belief = str(agent_cfg.get("belief_input", "") or "")
-    extra = prev + (_belief_width(belief, path) if belief else 0)
+    extra = input_extra(agent_cfg, act_dim, path)
     if obs_dim is not None and int(ckpt["obs_dim"]) != int(obs_dim) + extra:
         trained = ckpt["config"].get("env", {}).get("gym_id", "?")
         raise EpistrapError(
@@ -217,6 +215,14 @@ def load_actor(path, obs_dim: int | None = None, env_name: str | None = None):
     agent.actor.prev_action_dim = prev
     agent.actor.belief_input, agent.actor.belief_act_dim = belief, act_dim
     return agent.actor, agent_cfg, ckpt
+
+
+def input_extra(agent_cfg, act_dim: int, path) -> int:
+    """What the policy reads beyond the env's observation: its last action
+    (``agent.prev_action``) and the belief's features (``agent.belief_input``)."""
+    prev = int(act_dim) if agent_cfg.get("prev_action", False) else 0
+    belief = str(agent_cfg.get("belief_input", "") or "")
+    return prev + (_belief_width(belief, path) if belief else 0)
 
 
 def _belief_width(name: str, path) -> int:

@@ -1,0 +1,2 @@
+- experiment=belief_agent
+- progress=false
