@@ -38,7 +38,8 @@ for item in "${queue[@]}"; do
     stage "$dir" 3000000 experiment=learning_curve seed="$seed" agent.total_frames=3000000 agent.checkpoint_interval=100000 || continue
   elif [ "$recipe" = robust_joint ]; then
     base="$runs/nominal_s${seed}/checkpoint.pt"
-    [ "$seed" = 1 ] && base=nominal  # the shipped nominal agent is seed 1
+    [ -f "$base" ] || base="nominal@${seed}"  # the shipped seed (nominal@1 is plain `nominal`)
+    [ "$seed" = 1 ] && base=nominal
     [ -f "$dir/checkpoint.pt" ] || [ "$(frames_done "$dir")" -gt 0 ] || start=(resume="$base")
     stage "$dir" 6000000 experiment=robust_joint seed="$seed" "${start[@]}" || continue
   else

@@ -34,7 +34,7 @@ agent:
   mlp_hidden:
   - 64
   - 64
-  total_frames: 3000000
+  total_frames: 1000000
   num_envs: 32
   rollout_len: 64
   seq_len: 16
@@ -127,6 +127,6 @@ logger:
   log_interval: 1
 stressor: null
 randomize: null
-seed: 2
-resume: /work/runs/seeds/nominal_s2/checkpoint.pt
+seed: 3
+resume: null
 progress: false

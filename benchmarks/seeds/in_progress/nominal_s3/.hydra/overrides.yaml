@@ -1,7 +1,6 @@
 - experiment=learning_curve
-- seed=2
-- agent.total_frames=3000000
+- seed=3
+- agent.total_frames=1000000
 - agent.checkpoint_interval=100000
 - agent.keep_checkpoints=true
 - progress=false
-- resume=/work/runs/seeds/nominal_s2/checkpoint.pt

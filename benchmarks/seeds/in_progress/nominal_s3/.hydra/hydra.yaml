@@ -1,6 +1,6 @@
 hydra:
   run:
-    dir: /work/runs/seeds/nominal_s2
+    dir: /work/runs/seeds/nominal_s3
   sweep:
     dir: multirun/train/${env.name}/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}
@@ -116,20 +116,19 @@ hydra:
   output_subdir: .hydra
   overrides:
     hydra:
-    - hydra.run.dir=/work/runs/seeds/nominal_s2
+    - hydra.run.dir=/work/runs/seeds/nominal_s3
     - hydra.mode=RUN
     task:
     - experiment=learning_curve
-    - seed=2
-    - agent.total_frames=3000000
+    - seed=3
+    - agent.total_frames=1000000
     - agent.checkpoint_interval=100000
     - agent.keep_checkpoints=true
     - progress=false
-    - resume=/work/runs/seeds/nominal_s2/checkpoint.pt
   job:
     name: hydra_app
     chdir: false
-    override_dirname: agent.checkpoint_interval=100000,agent.keep_checkpoints=true,agent.total_frames=3000000,experiment=learning_curve,progress=false,resume=/work/runs/seeds/nominal_s2/checkpoint.pt,seed=2
+    override_dirname: agent.checkpoint_interval=100000,agent.keep_checkpoints=true,agent.total_frames=1000000,experiment=learning_curve,progress=false,seed=3
     id: ???
     num: ???
     config_name: train
@@ -154,7 +153,7 @@ hydra:
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/runs/seeds/nominal_s2
+    output_dir: /work/runs/seeds/nominal_s3
     choices:
       experiment: learning_curve
       regime: passive
