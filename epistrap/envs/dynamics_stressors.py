@@ -1,6 +1,7 @@
 """The dynamics half of the stressors (θ shifts) as gymnasium wrappers; the timing convention,
 the privileged channel and the schedules are those of :mod:`epistrap.envs.stressors` (which
-re-exports every class here, so ``stressors.BodyMassScale`` keeps working)."""
+re-exports every class here, so ``stressors.BodyMassScale`` keeps working; the clock is
+:mod:`epistrap.envs.clock`)."""
 
 from __future__ import annotations
 
@@ -12,8 +13,8 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
+from epistrap.envs.clock import _Clocked
 from epistrap.envs.schedules import blend
-from epistrap.envs.stressors import _Clocked
 
 
 class _DynamicsStressor(_Clocked):

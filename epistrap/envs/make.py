@@ -123,7 +123,7 @@ def _attach_schedule(env: gym.Env, schedule: Any, key: str) -> None:
     if not isinstance(env, S._Clocked):
         raise EpistrapError(
             f"{key}.schedule.kind={schedule.kind!r}: the wrapper {type(env).__name__} does not "
-            "read a schedule (subclass epistrap.envs.stressors._Clocked and read self.level)"
+            "read a schedule (subclass epistrap.envs.clock._Clocked and read self.level)"
         )
     env.schedule = schedule
 

@@ -19,29 +19,16 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from epistrap.envs.schedules import Schedule, blend
-
-
-class _Clocked(gym.Wrapper):
-    """Counts steps since reset; ``level`` is the schedule's λ_t (epistrap.envs.schedules: the
-    step schedule's 1[t >= onset] unless one is attached) and ``active`` is λ_t > 0."""
-
-    def __init__(self, env: gym.Env, onset: int):
-        super().__init__(env)
-        self.onset = int(onset)
-        self.t = 0
-        self.schedule: Schedule = Schedule(self.onset)
-
-    @property
-    def level(self) -> float:
-        return self.schedule.level(self.t)
-
-    @property
-    def active(self) -> bool:
-        return self.level > 0.0
-
-    def _privileged(self, info: dict) -> dict:
-        return info.setdefault("privileged", {"theta": {}, "observation": {}})
+from epistrap.envs.clock import _Clocked
+from epistrap.envs.dynamics_stressors import (
+    ActionDelay,
+    BodyMassScale,
+    FrictionScale,
+    GearScale,
+    GravityScale,
+    _DynamicsStressor,
+)
+from epistrap.envs.schedules import blend
 
 
 class PrivilegedChannel(_Clocked):
@@ -253,18 +240,9 @@ class ObservationDelay(_ObservationStressor):
         return {"obs_delay": self.steps_in_force if self.active else 0, "level": self.level}
 
 
-# the dynamics half lives in its own module; re-exported here (one import site for every kind)
-from epistrap.envs.dynamics_stressors import (  # noqa: E402
-    ActionDelay,
-    BodyMassScale,
-    FrictionScale,
-    GearScale,
-    GravityScale,
-    _DynamicsStressor,
-)
-
-__all__ = [
+__all__ = [  # the dynamics half lives in dynamics_stressors.py, re-exported here
     "ActionDelay", "BodyMassScale", "DropSensors", "FrictionScale", "GaussianNoise", "GearScale",
     "GravityScale", "MaskObservation", "ObservationDelay", "PrivilegedChannel", "StuckSensors",
+    "_Clocked",
     "_DynamicsStressor",
 ]  # fmt: skip
