@@ -15,12 +15,14 @@ variants=("$@")
   robust_single:robust_single:passive
   robust_single.dis:robust_single:adaptive
   robust_single.dis_theta:robust_single:adaptive_theta
+  belief_agent:belief_agent:passive
+  belief_agent.dis_theta:belief_agent:adaptive_theta
 )
 for v in "${variants[@]}"; do
   IFS=: read -r label ckpt regime <<< "$v"
   # shellcheck disable=SC2086  # GRID is several overrides on purpose
   epistrap multirun $grid checkpoint="$ckpt" agent_label="$label" regime="$regime" \
-    belief=walker2d kappa=dual_ensemble episodes=4 --no-analyze \
+    belief=walker2d kappa=dual_ensemble probe_candidates=0 episodes=4 --no-analyze \
     hydra.sweep.dir="$out/$label" hydra.launcher.n_jobs=2
 done
 epistrap analyze "$out"
