@@ -107,3 +107,10 @@ def test_adaptive_theta_needs_the_belief_and_acts_when_it_is_unsure(tmp_path):
     # ... only where the belief read at that step was unsure (the trace's belief is q_t)
     assert not (tr["dis"].astype(bool) & ~unsure).any()
     assert set(summary["R"]) == {"C1", "C2", "C3", "C4"}
+    # the ensemble-scored DIS with the belief's trigger: the same "only where unsure"
+    mixed = [*base, "belief=walker2d", "regime=adaptive", "regime.dis_trigger=belief",
+             "kappa=dual_ensemble"]  # fmt: skip
+    evaluate(compose_config("evaluate", mixed), tmp_path / "mixed")
+    tr = pd.read_csv(tmp_path / "mixed" / "trace.csv")
+    dis, unsure = tr["dis"].astype(bool), 1.0 - tr["belief_kind_prob"] > 0.2
+    assert dis.sum() > 0 and not (dis & ~unsure).any()
