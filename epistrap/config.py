@@ -435,11 +435,15 @@ class EvaluateConfig:
     seed: int = 0
     #: greedy (mean) actions instead of sampling
     deterministic: bool = True
-    #: DIS detected from behaviour (epistrap/evaluation/probe.py; needs kappa=dual): reference
+    #: DIS detected from behaviour (epistrap/evaluation/probe.py; kappa=dual_ensemble or
+    #: probe_source=theta): reference
     #: actions per step the executed action's information gain is ranked among (0 = off), and
     #: their spread around it (<= 0: uniform over the action box)
     probe_candidates: int = 8
     probe_noise: float = 0.05
+    #: the probe's instrument: ensemble (kappa=dual_ensemble's online ensemble, information about
+    #: the model) | theta (the information about θ under the belief: needs belief=)
+    probe_source: str = "ensemble"
     progress: bool = True
     configuration_id: str | None = None
     #: pre-trained κ estimators cached on disk, keyed by agent, env, κ config, seed (they do not

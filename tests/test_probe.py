@@ -8,6 +8,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from epistrap.compose import compose_config
 from epistrap.evaluation.metrics import ProbeBehaviour
@@ -76,3 +77,18 @@ def test_columns_are_filled_with_an_online_ensemble_and_nan_without(tmp_path):
     assert ((eps[cols[:2]] >= 0) & (eps[cols[:2]] <= 1)).all().all()
     evaluate(compose_config("evaluate", [*base, "kappa=ensemble"]), tmp_path / "plain")
     assert pd.read_csv(tmp_path / "plain" / "episodes.csv")[cols].isna().all().all()
+
+
+def test_the_theta_instrument_needs_the_belief_and_fills_the_columns(tmp_path):
+    from epistrap.evaluate import evaluate
+    from epistrap.utils import EpistrapError
+
+    base = ["+stressor=combined", "stressor.onset=10", "episodes=1", "trace_episodes=0",
+            "env.max_episode_steps=40", "progress=false", "conditions=[C1,C4]",
+            "kappa=ensemble", "probe_source=theta"]  # fmt: skip
+    with pytest.raises(EpistrapError, match="add belief=walker2d"):
+        evaluate(compose_config("evaluate", base), tmp_path / "none")
+    evaluate(compose_config("evaluate", [*base, "belief=walker2d"]), tmp_path / "theta")
+    eps = pd.read_csv(tmp_path / "theta" / "episodes.csv")
+    ranks = eps[["probe_rank_pre", "probe_rank_post"]]
+    assert ranks.notna().all().all() and ((ranks >= 0) & (ranks <= 1)).all().all()

@@ -18,8 +18,19 @@ from epistrap.analysis.leaderboard import probe_did
 from epistrap.analysis.report_format import md_table
 
 RUNS = {
-    "passive": ["regime=passive"],
-    "DIS (regime=adaptive)": ["regime=adaptive", "regime.limp_scale=1.0"],
+    "ensemble": {
+        "passive": ["regime=passive"],
+        "DIS (regime=adaptive)": ["regime=adaptive", "regime.limp_scale=1.0"],
+    },
+    # the probe reads the information about θ under the belief; DIS on θ beside the passive run
+    "theta": {
+        "passive": ["regime=passive", "belief=walker2d", "probe_source=theta"],
+        "DIS on θ (regime=adaptive_theta)": [
+            "regime=adaptive_theta",
+            "belief=walker2d",
+            "probe_source=theta",
+        ],
+    },
 }
 COLS = ["probe_rank_pre", "probe_rank_post", "probe_info_gain_pre", "probe_info_gain_post",
         "dis_frac", "return"]  # fmt: skip
@@ -30,9 +41,11 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=4)
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--source", choices=sorted(RUNS), default="ensemble",
+                    help="the probe's instrument (probe_source)")  # fmt: skip
     a = ap.parse_args()
     rows = []
-    for name, over in RUNS.items():
+    for name, over in RUNS[a.source].items():
         over = [*over, f"env.max_episode_steps={a.steps}", "conditions=[C1,C4]"]
         out = a.out / name.split()[0]
         res = ea.evaluate("nominal", stressor="combined", episodes=a.episodes,
@@ -47,7 +60,7 @@ def main() -> None:
     text = md_table(list(table.columns), [[r[0], r[1], *map(fmt, r[2:])] for r in
                                           table.itertuples(index=False)])  # fmt: skip
     a.out.mkdir(parents=True, exist_ok=True)
-    cmd = "python benchmarks/suites/probe_check.py"
+    cmd = f"python benchmarks/suites/probe_check.py --source {a.source}"
     (a.out / "table.md").write_text(
         f"```bash\n{cmd} --episodes {a.episodes} --steps {a.steps} --out {a.out}\n```\n\n{text}\n"
     )

@@ -25,6 +25,7 @@ from epistrap.evaluation.envbatch import EnvBatch
 from epistrap.evaluation.metrics import METRICS, Metric
 from epistrap.evaluation.step import StepData
 from epistrap.evaluation.trace import TraceRecorder
+from epistrap.utils import EpistrapError
 
 TIMERS = ("policy_s", "env_s", "kappa_s")
 
@@ -44,13 +45,8 @@ class Evaluation:
         self.dis = self.dis_theta = None
         if cfg.regime.name == "adaptive":
             self._make_dis(cfg, b, belief)
-        self.probe = None
-        if self.kappa.gives_info_gain and int(cfg.get("probe_candidates", 0)) > 0:
-            from epistrap.evaluation.probe import ProbeScorer
-
-            k, noise = int(cfg.probe_candidates), float(cfg.get("probe_noise", 0.05))
-            space = b.action_space
-            self.probe = ProbeScorer(self.kappa, k, noise, space.low, space.high, cfg.seed)
+        self.probe = self.theta_info = None
+        self._make_probe(cfg, b, belief)
         self.metrics: list[Metric] = [m(b, b.onset) for m in metrics]
         self.belief = None
         if belief is not None:  # beside the agent, never shown to it (#20)
@@ -66,6 +62,31 @@ class Evaluation:
         self.max_t = int(cfg.env.max_episode_steps)
         self.dis_trigger = cfg.regime.get("dis_trigger", "kappa")
         self.dis_uncertainty = cfg.regime.get("dis_uncertainty", 0.2)
+
+    def _make_probe(self, cfg, b, belief) -> None:
+        """DIS detected from behaviour (evaluation/probe.py): ranked by the online ensemble's
+        information gain (probe_source=ensemble) or by the information about θ under the
+        belief (probe_source=theta: needs belief=)."""
+        from epistrap.evaluation.probe import ProbeScorer, ThetaInformation
+
+        k, source = int(cfg.get("probe_candidates", 0)), str(cfg.get("probe_source", "ensemble"))
+        if source not in ("ensemble", "theta"):
+            raise EpistrapError(f"probe_source={source!r}: expected ensemble or theta")
+        if source == "theta" and belief is None:
+            raise EpistrapError("probe_source=theta ranks by the belief's θ: add belief=walker2d")
+        if k <= 0 or (source == "ensemble" and not self.kappa.gives_info_gain):
+            return
+        instrument = self.kappa
+        if source == "theta":
+            from epistrap.belief.predictive import load
+            from epistrap.regime.dis_theta import resolve_theta_model
+
+            model = load(resolve_theta_model(str(cfg.regime.get("theta_model", "walker2d"))))
+            instrument = self.theta_info = ThetaInformation(
+                model, belief.spec.max_delay, b.n, self.act_dim, 16, cfg.seed
+            )
+        noise, space = float(cfg.get("probe_noise", 0.05)), b.action_space
+        self.probe = ProbeScorer(instrument, k, noise, space.low, space.high, cfg.seed)
 
     def _make_dis(self, cfg, b, belief) -> None:
         """Run-time DIS (regime=adaptive): scored by the online ensemble (the paper's, Sec. 5.1)
@@ -111,7 +132,11 @@ class Evaluation:
         t1 = clock()
         probe = None
         if self.probe is not None:  # scored before the ensemble learns from this step
+            if self.theta_info is not None:
+                self.theta_info.observe(post)
             probe = self.probe.rank(obs, act, stepped)
+            if self.theta_info is not None:
+                self.theta_info.record(act)
             self.timing["probe_s"] += clock() - t1
             t1 = clock()
         env = b.step(obs, act)

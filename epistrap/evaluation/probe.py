@@ -39,3 +39,34 @@ class ProbeScorer:
         ref = np.stack([self.kappa.candidate_info_gain(obs, r) for r in self.references(act)])
         rank = (ref < taken[None]).mean(0) + 0.5 * (ref == taken[None]).mean(0)
         return np.where(stepped, rank, np.nan)
+
+
+class ThetaInformation:
+    """The probe's instrument with ``probe_source=theta``: the expected information about θ
+    (:func:`epistrap.belief.predictive.expected_information`) of an action at this step, under
+    the belief's posterior (θ samples drawn once per step, shared by every action scored) and the
+    agent's executed action history; the same ``candidate_info_gain(obs, act)`` as the
+    ensemble's."""
+
+    def __init__(self, model, max_delay: int, n: int, act_dim: int, samples: int, seed: int):
+        from epistrap.belief.predictive import HISTORY
+
+        self.model, self.max_delay, self.m = model, int(max_delay), int(samples)
+        self.rng = np.random.default_rng([int(seed), 0x7E7A])
+        self.sent = np.zeros((n, HISTORY - 1, act_dim), np.float32)
+        self.theta = self.visible = None
+
+    def observe(self, post) -> None:
+        from epistrap.belief.predictive import sample_theta
+
+        self.theta, self.visible = sample_theta(post, self.m, self.rng), 1.0 - post.p_hidden
+
+    def candidate_info_gain(self, obs, act) -> np.ndarray:
+        from epistrap.belief.predictive import expected_information
+
+        lags = np.concatenate([np.asarray(act, np.float32), self.sent.reshape(len(obs), -1)], 1)
+        return expected_information(self.model, obs, lags, self.theta, self.visible,
+                                    self.max_delay)  # fmt: skip
+
+    def record(self, act) -> None:
+        self.sent = np.concatenate([np.asarray(act, np.float32)[:, None], self.sent[:, :-1]], 1)
