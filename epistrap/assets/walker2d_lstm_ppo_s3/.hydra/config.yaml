@@ -34,7 +34,7 @@ agent:
   mlp_hidden:
   - 64
   - 64
-  total_frames: 1000000
+  total_frames: 3000000
   num_envs: 32
   rollout_len: 64
   seq_len: 16
@@ -50,6 +50,7 @@ agent:
   max_grad_norm: 0.5
   impl: fused
   prev_action: false
+  belief_input: ''
   smooth_coeff: 0.0
   fall_penalty: 0.0
   normalize_obs: true
@@ -118,6 +119,11 @@ regime:
   dis_candidates: 8
   dis_noise: 0.3
   limp_scale: 0.8
+  dis_score: ensemble
+  dis_trigger: kappa
+  dis_uncertainty: 0.2
+  dis_theta_samples: 16
+  theta_model: walker2d
 experiment:
   name: learning_curve
   notes: ''
@@ -128,5 +134,5 @@ logger:
 stressor: null
 randomize: null
 seed: 3
-resume: null
+resume: /work/runs/seeds/nominal_s3/checkpoint.pt
 progress: false

@@ -1,6 +1,7 @@
 - experiment=learning_curve
 - seed=3
-- agent.total_frames=1000000
+- agent.total_frames=3000000
 - agent.checkpoint_interval=100000
 - agent.keep_checkpoints=true
 - progress=false
+- resume=/work/runs/seeds/nominal_s3/checkpoint.pt
