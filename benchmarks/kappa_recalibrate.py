@@ -45,11 +45,12 @@ def recalibrate(sweep_dir: Path, q: float, calib_seeds, grid_step: float = 0.05)
     c1 = post["condition"] == "C1"
     tau = math.ceil(np.quantile(post.loc[calib & c1, "kappa"], q) / grid_step) * grid_step
     test_c1 = post.loc[~calib & c1, "kappa"]
+    onsets = sw.meta.set_index("configuration_id")["onset"]
     rows = {}
     for cid, g in tr[~tr["seed"].isin(calib_seeds)].groupby("configuration_id"):
         if not loss3.get(cid, 0) > 0.2:
             continue
-        onset = float(sw.meta.set_index("configuration_id").loc[cid, "onset"])
+        onset = float(onsets[cid])
         c3 = g[g["condition"] == "C3"]
         delays = [detection_delay(e["kappa"], e["t"], onset, tau) for _, e in c3.groupby("episode")]
         c1k = g[(g["condition"] == "C1") & (g["t"] >= onset)]["kappa"]

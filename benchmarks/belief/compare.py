@@ -19,17 +19,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-GRID = [
-    "delay1",
-    "delay2",
-    "delay3",
-    "mass1_5",
-    "mass2_0",
-    "gear0_6",
-    "mass1_2",
-    "gear0_8",
-    "friction0_5",
-]
+sys.path.insert(0, str(Path(__file__).parent))
+from measure import DYNAMICS, EXTRA  # noqa: E402 - the grid measure.py runs, minus its extras
+
+GRID = [d for d in DYNAMICS if d not in EXTRA]
 
 
 def rows(name: str, df: pd.DataFrame) -> list[dict]:

@@ -49,13 +49,15 @@ def resolve_belief(value) -> Path:
     return path
 
 
-def read_checkpoint(path: Path) -> dict:
+def read_checkpoint(path: Path, fmt: str = FORMAT, what: str = "belief") -> dict:
+    """The dict saved at ``path`` in format ``fmt``; a one-line error naming ``what`` for an
+    unreadable file or another format (the belief's and the θ model's files)."""
     try:
         ckpt = torch.load(path, map_location="cpu", weights_only=False)
     except Exception as e:  # noqa: BLE001 - any unreadable file is the same one-line error
-        raise EpistrapError(f"belief {str(path)!r}: unreadable ({type(e).__name__})") from None
-    if not isinstance(ckpt, dict) or ckpt.get("format") != FORMAT:
-        raise EpistrapError(f"belief {str(path)!r}: not an epistrap belief checkpoint ({FORMAT})")
+        raise EpistrapError(f"{what} {str(path)!r}: unreadable ({type(e).__name__})") from None
+    if not isinstance(ckpt, dict) or ckpt.get("format") != fmt:
+        raise EpistrapError(f"{what} {str(path)!r}: not an epistrap {what} checkpoint ({fmt})")
     return ckpt
 
 

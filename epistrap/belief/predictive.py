@@ -19,8 +19,6 @@ import numpy as np
 import torch
 from torch import nn
 
-from epistrap.utils import EpistrapError
-
 FORMAT = "epistrap-theta-model-1"
 HISTORY = 4  # a_t … a_{t-3}: the action that lands under a delay of up to 3 steps
 
@@ -120,12 +118,9 @@ def save(model: ThetaModel, path: Path, extra: dict) -> None:
 
 
 def load(path: Path) -> ThetaModel:
-    try:
-        ckpt = torch.load(path, map_location="cpu", weights_only=False)
-    except Exception as e:  # noqa: BLE001 - any unreadable file is the same one-line error
-        raise EpistrapError(f"θ model {str(path)!r}: unreadable ({type(e).__name__})") from None
-    if not isinstance(ckpt, dict) or ckpt.get("format") != FORMAT:
-        raise EpistrapError(f"θ model {str(path)!r}: not an epistrap θ model ({FORMAT})")
+    from epistrap.belief.api import read_checkpoint
+
+    ckpt = read_checkpoint(path, FORMAT, "θ model")
     model = ThetaModel(ckpt["obs_dim"], ckpt["act_dim"], ckpt["theta_dim"])
     model.load_state_dict(ckpt["state"])
     return model.eval()
@@ -170,3 +165,18 @@ def expected_information(model: ThetaModel, obs, lags, theta_samples, visible, m
     mean, var = mean.reshape(n, m, -1).numpy(), var.reshape(n, m, -1).numpy()
     ratio = mean.var(1) / np.maximum(var.mean(1), 1e-12)
     return 0.5 * (np.log1p(ratio) * visible).sum(1)
+
+
+class ActionHistory:
+    """The actions an agent executed at t − 1 … t − H + 1 per env: ``lags(a_t)`` is the model's
+    action input ``[N, H·a]`` for a candidate a_t, ``record(a_t)`` moves the window on."""
+
+    def __init__(self, n: int, act_dim: int):
+        self.sent = np.zeros((n, HISTORY - 1, act_dim), np.float32)
+
+    def lags(self, act) -> np.ndarray:
+        return np.concatenate([np.asarray(act, np.float32), self.sent.reshape(len(self.sent), -1)],
+                              1)  # fmt: skip
+
+    def record(self, act) -> None:
+        self.sent = np.concatenate([np.asarray(act, np.float32)[:, None], self.sent[:, :-1]], 1)

@@ -110,8 +110,10 @@ class Evaluation:
             return act, np.zeros(len(act), dtype=bool)
         regime = self.regime.previous
         if post is not None and str(self.dis_trigger) == "belief":  # unsure -> Transition's DIS
-            unsure = 1.0 - post.p_kind.max(1) > float(self.dis_uncertainty)
-            regime = np.where(unsure, 1, 0)
+            from epistrap.regime.dis_theta import belief_unsure
+            from epistrap.regime.selector import LOW, TRANSITION
+
+            regime = np.where(belief_unsure(post, self.dis_uncertainty), TRANSITION, LOW)
         return self.dis.choose(obs, act, regime, stepped)
 
     def step(self, t: int, obs: np.ndarray) -> StepData:

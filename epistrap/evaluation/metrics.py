@@ -7,6 +7,8 @@ every episode has one, NaN makes a float column), so the CSVs are unchanged byte
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 
 from epistrap.contracts import REGIME_NAMES
@@ -46,11 +48,13 @@ def _ratio(num, den):
 class Identity(Metric):
     columns = ("condition", "episode", "episode_seed")
 
+    @cached_property
+    def seeds(self) -> list[int]:  # once per batch, not once per env's row
+        return self.batch.seeds()
+
     def row(self, i):
-        if i == 0 or not hasattr(self, "_seeds"):  # once per batch, not once per env
-            self._seeds = self.batch.seeds()
         c, e = self.batch.jobs[i]
-        return {"condition": c, "episode": e, "episode_seed": self._seeds[i]}
+        return {"condition": c, "episode": e, "episode_seed": self.seeds[i]}
 
 
 class Returns(Metric):

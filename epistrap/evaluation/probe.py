@@ -49,11 +49,11 @@ class ThetaInformation:
     ensemble's."""
 
     def __init__(self, model, max_delay: int, n: int, act_dim: int, samples: int, seed: int):
-        from epistrap.belief.predictive import HISTORY
+        from epistrap.belief.predictive import ActionHistory
 
         self.model, self.max_delay, self.m = model, int(max_delay), int(samples)
         self.rng = np.random.default_rng([int(seed), 0x7E7A])
-        self.sent = np.zeros((n, HISTORY - 1, act_dim), np.float32)
+        self.history = ActionHistory(n, act_dim)
         self.theta = self.visible = None
 
     def observe(self, post) -> None:
@@ -64,9 +64,8 @@ class ThetaInformation:
     def candidate_info_gain(self, obs, act) -> np.ndarray:
         from epistrap.belief.predictive import expected_information
 
-        lags = np.concatenate([np.asarray(act, np.float32), self.sent.reshape(len(obs), -1)], 1)
-        return expected_information(self.model, obs, lags, self.theta, self.visible,
-                                    self.max_delay)  # fmt: skip
+        return expected_information(self.model, obs, self.history.lags(act), self.theta,
+                                    self.visible, self.max_delay)  # fmt: skip
 
     def record(self, act) -> None:
-        self.sent = np.concatenate([np.asarray(act, np.float32)[:, None], self.sent[:, :-1]], 1)
+        self.history.record(act)

@@ -54,11 +54,16 @@ def validate_dis(regime_cfg, has_belief: bool) -> None:
         )
 
 
+def belief_unsure(post, u_on: float) -> np.ndarray:
+    """``[N]`` bool: the belief is unsure of the dynamics kind, 1 − max_k q_t(kind) > u_on."""
+    return 1.0 - post.p_kind.max(1) > float(u_on)
+
+
 class DISTheta:
     """``choose(obs, act, post, regime_prev, stepped) -> (executed actions, dis flags)``."""
 
     def __init__(self, regime_cfg, low, high, seed: int, max_delay: int, act_dim: int, n: int):
-        from epistrap.belief.predictive import HISTORY, load
+        from epistrap.belief.predictive import ActionHistory, load
         from epistrap.regime.adaptive import DISController
 
         self.cfg = regime_cfg
@@ -67,14 +72,11 @@ class DISTheta:
         self.rng = np.random.default_rng([int(seed), 0xD15])
         self.m, self.max_delay = int(regime_cfg.dis_theta_samples), int(max_delay)
         self.u_on = float(regime_cfg.dis_uncertainty)
-        self.sent = np.zeros((n, HISTORY - 1, act_dim), np.float32)  # a_{t-1} .. a_{t-H+1}
-
-    def reset(self, envs) -> None:
-        self.sent[envs] = 0.0
+        self.history = ActionHistory(n, act_dim)
 
     def triggered(self, post, regime_prev, stepped) -> np.ndarray:
         if str(self.cfg.dis_trigger) == "belief":
-            return stepped & (1.0 - post.p_kind.max(1) > self.u_on)
+            return stepped & belief_unsure(post, self.u_on)
         return stepped & (np.asarray(regime_prev) != LOW)
 
     def choose(self, obs, act, post, regime_prev, stepped):
@@ -87,13 +89,12 @@ class DISTheta:
             cand = self.controller.candidates(act, np.where(on, TRANSITION, LOW))
             theta = sample_theta(post, self.m, self.rng)
             visible = 1.0 - post.p_hidden
-            past = self.sent.reshape(len(act), -1)
             ig = np.stack([
-                expected_information(self.model, obs, np.concatenate([c, past], 1), theta,
-                                     visible, self.max_delay)
+                expected_information(self.model, obs, self.history.lags(c), theta, visible,
+                                     self.max_delay)
                 for c in cand
             ])  # fmt: skip
             best = cand[np.argmax(ig, 0), np.arange(len(act))]
             out[on] = best[on]
-        self.sent = np.concatenate([out[:, None].astype(np.float32), self.sent[:, :-1]], 1)
+        self.history.record(out)
         return out.astype(np.float32), on
