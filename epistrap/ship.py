@@ -250,7 +250,7 @@ def check_candidates(checkpoints: Sequence[Path], overrides: Sequence[str] = ())
         from epistrap.agents.rollout import input_extra
 
         agent = cfg.get("agent") or {}
-        prev = input_extra(agent, int(ckpt.get("action_dim", 0)), p)
+        prev = input_extra(agent, int(ckpt.get("action_dim", 0)), p, env_id=env_cfg.gym_id)
         if int(ckpt["obs_dim"]) - prev != obs_dim:
             raise EpistrapError(
                 f"checkpoint {str(p)!r} has obs dim {int(ckpt['obs_dim']) - prev}; "

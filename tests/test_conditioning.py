@@ -75,3 +75,105 @@ def test_a_belief_agent_checkpoint_trains_evaluates_and_names_other_envs(tmp_pat
                                          "kappa=none", "progress=false"])  # fmt: skip
     with pytest.raises(EpistrapError, match="obs dim"):
         evaluate(hopper, tmp_path / "hopper")
+
+
+PRIVILEGED_WORDS = ("privileged", "theta", "qpos", "qvel", "vx", "cost", "nominal")
+
+
+def test_the_policy_reads_no_privileged_field(monkeypatch):
+    """Its input keys name no privileged entry, and scrambling the privileged channel (the true
+    state and θ) leaves the belief's features — the policy's extra input — unchanged."""
+    from epistrap.agents.rollout import load_actor
+    from epistrap.agents.torchrl_env import make_vector_env
+    from epistrap.compose import compose_config
+    from epistrap.envs import stressors
+
+    actor, _, _ = load_actor("epistrap/assets/walker2d_belief_agent/checkpoint.pt", 17)
+    keys = [str(k) for k in actor.in_keys]
+    assert "observation" in keys
+    assert not [k for k in keys if any(w in k for w in PRIVILEGED_WORDS)], keys
+
+    cfg = compose_config("train", ["+stressor=combined", "+dynamics=mass1_5", "stressor.onset=5"])
+
+    def features(scramble: bool):
+        if scramble:
+            real = stressors.PrivilegedChannel._fill
+
+            def fill(self, obs, info):
+                info = real(self, obs, info)
+                p = info["privileged"]
+                p["state"][:] = np.nan
+                p["qpos"][:] = 1e6
+                p["theta"] = {"mass": -1.0}
+                return info
+
+            monkeypatch.setattr(stressors.PrivilegedChannel, "_fill", fill)
+        venv = make_vector_env(cfg.env, cfg.stressor, 2, belief_input="walker2d")
+        out = [venv.reset(seed=4)[0]]
+        rng = np.random.default_rng(0)
+        for _ in range(25):
+            out.append(venv.step(rng.uniform(-1, 1, (2, 6)).astype(np.float32))[0])
+        monkeypatch.undo()
+        return np.stack(out)
+
+    clean, scrambled = features(False), features(True)
+    assert clean.shape[-1] > 17 and np.isfinite(clean).all()
+    np.testing.assert_array_equal(clean, scrambled)
+
+
+def _edit_checkpoint(tmp_path, belief_input: str):
+    import torch
+
+    ckpt = torch.load("epistrap/assets/walker2d_belief_agent/checkpoint.pt", weights_only=False)
+    ckpt["config"]["agent"]["belief_input"] = belief_input
+    path = tmp_path / "agent.pt"
+    torch.save(ckpt, path)
+    return path
+
+
+@pytest.mark.parametrize("case", ["missing", "other_env"])
+def test_a_belief_agent_whose_belief_is_missing_or_for_another_env_is_a_one_line_error(
+    tmp_path, case
+):
+    import torch
+
+    from epistrap.compose import compose_config
+    from epistrap.evaluate import evaluate
+    from epistrap.utils import EpistrapError
+
+    if case == "missing":
+        ref, match = str(tmp_path / "gone" / "belief.pt"), "reads agent.belief_input"
+    else:
+        belief = torch.load("epistrap/assets/walker2d_belief/belief.pt", weights_only=False)
+        belief["spec"]["env_id"] = "Hopper-v5"
+        ref, match = str(tmp_path / "hopper_belief.pt"), "was trained on Hopper-v5"
+        torch.save(belief, ref)
+    ckpt = _edit_checkpoint(tmp_path, ref)
+    cfg = compose_config("evaluate", [f"checkpoint={ckpt}", "+stressor=combined", "episodes=1",
+                                      "kappa=none", "progress=false"])  # fmt: skip
+    with pytest.raises(EpistrapError, match=match) as err:
+        evaluate(cfg, tmp_path / "eval")
+    assert "\n" not in str(err.value) and ref in str(err.value)
+    assert not (tmp_path / "eval" / "episodes.csv").exists()
+
+
+def test_a_belief_agent_resumes_with_its_belief_input(tmp_path):
+    """Resumed, the run keeps reading the belief (the policy's input width, the config key) and
+    its log continues the interrupted one's frame column."""
+    import pandas as pd
+    import torch
+
+    from epistrap.compose import compose_config
+    from epistrap.train import train
+
+    base = ["+randomize=grid_single", "agent.belief_input=walker2d", "agent.num_envs=2",
+            "agent.rollout_len=64", "progress=false", "agent.collector=sync"]  # fmt: skip
+    train(compose_config("train", [*base, "agent.total_frames=256"]), tmp_path / "run")
+    first = torch.load(tmp_path / "run" / "checkpoint.pt", weights_only=False)
+    resumed = [*base, "agent.total_frames=512", f"resume={tmp_path / 'run' / 'checkpoint.pt'}"]
+    train(compose_config("train", resumed), tmp_path / "run")
+    ckpt = torch.load(tmp_path / "run" / "checkpoint.pt", weights_only=False)
+    assert ckpt["config"]["agent"]["belief_input"] == "walker2d"
+    assert ckpt["obs_dim"] == first["obs_dim"] > 17 and ckpt["frames"] >= 512 > first["frames"]
+    frames = pd.read_csv(tmp_path / "run" / "train_log.csv").frames.tolist()
+    assert frames == sorted(frames) and len(set(frames)) == len(frames) and frames[-1] >= 512

@@ -189,7 +189,8 @@ def load_actor(path, obs_dim: int | None = None, env_name: str | None = None):
     act_dim = int(ckpt.get("action_dim", 0))
     prev = act_dim if agent_cfg.get("prev_action", False) else 0
     belief = str(agent_cfg.get("belief_input", "") or "")
-    extra = input_extra(agent_cfg, act_dim, path)
+    trained_env = ckpt["config"].get("env", {}).get("gym_id")
+    extra = input_extra(agent_cfg, act_dim, path, env_id=env_name or trained_env)
     if obs_dim is not None and int(ckpt["obs_dim"]) != int(obs_dim) + extra:
         trained = ckpt["config"].get("env", {}).get("gym_id", "?")
         raise EpistrapError(
@@ -217,20 +218,21 @@ def load_actor(path, obs_dim: int | None = None, env_name: str | None = None):
     return agent.actor, agent_cfg, ckpt
 
 
-def input_extra(agent_cfg, act_dim: int, path) -> int:
+def input_extra(agent_cfg, act_dim: int, path, env_id: str | None = None) -> int:
     """What the policy reads beyond the env's observation: its last action
-    (``agent.prev_action``) and the belief's features (``agent.belief_input``)."""
+    (``agent.prev_action``) and the belief's features (``agent.belief_input``; with ``env_id``
+    a belief trained on another env is a one-line error)."""
     prev = int(act_dim) if agent_cfg.get("prev_action", False) else 0
     belief = str(agent_cfg.get("belief_input", "") or "")
-    return prev + (_belief_width(belief, path) if belief else 0)
+    return prev + (_belief_width(belief, path, env_id) if belief else 0)
 
 
-def _belief_width(name: str, path) -> int:
+def _belief_width(name: str, path, env_id: str | None) -> int:
     """F of the belief's policy features (one-line error for a belief that does not load)."""
     from epistrap.belief.conditioning import load, n_features
 
     try:
-        belief = load(name, obs_dim=None)
+        belief = load(name, obs_dim=None, env_id=env_id)
     except EpistrapError as e:
         raise EpistrapError(f"checkpoint {str(path)!r} reads agent.belief_input: {e}") from None
     return n_features(belief)
