@@ -338,6 +338,10 @@ class AgentConfig:
     #: a frozen belief over θ whose posterior summary the policy also reads (#21; RMA's recipe;
     #: epistrap.belief.conditioning): a shipped belief name (walker2d) or a belief.pt; "" = off
     belief_input: str = ""
+    #: with resume=: the checkpoint's policy may read fewer inputs (e.g. robust_single without
+    #: the belief): its weights for them are kept, the new inputs (appended at the end) start at
+    #: zero weight, so the run starts from the old policy's behaviour (epistrap.agents.widen)
+    widen_inputs: bool = False
     #: λ_T of CAPS's temporal smoothness term (epistrap.agents.smoothness): λ_T · mean squared
     #: step-to-step change of the policy's mean action, added to the PPO loss (recurrent agents;
     #: 0 = off, the paper's PPO). In robust_single's recipe it bought robustness to a masked angle

@@ -22,6 +22,7 @@ TRAIN_PRESETS = (
     "robust_joint_v1",
     "adaptive",
     "belief_agent",
+    "belief_finetune",
 )
 
 

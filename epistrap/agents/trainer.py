@@ -457,6 +457,14 @@ class PPOTrainer:
         }
 
     def load_state_dict(self, state: dict[str, Any], source: str = "checkpoint") -> None:
+        if self.a.get("widen_inputs", False) and state["obs_dim"] != self.obs_dim:
+            from epistrap.agents.widen import widen_checkpoint
+
+            try:
+                state = widen_checkpoint(state, self.agent.actor, self.agent.critic, self.optim,
+                                         self.obs_dim)  # fmt: skip
+            except EpistrapError as e:
+                raise EpistrapError(f"resume={source}: {e}") from None
         if state["obs_dim"] != self.obs_dim:
             raise EpistrapError(
                 f"resume={source}: checkpoint obs dim {state['obs_dim']} "

@@ -1,0 +1,29 @@
+# @package _global_
+# The belief-conditioned agent, second design (#21): the shipped `robust_single` (3.4M frames)
+# fine-tuned with the belief's features appended to its input, their weights starting at zero
+# (agent.widen_inputs: epistrap/agents/widen.py), so training starts from robust_single's walk and
+# learns how much to read the belief; the same randomisation and loss as robust_single, 2M
+# frames more. `belief_agent` (the first design) trained the same input from scratch and
+# plateaued at half robust_single's training return (docs/belief_agent.md).
+#   epistrap train experiment=belief_finetune
+defaults:
+  - /randomize: grid_single
+  - override /env: walker2d
+  - override /agent: lstm_ppo
+experiment:
+  name: belief_finetune
+resume: robust_single
+agent:
+  total_frames: 5400000
+  num_envs: 16
+  rollout_len: 128
+  collector: async
+  checkpoint_interval: 100000
+  keep_checkpoints: true
+  prev_action: true
+  belief_input: walker2d
+  widen_inputs: true
+  smooth_coeff: 1.0
+  fall_penalty: 200.0
+  gamma: 0.995
+seed: 0

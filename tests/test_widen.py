@@ -1,0 +1,68 @@
+"""agent.widen_inputs (epistrap/agents/widen.py): a narrower checkpoint resumes into a run whose
+policy reads more inputs, and starts out acting as it did."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+import torch
+
+from epistrap.agents.rollout import PolicyRunner
+from epistrap.agents.widen import _widen_tensor
+from epistrap.compose import compose_config
+from epistrap.train import make_trainer, train
+from epistrap.utils import EpistrapError
+
+warnings.filterwarnings("ignore")
+BASE = ["+randomize=grid_single", "agent.prev_action=true", "agent.num_envs=2",
+        "agent.rollout_len=64", "progress=false", "agent.collector=sync"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def narrow(tmp_path_factory):
+    run = tmp_path_factory.mktemp("narrow")
+    train(compose_config("train", [*BASE, "agent.total_frames=256"]), run)
+    return run / "checkpoint.pt"
+
+
+def _wide(narrow, tmp_path, *extra):
+    wide = ["agent.belief_input=walker2d", "agent.widen_inputs=true", "agent.total_frames=512"]
+    cfg = compose_config("train", [*BASE, *wide, f"resume={narrow}", *extra])
+    return make_trainer(cfg, tmp_path / "wide")
+
+
+def test_pad_keeps_old_columns_and_fills_new_ones():
+    w = torch.arange(6.0).reshape(2, 3)
+    out = _widen_tensor("lstm.weight_ih_l0", w, torch.Size([2, 5]), 2)
+    assert torch.equal(out[:, :3], w) and torch.equal(out[:, 3:], torch.zeros(2, 2))
+    var = _widen_tensor("norm.var", torch.full((3,), 4.0), torch.Size([5]), 2)
+    assert var.tolist() == [4.0, 4.0, 4.0, 1.0, 1.0]
+    with pytest.raises(EpistrapError, match="only the input width"):
+        _widen_tensor("x.weight", w, torch.Size([3, 5]), 2)
+
+
+def test_widened_policy_acts_as_the_narrow_one_whatever_the_new_inputs(narrow, tmp_path):
+    from epistrap.agents.rollout import load_actor
+
+    old_actor = load_actor(narrow)[0]
+    old_actor.prev_action_dim = 0  # both runners get their whole input, previous action too
+    trainer = _wide(narrow, tmp_path)
+    assert trainer.obs_dim > 23 and trainer.frames == 256  # resumed: frames go on
+    rng = np.random.default_rng(0)
+    old, new = PolicyRunner(old_actor, 4), PolicyRunner(trainer.agent.actor.eval(), 4)
+    for _ in range(20):  # memories carry the step's inputs: compare a whole sequence
+        x = rng.normal(size=(4, 23)).astype(np.float32)
+        feats = rng.normal(scale=5.0, size=(4, trainer.obs_dim - 23)).astype(np.float32)
+        np.testing.assert_allclose(new.act(np.concatenate([x, feats], 1)), old.act(x),
+                                   rtol=1e-5, atol=1e-6)  # fmt: skip
+
+
+def test_widened_run_trains_and_without_the_flag_the_width_is_a_one_line_error(narrow, tmp_path):
+    trainer = _wide(narrow, tmp_path)
+    trainer.train()
+    ckpt = torch.load(tmp_path / "wide" / "checkpoint.pt", weights_only=False)
+    assert ckpt["frames"] >= 512 and ckpt["obs_dim"] == trainer.obs_dim
+    with pytest.raises(EpistrapError, match="obs dim"):
+        _wide(narrow, tmp_path, "agent.widen_inputs=false")
