@@ -1,0 +1,5 @@
+- experiment=robust_joint
+- seed=2
+- agent.keep_checkpoints=true
+- progress=false
+- resume=/work/runs/seeds/robust_joint_s2/checkpoint.pt
