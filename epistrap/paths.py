@@ -33,6 +33,7 @@ AGENTS = {
     "robust_joint": "walker2d_robust_joint",
     "adaptive": "walker2d_adaptive",
     "belief_agent": "walker2d_belief_agent",  # reads the belief's posterior (#21)
+    "belief_finetune": "walker2d_belief_finetune",  # robust_single fine-tuned onto it (#21)
 }
 DEFAULT_AGENT = "nominal"
 REFERENCE_AGENT = AGENTS[DEFAULT_AGENT]

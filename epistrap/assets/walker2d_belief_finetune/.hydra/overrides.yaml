@@ -1,0 +1,4 @@
+- experiment=belief_finetune
+- seed=0
+- agent.keep_checkpoints=true
+- progress=false
