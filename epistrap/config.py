@@ -247,6 +247,10 @@ class RegimeConfig:
     #: theta_model.pt, or a file from benchmarks/belief/theta_model.py)
     dis_theta_samples: int = 16
     theta_model: str = "walker2d"
+    #: dis_score=theta: act only where the best candidate's expected information about θ exceeds
+    #: that of the policy's own action by more than this (nats; the flag `dis` then marks only
+    #: the replaced steps); 0 = always the best candidate (the first design)
+    dis_min_gain: float = 0.0
 
 
 # ------------------------------------------------------------------------- agent

@@ -114,3 +114,30 @@ def test_adaptive_theta_needs_the_belief_and_acts_when_it_is_unsure(tmp_path):
     tr = pd.read_csv(tmp_path / "mixed" / "trace.csv")
     dis, unsure = tr["dis"].astype(bool), 1.0 - tr["belief_kind_prob"] > 0.2
     assert dis.sum() > 0 and not (dis & ~unsure).any()
+
+
+def test_dis_min_gain_acts_only_where_probing_reveals_more(tmp_path):
+    """regime.dis_min_gain (the second design): with a gain no candidate reaches DIS never
+    replaces an action, so the episodes are the passive regime's; a small one acts less often
+    than the first design, and still only where the belief was unsure."""
+    import pandas as pd
+
+    from epistrap.compose import compose_config
+    from epistrap.evaluate import evaluate
+
+    base = ["+stressor=combined", "+dynamics=mass1_5", "kappa=ensemble", "belief=walker2d",
+            "episodes=1", "env.max_episode_steps=80", "progress=false", "trace_episodes=1",
+            "stressor.onset=20", "kappa.t_pre=40", "kappa.epochs=10",
+            "probe_candidates=0"]  # fmt: skip
+    theta = "regime=adaptive_theta"
+    runs = {}
+    variants = {"passive": ["regime=passive"], "never": [theta, "regime.dis_min_gain=1e9"],
+                "first": [theta], "gain": [theta, "regime.dis_min_gain=0.01"]}  # fmt: skip
+    for name, extra in variants.items():
+        evaluate(compose_config("evaluate", [*base, *extra]), tmp_path / name)
+        runs[name] = pd.read_csv(tmp_path / name / "trace.csv")
+    assert not runs["never"]["dis"].astype(bool).any()
+    pd.testing.assert_series_equal(runs["never"]["reward"], runs["passive"]["reward"])
+    first, gain = runs["first"]["dis"].astype(bool), runs["gain"]["dis"].astype(bool)
+    assert 0 < gain.sum() < first.sum()
+    assert not (gain & ~(1.0 - runs["gain"]["belief_kind_prob"] > 0.2)).any()

@@ -8,8 +8,9 @@ I(θ; o_{t+1} | b_t, a)): ``regime=adaptive_theta``.
   (std ``dis_noise / 2``, Transition's), the BALD-style information about θ of o_{t+1}
   (:func:`epistrap.belief.predictive.expected_information`) over ``dis_theta_samples`` θ drawn
   from the belief's posterior, with the θ-conditioned model and the agent's own recent actions;
-  the best candidate is executed at full scale. Nothing here reads the simulator or the
-  privileged channel.
+  the best candidate is executed at full scale; with ``dis_min_gain`` > 0 only where its
+  information exceeds the policy's own action's by that many nats (the second design). Nothing
+  here reads the simulator or the privileged channel.
 """
 
 from __future__ import annotations
@@ -72,6 +73,7 @@ class DISTheta:
         self.rng = np.random.default_rng([int(seed), 0xD15])
         self.m, self.max_delay = int(regime_cfg.dis_theta_samples), int(max_delay)
         self.u_on = float(regime_cfg.dis_uncertainty)
+        self.min_gain = float(regime_cfg.get("dis_min_gain", 0.0))
         self.history = ActionHistory(n, act_dim)
 
     def triggered(self, post, regime_prev, stepped) -> np.ndarray:
@@ -95,6 +97,8 @@ class DISTheta:
                 for c in cand
             ])  # fmt: skip
             best = cand[np.argmax(ig, 0), np.arange(len(act))]
+            if self.min_gain > 0:  # worth it only where probing reveals more than acting does
+                on = on & (ig.max(0) - ig[0] > self.min_gain)
             out[on] = best[on]
         self.history.record(out)
         return out.astype(np.float32), on
