@@ -315,3 +315,22 @@ def test_resume_by_a_shipped_agents_name_loads_its_checkpoint(tmp_path):
     assert tr.frames == int(ref["frames"]) > 0
     for k, v in ref["actor"].items():
         torch.testing.assert_close(tr.agent.actor.state_dict()[k], v)
+
+
+def test_library_chatter_stays_out_of_the_terminal_with_either_collector(tmp_path):
+    """TorchRL's INFO lines (spec checks, the info reader's note) go to RUN/torchrl.log, from the
+    trainer's process and the async collector's worker alike (#24)."""
+    import subprocess
+    import sys
+
+    for collector in ("sync", "async"):
+        run = tmp_path / collector
+        cmd = [sys.executable, "-c", "from epistrap.cli import main; main()", "train",
+               "agent.total_frames=256", "agent.num_envs=2", "agent.rollout_len=64",
+               f"agent.collector={collector}", "+randomize=grid_single", "progress=false",
+               f"hydra.run.dir={run}"]  # fmt: skip
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+        assert out.returncode == 0, out.stderr[-500:]
+        terminal = out.stdout + out.stderr
+        assert "[INFO]" not in terminal and "check_env_specs" not in terminal, terminal[-500:]
+        assert "check_env_specs succeeded" in (run / "torchrl.log").read_text()

@@ -59,8 +59,13 @@ def ignore_in_worker() -> None:
             signal.signal(s, signal.SIG_IGN)
 
 
-def worker_env(make):
-    """The async collector's env constructor (runs in its worker): signals ignored, then
-    ``make()``."""
+def worker_env(make, run_dir=None):
+    """The async collector's env constructor (runs in its worker): signals ignored, TorchRL's
+    INFO lines to ``run_dir/torchrl.log`` as in the trainer's process (the worker imports its
+    own logging), then ``make()``."""
     ignore_in_worker()
+    if run_dir is not None:
+        from epistrap.agents.logging import library_chatter_to_file
+
+        library_chatter_to_file(run_dir)
     return make()

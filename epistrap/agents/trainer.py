@@ -214,7 +214,7 @@ class PPOTrainer:
         )
         policy = self.agent.policy if self.fused_loss is None else FusedPolicy(self.agent)
         if self.a.collector == "async":
-            worker_make = partial(worker_env, make)  # the worker leaves signals to us
+            worker_make = partial(worker_env, make, self.run_dir)  # signals stay ours
             return Collector(worker_make, policy, num_collectors=1, sync=False, **kw)
         return Collector(make(), policy, **kw)
 
