@@ -149,6 +149,8 @@ def test_plan_paper_grid_and_command_line_grid():
         (["+observation=mask1,mask9"], "observation='mask9': unknown observation"),
         (["episodes=abc"], "episodes=abc"),
         (["nokey=1"], "nokey"),
+        (["episodez=2"], "episodez: no key 'episodez' at the top level; closest: episodes"),
+        (["sweep=tiny", "agent_labl=x"], "closest: agent_label"),
     ],
 )
 def test_plan_bad_input_is_one_line(argv, msg):

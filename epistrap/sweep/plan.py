@@ -160,6 +160,7 @@ def plan(argv: list[str]) -> Plan:
     ]
     register_configs()
     GlobalHydra.instance().clear()
+    jobs: list[list[str]] = []
     try:
         with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
             cfg = compose("evaluate", [f"+sweep={name}", *hydra_plain], return_hydra_config=True)
@@ -178,6 +179,11 @@ def plan(argv: list[str]) -> Plan:
                 first = compose("evaluate", [*jobs[0], *hydra_plain])
                 _check_one_agent_key(first)
     except HydraException as e:
+        if jobs:  # a typo'd key: the line `epistrap evaluate` gives (closest valid keys)
+            from epistrap.hydra_app import check_override_keys
+
+            GlobalHydra.instance().clear()
+            check_override_keys("evaluate", [*jobs[0], *hydra_plain])
         raise EpistrapError(_hydra_message(e)) from None
     except Exception as e:  # OmegaConf asserts on some bad overrides (a key under a null node)
         raise EpistrapError(f"cannot compose the first job's config: {one_line(e)}") from None
