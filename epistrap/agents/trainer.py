@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import json
 import random
-import shutil
 import signal
 import time
 from collections.abc import Iterator
@@ -35,7 +34,6 @@ from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 from tqdm.auto import tqdm
 
-from epistrap.agents.checkpoint import save_checkpoint
 from epistrap.agents.episodes import EpisodeRecorder
 from epistrap.agents.fused import FusedPolicy, FusedPPOLoss
 from epistrap.agents.logging import library_chatter_to_file, make_logger
@@ -44,6 +42,7 @@ from epistrap.agents.normalizers import RunningReturnScaler
 from epistrap.agents.signals import StopSignals, TrainingInterrupted, worker_env
 from epistrap.agents.smoothness import minibatch_loc, temporal_smoothness
 from epistrap.agents.torchrl_env import env_factory, make_train_env
+from epistrap.agents.trainer_state import CheckpointMixin
 from epistrap.envs import half_names
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
 
@@ -114,7 +113,7 @@ def validate_agent(a: DictConfig, seed: int = 0) -> None:
 
 
 @register_trainer("ppo")
-class PPOTrainer:
+class PPOTrainer(CheckpointMixin):
     """Base case: LSTM-PPO (``agent=lstm_ppo``) and its MLP ablation (``agent=mlp_ppo``)."""
 
     #: True: the env pipeline adds the trainer-only risk cost (``next/cost``, ``next/nominal``)
@@ -427,80 +426,3 @@ class PPOTrainer:
             "checkpoint": str(self.run_dir / "checkpoint.pt"),
             "resumed_from": str(cfg.resume) if cfg.resume else None,
         }
-
-    # ---------------------------------------------------------------- resume
-    @staticmethod
-    def evaluation_info(ckpt: dict) -> dict:
-        """What ``epistrap evaluate`` logs from this trainer's checkpoint beside the actor
-        (the trainer hook: the evaluator never reads trainer-specific checkpoint keys).
-        Plain PPO: nothing."""
-        return {}
-
-    def state_dict(self) -> dict[str, Any]:
-        """Everything a resume needs; also what ``evaluate`` reads (actor, config, dims, bounds)."""
-        dim = int(self.action_spec.shape[-1])
-        space = self.action_spec.space  # batched [1, act_dim] spec: keep one row
-        return {
-            "actor": self.agent.actor.state_dict(),
-            "critic": self.agent.critic.state_dict(),
-            "optim": self.optim.state_dict(),
-            "reward_scaler": self.reward_scaler.state_dict(),
-            "generator": self.generator.get_state(),
-            "torch_rng": torch.get_rng_state(),
-            "frames": self.frames,
-            "log_rows": self.log_rows,
-            "obs_dim": self.obs_dim,
-            "action_dim": dim,
-            "action_low": space.low.reshape(-1, dim)[0].tolist(),
-            "action_high": space.high.reshape(-1, dim)[0].tolist(),
-            "config": OmegaConf.to_container(self.cfg, resolve=True),
-        }
-
-    def load_state_dict(self, state: dict[str, Any], source: str = "checkpoint") -> None:
-        if self.a.get("widen_inputs", False) and state["obs_dim"] != self.obs_dim:
-            from epistrap.agents.widen import widen_checkpoint
-
-            try:
-                state = widen_checkpoint(state, self.agent.actor, self.agent.critic, self.optim,
-                                         self.obs_dim)  # fmt: skip
-            except EpistrapError as e:
-                raise EpistrapError(f"resume={source}: {e}") from None
-        if state["obs_dim"] != self.obs_dim:
-            raise EpistrapError(
-                f"resume={source}: checkpoint obs dim {state['obs_dim']} "
-                f"!= env obs dim {self.obs_dim}"
-            )
-        trainer = state.get("config", {}).get("agent", {}).get("trainer") or "ppo"
-        if trainer != (self.a.get("trainer") or "ppo"):
-            raise EpistrapError(
-                f"resume={source}: checkpoint was written by trainer {trainer!r}, "
-                f"this run uses {self.a.get('trainer') or 'ppo'!r}"
-            )
-        try:
-            self.agent.actor.load_state_dict(state["actor"])
-            self.agent.critic.load_state_dict(state["critic"])
-            self.optim.load_state_dict(state["optim"])
-            self.reward_scaler.load_state_dict(state["reward_scaler"])
-        except (RuntimeError, ValueError, KeyError) as e:
-            raise EpistrapError(
-                f"resume={source}: checkpoint does not fit this agent config "
-                f"({str(e).strip().splitlines()[0][:160]})"
-            ) from None
-        self.generator.set_state(state["generator"])
-        torch.set_rng_state(state["torch_rng"])
-        self.frames, self.log_rows = int(state["frames"]), list(state.get("log_rows", []))
-        if source != "checkpoint":
-            self.episodes.carry_from(source, self.frames)
-
-    def save(self, path: Path) -> None:
-        save_checkpoint(path, **self.state_dict())
-        self.write_episodes()
-
-    def keep_snapshot(self) -> None:
-        """Copy the latest checkpoint to checkpoints/frames_<N>.pt (agent.keep_checkpoints)."""
-        if self.a.keep_checkpoints:
-            snap = self.run_dir / "checkpoints" / f"frames_{self.frames:08d}.pt"
-            snap.parent.mkdir(exist_ok=True)
-            tmp = snap.with_suffix(".tmp")
-            shutil.copyfile(self.run_dir / "checkpoint.pt", tmp)
-            tmp.replace(snap)

@@ -1,0 +1,97 @@
+"""The checkpoint half of :class:`epistrap.agents.trainer.PPOTrainer`: what a checkpoint holds,
+how a run resumes from one (also onto a wider input, ``agent.widen_inputs``), the snapshots that
+``agent.keep_checkpoints`` keeps, and the trainer hook ``evaluate`` reads."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+from typing import Any
+
+import torch
+from omegaconf import OmegaConf
+
+from epistrap.agents.checkpoint import save_checkpoint
+from epistrap.utils import EpistrapError
+
+
+class CheckpointMixin:
+    """Needs the trainer's ``agent``, ``optim``, ``reward_scaler``, ``generator``, ``frames``,
+    ``log_rows``, ``obs_dim``, ``action_spec``, ``cfg`` / ``a``, ``episodes`` and ``run_dir``."""
+
+    # ---------------------------------------------------------------- resume
+    @staticmethod
+    def evaluation_info(ckpt: dict) -> dict:
+        """What ``epistrap evaluate`` logs from this trainer's checkpoint beside the actor
+        (the trainer hook: the evaluator never reads trainer-specific checkpoint keys).
+        Plain PPO: nothing."""
+        return {}
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything a resume needs; also what ``evaluate`` reads (actor, config, dims, bounds)."""
+        dim = int(self.action_spec.shape[-1])
+        space = self.action_spec.space  # batched [1, act_dim] spec: keep one row
+        return {
+            "actor": self.agent.actor.state_dict(),
+            "critic": self.agent.critic.state_dict(),
+            "optim": self.optim.state_dict(),
+            "reward_scaler": self.reward_scaler.state_dict(),
+            "generator": self.generator.get_state(),
+            "torch_rng": torch.get_rng_state(),
+            "frames": self.frames,
+            "log_rows": self.log_rows,
+            "obs_dim": self.obs_dim,
+            "action_dim": dim,
+            "action_low": space.low.reshape(-1, dim)[0].tolist(),
+            "action_high": space.high.reshape(-1, dim)[0].tolist(),
+            "config": OmegaConf.to_container(self.cfg, resolve=True),
+        }
+
+    def load_state_dict(self, state: dict[str, Any], source: str = "checkpoint") -> None:
+        if self.a.get("widen_inputs", False) and state["obs_dim"] != self.obs_dim:
+            from epistrap.agents.widen import widen_checkpoint
+
+            try:
+                state = widen_checkpoint(state, self.agent.actor, self.agent.critic, self.optim,
+                                         self.obs_dim)  # fmt: skip
+            except EpistrapError as e:
+                raise EpistrapError(f"resume={source}: {e}") from None
+        if state["obs_dim"] != self.obs_dim:
+            raise EpistrapError(
+                f"resume={source}: checkpoint obs dim {state['obs_dim']} "
+                f"!= env obs dim {self.obs_dim}"
+            )
+        trainer = state.get("config", {}).get("agent", {}).get("trainer") or "ppo"
+        if trainer != (self.a.get("trainer") or "ppo"):
+            raise EpistrapError(
+                f"resume={source}: checkpoint was written by trainer {trainer!r}, "
+                f"this run uses {self.a.get('trainer') or 'ppo'!r}"
+            )
+        try:
+            self.agent.actor.load_state_dict(state["actor"])
+            self.agent.critic.load_state_dict(state["critic"])
+            self.optim.load_state_dict(state["optim"])
+            self.reward_scaler.load_state_dict(state["reward_scaler"])
+        except (RuntimeError, ValueError, KeyError) as e:
+            raise EpistrapError(
+                f"resume={source}: checkpoint does not fit this agent config "
+                f"({str(e).strip().splitlines()[0][:160]})"
+            ) from None
+        self.generator.set_state(state["generator"])
+        torch.set_rng_state(state["torch_rng"])
+        self.frames, self.log_rows = int(state["frames"]), list(state.get("log_rows", []))
+        if source != "checkpoint":
+            self.episodes.carry_from(source, self.frames)
+
+    def save(self, path: Path) -> None:
+        save_checkpoint(path, **self.state_dict())
+        self.write_episodes()
+
+    def keep_snapshot(self) -> None:
+        """Copy the latest checkpoint to checkpoints/frames_<N>.pt (agent.keep_checkpoints)."""
+        if self.a.keep_checkpoints:
+            snap = self.run_dir / "checkpoints" / f"frames_{self.frames:08d}.pt"
+            snap.parent.mkdir(exist_ok=True)
+            tmp = snap.with_suffix(".tmp")
+            shutil.copyfile(self.run_dir / "checkpoint.pt", tmp)
+            tmp.replace(snap)
