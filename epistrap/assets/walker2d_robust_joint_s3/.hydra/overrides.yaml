@@ -1,0 +1,5 @@
+- experiment=robust_joint
+- seed=3
+- resume=/work/runs/seeds/nominal_s3/checkpoint.pt
+- agent.keep_checkpoints=true
+- progress=false
