@@ -1,0 +1,4 @@
+- experiment=adaptive
+- seed=2
+- agent.keep_checkpoints=true
+- progress=false
