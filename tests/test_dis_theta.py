@@ -141,3 +141,14 @@ def test_dis_min_gain_acts_only_where_probing_reveals_more(tmp_path):
     first, gain = runs["first"]["dis"].astype(bool), runs["gain"]["dis"].astype(bool)
     assert 0 < gain.sum() < first.sum()
     assert not (gain & ~(1.0 - runs["gain"]["belief_kind_prob"] > 0.2)).any()
+
+
+def test_a_negative_dis_min_gain_is_a_one_line_error():
+    from omegaconf import OmegaConf
+
+    from epistrap.regime.dis_theta import validate_dis
+    from epistrap.utils import EpistrapError
+
+    cfg = OmegaConf.create({"dis_score": "theta", "dis_trigger": "belief", "dis_min_gain": -0.1})
+    with pytest.raises(EpistrapError, match="regime.dis_min_gain=-0.1: must be >= 0"):
+        validate_dis(cfg, True)

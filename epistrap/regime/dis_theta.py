@@ -48,6 +48,9 @@ def validate_dis(regime_cfg, has_belief: bool) -> None:
         raise EpistrapError(
             f"regime.dis_trigger={trigger!r}: expected one of {', '.join(DIS_TRIGGERS)}"
         )
+    gain = float(regime_cfg.get("dis_min_gain", 0.0))
+    if not gain >= 0.0:
+        raise EpistrapError(f"regime.dis_min_gain={gain}: must be >= 0 (nats; 0 = always act)")
     if (score == "theta" or trigger == "belief") and not has_belief:
         raise EpistrapError(
             f"regime.dis_score={score} / dis_trigger={trigger} read the belief over θ: "
