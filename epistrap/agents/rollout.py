@@ -192,9 +192,8 @@ def load_actor(path, obs_dim: int | None = None, env_name: str | None = None):
     trained_env = ckpt["config"].get("env", {}).get("gym_id")
     extra = input_extra(agent_cfg, act_dim, path, env_id=env_name or trained_env)
     if obs_dim is not None and int(ckpt["obs_dim"]) != int(obs_dim) + extra:
-        trained = ckpt["config"].get("env", {}).get("gym_id", "?")
         raise EpistrapError(
-            f"checkpoint {str(path)!r} was trained on {trained} "
+            f"checkpoint {str(path)!r} was trained on {trained_env or '?'} "
             f"(obs dim {int(ckpt['obs_dim']) - extra}), but env {env_name} has obs dim {obs_dim}"
         )
     low = torch.tensor(ckpt.get("action_low", [-1.0] * act_dim), dtype=torch.float32).reshape(-1)[

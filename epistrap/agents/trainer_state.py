@@ -48,7 +48,7 @@ class CheckpointMixin:
         }
 
     def load_state_dict(self, state: dict[str, Any], source: str = "checkpoint") -> None:
-        if self.a.get("widen_inputs", False) and state["obs_dim"] != self.obs_dim:
+        if self.a.widen_inputs and state["obs_dim"] != self.obs_dim:
             from epistrap.agents.widen import widen_checkpoint
 
             try:

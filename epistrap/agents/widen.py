@@ -26,7 +26,7 @@ def _widen_tensor(key: str, old: torch.Tensor, new_shape: torch.Size, extra: int
             f"agent.widen_inputs: {key} has shape {tuple(old.shape)}, this run's is "
             f"{tuple(new_shape)}; only the input width may differ (by {extra})"
         )
-    fill = torch.ones if key.endswith(".var") or key == "var" else torch.zeros
+    fill = torch.ones if key.endswith(".var") else torch.zeros
     pad = fill(*old.shape[:-1], extra, dtype=old.dtype)
     return torch.cat([old, pad], dim=-1)
 
@@ -34,9 +34,9 @@ def _widen_tensor(key: str, old: torch.Tensor, new_shape: torch.Size, extra: int
 def widen_module_state(old: dict, target: dict, extra: int, what: str) -> dict:
     """``old`` (a module's state dict) made to fit ``target``'s shapes (same keys)."""
     if set(old) != set(target):
-        missing = sorted(set(target) ^ set(old))[:3]
+        differ = sorted(set(target) ^ set(old))[:3]
         raise EpistrapError(f"agent.widen_inputs: the {what} differs in more than its input "
-                            f"width (keys {missing})")  # fmt: skip
+                            f"width (keys {differ})")  # fmt: skip
     return {k: _widen_tensor(f"{what}.{k}", v, target[k].shape, extra) for k, v in old.items()}
 
 

@@ -76,7 +76,7 @@ class DISTheta:
         self.rng = np.random.default_rng([int(seed), 0xD15])
         self.m, self.max_delay = int(regime_cfg.dis_theta_samples), int(max_delay)
         self.u_on = float(regime_cfg.dis_uncertainty)
-        self.min_gain = float(regime_cfg.get("dis_min_gain", 0.0))
+        self.min_gain = float(regime_cfg.dis_min_gain)
         self.history = ActionHistory(n, act_dim)
 
     def triggered(self, post, regime_prev, stepped) -> np.ndarray:
