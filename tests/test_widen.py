@@ -66,3 +66,17 @@ def test_widened_run_trains_and_without_the_flag_the_width_is_a_one_line_error(n
     assert ckpt["frames"] >= 512 and ckpt["obs_dim"] == trainer.obs_dim
     with pytest.raises(EpistrapError, match="obs dim"):
         _wide(narrow, tmp_path, "agent.widen_inputs=false")
+
+
+def test_widening_a_wider_or_different_checkpoint_is_a_one_line_error(narrow, tmp_path):
+    from epistrap.agents.widen import widen_checkpoint
+
+    trainer = _wide(narrow, tmp_path)  # a wide run: its modules are the targets
+    ckpt = torch.load(narrow, weights_only=False)
+    args = (trainer.agent.actor, trainer.agent.critic, trainer.optim)
+    with pytest.raises(EpistrapError, match="widening needs more inputs"):
+        widen_checkpoint(ckpt, *args, ckpt["obs_dim"])
+    first = next(iter(ckpt["actor"]))
+    odd = {**ckpt, "actor": {k: v for k, v in ckpt["actor"].items() if k != first}}
+    with pytest.raises(EpistrapError, match="differs in more than its input width"):
+        widen_checkpoint(odd, *args, trainer.obs_dim)
