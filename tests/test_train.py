@@ -201,6 +201,8 @@ def test_cli_help_lists_commands_and_groups(tmp_path):
 
 def test_async_collector_worker_uses_the_trainers_observation_normaliser():
     """The normaliser is a buffer of the policy: it must reach the collector process."""
+    import copy
+
     from torchrl.collectors import Collector
 
     from epistrap.agents.torchrl_env import env_factory
@@ -211,28 +213,25 @@ def test_async_collector_worker_uses_the_trainers_observation_normaliser():
     norm = agent.obs_norm
     make = env_factory(cfg.env, None, cfg.agent, agent.primers(), seed=0)
     collector = Collector(
-        make, agent.policy, num_collectors=1, sync=False, frames_per_batch=64, total_frames=64 * 4
+        make, agent.policy, num_collectors=1, sync=False, frames_per_batch=64, total_frames=64 * 8
     )
-    import copy
-
     snapshots = [copy.deepcopy(norm)]  # the stats after each update pushed to the worker
+    rows_with_pushed_stats = 0
     try:
-        for i, batch in enumerate(collector):
-            if (
-                i >= 2
-            ):  # collected with pushed stats: the latest or, async on a loaded machine, older ones
-                assert any(
-                    torch.allclose(batch["observation_norm"], s(batch["observation"]))
-                    for s in snapshots[1:]
-                )
-                assert not torch.allclose(
-                    batch["observation_norm"], snapshots[0](batch["observation"])
-                )
-            norm.update(batch["observation"])
+        for batch in collector:
+            obs, seen = batch["observation"], batch["observation_norm"]
+            # async: a batch may be collected before the worker applies a push, or across one,
+            # so count the rows normalised with some pushed stats and not with the initial ones
+            if len(snapshots) > 1:
+                pushed = torch.stack([torch.isclose(seen, s(obs)).all(-1) for s in snapshots[1:]])
+                initial = torch.isclose(seen, snapshots[0](obs)).all(-1)
+                rows_with_pushed_stats += int((pushed.any(0) & ~initial).sum())
+            norm.update(obs)
             snapshots.append(copy.deepcopy(norm))
             collector.update_policy_weights_()
     finally:
         collector.shutdown()
+    assert rows_with_pushed_stats > 0
 
 
 def test_async_training_run_completes(tmp_path):

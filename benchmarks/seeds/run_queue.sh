@@ -8,7 +8,8 @@
 # Recipes: an experiment preset, or `nominal` (the shipped nominal agent's two stages:
 # experiment=learning_curve to 1M frames, then resumed to 3M, as README "Reference agents").
 # `robust_joint` fine-tunes the nominal run of the same seed (RUNS/nominal_s<seed>/checkpoint.pt)
-# as the shipped one fine-tunes the shipped nominal agent.
+# as the shipped one fine-tunes the shipped nominal agent. `belief_finetune` fine-tunes the shipped
+# robust_single of the same seed for 2M frames more (conf/experiment/belief_finetune.yaml).
 set -uo pipefail
 runs=${1:-/work/runs/seeds}
 mkdir -p "$runs"
@@ -27,7 +28,7 @@ stage() {  # stage DIR TARGET_FRAMES OVERRIDES...
   local args=("$@" agent.keep_checkpoints=true progress=false hydra.run.dir="$dir")
   [ -f "$dir/checkpoint.pt" ] && args+=(resume="$dir/checkpoint.pt")
   echo "$(date -u +%FT%T) start: ${args[*]}"
-  epistrap train "${args[@]}" || { echo "$(date -u +%FT%T) failed (rc $?): $dir"; return 1; }
+  epistrap train "${args[@]}" || { local rc=$?; echo "$(date -u +%FT%T) failed (rc $rc): $dir"; return 1; }
 }
 
 for item in "${queue[@]}"; do
@@ -42,6 +43,13 @@ for item in "${queue[@]}"; do
     [ "$seed" = 1 ] && base=nominal
     [ -f "$dir/checkpoint.pt" ] || [ "$(frames_done "$dir")" -gt 0 ] || start=(resume="$base")
     stage "$dir" 6000000 experiment=robust_joint seed="$seed" "${start[@]}" || continue
+  elif [ "$recipe" = belief_finetune ]; then
+    # robust_single of the same seed (seed 0 = the shipped one) + 2M frames with the belief's input
+    base=robust_single; [ "$seed" = 0 ] || base="robust_single@$seed"
+    total=$(python -c "import json,sys; from epistrap.paths import agent_dir
+print(json.load(open(agent_dir(sys.argv[1]) / 'summary.json'))['frames'] + 2000000)" "$base")
+    [ -f "$dir/checkpoint.pt" ] || [ "$(frames_done "$dir")" -gt 0 ] || start=(resume="$base")
+    stage "$dir" "$total" experiment=belief_finetune seed="$seed" agent.total_frames="$total" "${start[@]}" || continue
   else
     total=$(python -c "import yaml,sys; print(yaml.safe_load(open(sys.argv[1]))['agent']['total_frames'])" "conf/experiment/$recipe.yaml")
     stage "$dir" "$total" experiment="$recipe" seed="$seed" || continue

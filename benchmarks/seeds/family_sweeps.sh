@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Issue #23's cross-family experiment: every shipped seed of every family on the paper grid,
+# one multirun per family into OUT/<family>/, then one `epistrap analyze OUT`:
+#   nohup bash benchmarks/seeds/family_sweeps.sh /work/runs/families > /work/runs/families.log 2>&1 &
+#   bash benchmarks/seeds/family_sweeps.sh OUT nominal adaptive_dis   # some stages only
+# Stages (default: all, in this order):
+#   adaptive nominal robust_single robust_joint belief_finetune — each family's shipped seeds
+#     with its default (passive) run-time regime, 8 paired episodes per condition;
+#   adaptive_dis — the adaptive family with its run-time half (regime=adaptive, the online
+#     ensemble's DIS, kappa=dual_ensemble), 4 paired episodes (the DIS job costs ~3x), labelled
+#     adaptive.dis@SEED so the analysis groups it as a family of its own.
+# A family's seeds are read from the install (epistrap.paths.family_seeds). Resumable: rerun with
+# the same OUT and complete jobs are skipped. ANALYZE=0 skips the final analysis; it goes to
+# ANALYSIS_OUT (default OUT-analysis).
+set -euo pipefail
+out=${1:?OUT}; shift || true
+stages=("$@")
+[ ${#stages[@]} -gt 0 ] || stages=(adaptive nominal robust_single robust_joint belief_finetune adaptive_dis)
+
+ids() {  # ids FAMILY -> comma-separated shipped agent ids (nominal,nominal@2,nominal@3)
+  python -c "import sys; from epistrap.paths import agent_id, family_seeds
+print(','.join(agent_id(sys.argv[1], s) for s in family_seeds(sys.argv[1])))" "$1"
+}
+
+for stage in "${stages[@]}"; do
+  echo "$(date -u +%FT%T) stage $stage"
+  if [ "$stage" = adaptive_dis ]; then
+    for seed in $(python -c "from epistrap.paths import family_seeds; print(*family_seeds('adaptive'))"); do
+      epistrap multirun checkpoint="adaptive@$seed" agent_label="adaptive.dis@$seed" \
+        regime=adaptive kappa=dual_ensemble episodes=4 --no-analyze \
+        hydra.sweep.dir="$out/adaptive_dis/s$seed"
+    done
+  else
+    epistrap multirun "checkpoint=$(ids "$stage")" --no-analyze hydra.sweep.dir="$out/$stage"
+  fi
+done
+echo "$(date -u +%FT%T) sweeps finished"
+[ "${ANALYZE:-1}" = 0 ] || epistrap analyze "$out" --out "${ANALYSIS_OUT:-$out-analysis}"
