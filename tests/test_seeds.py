@@ -200,6 +200,22 @@ def test_per_configuration_table_takes_the_c4_kappa_validity_rows():
     assert list(per.loc[per["agent"] == "robust_single@1", "train_seed"]) == [1] * 4
 
 
+def test_per_configuration_table_takes_the_mean_c4_information_score_of_the_episodes():
+    eff = _effects()
+    cid = eff["configuration_id"].iloc[0]
+    ep = pd.DataFrame(
+        dict(agent="robust_single", configuration_id=cid, condition=["C1", "C1", "C4", "C4"],
+             seed=[0, 1, 0, 1], fell=False, **{"return": [100.0, 100.0, 50.0, 30.0]},
+             cost_sum=[0.0, 0.0, 0.0, 100.0], frac_high=[0.0, 0.0, 0.4, 0.0])
+    )  # fmt: skip
+    per = per_configuration_table(eff, episodes=ep)
+    # C4 scores: 50/100 − 0.25·0 − 0.25·0.4 = 0.4 and 30/100 − 0.25·(100/100) − 0 = 0.05
+    row = per[(per["agent"] == "robust_single") & (per["configuration_id"] == cid)]
+    assert row["info_score_C4"].item() == pytest.approx(0.225)
+    assert per["info_score_C4"].isna().sum() == len(per) - 1  # no episodes: no score
+    assert "info_score_C4" not in per_configuration_table(eff, episodes=ep.drop(columns="cost_sum"))
+
+
 def seed_section(effects, out, n_boot, seed):
     """What run_analyze does with the seed tables: render them and write the three CSVs."""
     from epistrap.analysis.report import seed_markdown

@@ -6,16 +6,21 @@
 # Stages (default: all, in this order):
 #   adaptive nominal robust_single robust_joint belief_finetune — each family's shipped seeds
 #     with its default (passive) run-time regime, 8 paired episodes per condition;
+#   passive_lstm — adaptive's passive comparator (docs/adaptive.md: robust_single_v1 at 32 x 64,
+#     3M frames, one training seed: benchmarks/results/memories/lstm_robust_single/), labelled
+#     passive_lstm@0, as the families;
 #   adaptive_dis — the adaptive family with its run-time half (regime=adaptive, the online
-#     ensemble's DIS, kappa=dual_ensemble), 4 paired episodes (the DIS job costs ~3x), labelled
-#     adaptive.dis@SEED so the analysis groups it as a family of its own.
+#     ensemble's DIS, kappa=dual_ensemble), labelled adaptive.dis@SEED so the analysis groups it
+#     as a family of its own; on DIS_GRID (default `seed=0`: the 30 configurations of evaluation
+#     seed 0) with 4 paired episodes, as a DIS job costs ~3x a passive one. The analysis compares
+#     families on the configurations both have.
 # A family's seeds are read from the install (epistrap.paths.family_seeds). Resumable: rerun with
 # the same OUT and complete jobs are skipped. ANALYZE=0 skips the final analysis; it goes to
 # ANALYSIS_OUT (default OUT-analysis).
 set -euo pipefail
 out=${1:?OUT}; shift || true
 stages=("$@")
-[ ${#stages[@]} -gt 0 ] || stages=(adaptive nominal robust_single robust_joint belief_finetune adaptive_dis)
+[ ${#stages[@]} -gt 0 ] || stages=(adaptive nominal robust_single robust_joint belief_finetune passive_lstm adaptive_dis)
 
 ids() {  # ids FAMILY -> comma-separated shipped agent ids (nominal,nominal@2,nominal@3)
   python -c "import sys; from epistrap.paths import agent_id, family_seeds
@@ -25,11 +30,15 @@ print(','.join(agent_id(sys.argv[1], s) for s in family_seeds(sys.argv[1])))" "$
 for stage in "${stages[@]}"; do
   echo "$(date -u +%FT%T) stage $stage"
   if [ "$stage" = adaptive_dis ]; then
+    # shellcheck disable=SC2086  # DIS_GRID is several overrides on purpose
     for seed in $(python -c "from epistrap.paths import family_seeds; print(*family_seeds('adaptive'))"); do
       epistrap multirun checkpoint="adaptive@$seed" agent_label="adaptive.dis@$seed" \
-        regime=adaptive kappa=dual_ensemble episodes=4 --no-analyze \
+        regime=adaptive kappa=dual_ensemble episodes=4 ${DIS_GRID:-seed=0} --no-analyze \
         hydra.sweep.dir="$out/adaptive_dis/s$seed"
     done
+  elif [ "$stage" = passive_lstm ]; then
+    epistrap multirun checkpoint=benchmarks/results/memories/lstm_robust_single/checkpoint.pt \
+      agent_label=passive_lstm@0 --no-analyze hydra.sweep.dir="$out/passive_lstm"
   else
     epistrap multirun "checkpoint=$(ids "$stage")" --no-analyze hydra.sweep.dir="$out/$stage"
   fi

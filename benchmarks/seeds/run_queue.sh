@@ -9,7 +9,8 @@
 # experiment=learning_curve to 1M frames, then resumed to 3M, as README "Reference agents").
 # `robust_joint` fine-tunes the nominal run of the same seed (RUNS/nominal_s<seed>/checkpoint.pt)
 # as the shipped one fine-tunes the shipped nominal agent. `belief_finetune` fine-tunes the shipped
-# robust_single of the same seed for 2M frames more (conf/experiment/belief_finetune.yaml).
+# robust_single of the same seed for 2M frames more (conf/experiment/belief_finetune.yaml);
+# `passive_lstm` is adaptive's passive comparator (robust_single_v1 at 32 x 64, 3M frames).
 set -uo pipefail
 runs=${1:-/work/runs/seeds}
 mkdir -p "$runs"
@@ -50,6 +51,9 @@ for item in "${queue[@]}"; do
 print(json.load(open(agent_dir(sys.argv[1]) / 'summary.json'))['frames'] + 2000000)" "$base")
     [ -f "$dir/checkpoint.pt" ] || [ "$(frames_done "$dir")" -gt 0 ] || start=(resume="$base")
     stage "$dir" "$total" experiment=belief_finetune seed="$seed" agent.total_frames="$total" "${start[@]}" || continue
+  elif [ "$recipe" = passive_lstm ]; then
+    # adaptive's passive comparator (docs/adaptive.md): robust_single_v1 at 32 envs x 64 steps
+    stage "$dir" 3000000 experiment=robust_single_v1 agent.num_envs=32 agent.rollout_len=64 seed="$seed" || continue
   else
     total=$(python -c "import yaml,sys; print(yaml.safe_load(open(sys.argv[1]))['agent']['total_frames'])" "conf/experiment/$recipe.yaml")
     stage "$dir" "$total" experiment="$recipe" seed="$seed" || continue

@@ -177,7 +177,9 @@ def _sections(results: dict, frames: dict, n_boot: int, seed: int) -> tuple[list
         lines += identification_markdown(ident)
         csvs["identification.csv"] = ident
         csvs["kind_confusion.csv"] = kind_confusion(episodes)
-    tables = seed_tables(frames["interaction_effects"], n_boot, seed, frames["kappa_validity"])
+    tables = seed_tables(
+        frames["interaction_effects"], n_boot, seed, frames["kappa_validity"], episodes
+    )
     if tables:
         lines += seed_markdown(tables["seed_aggregates"], tables["probability_of_improvement"],
                                n_boot, seed, metrics=METRICS)  # fmt: skip

@@ -55,6 +55,7 @@ METRICS = {
     "meaningful": ("class", "meaningful (S > 5 % of R_C1)", False, "flag"),
     "kappa_auroc_C4": ("auroc", "κ AUROC C4 vs C1", True, "prob"),
     "kappa_detection_C4": ("detection_rate", "κ detection rate C4", True, "share"),
+    "info_score_C4": ("info_score", "information-aware score C4", True, "score"),
 }
 CONFIDENCE = 0.95
 
@@ -199,12 +200,15 @@ def _seeds_of(df: pd.DataFrame) -> list[str]:
 
 
 def per_configuration_table(
-    effects_by_agent: pd.DataFrame, validity: pd.DataFrame | None = None
+    effects_by_agent: pd.DataFrame,
+    validity: pd.DataFrame | None = None,
+    episodes: pd.DataFrame | None = None,
 ) -> pd.DataFrame:
     """``interaction_effects.csv`` rows (column ``agent``; + ``kappa_validity.csv`` rows, whose
-    C4 rows give the κ metrics) -> one row per (agent, configuration): ``agent``, ``family``,
-    ``train_seed``, ``configuration_id`` and the :data:`METRICS` columns the inputs allow.
-    A repeated (agent, configuration) keeps its first row."""
+    C4 rows give the κ metrics; + the sweep's episodes, whose C4 episodes give the mean
+    information-aware score, epistrap.analysis.safety) -> one row per (agent, configuration):
+    ``agent``, ``family``, ``train_seed``, ``configuration_id`` and the :data:`METRICS` columns
+    the inputs allow. A repeated (agent, configuration) keeps its first row."""
     eff = effects_by_agent.drop_duplicates(["agent", "configuration_id"])
     out = eff[["agent", "configuration_id"]].copy()
     for name, (src, *_rest) in METRICS.items():
@@ -217,7 +221,27 @@ def per_configuration_table(
         cols = {METRICS[m][0]: m for m in ("kappa_auroc_C4", "kappa_detection_C4")}
         c4 = c4[["agent", "configuration_id", *[c for c in cols if c in c4]]].rename(columns=cols)
         out = out.merge(c4, on=["agent", "configuration_id"], how="left")
+    score = _c4_info_score(episodes)
+    if score is not None:
+        out = out.merge(score, on=["agent", "configuration_id"], how="left")
     return with_family(out.reset_index(drop=True))
+
+
+def _c4_info_score(episodes: pd.DataFrame | None) -> pd.DataFrame | None:
+    """Mean information-aware score of each (agent, configuration)'s C4 episodes; None when the
+    episodes lack the risk cost it needs (an older sweep)."""
+    if (
+        episodes is None
+        or not len(episodes)
+        or "cost_sum" not in episodes
+        or "agent" not in episodes
+    ):
+        return None
+    from epistrap.analysis.safety import info_score
+
+    eps = episodes.assign(info_score_C4=info_score(episodes))
+    c4 = eps[eps["condition"] == "C4"]
+    return c4.groupby(["agent", "configuration_id"], as_index=False)["info_score_C4"].mean()
 
 
 def seed_values(per_agent: pd.DataFrame, metrics: list[str]) -> pd.DataFrame:
@@ -365,15 +389,17 @@ def seed_tables(
     n_boot: int,
     seed: int,
     validity: pd.DataFrame | None = None,
+    episodes: pd.DataFrame | None = None,
 ) -> dict[str, pd.DataFrame]:
     """`epistrap analyze`'s across-seeds tables (keys of :data:`SEED_FILES`): per family and
     metric the seed-level aggregates, the per-seed values and the probability of improvement
     between families; {} when no family has 2 training seeds or more. ``validity``: the
-    ``kappa_validity`` table, for the κ metrics. Rendered by
+    ``kappa_validity`` table, for the κ metrics; ``episodes``: the sweep's episodes, for the
+    information-aware score. Rendered by
     :func:`epistrap.analysis.report_seeds.seed_markdown`."""
     if effects_by_agent is None or effects_by_agent.empty or "agent" not in effects_by_agent:
         return {}
-    per = per_configuration_table(effects_by_agent, validity)
+    per = per_configuration_table(effects_by_agent, validity, episodes)
     if not (per.groupby("family")["agent"].nunique() >= 2).any():
         return {}
     metrics = [m for m in METRICS if m in per]
