@@ -1,0 +1,6 @@
+- experiment=belief_finetune
+- seed=1
+- agent.total_frames=4000896
+- resume=robust_single@1
+- agent.keep_checkpoints=true
+- progress=false
