@@ -1,0 +1,6 @@
+- experiment=belief_finetune
+- seed=2
+- agent.total_frames=5901440
+- resume=robust_single@2
+- agent.keep_checkpoints=true
+- progress=false
