@@ -41,6 +41,7 @@ from epistrap.kappa_pretrain import (  # noqa: F401 (re-exported)
 from epistrap.paths import resolve_checkpoint
 from epistrap.regime import resolve_thresholds, validate_regime_config
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
+from epistrap.utils.versions import package_versions
 
 
 def evaluate(cfg: DictConfig, run_dir: Path) -> dict:
@@ -259,6 +260,7 @@ def _summary(cfg, meta, eps, trace, timing, estimator, ev: EvaluatedAgent, *,
         "cost_per_1000": _by_condition(eps, "cost_per_1000"),
         "epistemic_gap": epistemic_gap,
         "timing": timing,
+        "versions": package_versions(),
     }
 
 

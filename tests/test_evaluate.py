@@ -103,6 +103,11 @@ def test_files_follow_the_design_contract(evaluated):
         and saved["tau_low"] == 0.2
         and saved["tau_high"] == 0.5
     )
+    # the versions the episodes depend on (another MuJoCo gives other episodes)
+    from importlib.metadata import version
+
+    assert saved["versions"]["mujoco"] == version("mujoco")
+    assert set(saved["versions"]) >= {"mujoco", "gymnasium", "torch", "numpy"}
     assert (
         saved["observation_stressor"] == "mask:1" and saved["dynamics_stressor"] == "action_delay:1"
     )

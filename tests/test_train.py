@@ -50,6 +50,7 @@ def test_smoke_run_writes_checkpoint_log_and_summary(tmp_path):
     assert (
         saved["observation_stressor"] == "mask:1" and saved["dynamics_stressor"] == "action_delay:1"
     )
+    assert saved["versions"]["torch"] == torch.__version__ and saved["versions"]["mujoco"]
     ckpt = load_checkpoint(tmp_path / "checkpoint.pt")
     assert ckpt["frames"] == 128 and ckpt["obs_dim"] == 17
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]

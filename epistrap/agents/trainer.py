@@ -45,6 +45,7 @@ from epistrap.agents.torchrl_env import env_factory, make_train_env
 from epistrap.agents.trainer_state import CheckpointMixin
 from epistrap.envs import half_names
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
+from epistrap.utils.versions import package_versions
 
 TRAINERS: dict[str, type] = {}
 
@@ -425,4 +426,5 @@ class PPOTrainer(CheckpointMixin):
             else None,
             "checkpoint": str(self.run_dir / "checkpoint.pt"),
             "resumed_from": str(cfg.resume) if cfg.resume else None,
+            "versions": package_versions(),
         }
