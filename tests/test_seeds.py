@@ -208,7 +208,8 @@ def test_per_configuration_table_takes_the_mean_c4_information_score_of_the_epis
              seed=[0, 1, 0, 1], fell=False, **{"return": [100.0, 100.0, 50.0, 30.0]},
              cost_sum=[0.0, 0.0, 0.0, 100.0], frac_high=[0.0, 0.0, 0.4, 0.0])
     )  # fmt: skip
-    per = per_configuration_table(eff, episodes=ep)
+    per = per_configuration_table(eff.assign(R_C4=eff["R_C1"] / 2), episodes=ep)
+    assert (per["R_C4"] == per["R_C1"] / 2).all()  # the compound condition's return rides along
     # C4 scores: 50/100 − 0.25·0 − 0.25·0.4 = 0.4 and 30/100 − 0.25·(100/100) − 0 = 0.05
     row = per[(per["agent"] == "robust_single") & (per["configuration_id"] == cid)]
     assert row["info_score_C4"].item() == pytest.approx(0.225)

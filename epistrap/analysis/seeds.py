@@ -48,6 +48,7 @@ from epistrap.paths import AGENTS, family_of
 #: a 0/1 *flag* gets no IQM (trimming a 0/1 sample drops outcomes, not outliers)
 METRICS = {
     "R_C1": ("R_C1", "R_C1", True, "return"),
+    "R_C4": ("R_C4", "R_C4 (compound)", True, "return"),
     "L2_frac": ("loss_frac_C2", "L2 (PO alone)", False, "share"),
     "L3_frac": ("loss_frac_C3", "L3 (dynamics alone)", False, "share"),
     "L4_frac": ("loss_frac_C4", "L4 (observed)", False, "share"),
