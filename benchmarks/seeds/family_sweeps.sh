@@ -11,16 +11,18 @@
 #     passive_lstm@0, as the families;
 #   adaptive_dis — the adaptive family with its run-time half (regime=adaptive, the online
 #     ensemble's DIS, kappa=dual_ensemble), labelled adaptive.dis@SEED so the analysis groups it
-#     as a family of its own; on DIS_GRID (default `seed=0`: the 30 configurations of evaluation
-#     seed 0) with 4 paired episodes, as a DIS job costs ~3x a passive one. The analysis compares
-#     families on the configurations both have.
+#     as a family of its own; on DIS_GRID (default `seed=0 +observation=mask1,mask3,mask6`: 18
+#     of the grid's configurations, evaluation seed 0) with 4 paired episodes, as a DIS job
+#     costs ~3x a passive one. The analysis compares families on the configurations both have;
+#   adaptive_nodis4 — the same checkpoints, grid and 4 episodes without DIS (adaptive.nodis4@SEED),
+#     so DIS vs no DIS is paired episode by episode.
 # A family's seeds are read from the install (epistrap.paths.family_seeds). Resumable: rerun with
 # the same OUT and complete jobs are skipped. ANALYZE=0 skips the final analysis; it goes to
 # ANALYSIS_OUT (default OUT-analysis).
 set -euo pipefail
 out=${1:?OUT}; shift || true
 stages=("$@")
-[ ${#stages[@]} -gt 0 ] || stages=(adaptive nominal robust_single robust_joint belief_finetune passive_lstm adaptive_dis)
+[ ${#stages[@]} -gt 0 ] || stages=(adaptive nominal robust_single robust_joint belief_finetune passive_lstm adaptive_dis adaptive_nodis4)
 
 ids() {  # ids FAMILY -> comma-separated shipped agent ids (nominal,nominal@2,nominal@3)
   python -c "import sys; from epistrap.paths import agent_id, family_seeds
@@ -33,8 +35,15 @@ for stage in "${stages[@]}"; do
     # shellcheck disable=SC2086  # DIS_GRID is several overrides on purpose
     for seed in $(python -c "from epistrap.paths import family_seeds; print(*family_seeds('adaptive'))"); do
       epistrap multirun checkpoint="adaptive@$seed" agent_label="adaptive.dis@$seed" \
-        regime=adaptive kappa=dual_ensemble episodes=4 ${DIS_GRID:-seed=0} --no-analyze \
+        regime=adaptive kappa=dual_ensemble episodes=4 ${DIS_GRID:-seed=0 +observation=mask1,mask3,mask6} --no-analyze \
         hydra.sweep.dir="$out/adaptive_dis/s$seed"
+    done
+  elif [ "$stage" = adaptive_nodis4 ]; then
+    # shellcheck disable=SC2086
+    for seed in $(python -c "from epistrap.paths import family_seeds; print(*family_seeds('adaptive'))"); do
+      epistrap multirun checkpoint="adaptive@$seed" agent_label="adaptive.nodis4@$seed" \
+        episodes=4 ${DIS_GRID:-seed=0 +observation=mask1,mask3,mask6} --no-analyze \
+        hydra.sweep.dir="$out/adaptive_nodis4/s$seed"
     done
   elif [ "$stage" = passive_lstm ]; then
     epistrap multirun checkpoint=benchmarks/results/memories/lstm_robust_single/checkpoint.pt \
