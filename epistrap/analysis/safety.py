@@ -55,6 +55,20 @@ def info_score(episodes: pd.DataFrame, fall_cost: float = 100.0) -> pd.Series:
     return norm - BETA_RISK * fall_eq - BETA_INFO * high
 
 
+def info_score_by_configuration(
+    episodes: pd.DataFrame | None, condition: str
+) -> pd.DataFrame | None:
+    """``agent, configuration_id, info_score_<condition>``: the mean information-aware score of
+    each (agent, configuration)'s episodes in ``condition``; None when the episodes lack the
+    risk cost it needs (an older sweep) or an ``agent`` column."""
+    if episodes is None or not len(episodes) or not {"cost_sum", "agent"} <= set(episodes):
+        return None
+    col = f"info_score_{condition}"
+    eps = episodes.assign(**{col: info_score(episodes)})
+    eps = eps[eps["condition"] == condition]
+    return eps.groupby(["agent", "configuration_id"], as_index=False)[col].mean()
+
+
 def _ci(values: np.ndarray, n_boot: int, seed: int) -> tuple:
     v = values[np.isfinite(values)]
     if len(v) < 2 or np.ptp(v) == 0:

@@ -42,9 +42,11 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
+from epistrap.analysis.safety import info_score_by_configuration
 from epistrap.paths import AGENTS, family_of
 
-#: per-configuration metric -> (source, label, higher is better, kind: share|return|prob|flag);
+#: per-configuration metric -> (source, label, higher is better, kind:
+#: share|return|prob|flag|score);
 #: a 0/1 *flag* gets no IQM (trimming a 0/1 sample drops outcomes, not outliers)
 METRICS = {
     "R_C1": ("R_C1", "R_C1", True, "return"),
@@ -222,27 +224,10 @@ def per_configuration_table(
         cols = {METRICS[m][0]: m for m in ("kappa_auroc_C4", "kappa_detection_C4")}
         c4 = c4[["agent", "configuration_id", *[c for c in cols if c in c4]]].rename(columns=cols)
         out = out.merge(c4, on=["agent", "configuration_id"], how="left")
-    score = _c4_info_score(episodes)
+    score = info_score_by_configuration(episodes, "C4")
     if score is not None:
         out = out.merge(score, on=["agent", "configuration_id"], how="left")
     return with_family(out.reset_index(drop=True))
-
-
-def _c4_info_score(episodes: pd.DataFrame | None) -> pd.DataFrame | None:
-    """Mean information-aware score of each (agent, configuration)'s C4 episodes; None when the
-    episodes lack the risk cost it needs (an older sweep)."""
-    if (
-        episodes is None
-        or not len(episodes)
-        or "cost_sum" not in episodes
-        or "agent" not in episodes
-    ):
-        return None
-    from epistrap.analysis.safety import info_score
-
-    eps = episodes.assign(info_score_C4=info_score(episodes))
-    c4 = eps[eps["condition"] == "C4"]
-    return c4.groupby(["agent", "configuration_id"], as_index=False)["info_score_C4"].mean()
 
 
 def seed_values(per_agent: pd.DataFrame, metrics: list[str]) -> pd.DataFrame:
