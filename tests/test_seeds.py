@@ -352,6 +352,8 @@ def test_run_analyze_writes_the_seed_section_for_a_family_with_two_seeds(tmp_pat
     agg = pd.read_csv(out / "seed_aggregates.csv")
     rs = agg[(agg.family == "robust_single") & (agg.metric == "R_C1")].iloc[0]
     assert rs.n_seeds == 2 and rs["mean"] == pytest.approx(1100.0)
+    r4 = agg[(agg.family == "robust_single") & (agg.metric == "R_C4")].iloc[0]
+    assert r4["mean"] == pytest.approx(550.0)  # C4 = half of R_C1 for both seeds
     assert agg[(agg.family == "nominal") & (agg.metric == "R_C1")].n_seeds.item() == 1
     assert (out / "probability_of_improvement.csv").is_file()
     text = (out / "summary.md").read_text()
