@@ -29,22 +29,22 @@ ids() {  # ids FAMILY -> comma-separated shipped agent ids (nominal,nominal@2,no
 print(','.join(agent_id(sys.argv[1], s) for s in family_seeds(sys.argv[1])))" "$1"
 }
 
+dis_grid_sweeps() {  # dis_grid_sweeps STAGE LABEL OVERRIDES...: each adaptive seed on DIS_GRID
+  local stage=$1 label=$2; shift 2
+  for seed in $(python -c "from epistrap.paths import family_seeds; print(*family_seeds('adaptive'))"); do
+    # shellcheck disable=SC2086  # DIS_GRID is several overrides on purpose
+    epistrap multirun checkpoint="adaptive@$seed" agent_label="$label@$seed" episodes=4 "$@" \
+      ${DIS_GRID:-seed=0 +observation=mask1,mask3,mask6} --no-analyze \
+      hydra.sweep.dir="$out/$stage/s$seed"
+  done
+}
+
 for stage in "${stages[@]}"; do
   echo "$(date -u +%FT%T) stage $stage"
   if [ "$stage" = adaptive_dis ]; then
-    # shellcheck disable=SC2086  # DIS_GRID is several overrides on purpose
-    for seed in $(python -c "from epistrap.paths import family_seeds; print(*family_seeds('adaptive'))"); do
-      epistrap multirun checkpoint="adaptive@$seed" agent_label="adaptive.dis@$seed" \
-        regime=adaptive kappa=dual_ensemble episodes=4 ${DIS_GRID:-seed=0 +observation=mask1,mask3,mask6} --no-analyze \
-        hydra.sweep.dir="$out/adaptive_dis/s$seed"
-    done
+    dis_grid_sweeps adaptive_dis adaptive.dis regime=adaptive kappa=dual_ensemble
   elif [ "$stage" = adaptive_nodis4 ]; then
-    # shellcheck disable=SC2086
-    for seed in $(python -c "from epistrap.paths import family_seeds; print(*family_seeds('adaptive'))"); do
-      epistrap multirun checkpoint="adaptive@$seed" agent_label="adaptive.nodis4@$seed" \
-        episodes=4 ${DIS_GRID:-seed=0 +observation=mask1,mask3,mask6} --no-analyze \
-        hydra.sweep.dir="$out/adaptive_nodis4/s$seed"
-    done
+    dis_grid_sweeps adaptive_nodis4 adaptive.nodis4
   elif [ "$stage" = passive_lstm ]; then
     epistrap multirun checkpoint=benchmarks/results/memories/lstm_robust_single/checkpoint.pt \
       agent_label=passive_lstm@0 --no-analyze hydra.sweep.dir="$out/passive_lstm"
