@@ -167,36 +167,77 @@ def evaluate_frames(
 ) -> tuple[dict, pd.DataFrame, pd.DataFrame]:
     """:func:`evaluate`, also handing back the episodes and trace frames it wrote; ``agent``: a
     protocol agent object to evaluate instead of ``checkpoint`` / ``agent_source``."""
+    job = prepare_job(cfg, run_dir, agent)
+    eps, trace, timing = run_conditions(
+        cfg, job.agent.policy, progress=bool(cfg.progress), **job.run_kwargs()
+    )
+    return write_job(job, eps, trace, timing)
+
+
+@dataclass
+class PreparedJob:
+    """One configuration, loaded and checked, ready to roll out (:func:`prepare_job`); a sweep
+    worker rolls several out together (:mod:`epistrap.evaluate_batch`)."""
+
+    cfg: DictConfig
+    run_dir: Path
+    agent: EvaluatedAgent
+    estimator: Any
+    cache_status: str
+    belief: Any
+    thresholds: tuple[float, float]
+    obs_dim: int
+    t_start: float
+    t_pretrain: float
+
+    def run_kwargs(self) -> dict:
+        """The keyword arguments of :func:`run_conditions` (and of ``Evaluation``)."""
+        cfg, (tau_low, tau_high) = self.cfg, self.thresholds
+        return dict(conditions=list(cfg.conditions), episodes=int(cfg.episodes),
+                    estimator=self.estimator, trace_episodes=int(cfg.trace_episodes),
+                    tau_low=tau_low, tau_high=tau_high, trained=self.agent.trained,
+                    belief=self.belief)  # fmt: skip
+
+
+def prepare_job(cfg: DictConfig, run_dir: Path, agent=None, kappa_memo=None) -> PreparedJob:
+    """Validate ``cfg``, load the agent, pre-train (or read the cache of) κ (``kappa_memo``: a
+    sweep worker's estimators by cache key) and load the belief."""
     t_start = time.perf_counter()
     torch.set_num_threads(1)  # tiny batched nets: threads only add overhead (and fight sweep jobs)
-    run_dir = Path(run_dir)
-    tau_low, tau_high = validate_evaluate(cfg)
+    thresholds = validate_evaluate(cfg)
     torch.manual_seed(int(cfg.seed))  # deterministic=false samples actions: reproducible per seed
     probe = make_env(cfg.env, None)
     env = EnvInfo(str(cfg.env.gym_id), probe.observation_space, probe.action_space)
     probe.close()
     ev = load_evaluated_agent(cfg, env, agent)
-    obs_dim, act_dim, agent_id = env.obs_shape[0], env.act_shape[0], ev.loaded.agent_id
+    obs_dim, act_dim = env.obs_shape[0], env.act_shape[0]
     t_pre = time.perf_counter()
     estimator, cache_status = cached_pretrain_kappa(
-        cfg, ev.loaded.cache_key, ev.loaded.agent, obs_dim, act_dim
+        cfg, ev.loaded.cache_key, ev.loaded.agent, obs_dim, act_dim, memo=kappa_memo
     )
     t_pre = time.perf_counter() - t_pre
     belief = _load_belief(cfg, obs_dim)
-    eps, trace, timing = run_conditions(
-        cfg, ev.policy, conditions=list(cfg.conditions), episodes=int(cfg.episodes),
-        estimator=estimator, trace_episodes=int(cfg.trace_episodes), tau_low=tau_low,
-        tau_high=tau_high, progress=bool(cfg.progress), trained=ev.trained, belief=belief,
-    )  # fmt: skip
-    timing.update(kappa_pretrain_s=t_pre, kappa_cache=cache_status)
+    return PreparedJob(cfg, Path(run_dir), ev, estimator, cache_status, belief, thresholds,
+                       obs_dim, t_start, t_pre)  # fmt: skip
+
+
+def write_job(job: PreparedJob, eps: pd.DataFrame, trace: pd.DataFrame, timing: dict,
+              wall_s: float | None = None) -> tuple[dict, pd.DataFrame, pd.DataFrame]:  # fmt: skip
+    """Write a rolled-out job's episodes.csv, trace.csv and summary.json (each atomically);
+    ``wall_s``: the job's own seconds before writing when it shared a rollout (default: all
+    since it started)."""
+    t_write = time.perf_counter()
+    cfg, run_dir, agent_id = job.cfg, job.run_dir, job.agent.loaded.agent_id
+    timing.update(kappa_pretrain_s=job.t_pretrain, kappa_cache=job.cache_status)
     meta = _meta(cfg, agent_id)
     eps = pd.concat([pd.DataFrame([meta] * len(eps)), eps], axis=1)
     atomic_write_csv(eps, run_dir / "episodes.csv")
     trace.insert(0, "agent", agent_id)
     atomic_write_csv(trace, run_dir / "trace.csv")
-    summary = _summary(cfg, meta, eps, trace, timing, estimator, ev,
-                       thresholds=(tau_low, tau_high))  # fmt: skip
-    summary["wall_s"] = time.perf_counter() - t_start
+    summary = _summary(cfg, meta, eps, trace, timing, job.estimator, job.agent,
+                       thresholds=job.thresholds)  # fmt: skip
+    now = time.perf_counter()
+    summary["wall_s"] = now - job.t_start if wall_s is None else float(wall_s) + now - t_write
     atomic_write_text(run_dir / "summary.json", json.dumps(summary, indent=2, default=float))
     return summary, eps, trace
 

@@ -81,13 +81,15 @@ def kappa_cache_dir(setting: str | None) -> Path | None:
     return Path(setting)
 
 
-def cached_pretrain_kappa(cfg, agent_key, agent, obs_dim: int, act_dim: int):
+def cached_pretrain_kappa(cfg, agent_key, agent, obs_dim: int, act_dim: int, memo=None):
     """:func:`pretrain_kappa`, cached on disk. ``agent_key``: the agent's identity in the cache
     key (a checkpoint path: its file's sha1; a string: as given; None: no cache, status "off").
     The pre-trained estimator depends on the agent, the env, the κ config, the seed and
     greedy/sampled actions only — not on the stressor — so the jobs of a sweep that share a
     seed share one fit (a paper sweep fits 4 per agent, not 120).
     A hit also restores torch's RNG state as the fit left it, so what follows is unchanged.
+    ``memo``: a dict kept by a sweep worker; jobs with one key then get the *same* estimator
+    object (never stepped itself: the evaluator steps clones), so their κ can share a call.
     Returns (estimator, "hit" | "miss" | "off")."""
     cache = kappa_cache_dir(cfg.get("kappa_cache", "auto"))
     if cache is None or cfg.kappa.name == "none" or agent_key is None:
@@ -104,6 +106,17 @@ def cached_pretrain_kappa(cfg, agent_key, agent, obs_dim: int, act_dim: int):
         },
         sort_keys=True,
     )
+    if memo is not None and key_src in memo:
+        est, rng_after = memo[key_src]
+        torch.set_rng_state(rng_after)
+        return est, "hit"
+    est, status = _load_or_fit(cfg, cache, key_src, agent, obs_dim, act_dim)
+    if memo is not None:
+        memo[key_src] = (est, torch.get_rng_state())
+    return est, status
+
+
+def _load_or_fit(cfg, cache: Path, key_src: str, agent, obs_dim: int, act_dim: int):
     path = cache / f"{hashlib.sha1(key_src.encode()).hexdigest()[:20]}.pt"
     if path.exists():
         try:

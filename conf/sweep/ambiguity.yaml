@@ -4,7 +4,7 @@
 # benchmarks/suites/ambiguity_choice.py) x 4 seeds = 28 jobs.
 #   epistrap multirun sweep=ambiguity belief=walker2d
 defaults:
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: batched
 
 progress: false
 episodes: 8

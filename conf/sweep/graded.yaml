@@ -4,7 +4,7 @@
 #   epistrap multirun sweep=graded
 #   epistrap multirun sweep=graded checkpoint=nominal,robust_single agent_source=...   (one agent each run)
 defaults:
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: batched
 
 progress: false
 episodes: 8

@@ -4,7 +4,7 @@
 # configuration can be super-additive). 3 observation x 4 dynamics halves x 4 seeds = 48 jobs.
 #   epistrap multirun sweep=mild
 defaults:
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: batched
 
 progress: false
 episodes: 8

@@ -11,7 +11,7 @@
 # Resume: rerun with the same hydra.sweep.dir=DIR (complete jobs are skipped).
 # joblib launcher: n_jobs defaults to -1 (one job per core); hydra.launcher.n_jobs=N to change
 defaults:
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: batched
 
 progress: false
 episodes: 8          # paired episodes per condition (x4 conditions = 32 envs per job)

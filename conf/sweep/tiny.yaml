@@ -3,7 +3,7 @@
 #   epistrap multirun sweep=tiny episodes=2 env.max_episode_steps=200
 # joblib launcher: n_jobs defaults to -1 (one job per core); hydra.launcher.n_jobs=N to change
 defaults:
-  - override /hydra/launcher: joblib
+  - override /hydra/launcher: batched
 
 progress: false
 

@@ -4,9 +4,15 @@ the end report — lives in :mod:`epistrap.sweep`)."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
 from epistrap.hydra_app import run_hydra
+
+#: the jobs a ``hydra/launcher=batched`` worker collects instead of running (None: run them)
+_DEFERRED: list | None = None
 
 
 def _is_multirun() -> bool:
@@ -54,14 +60,18 @@ def run_evaluate(cfg, run_dir):
     multirun = _is_multirun()
     overrides = _task_overrides()
 
+    sweep_dir = _sweep_dir(run_dir) if multirun else None  # now: a batched job reports later
+
     def progress(cid, status):
-        if multirun:
-            print(sweep.progress_line(_sweep_dir(run_dir), cid, status), flush=True)
+        if sweep_dir is not None:
+            print(sweep.progress_line(sweep_dir, cid, status), flush=True)
 
     if sweep.is_complete(run_dir, overrides):
         return _skip_complete(run_dir, multirun, progress)
     if not multirun:
         return _run_job(cfg, run_dir, overrides, multirun, progress)
+    if _DEFERRED is not None:
+        return _defer(cfg, run_dir, overrides, progress)
     with JobLock(run_dir) as held:
         if not held:
             progress(run_dir.name, "skip (another process is running it)")
@@ -86,14 +96,93 @@ def _skip_complete(run_dir: Path, multirun: bool, progress) -> dict:
     return summary
 
 
-def _run_job(cfg, run_dir: Path, overrides, multirun: bool, progress) -> dict:
-    from epistrap import sweep
-    from epistrap.utils import EpistrapError
-
+def _clear_stale(run_dir: Path) -> None:
     for name in ("summary.json", "error.txt"):  # another configuration's or a failed try's
         stale = run_dir / name
         if stale.exists():
             stale.unlink()
+
+
+@dataclass
+class PendingJob:
+    """A job collected by a batched worker: evaluated later, together with others."""
+
+    cfg: object
+    run_dir: Path
+    overrides: list
+    progress: object
+    lock: object
+
+
+def _defer(cfg, run_dir: Path, overrides, progress) -> dict:
+    """Hold the job's lock and collect it (:func:`run_pending` evaluates and releases it)."""
+    from epistrap import sweep
+    from epistrap.sweep.lock import JobLock
+
+    lock = JobLock(run_dir)
+    if not lock.__enter__():
+        progress(run_dir.name, "skip (another process is running it)")
+        return {"status": "busy"}
+    if sweep.is_complete(run_dir, overrides):  # finished while we waited for the lock
+        lock.__exit__()
+        return _skip_complete(run_dir, True, progress)
+    _DEFERRED.append(PendingJob(cfg, run_dir, list(overrides), progress, lock))
+    return {"status": "pending"}
+
+
+@contextmanager
+def deferred_jobs() -> Iterator[list]:
+    """``with deferred_jobs() as pending:`` multirun evaluate tasks collect their jobs into
+    ``pending`` instead of running; locks left held are released on the way out."""
+    global _DEFERRED
+    _DEFERRED = pending = []
+    try:
+        yield pending
+    finally:
+        _DEFERRED = None
+        for job in pending:
+            job.lock.__exit__()
+
+
+def run_pending(pending: list, fuse: bool = True) -> dict[str, dict]:
+    """Evaluate the collected jobs together (:func:`epistrap.evaluate_batch.evaluate_batch`);
+    as each is written it gets its recorded overrides (or its failed summary), its progress
+    line and its lock released, as a lone job would. Returns {run dir: summary}."""
+    from epistrap.evaluate_batch import evaluate_batch
+
+    for job in pending:
+        _clear_stale(job.run_dir)
+    out: dict[str, dict] = {}
+
+    def finished(i: int, result) -> None:
+        job = pending[i]
+        out[str(job.run_dir)] = _record(job, result)
+        job.lock.__exit__()
+
+    evaluate_batch([(job.cfg, job.run_dir) for job in pending], fuse=fuse, on_result=finished)
+    return out
+
+
+def _record(job: PendingJob, result) -> dict:
+    from epistrap import sweep
+
+    if isinstance(result, BaseException):
+        try:
+            summary = sweep.write_failed(job.run_dir, job.cfg, result, job.overrides)
+        except Exception:  # noqa: BLE001 - the end report lists it as missing
+            summary = {"status": "failed", "error": sweep.one_line(result)}
+        job.progress(summary.get("configuration_id") or "?", f"failed: {summary['error']}")
+        return summary
+    summary = sweep.record_overrides(job.run_dir, result, job.overrides)
+    job.progress(summary.get("configuration_id", "?"), "ok")
+    return summary
+
+
+def _run_job(cfg, run_dir: Path, overrides, multirun: bool, progress) -> dict:
+    from epistrap import sweep
+    from epistrap.utils import EpistrapError
+
+    _clear_stale(run_dir)
     try:
         from epistrap.evaluate import evaluate
 

@@ -27,6 +27,7 @@ class KappaTracker:
         self.measured = get("sigma_s", "told") == "measured"
         self.theta_from_belief = get("sigma_theta_source", "ensemble") == "belief"
         self.c_tau = float(get("c_tau", 0.3))
+        self.base = estimator  # what it was built from (lockstep.py fuses trackers of one base)
         if estimator is None:
             return
         conditions = list(dict.fromkeys(c for c, _ in jobs))
@@ -44,6 +45,13 @@ class KappaTracker:
     @property
     def active(self) -> bool:
         return bool(self.groups)
+
+    @property
+    def fusable(self) -> bool:
+        """One frozen copy over all envs, told σ_s and σ_θ from the ensemble: its step is
+        row-wise, so several jobs' trackers of one base may share one call (lockstep.py)."""
+        return (len(self.groups) == 1 and not self.base.has_online_part
+                and not self.measured and not self.theta_from_belief)  # fmt: skip
 
     def step(self, t: int, onset: int, obs, act, next_obs, stepped, post=None) -> KappaOut:
         """κ of step t; ``post``: the belief's posterior (kappa.sigma_s=measured and

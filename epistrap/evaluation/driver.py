@@ -23,7 +23,7 @@ from epistrap.agents.rollout import PolicyRunner
 from epistrap.evaluation.components import DISStep, KappaTracker, RegimeTracker
 from epistrap.evaluation.envbatch import EnvBatch
 from epistrap.evaluation.metrics import METRICS, Metric
-from epistrap.evaluation.step import StepData
+from epistrap.evaluation.step import HalfStep, KappaOut, StepData
 from epistrap.evaluation.trace import TraceRecorder
 from epistrap.utils import EpistrapError
 
@@ -34,10 +34,12 @@ class Evaluation:
     """The components of one run, built once; :meth:`run` rolls it out."""
 
     def __init__(self, cfg, actor, *, conditions, episodes, estimator, trace_episodes,
-                 tau_low, tau_high, trained, metrics, belief=None):  # fmt: skip
+                 tau_low, tau_high, trained, metrics, belief=None, runner=None):  # fmt: skip
         self.batch = b = EnvBatch(cfg, conditions, episodes)
-        self.runner = policy_agent(actor, bool(cfg.deterministic))
-        start_batch(self.runner, b.n, seeds=b.seeds())  # paired action noise too
+        if runner is None:  # else: this job's rows of a policy shared by several (lockstep.py)
+            runner = policy_agent(actor, bool(cfg.deterministic))
+            start_batch(runner, b.n, seeds=b.seeds())  # paired action noise too
+        self.runner = runner
         self.act_dim = int(b.action_space.shape[0])
         self.kappa = KappaTracker(estimator, b.jobs, b.info_of, b.obs_dim, cfg.kappa)
         lam, alpha_auto = trained.get("lambda", np.nan), trained.get("alpha_auto", np.nan)
@@ -116,7 +118,19 @@ class Evaluation:
             regime = np.where(belief_unsure(post, self.dis_uncertainty), TRANSITION, LOW)
         return self.dis.choose(obs, act, regime, stepped)
 
-    def step(self, t: int, obs: np.ndarray) -> StepData:
+    def step(self, t: int, obs: np.ndarray, act: np.ndarray | None = None) -> StepData:
+        """Step ``t`` from ``obs``; ``act``: the policy's actions when a shared policy call made
+        them (:mod:`epistrap.evaluation.lockstep`), else the runner is called here."""
+        part = self.act_and_step(t, obs, act)
+        t2 = time.perf_counter()
+        kap = self.kappa.step(t, self.batch.onset, obs, part.act, part.env.next_obs,
+                              part.stepped, part.belief)  # fmt: skip
+        self.timing["kappa_s"] += time.perf_counter() - t2
+        return self.complete(part, kap)
+
+    def act_and_step(self, t: int, obs: np.ndarray, act: np.ndarray | None = None) -> HalfStep:
+        """Step ``t`` up to κ: the belief, the action (the policy's, or DIS's), the probe, the
+        envs' step."""
         b, clock = self.batch, time.perf_counter
         t0 = clock()
         stepped = b.alive.copy()
@@ -126,7 +140,8 @@ class Evaluation:
             tb = clock()
             self.timing["belief_s"] += tb - t0
             t0 = tb
-        act = act_batch(self.runner, obs, self.act_dim)
+        if act is None:
+            act = act_batch(self.runner, obs, self.act_dim)
         act, dis = self._choose(obs, act, stepped, post)
         if self.belief is not None:
             self.belief.record(act)
@@ -142,17 +157,19 @@ class Evaluation:
             self.timing["probe_s"] += clock() - t1
             t1 = clock()
         env = b.step(obs, act)
-        t2 = clock()
-        kap = self.kappa.step(t, b.onset, obs, act, env.next_obs, stepped, post)
-        t3 = clock()
+        self.timing["policy_s"] += t1 - t0
+        self.timing["env_s"] += clock() - t1
+        return HalfStep(t, obs, stepped, act, dis, memory, probe, post, env)
+
+    def complete(self, part: HalfStep, kap: KappaOut) -> StepData:
+        """The regime of this step's κ, and the step's :class:`StepData`."""
+        t, stepped, env = part.t, part.stepped, part.env
         regime, alpha_t, delta_t = self.regime.step(kap.kappa, stepped)
-        for k, dt in zip(TIMERS, (t1 - t0, t2 - t1, t3 - t2), strict=True):
-            self.timing[k] += dt
         return StepData(
-            t=t, onset=b.onset, stepped=stepped, post=stepped & (t >= b.onset), obs=obs,
-            act=act, next_obs=env.next_obs, reward=env.reward, vx=env.vx, cost=env.cost,
-            kappa=kap, regime=regime, alpha=alpha_t, delta=delta_t, dis=dis, memory=memory,
-            theta=env.theta, belief=post, probe_rank=probe,
+            t=t, onset=self.batch.onset, stepped=stepped, post=stepped & (t >= self.batch.onset),
+            obs=part.obs, act=part.act, next_obs=env.next_obs, reward=env.reward, vx=env.vx,
+            cost=env.cost, kappa=kap, regime=regime, alpha=alpha_t, delta=delta_t, dis=part.dis,
+            memory=part.memory, theta=env.theta, belief=part.belief, probe_rank=part.probe,
         )  # fmt: skip
 
     def run(self, progress: bool) -> None:
@@ -162,13 +179,19 @@ class Evaluation:
         for t in range(self.max_t):
             if not self.batch.alive.any():
                 break
-            s = self.step(t, obs)
-            for m in self.metrics:
-                m.on_step(s)
-            self.trace.on_step(s)
-            obs = s.next_obs
+            obs = self.observe(self.step(t, obs))
             bar.update(1)
         bar.close()
+        self.finish()
+
+    def observe(self, s: StepData) -> np.ndarray:
+        """Hand step ``s`` to the metrics and the trace; the next observations."""
+        for m in self.metrics:
+            m.on_step(s)
+        self.trace.on_step(s)
+        return s.next_obs
+
+    def finish(self) -> None:
         for m in self.metrics:
             m.finish()
 

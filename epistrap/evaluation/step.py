@@ -53,3 +53,19 @@ class StepData:
     #: the executed action's information-gain rank among reference actions
     #: (epistrap.evaluation.probe), None without an estimator that gives an information gain
     probe_rank: np.ndarray | None = None
+
+
+@dataclass
+class HalfStep:
+    """Step ``t`` of the batch up to κ (the driver's ``act_and_step``): what κ and the rest of
+    the step read. ``env``: the :class:`~epistrap.evaluation.envbatch.EnvStep`."""
+
+    t: int
+    obs: np.ndarray
+    stepped: np.ndarray
+    act: np.ndarray
+    dis: np.ndarray
+    memory: np.ndarray | None
+    probe: np.ndarray | None
+    belief: Any
+    env: Any

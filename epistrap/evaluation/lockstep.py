@@ -1,0 +1,184 @@
+"""Several evaluations (jobs of a sweep) stepped in lockstep with one policy call per step.
+
+A job of the paper grid steps 32 envs, and a batched policy call costs about as much for 32
+rows as for 256 (per-call overhead, not arithmetic: docs/benchmarks.md). So a sweep worker
+builds one :class:`~epistrap.evaluation.driver.Evaluation` per job — its own envs, κ, regime,
+metrics and trace, exactly as alone — and :func:`run_lockstep` calls the shared actor once per
+step for the rows of every job, handing each job its slice of the actions.
+
+Each row keeps its own recurrent state and its own action-noise generator (seeded with the
+row's episode seed), so a job's rows see what they would see alone; the results equal the
+per-job evaluation where the policy's matmuls are batch-invariant (bit for bit on the CPUs we
+measured: tests/test_lockstep.py compares them within a tolerance, not bitwise).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from epistrap.agents.protocol import act_batch, agent_memory, start_batch
+from epistrap.evaluation.step import HalfStep, KappaOut
+
+
+class SharedPolicy:
+    """One protocol agent over the rows of several jobs; :meth:`view` gives a job its rows."""
+
+    def __init__(self, agent):
+        self.agent, self.act_dim = agent, 0
+        self.views: list[RowView] = []
+        self.n = 0
+        self._memory: np.ndarray | None = None
+        self._memory_fresh = False
+
+    def view(self) -> RowView:
+        v = RowView(self, len(self.views))
+        self.views.append(v)
+        return v
+
+    def start(self, rows: list[int], seeds: list[int], act_dim: int) -> None:
+        """Bind view j to ``rows[j]`` consecutive rows and start every row's episode."""
+        offset, self.act_dim = 0, int(act_dim)
+        for v, n in zip(self.views, rows, strict=True):
+            v.offset, v.n = offset, int(n)
+            offset += int(n)
+        self.n = offset
+        start_batch(self.agent, self.n, seeds=seeds)
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        self._memory_fresh = False
+        return act_batch(self.agent, obs, self.act_dim)
+
+    def memory_rows(self, offset: int, n: int) -> np.ndarray | None:
+        if not self._memory_fresh:  # once per step, however many jobs ask
+            self._memory, self._memory_fresh = agent_memory(self.agent, self.n), True
+        return None if self._memory is None else self._memory[offset : offset + n]
+
+
+@dataclass
+class RowView:
+    """A job's rows of a :class:`SharedPolicy`: its recurrent memory (for the memory probe).
+    Acting goes through the shared call, never through a view."""
+
+    shared: SharedPolicy
+    index: int
+    offset: int = 0
+    n: int = 0
+
+    def act(self, obs):
+        raise RuntimeError("a RowView does not act: run_lockstep calls the shared policy")
+
+    def memory(self) -> np.ndarray | None:
+        return self.shared.memory_rows(self.offset, self.n)
+
+
+class FusedKappa:
+    """One κ call per step for the jobs whose trackers are :attr:`KappaTracker.fusable` over
+    the same pre-trained estimator: one clone reset for all their rows, each row with its own
+    job's masked dims, delay and onset. Returns each job's :class:`KappaOut`."""
+
+    def __init__(self, evals: list):
+        trackers = [ev.kappa for ev in evals]
+        self.onsets = [ev.batch.onset for ev in evals]
+        self.bounds = np.cumsum([0] + [ev.batch.n for ev in evals])
+        self.est = trackers[0].groups[0][1].clone()
+        self.est.reset(int(self.bounds[-1]))
+        self.masked = np.concatenate([tr.groups[0][2] for tr in trackers])
+        self.delays = np.concatenate([tr.groups[0][3] for tr in trackers])
+
+    @staticmethod
+    def groups(evals: list) -> list[list[int]]:
+        """Indices of ``evals`` that can share a call (same base estimator), two or more."""
+        by_base: dict[int, list[int]] = {}
+        for j, ev in enumerate(evals):
+            if ev.kappa.active and ev.kappa.fusable:
+                by_base.setdefault(id(ev.kappa.base), []).append(j)
+        return [js for js in by_base.values() if len(js) > 1]
+
+    def step(self, t: int, parts: list) -> list[KappaOut]:
+        """``parts``: each job's HalfStep of step t, in the order the jobs were given."""
+        cat = np.concatenate
+        stepped = cat([p.stepped for p in parts])
+        onset = cat([np.full(len(p.stepped), o) for p, o in zip(parts, self.onsets, strict=True)])
+        o = self.est.step(
+            cat([p.obs for p in parts]), cat([p.act for p in parts]),
+            cat([p.env.next_obs for p in parts]), (t >= onset) & stepped,
+            masked_dims=self.masked, delay_steps=self.delays,
+            mask_active=(t + 1 >= onset) & stepped,
+        )  # fmt: skip
+        out = []
+        for lo, hi in zip(self.bounds[:-1], self.bounds[1:], strict=True):
+            k = KappaOut.empty(hi - lo)
+            k.sigma_theta[:], k.sigma_s[:], k.kappa[:] = (
+                o["sigma_theta"][lo:hi],
+                o["sigma_s"][lo:hi],
+                o["kappa"][lo:hi],
+            )
+            k.z_theta[:] = o["z_theta"][lo:hi]
+            if "info_gain" in o:
+                k.info_gain[:] = o["info_gain"][lo:hi]
+            out.append(k)
+        return out
+
+
+def run_lockstep(evals: list, shared: SharedPolicy, progress: bool = False) -> None:
+    """Roll out ``evals`` (built with ``runner=shared.view()`` in this order) step by step:
+    one shared policy call over all their rows (ended jobs' rows included: the call costs the
+    same), then each job that still has a live env steps with its slice. A job's
+    ``policy_s`` gets its row share of each shared call."""
+    seeds = [s for ev in evals for s in ev.batch.seeds()]
+    shared.start([ev.batch.n for ev in evals], seeds, evals[0].act_dim)
+    obs = [ev.batch.reset() for ev in evals]
+    bounds = np.cumsum([0] + [ev.batch.n for ev in evals])
+    max_t = max(ev.max_t for ev in evals)
+    bar = tqdm(total=max_t, desc="evaluate", unit="step", disable=not progress, leave=False)
+    fused = [(js, FusedKappa([evals[j] for j in js])) for js in FusedKappa.groups(evals)]
+    alone = set(range(len(evals))) - {j for js, _ in fused for j in js}
+    for t in range(max_t):
+        live = [j for j, ev in enumerate(evals) if t < ev.max_t and ev.batch.alive.any()]
+        if not live:
+            break
+        t0 = time.perf_counter()
+        act = shared.act(np.concatenate(obs))
+        share = (time.perf_counter() - t0) / shared.n
+        parts: dict[int, object] = {}
+        for j in live:
+            ev, lo, hi = evals[j], bounds[j], bounds[j + 1]
+            ev.timing["policy_s"] += share * (hi - lo)
+            if j in alone:
+                obs[j] = ev.observe(ev.step(t, obs[j], act=act[lo:hi]))
+            else:
+                parts[j] = ev.act_and_step(t, obs[j], act=act[lo:hi])
+        for js, kappa in fused:
+            if any(j in parts for j in js):
+                _fused_kappa_step(t, [evals[j] for j in js], js, parts, obs, kappa)
+        bar.update(1)
+    bar.close()
+    for ev in evals:
+        ev.finish()
+
+
+def _fused_kappa_step(t: int, evals: list, js: list[int], parts: dict, obs: list,
+                      kappa: FusedKappa) -> None:  # fmt: skip
+    """One κ call for a fused group; jobs that ended give a step where no env stepped."""
+    half = [parts[j] if j in parts else _idle(ev, t, obs[j])
+            for ev, j in zip(evals, js, strict=True)]  # fmt: skip
+    t0 = time.perf_counter()
+    outs = kappa.step(t, half)
+    share = (time.perf_counter() - t0) / kappa.bounds[-1]
+    for ev, j, lo, hi, k in zip(evals, js, kappa.bounds[:-1], kappa.bounds[1:], outs, strict=True):
+        if j in parts:
+            ev.timing["kappa_s"] += share * (hi - lo)
+            obs[j] = ev.observe(ev.complete(parts[j], k))
+
+
+def _idle(ev, t: int, obs: np.ndarray) -> HalfStep:
+    """The half step of a job whose envs have all ended (its κ rows are fed, not read)."""
+    n = ev.batch.n
+    none = np.zeros(n, dtype=bool)
+    env = SimpleNamespace(next_obs=obs)
+    return HalfStep(t, obs, none, np.zeros((n, ev.act_dim)), none, None, None, None, env)
