@@ -120,11 +120,10 @@ def test_kappa_calls_are_shared_only_over_one_estimator(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize(
     "n,workers,batch,sizes",
-    [(120, 2, 8, [8] * 8 + [7] * 8), (4, 2, 8, [2, 2]), (5, 2, 2, [2, 1, 1, 1]), (1, 4, 8, [1]),
-     (0, 2, 8, [])],
+    [(120, 2, 8, [8] * 8 + [7] * 6 + [4, 3, 4, 3]), (4, 2, 8, [1, 1, 1, 1]),
+     (5, 2, 2, [2, 1, 1, 1]), (1, 4, 8, [1]), (9, 1, 4, [3, 3, 3]), (0, 2, 8, [])],
 )  # fmt: skip
-def test_chunks_cover_the_jobs_in_order_a_multiple_of_the_workers(n, workers, batch, sizes):
+def test_chunks_cover_the_jobs_in_order_and_halve_the_last_round(n, workers, batch, sizes):
     parts = chunks(n, workers, batch)
     assert [len(p) for p in parts] == sizes
     assert [i for p in parts for i in p] == list(range(n))
-    assert n == 0 or len(parts) % workers == 0 or len(parts) == n

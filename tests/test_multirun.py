@@ -11,6 +11,7 @@ import sys
 import warnings
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 from hydra import compose, initialize_config_dir
@@ -120,7 +121,7 @@ def test_half_groups_patch_the_stressor(group, option, expected):
 
 def test_plan_paper_grid_and_command_line_grid():
     p = sweep.plan([])
-    assert p.sweep == "paper" and p.total == 120 and p.launcher == "joblib"
+    assert p.sweep == "paper" and p.total == 120 and p.launcher == "batched"
     assert dict(p.axes) == {"+observation": 5, "+dynamics": 6, "seed": 4}
     assert "${" not in p.sweep_dir and p.sweep_dir.startswith("multirun/evaluate/paper/")
     assert p.args[0] == "--multirun" and p.args[-1] == f"hydra.sweep.dir={p.sweep_dir}"
@@ -268,6 +269,31 @@ def test_tiny_joblib_sweep_completes_then_rerun_skips(tmp_path, ckpt):
     assert r.returncode == 0, r.stdout + r.stderr
     assert r.stdout.count("skip (complete)") == 4 and "0 ran now, 4 skipped" in r.stdout
     assert [f.stat().st_mtime_ns for f in files] == mtimes
+
+
+def test_batched_launcher_writes_what_one_hydra_job_per_configuration_writes(tmp_path, ckpt):
+    """The default launcher (one worker, the 4 jobs in one lockstep chunk) against joblib (one
+    Hydra job each): the same job dirs, .hydra/overrides.yaml and files (numbers within a
+    tolerance: rows share the policy's matmuls, batch-invariant only where the CPU is)."""
+    base = ["multirun", "sweep=tiny", *EVAL_TINY, f"checkpoint={ckpt}"]
+    one = cli(*base, f"hydra.sweep.dir={tmp_path / 'b'}", "hydra.launcher.n_jobs=1", cwd=tmp_path)
+    two = cli(*base, f"hydra.sweep.dir={tmp_path / 'j'}", "hydra/launcher=joblib",
+              "hydra.launcher.n_jobs=2", cwd=tmp_path)  # fmt: skip
+    assert one.returncode == 0 and two.returncode == 0, one.stdout + one.stderr + two.stderr
+    assert "launcher batched" in one.stdout and "[4/4 done]" in one.stdout
+    for i in range(4):
+        b, j = tmp_path / "b" / str(i), tmp_path / "j" / str(i)
+        assert (b / ".hydra" / "overrides.yaml").read_text() == (
+            j / ".hydra" / "overrides.yaml"
+        ).read_text()
+        for name in ("episodes.csv", "trace.csv"):
+            x, y = pd.read_csv(b / name), pd.read_csv(j / name)
+            num = x.select_dtypes("number").columns
+            assert x.shape == y.shape and x.drop(columns=num).equals(y.drop(columns=num))
+            np.testing.assert_allclose(x[num].to_numpy(float), y[num].to_numpy(float),
+                                       rtol=1e-4, atol=1e-5, equal_nan=True)  # fmt: skip
+        sb, sj = (json.loads((d / "summary.json").read_text()) for d in (b, j))
+        assert sb["status"] == sj["status"] == "ok" and sb["overrides"] == sj["overrides"]
 
 
 def test_failing_job_keeps_the_others_and_analyze_lists_it(tmp_path, ckpt):

@@ -4,12 +4,13 @@
 #   x dynamics half in {delay1, delay2, delay3, mass1_5, mass2_0, gear0_6}  (half are delays)
 #   x seed in {0, 1, 2, 3};
 # each job (one configuration) evaluates C1-C4 with paired episode seeds.
-#   epistrap multirun                                  # this grid, joblib, all cores
+#   epistrap multirun                                  # this grid, batched launcher, all cores
 #   epistrap multirun episodes=5 hydra.launcher.n_jobs=2
 #   epistrap multirun +observation=mask1,mask2 +dynamics=delay1 seed=0,1   # replaces those axes
 #   epistrap multirun hydra/launcher=submitit_slurm hydra.launcher.partition=cpu hydra.launcher.timeout_min=60
 # Resume: rerun with the same hydra.sweep.dir=DIR (complete jobs are skipped).
-# joblib launcher: n_jobs defaults to -1 (one job per core); hydra.launcher.n_jobs=N to change
+# batched launcher (epistrap multirun --help): one worker per core (hydra.launcher.n_jobs=N to
+# change), chunks of hydra.launcher.batch_jobs=8 jobs stepped in lockstep
 defaults:
   - override /hydra/launcher: batched
 

@@ -34,8 +34,13 @@ MULTIRUN_HELP = textwrap.dedent(
     mass2_0, gear0_6, friction0_5); they patch the +stressor's halves.
 
     launchers:
-      (default)                       joblib: local parallel jobs, hydra.launcher.n_jobs=-1
-                                      (one per core); e.g. hydra.launcher.n_jobs=2
+      (default)                       batched: one long-lived worker per core
+                                      (hydra.launcher.n_jobs=-1; e.g. hydra.launcher.n_jobs=2),
+                                      each evaluating chunks of hydra.launcher.batch_jobs=8 jobs
+                                      in lockstep (one policy call per step for the chunk; each
+                                      job still writes its own dir); hydra.launcher.fuse=false
+                                      rolls them out one by one (bit for bit `epistrap evaluate`)
+      hydra/launcher=joblib           one Hydra job per configuration, hydra.launcher.n_jobs=-1
       hydra/launcher=submitit_local   submitit processes on this machine
       hydra/launcher=submitit_slurm   one SLURM job per configuration, e.g.
           hydra.launcher.partition=cpu hydra.launcher.timeout_min=60

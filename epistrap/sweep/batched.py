@@ -30,19 +30,30 @@ log = logging.getLogger(__name__)
 
 
 def chunks(n_items: int, n_workers: int, batch_jobs: int) -> list[range]:
-    """Contiguous index ranges: the fewest multiple of ``n_workers`` chunks of at most
-    ``batch_jobs`` items each (sizes differ by at most one)."""
+    """Contiguous index ranges, in order: rounds of ``n_workers`` chunks of at most
+    ``batch_jobs`` items (sizes differ by at most one), the last round's chunks halved so
+    that the workers run out of work at nearly the same time (the pool hands each free worker
+    the next chunk)."""
     if n_items <= 0:
         return []
-    rounds = math.ceil(n_items / (max(n_workers, 1) * max(batch_jobs, 1)))
-    n_chunks = min(n_items, max(n_workers, 1) * rounds)
+    workers, batch = max(n_workers, 1), max(batch_jobs, 1)
+    rounds = math.ceil(n_items / (workers * batch))
+    n_chunks = min(n_items, workers * rounds)
     size, extra = divmod(n_items, n_chunks)
     out, start = [], 0
     for k in range(n_chunks):
         stop = start + size + (1 if k < extra else 0)
         out.append(range(start, stop))
         start = stop
+    if workers > 1 and n_chunks >= workers:
+        last = out[-workers:]
+        out = out[:-workers] + [h for r in last for h in _halves(r)]
     return out
+
+
+def _halves(r: range) -> list[range]:
+    mid = r.start + (len(r) + 1) // 2
+    return [range(r.start, mid), range(mid, r.stop)] if len(r) > 1 else [r]
 
 
 #: override keys that only change a job's stressor: jobs differing in these alone share an
