@@ -60,6 +60,11 @@ def run(grid: list[str], jobs: int, gym_seconds: float) -> dict:
         "gym_rate_before_after": [rate_before, rate_after], "floor_s": floor,
         "ratio_to_floor": wall / floor,
         "job_wall_s_sum": in_jobs,
+        # mean seconds per job of each timer (summary.json timing; a batched job's share)
+        "per_job_s": {k: sum(float(s["timing"].get(k, 0.0)) for s in summaries)
+                      / max(len(summaries), 1)
+                      for k in ("env_s", "policy_s", "kappa_s")} | {
+            "evaluate_wall_s": in_jobs / max(len(summaries), 1)},
         "outside_jobs_s_per_job": (wall * jobs - in_jobs) / max(len(summaries), 1),
         "machine": machine(),
     }  # fmt: skip
@@ -76,7 +81,8 @@ def main(argv=None) -> None:
     line = (f"{res['n_jobs_run']} jobs, {res['env_steps']:,} env steps in {res['wall_s']:.0f} s "
             f"on {res['jobs']} worker(s); gymnasium {res['gym_rate']:,.0f} steps/s -> floor "
             f"{res['floor_s']:.0f} s; ratio {res['ratio_to_floor']:.2f}x; "
-            f"{res['outside_jobs_s_per_job']:.2f} s per job outside its evaluate")  # fmt: skip
+            f"{res['outside_jobs_s_per_job']:.2f} s per job outside its evaluate; per job "
+            + ", ".join(f"{k} {v:.2f}" for k, v in res["per_job_s"].items()))  # fmt: skip
     print(line)
     if args.out:
         out = Path(args.out)

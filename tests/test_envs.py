@@ -346,3 +346,38 @@ def test_every_dynamics_stressor_is_absolute_and_restored_over_many_episodes(p, 
             np.testing.assert_allclose(after, scaled[p["kind"]](nominal_values))
     env.reset(seed=99)
     np.testing.assert_array_equal(read(model), nominal_values)
+
+
+def test_envs_built_from_one_compiled_model_step_as_freshly_built_ones():
+    """``compiled_models`` (the evaluator's 32 envs per job): copies of one compiled model, the
+    same episode bit for bit as an env that parsed its XML itself, and the patch undone."""
+    from epistrap.compose import compose_config
+    from epistrap.envs.make import compiled_models
+
+    cfg = compose_config(
+        "evaluate", ["+stressor=combined", "+dynamics=mass1_5", "stressor.onset=5"]
+    )
+    env_cfg, stressor = cfg.env, cfg.stressor
+    original = mujoco.MjModel.from_xml_path
+    fresh = make_env(env_cfg, stressor)
+    with compiled_models():
+        copies = [make_env(env_cfg, stressor) for _ in range(3)]
+        assert mujoco.MjModel.from_xml_path is not original
+    assert mujoco.MjModel.from_xml_path is original
+    copies[0].unwrapped.model.body_mass[:] *= 2  # each env owns its copy
+    assert np.array_equal(copies[1].unwrapped.model.body_mass, fresh.unwrapped.model.body_mass)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (60, 6))
+    runs = []
+    for env in (fresh, copies[1], copies[2]):
+        obs, _ = env.reset(seed=3)
+        traj = [obs]
+        for a in actions:
+            obs, r, term, trunc, _ = env.step(a)
+            traj.append(np.append(obs, r))
+            if term or trunc:
+                break
+        runs.append(traj)
+    assert all(len(r) == len(runs[0]) for r in runs)
+    for other in runs[1:]:
+        assert all(np.array_equal(x, y) for x, y in zip(runs[0], other, strict=True))

@@ -7,6 +7,9 @@ observation half, so the privileged state is the one before any sensor fault.
 
 from __future__ import annotations
 
+import copy
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import gymnasium as gym
@@ -82,6 +85,31 @@ def validate_stressor(stressor: Any, env_cfg: Any, obs_dim: int | None = None, m
                         f"{key}.dims contains {d}: observation index out of range for obs dim "
                         f"{obs_dim}"
                     )
+
+
+@contextmanager
+def compiled_models() -> Iterator[None]:
+    """While open, MuJoCo envs built by :func:`make_base_env` get a copy of the model compiled
+    for the first env of their XML file instead of parsing and compiling it again (1.9 ms
+    against 0.4 ms a Walker2d; the evaluator builds 32 envs per job). A copy holds the same
+    compiled arrays, so the envs step exactly as freshly built ones (tests/test_envs.py)."""
+    import mujoco
+
+    original = mujoco.MjModel.from_xml_path
+    compiled: dict = {}
+
+    def from_xml_path(path, *args, **kwargs):
+        if args or kwargs:  # assets or a VFS: not ours to cache
+            return original(path, *args, **kwargs)
+        if path not in compiled:
+            compiled[path] = original(path)
+        return copy.deepcopy(compiled[path])
+
+    mujoco.MjModel.from_xml_path = staticmethod(from_xml_path)
+    try:
+        yield
+    finally:
+        mujoco.MjModel.from_xml_path = original
 
 
 def make_base_env(env_cfg: Any, **overrides) -> gym.Env:

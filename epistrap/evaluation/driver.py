@@ -161,10 +161,15 @@ class Evaluation:
         self.timing["env_s"] += clock() - t1
         return HalfStep(t, obs, stepped, act, dis, memory, probe, post, env)
 
-    def complete(self, part: HalfStep, kap: KappaOut) -> StepData:
-        """The regime of this step's κ, and the step's :class:`StepData`."""
+    def complete(self, part: HalfStep, kap: KappaOut, regime=None) -> StepData:
+        """The regime of this step's κ, and the step's :class:`StepData`; ``regime``: (codes,
+        α, δ) when a call shared with other jobs computed them (lockstep.py)."""
         t, stepped, env = part.t, part.stepped, part.env
-        regime, alpha_t, delta_t = self.regime.step(kap.kappa, stepped)
+        if regime is None:
+            regime, alpha_t, delta_t = self.regime.step(kap.kappa, stepped)
+        else:
+            regime, alpha_t, delta_t = regime
+            self.regime.previous = np.where(stepped, regime, self.regime.previous)
         return StepData(
             t=t, onset=self.batch.onset, stepped=stepped, post=stepped & (t >= self.batch.onset),
             obs=part.obs, act=part.act, next_obs=env.next_obs, reward=env.reward, vx=env.vx,

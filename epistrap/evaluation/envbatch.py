@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from epistrap.envs import make_env, stressor_summary
+from epistrap.envs.make import compiled_models, make_base_env, wrap_stressor
 from epistrap.envs.risk import plain_risk, step_cost
 
 
@@ -35,7 +36,7 @@ class EnvBatch:
         st = cfg.stressor
         self.onset = int(st.onset) if st is not None else 0
         self.jobs = [(c, e) for c in conditions for e in range(episodes)]
-        self.envs = [make_env(cfg.env, st, c) for c, _ in self.jobs]
+        self.envs = self._build(cfg.env, st)
         self.n = len(self.envs)
         self.obs_dim = self.envs[0].observation_space.shape[0]
         self.info_of = [stressor_summary(st, cfg.env, self.obs_dim, c) for c, _ in self.jobs]
@@ -45,6 +46,14 @@ class EnvBatch:
         self.length = np.zeros(self.n, dtype=int)
         self._qpos: np.ndarray | None = None
         self._terminated = np.zeros(self.n, dtype=bool)
+
+    def _build(self, env_cfg, st) -> list:
+        """One env per (condition, episode); the first is validated against its model (the
+        rest share env, stressor and model), and all copy one compiled MuJoCo model."""
+        with compiled_models():
+            first = make_env(env_cfg, st, self.jobs[0][0])
+            rest = [wrap_stressor(make_base_env(env_cfg), st, env_cfg, c) for c, _ in self.jobs[1:]]
+        return [first, *rest]
 
     @property
     def action_space(self):

@@ -14,6 +14,7 @@ measured: tests/test_lockstep.py compares them within a tolerance, not bitwise).
 
 from __future__ import annotations
 
+import json
 import time
 from dataclasses import dataclass
 from types import SimpleNamespace
@@ -22,6 +23,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from epistrap.agents.protocol import act_batch, agent_memory, start_batch
+from epistrap.evaluation.components import RegimeTracker
 from epistrap.evaluation.step import HalfStep, KappaOut
 
 
@@ -89,6 +91,11 @@ class FusedKappa:
         self.est.reset(int(self.bounds[-1]))
         self.masked = np.concatenate([tr.groups[0][2] for tr in trackers])
         self.delays = np.concatenate([tr.groups[0][3] for tr in trackers])
+        self.regime = None  # one regime call too, where every job's regime is configured alike
+        if len({_regime_key(ev.regime) for ev in evals}) == 1:
+            r = evals[0].regime
+            self.regime = RegimeTracker(r.cfg, int(self.bounds[-1]), r.tau_low, r.tau_high,
+                                        r.alpha_auto)  # fmt: skip
 
     @staticmethod
     def groups(evals: list) -> list[list[int]]:
@@ -170,10 +177,20 @@ def _fused_kappa_step(t: int, evals: list, js: list[int], parts: dict, obs: list
     t0 = time.perf_counter()
     outs = kappa.step(t, half)
     share = (time.perf_counter() - t0) / kappa.bounds[-1]
+    regime = None
+    if kappa.regime is not None:
+        regime = kappa.regime.step(np.concatenate([k.kappa for k in outs]),
+                                   np.concatenate([h.stepped for h in half]))  # fmt: skip
     for ev, j, lo, hi, k in zip(evals, js, kappa.bounds[:-1], kappa.bounds[1:], outs, strict=True):
         if j in parts:
             ev.timing["kappa_s"] += share * (hi - lo)
-            obs[j] = ev.observe(ev.complete(parts[j], k))
+            mine = None if regime is None else tuple(a[lo:hi] for a in regime)
+            obs[j] = ev.observe(ev.complete(parts[j], k, regime=mine))
+
+
+def _regime_key(r: RegimeTracker) -> str:
+    return json.dumps([r.cfg, r.tau_low, r.tau_high, repr(r.alpha_auto)], sort_keys=True,
+                      default=str)  # fmt: skip
 
 
 def _idle(ev, t: int, obs: np.ndarray) -> HalfStep:
