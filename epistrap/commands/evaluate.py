@@ -60,7 +60,8 @@ def run_evaluate(cfg, run_dir):
     multirun = _is_multirun()
     overrides = _task_overrides()
 
-    sweep_dir = _sweep_dir(run_dir) if multirun else None  # now: a batched job reports later
+    # read now: a batched worker prints a job's progress after Hydra has moved on to other jobs
+    sweep_dir = _sweep_dir(run_dir) if multirun else None
 
     def progress(cid, status):
         if sweep_dir is not None:
