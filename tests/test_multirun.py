@@ -275,7 +275,9 @@ def test_batched_launcher_writes_what_one_hydra_job_per_configuration_writes(tmp
     """The default launcher (one worker, the 4 jobs in one lockstep chunk) against joblib (one
     Hydra job each): the same job dirs, .hydra/overrides.yaml and files (numbers within a
     tolerance: rows share the policy's matmuls, batch-invariant only where the CPU is)."""
-    base = ["multirun", "sweep=tiny", *EVAL_TINY, f"checkpoint={ckpt}"]
+    # 40 steps: where a CPU's matmuls are not batch-invariant, a last-bit difference has too
+    # few steps of this chaotic walker to grow past the tolerance
+    base = ["multirun", "sweep=tiny", *EVAL_TINY, "env.max_episode_steps=40", f"checkpoint={ckpt}"]
     one = cli(*base, f"hydra.sweep.dir={tmp_path / 'b'}", "hydra.launcher.n_jobs=1", cwd=tmp_path)
     two = cli(*base, f"hydra.sweep.dir={tmp_path / 'j'}", "hydra/launcher=joblib",
               "hydra.launcher.n_jobs=2", cwd=tmp_path)  # fmt: skip
