@@ -189,6 +189,8 @@ class PreparedJob:
     obs_dim: int
     t_start: float
     t_pretrain: float
+    #: torch's RNG state when preparation ended: where a lone rollout would start from
+    rng_state: Any = None
 
     def run_kwargs(self) -> dict:
         """The keyword arguments of :func:`run_conditions` (and of ``Evaluation``)."""
@@ -218,7 +220,7 @@ def prepare_job(cfg: DictConfig, run_dir: Path, agent=None, kappa_memo=None) -> 
     t_pre = time.perf_counter() - t_pre
     belief = _load_belief(cfg, obs_dim)
     return PreparedJob(cfg, Path(run_dir), ev, estimator, cache_status, belief, thresholds,
-                       obs_dim, t_start, t_pre)  # fmt: skip
+                       obs_dim, t_start, t_pre, torch.get_rng_state())  # fmt: skip
 
 
 def write_job(job: PreparedJob, eps: pd.DataFrame, trace: pd.DataFrame, timing: dict,

@@ -97,12 +97,13 @@ def _roll_out(jobs: list[PreparedJob]) -> list[tuple]:
     """(episodes, trace, timing) per job: one lockstep rollout, or run_conditions when alone."""
     if len(jobs) == 1:
         job = jobs[0]
+        torch.set_rng_state(job.rng_state)  # other jobs were prepared since
         return [run_conditions(job.cfg, job.agent.policy, progress=False, **job.run_kwargs())]
     first = jobs[0]
     shared = SharedPolicy(policy_agent(first.agent.policy, bool(first.cfg.deterministic)))
     evals = []
     for job in jobs:
-        torch.manual_seed(int(job.cfg.seed))
+        torch.set_rng_state(job.rng_state)  # each job's envs and parts built as a lone run would
         evals.append(Evaluation(job.cfg, job.agent.policy, metrics=METRICS,
                                 runner=shared.view(), **job.run_kwargs()))  # fmt: skip
     run_lockstep(evals, shared)
