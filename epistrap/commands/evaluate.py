@@ -71,15 +71,21 @@ def run_evaluate(cfg, run_dir):
         return _skip_complete(run_dir, multirun, progress)
     if not multirun:
         return _run_job(cfg, run_dir, overrides, multirun, progress)
-    if _DEFERRED is not None:
-        return _defer(cfg, run_dir, overrides, progress)
-    with JobLock(run_dir) as held:
-        if not held:
-            progress(run_dir.name, "skip (another process is running it)")
-            return {"status": "busy"}
+    lock = JobLock(run_dir)
+    if not lock.__enter__():
+        progress(run_dir.name, "skip (another process is running it)")
+        return {"status": "busy"}
+    try:
         if sweep.is_complete(run_dir, overrides):  # finished while we waited for the lock
             return _skip_complete(run_dir, multirun, progress)
+        if _DEFERRED is not None:  # a batched worker: run_pending evaluates it, releases the lock
+            _DEFERRED.append(PendingJob(cfg, run_dir, list(overrides), progress, lock))
+            lock = None
+            return {"status": "pending"}
         return _run_job(cfg, run_dir, overrides, multirun, progress)
+    finally:
+        if lock is not None:
+            lock.__exit__()
 
 
 def _skip_complete(run_dir: Path, multirun: bool, progress) -> dict:
@@ -113,22 +119,6 @@ class PendingJob:
     overrides: list
     progress: object
     lock: object
-
-
-def _defer(cfg, run_dir: Path, overrides, progress) -> dict:
-    """Hold the job's lock and collect it (:func:`run_pending` evaluates and releases it)."""
-    from epistrap import sweep
-    from epistrap.sweep.lock import JobLock
-
-    lock = JobLock(run_dir)
-    if not lock.__enter__():
-        progress(run_dir.name, "skip (another process is running it)")
-        return {"status": "busy"}
-    if sweep.is_complete(run_dir, overrides):  # finished while we waited for the lock
-        lock.__exit__()
-        return _skip_complete(run_dir, True, progress)
-    _DEFERRED.append(PendingJob(cfg, run_dir, list(overrides), progress, lock))
-    return {"status": "pending"}
 
 
 @contextmanager

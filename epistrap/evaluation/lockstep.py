@@ -38,7 +38,7 @@ class SharedPolicy:
         self._memory_fresh = False
 
     def view(self) -> RowView:
-        v = RowView(self, len(self.views))
+        v = RowView(self)
         self.views.append(v)
         return v
 
@@ -67,7 +67,6 @@ class RowView:
     Acting goes through the shared call, never through a view."""
 
     shared: SharedPolicy
-    index: int
     offset: int = 0
     n: int = 0
 
@@ -85,8 +84,8 @@ class FusedKappa:
 
     def __init__(self, evals: list):
         trackers = [ev.kappa for ev in evals]
-        self.onsets = [ev.batch.onset for ev in evals]
         self.bounds = np.cumsum([0] + [ev.batch.n for ev in evals])
+        self.onset = np.repeat([ev.batch.onset for ev in evals], np.diff(self.bounds))  # per row
         self.est = trackers[0].groups[0][1].clone()
         self.est.reset(int(self.bounds[-1]))
         self.masked = np.concatenate([tr.groups[0][2] for tr in trackers])
@@ -109,8 +108,7 @@ class FusedKappa:
     def step(self, t: int, parts: list) -> list[KappaOut]:
         """``parts``: each job's HalfStep of step t, in the order the jobs were given."""
         cat = np.concatenate
-        stepped = cat([p.stepped for p in parts])
-        onset = cat([np.full(len(p.stepped), o) for p, o in zip(parts, self.onsets, strict=True)])
+        stepped, onset = cat([p.stepped for p in parts]), self.onset
         o = self.est.step(
             cat([p.obs for p in parts]), cat([p.act for p in parts]),
             cat([p.env.next_obs for p in parts]), (t >= onset) & stepped,

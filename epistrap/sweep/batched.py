@@ -1,15 +1,18 @@
-"""``hydra/launcher=batched`` (the default launcher of ``epistrap multirun``): a sweep at its
+"""``hydra/launcher=batched`` (the default launcher of ``epistrap multirun``): a sweep toward its
 machine's floor (issue #24).
 
 The joblib launcher runs each job as Hydra's ``run_job`` of ``epistrap evaluate``: a job pays
 its composition, its own envs and one policy call per step for its 32 envs. Here the jobs are
-split into contiguous chunks of about ``batch_jobs`` (a multiple of ``n_jobs`` chunks, so the
-workers finish together), and each chunk goes to a long-lived worker (joblib's loky pool: the
-imports are paid once per worker). A worker passes each job of its chunk through Hydra's
-``run_job`` as usual — the same job dir, ``.hydra/`` files, skip-if-complete and per-job lock —
-but the evaluate task only *collects* it (:func:`epistrap.commands.evaluate.deferred_jobs`);
-the chunk is then evaluated by :func:`epistrap.evaluate_batch.evaluate_batch` (jobs that share
-an actor stepped in lockstep, one policy call per step) and every job writes its own files.
+ordered so that jobs differing only in their stressor are adjacent (:func:`fusion_order`), cut
+into chunks of about ``batch_jobs`` (rounds of ``n_jobs`` chunks, the last round halved so the
+workers finish together: :func:`chunks`), and each chunk goes to a long-lived worker (joblib's
+loky pool: the imports are paid once per worker). A worker passes each job of its chunk through
+Hydra's ``run_job`` as usual — the same job dir, ``.hydra/`` files, skip-if-complete and per-job
+lock — but the evaluate task only *collects* it
+(:func:`epistrap.commands.evaluate.deferred_jobs`); the chunk is then evaluated by
+:func:`epistrap.evaluate_batch.evaluate_batch` (jobs of one checkpoint stepped in lockstep: one
+policy call per step, one κ and regime call for those that share a pre-trained estimator) and
+every job writes its own files.
 A task other than ``epistrap evaluate`` (e.g. ``epistrap train --multirun``) runs job by job.
 """
 
