@@ -4,11 +4,14 @@
 
 floor = the sweep's env steps / (jobs x the plain gymnasium Walker2d step rate measured here,
 random actions, no early termination): the time the env steps alone would take at gymnasium's
-speed on ``jobs`` cores. The sweep is ``epistrap multirun`` (joblib launcher, ``--jobs``
-workers) into a fresh dir, the paper's 120-configuration grid unless GRID overrides are given;
-its env steps are the jobs' ``timing.env_steps``. κ pre-training is cached per checkpoint and
-warmed before the timed sweep (one ``epistrap evaluate``), so the ratio is the sweep's own.
-Writes OUT.json and OUT.md.
+speed on ``jobs`` cores. The sweep is ``epistrap multirun`` (its default launcher, ``--jobs``
+workers; ``hydra/launcher=joblib`` as a GRID override for the one before) into a fresh dir, the
+paper's 120-configuration grid unless GRID overrides are given; its env steps are the jobs'
+``timing.env_steps`` (the episodes the sweep writes). The steps it simulated
+(``timing.simulated_steps``: fewer where the batched launcher simulates once the episodes that
+several jobs share) and the ratio to their floor are reported beside. κ pre-training is cached
+per checkpoint and warmed before the timed sweep (one ``epistrap evaluate``), so the ratio is
+the sweep's own. Writes OUT.json and OUT.md.
 """
 
 from __future__ import annotations
@@ -50,6 +53,8 @@ def run(grid: list[str], jobs: int, gym_seconds: float) -> dict:
             raise SystemExit(f"sweep failed: {r.stdout[-800:]}{r.stderr[-800:]}")
         summaries = [json.loads(p.read_text()) for p in sd.glob("*/summary.json")]
     steps = sum(int(s["timing"]["env_steps"]) for s in summaries)
+    simulated = sum(int(s["timing"].get("simulated_steps", s["timing"]["env_steps"]))
+                    for s in summaries)  # fmt: skip
     in_jobs = sum(float(s["wall_s"]) for s in summaries)
     rate = (rate_before + rate_after) / 2
     floor = steps / (jobs * rate)
@@ -59,6 +64,9 @@ def run(grid: list[str], jobs: int, gym_seconds: float) -> dict:
         "env_steps": steps, "wall_s": wall, "gym_rate": rate,
         "gym_rate_before_after": [rate_before, rate_after], "floor_s": floor,
         "ratio_to_floor": wall / floor,
+        # the same against the steps the sweep simulated (its overhead beyond the physics)
+        "simulated_steps": simulated,
+        "ratio_to_simulated_floor": wall / (simulated / (jobs * rate)),
         "job_wall_s_sum": in_jobs,
         # mean seconds per job of each timer (summary.json timing; a batched job's share)
         "per_job_s": {k: sum(float(s["timing"].get(k, 0.0)) for s in summaries)
@@ -80,7 +88,9 @@ def main(argv=None) -> None:
     res = run(args.grid, args.jobs, args.gym_seconds)
     line = (f"{res['n_jobs_run']} jobs, {res['env_steps']:,} env steps in {res['wall_s']:.0f} s "
             f"on {res['jobs']} worker(s); gymnasium {res['gym_rate']:,.0f} steps/s -> floor "
-            f"{res['floor_s']:.0f} s; ratio {res['ratio_to_floor']:.2f}x; "
+            f"{res['floor_s']:.0f} s; ratio {res['ratio_to_floor']:.2f}x; simulated "
+            f"{res['simulated_steps']:,} steps (ratio to their floor "
+            f"{res['ratio_to_simulated_floor']:.2f}x); "
             f"{res['outside_jobs_s_per_job']:.2f} s per job outside its evaluate; per job "
             + ", ".join(f"{k} {v:.2f}" for k, v in res["per_job_s"].items()))  # fmt: skip
     print(line)

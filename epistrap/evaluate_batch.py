@@ -27,9 +27,11 @@ Result = dict | BaseException
 
 
 def evaluate_batch(items: list[tuple[DictConfig, Path]], fuse: bool = True,
-                   on_result=None) -> list[Result]:  # fmt: skip
+                   on_result=None, share_rows: bool = True) -> list[Result]:  # fmt: skip
     """Evaluate each (cfg, run_dir); per item its summary, or the exception it failed with.
     ``fuse=False``: one rollout per job (bit for bit the lone ``epistrap evaluate``);
+    ``share_rows``: in a fused rollout, episodes that several jobs simulate alike (the same
+    env, condition halves and episode seed) are simulated once (lockstep.share_rows);
     ``on_result(i, result)``: called as soon as item i is written (or has failed)."""
     results: list[Result | None] = [None] * len(items)
 
@@ -49,7 +51,7 @@ def evaluate_batch(items: list[tuple[DictConfig, Path]], fuse: bool = True,
             continue
         prepared.append((i, job, time.perf_counter() - t0))
     for group in _groups(prepared, fuse):
-        _roll_out_and_write(group, done)
+        _roll_out_and_write(group, done, share_rows)
     return results  # type: ignore[return-value]
 
 
@@ -70,18 +72,18 @@ def _groups(prepared: list, fuse: bool) -> list[list]:
     return list(groups.values())
 
 
-def _roll_out_and_write(group: list, done) -> None:
+def _roll_out_and_write(group: list, done, share: bool) -> None:
     """Roll the group out together and write each job (``done(i, result)``); a failure is
     retried job by job, so it stays the failing job's."""
     t0 = time.perf_counter()
     try:
-        outs = _roll_out([job for _, job, _ in group])
+        outs = _roll_out([job for _, job, _ in group], share)
     except (Exception, SystemExit) as exc:  # noqa: BLE001 - find the job that fails: each alone
         if len(group) == 1:
             done(group[0][0], exc)
         else:
             for item in group:
-                _roll_out_and_write([item], done)
+                _roll_out_and_write([item], done, share)
         return
     rollout_s = time.perf_counter() - t0
     steps = [max(int(o[2]["env_steps"]), 1) for o in outs]
@@ -93,7 +95,7 @@ def _roll_out_and_write(group: list, done) -> None:
             done(i, exc)
 
 
-def _roll_out(jobs: list[PreparedJob]) -> list[tuple]:
+def _roll_out(jobs: list[PreparedJob], share: bool) -> list[tuple]:
     """(episodes, trace, timing) per job: one lockstep rollout, or run_conditions when alone."""
     if len(jobs) == 1:
         job = jobs[0]
@@ -106,5 +108,5 @@ def _roll_out(jobs: list[PreparedJob]) -> list[tuple]:
         torch.set_rng_state(job.rng_state)  # each job's envs and parts built as a lone run would
         evals.append(Evaluation(job.cfg, job.agent.policy, metrics=METRICS,
                                 runner=shared.view(), **job.run_kwargs()))  # fmt: skip
-    run_lockstep(evals, shared)
+    run_lockstep(evals, shared, share=share)
     return [(ev.episodes(), ev.trace.frame(), ev.timing_summary()) for ev in evals]

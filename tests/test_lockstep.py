@@ -118,6 +118,43 @@ def test_kappa_calls_are_shared_only_over_one_estimator(tmp_path, monkeypatch):
     assert groups == [[]]
 
 
+SHARE_GRID = [("mask1", "delay1", 0), ("mask1", "mass1_5", 0), ("mask3", "delay1", 0)]
+
+
+def _steps(run_dir: Path, conditions) -> int:
+    ep = pd.read_csv(run_dir / "episodes.csv")
+    return int(ep.loc[ep.condition.isin(conditions), "length"].sum())
+
+
+@pytest.mark.parametrize("share", [True, False])
+def test_episodes_several_jobs_simulate_alike_are_simulated_once(tmp_path, share):
+    """Job 1 repeats job 0's C1 and C2 (same mask), job 2 its C1 and C3 (same delay): with
+    share_rows those rows are copied from job 0's, and every job still writes what it writes
+    alone; without, every job simulates all its rows."""
+    cfgs = _cfgs(SHARE_GRID)
+    for i, c in enumerate(cfgs):
+        evaluate(c, tmp_path / f"alone{i}")
+    res = evaluate_batch([(c, tmp_path / str(i)) for i, c in enumerate(cfgs)], share_rows=share)
+    for i in range(len(cfgs)):
+        _same(tmp_path / f"alone{i}", tmp_path / str(i), exact=False)
+    sim = [r["timing"]["simulated_steps"] for r in res]
+    logical = [r["timing"]["env_steps"] for r in res]
+    assert logical == [_steps(tmp_path / str(i), ["C1", "C2", "C3", "C4"]) for i in range(3)]
+    if not share:
+        assert sim == logical
+        return
+    assert sim == [logical[0], _steps(tmp_path / "1", ["C3", "C4"]),
+                   _steps(tmp_path / "2", ["C2", "C4"])]  # fmt: skip
+
+
+def test_rows_are_not_shared_where_dis_chooses_the_actions(tmp_path):
+    """Under run-time DIS (regime=adaptive) a job's actions depend on its own κ: no sharing."""
+    cfgs = _cfgs(SHARE_GRID[:2], ["regime=adaptive", "kappa=dual_ensemble"])
+    res = evaluate_batch([(c, tmp_path / str(i)) for i, c in enumerate(cfgs)])
+    assert [r["status"] for r in res] == ["ok", "ok"]
+    assert all(r["timing"]["simulated_steps"] == r["timing"]["env_steps"] for r in res)
+
+
 @pytest.mark.parametrize(
     "n,workers,batch,sizes",
     [(120, 2, 8, [8] * 8 + [7] * 6 + [4, 3, 4, 3]), (4, 2, 8, [1, 1, 1, 1]),

@@ -10,7 +10,7 @@
 #   epistrap multirun hydra/launcher=submitit_slurm hydra.launcher.partition=cpu hydra.launcher.timeout_min=60
 # Resume: rerun with the same hydra.sweep.dir=DIR (complete jobs are skipped).
 # batched launcher (epistrap multirun --help): one worker per core (hydra.launcher.n_jobs=N to
-# change), chunks of hydra.launcher.batch_jobs=8 jobs stepped in lockstep
+# change), chunks of hydra.launcher.batch_jobs=30 jobs stepped in lockstep
 defaults:
   - override /hydra/launcher: batched
 

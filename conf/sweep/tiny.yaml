@@ -2,7 +2,7 @@
 # A 4-configuration smoke sweep (2 observation x 2 dynamics halves x 1 seed) for tests and demos:
 #   epistrap multirun sweep=tiny episodes=2 env.max_episode_steps=200
 # batched launcher (epistrap multirun --help): one worker per core (hydra.launcher.n_jobs=N to
-# change), chunks of hydra.launcher.batch_jobs=8 jobs stepped in lockstep
+# change), chunks of hydra.launcher.batch_jobs=30 jobs stepped in lockstep
 defaults:
   - override /hydra/launcher: batched
 

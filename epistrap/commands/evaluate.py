@@ -135,7 +135,7 @@ def deferred_jobs() -> Iterator[list]:
             job.lock.__exit__()
 
 
-def run_pending(pending: list, fuse: bool = True) -> dict[str, dict]:
+def run_pending(pending: list, fuse: bool = True, share_rows: bool = True) -> dict[str, dict]:
     """Evaluate the collected jobs together (:func:`epistrap.evaluate_batch.evaluate_batch`);
     as each is written it gets its recorded overrides (or its failed summary), its progress
     line and its lock released, as a lone job would. Returns {run dir: summary}."""
@@ -150,7 +150,8 @@ def run_pending(pending: list, fuse: bool = True) -> dict[str, dict]:
         out[str(job.run_dir)] = _record(job, result)
         job.lock.__exit__()
 
-    evaluate_batch([(job.cfg, job.run_dir) for job in pending], fuse=fuse, on_result=finished)
+    evaluate_batch([(job.cfg, job.run_dir) for job in pending], fuse=fuse, on_result=finished,
+                   share_rows=share_rows)  # fmt: skip
     return out
 
 

@@ -36,10 +36,13 @@ MULTIRUN_HELP = textwrap.dedent(
     launchers:
       (default)                       batched: one long-lived worker per core
                                       (hydra.launcher.n_jobs=-1; e.g. hydra.launcher.n_jobs=2),
-                                      each evaluating chunks of hydra.launcher.batch_jobs=8 jobs
+                                      each evaluating chunks of hydra.launcher.batch_jobs=30 jobs
                                       in lockstep (one policy call per step for the chunk; each
-                                      job still writes its own dir); hydra.launcher.fuse=false
-                                      rolls them out one by one (bit for bit `epistrap evaluate`)
+                                      job still writes its own dir); episodes several jobs of a
+                                      chunk simulate alike (C1 of one seed, ...) are simulated once
+                                      (hydra.launcher.share_rows=false: each job simulates all);
+                                      hydra.launcher.fuse=false rolls them out one by one (bit for
+                                      bit `epistrap evaluate`)
       hydra/launcher=joblib           one Hydra job per configuration, hydra.launcher.n_jobs=-1
       hydra/launcher=submitit_local   submitit processes on this machine
       hydra/launcher=submitit_slurm   one SLURM job per configuration, e.g.

@@ -65,6 +65,12 @@ class Evaluation:
         self.dis_trigger = cfg.regime.get("dis_trigger", "kappa")
         self.dis_uncertainty = cfg.regime.get("dis_uncertainty", 0.2)
 
+    @property
+    def acts_as_policy(self) -> bool:
+        """Whether the executed actions are the policy's alone (no DIS): then a row's steps
+        depend only on its env and the policy, and jobs may share rows (lockstep.share_rows)."""
+        return self.dis is None and self.dis_theta is None
+
     def _make_probe(self, cfg, b, belief) -> None:
         """DIS detected from behaviour (evaluation/probe.py): ranked by the online ensemble's
         information gain (probe_source=ensemble) or by the information about θ under the
@@ -100,7 +106,7 @@ class Evaluation:
         if str(r.dis_score) == "theta":
             space, max_delay = b.action_space, int(belief.spec.max_delay)
             self.dis_theta = DISTheta(r, space.low, space.high, cfg.seed, max_delay, self.act_dim,
-                                      b.n)  # fmt: skip
+                                      b.n, seeds=b.seeds())  # fmt: skip
         else:
             self.dis = DISStep(r, self.kappa, cfg.kappa.name, b.action_space, cfg.seed)
 
@@ -143,6 +149,7 @@ class Evaluation:
         if act is None:
             act = act_batch(self.runner, obs, self.act_dim)
         act, dis = self._choose(obs, act, stepped, post)
+        act = b.shared_actions(act)  # rows another job simulates execute its actions
         if self.belief is not None:
             self.belief.record(act)
         memory = agent_memory(self.runner, b.n)
@@ -211,7 +218,8 @@ class Evaluation:
     def timing_summary(self) -> dict:
         steps = int(self.batch.length.sum())
         tp, te, tk = (self.timing[k] for k in TIMERS)
-        out: dict = {"env_steps": steps, **self.timing,
+        out: dict = {"env_steps": steps, "simulated_steps": int(self.batch.simulated),
+                     **self.timing,
                      "steps_per_s": steps / max(tp + te + tk, 1e-9),
                      "kappa_overhead_frac": tk / max(tp + te, 1e-9)}  # fmt: skip
         for m in self.metrics:

@@ -130,11 +130,44 @@ class FusedKappa:
         return out
 
 
-def run_lockstep(evals: list, shared: SharedPolicy, progress: bool = False) -> None:
+def share_rows(evals: list) -> int:
+    """Let each row that an earlier job of this lockstep simulates too — same env, same
+    condition halves, same episode seed (:meth:`EnvBatch.row_keys`), both jobs acting with the
+    shared policy alone (:attr:`Evaluation.acts_as_policy`) — take its steps from that job's
+    row instead of simulating them. In the paper grid a chunk of one seed's configurations
+    repeats C1 in every job, C2 in jobs of one observation half, C3 in jobs of one dynamics
+    half. Returns the number of rows mirrored."""
+    first: dict[str, tuple[int, int]] = {}
+    mirrored = 0
+    for j, ev in enumerate(evals):
+        if not ev.acts_as_policy:
+            continue
+        by_source: dict[int, tuple[list[int], list[int]]] = {}
+        for r, key in enumerate(ev.batch.row_keys()):
+            if key is None:
+                continue
+            if key not in first:
+                first[key] = (j, r)
+                continue
+            src_j, src_r = first[key]
+            rows, src_rows = by_source.setdefault(src_j, ([], []))
+            rows.append(r)
+            src_rows.append(src_r)
+        for src_j, (rows, src_rows) in by_source.items():
+            ev.batch.mirror(rows, evals[src_j].batch, src_rows)
+            mirrored += len(rows)
+    return mirrored
+
+
+def run_lockstep(evals: list, shared: SharedPolicy, progress: bool = False,
+                 share: bool = True) -> None:  # fmt: skip
     """Roll out ``evals`` (built with ``runner=shared.view()`` in this order) step by step:
     one shared policy call over all their rows (ended jobs' rows included: the call costs the
     same), then each job that still has a live env steps with its slice. A job's
-    ``policy_s`` gets its row share of each shared call."""
+    ``policy_s`` gets its row share of each shared call. ``share``: rows that several jobs
+    simulate alike are simulated once (:func:`share_rows`)."""
+    if share:
+        share_rows(evals)
     seeds = [s for ev in evals for s in ev.batch.seeds()]
     shared.start([ev.batch.n for ev in evals], seeds, evals[0].act_dim)
     obs = [ev.batch.reset() for ev in evals]

@@ -11,8 +11,9 @@ Hydra's ``run_job`` as usual — the same job dir, ``.hydra/`` files, skip-if-co
 lock — but the evaluate task only *collects* it
 (:func:`epistrap.commands.evaluate.deferred_jobs`); the chunk is then evaluated by
 :func:`epistrap.evaluate_batch.evaluate_batch` (jobs of one checkpoint stepped in lockstep: one
-policy call per step, one κ and regime call for those that share a pre-trained estimator) and
-every job writes its own files.
+policy call per step, one κ and regime call for those that share a pre-trained estimator;
+episodes several jobs simulate alike, such as C1 in every job of one seed, simulated once:
+``hydra.launcher.share_rows``) and every job writes its own files.
 A task other than ``epistrap evaluate`` (e.g. ``epistrap train --multirun``) runs job by job.
 """
 
@@ -97,7 +98,7 @@ def launch(launcher, job_overrides: Sequence[Sequence[str]], initial_job_idx: in
         for part in parts
     ]
     args = (launcher.hydra_context, config, launcher.task_function, Singleton.get_state(),
-            bool(launcher.fuse))  # fmt: skip
+            bool(launcher.fuse), bool(getattr(launcher, "share_rows", True)))  # fmt: skip
     if workers == 1 or len(tasks) <= 1:
         results = [run_chunk(t, *args) for t in tasks]
     else:
@@ -111,7 +112,8 @@ def launch(launcher, job_overrides: Sequence[Sequence[str]], initial_job_idx: in
     return [by_index[initial_job_idx + i] for i in range(len(job_overrides))]
 
 
-def run_chunk(jobs, hydra_context, config, task_function, singleton_state, fuse) -> list:
+def run_chunk(jobs, hydra_context, config, task_function, singleton_state, fuse,
+              share_rows=True) -> list:  # fmt: skip
     """In a worker: each job through ``run_job`` (the evaluate task collects it), then the
     collected ones evaluated together."""
     from epistrap.commands.evaluate import deferred_jobs, run_pending
@@ -129,7 +131,7 @@ def run_chunk(jobs, hydra_context, config, task_function, singleton_state, fuse)
             rets.append(run_job(hydra_context=hydra_context, config=sweep_config,
                                 task_function=task_function, job_dir_key="hydra.sweep.dir",
                                 job_subdir_key="hydra.sweep.subdir"))  # fmt: skip
-        summaries = run_pending(pending, fuse=fuse)
+        summaries = run_pending(pending, fuse=fuse, share_rows=share_rows)
     for ret in rets:  # the collected jobs' placeholders -> their summaries
         out = summaries.get(str(ret.hydra_cfg.hydra.runtime.output_dir)) if ret.hydra_cfg else None
         if out is not None:
