@@ -143,6 +143,37 @@ def test_dis_min_gain_acts_only_where_probing_reveals_more(tmp_path):
     assert not (gain & ~(1.0 - runs["gain"]["belief_kind_prob"] > 0.2)).any()
 
 
+def test_dis_on_theta_draws_per_row_so_paired_episodes_stay_paired():
+    """Row 0 is sure of nominal dynamics for 3 steps, then unsure; whether row 1 probes in the
+    meantime must not change what row 0 executes (its own generator, drawn only when on)."""
+    from omegaconf import OmegaConf
+
+    from epistrap.config import RegimeConfig
+    from epistrap.regime.dis_theta import DISTheta
+
+    theta = {"name": "adaptive", "dis_score": "theta", "dis_trigger": "belief"}
+    cfg = OmegaConf.merge(OmegaConf.structured(RegimeConfig), theta)
+    sure, unsure = [1.0, 0, 0, 0, 0], [0.5, 0, 0.5, 0, 0]
+
+    def run(other_first):
+        dis = DISTheta(cfg, -np.ones(6), np.ones(6), 0, 3, 6, 2, seeds=[5, 6])
+        rng, out = np.random.default_rng(1), []
+        for t in range(6):
+            post = _post(sure, n=2)
+            post.p_kind = np.array([sure if t < 3 else unsure, other_first if t < 3 else sure])
+            obs, act = rng.standard_normal((2, 17)), rng.uniform(-0.5, 0.5, (2, 6))
+            a, on = dis.choose(obs, act, post, np.zeros(2, int), np.ones(2, bool))
+            out.append((a[0], bool(on[0]), bool(on[1]), act[0]))
+        return out
+
+    quiet, busy = run(sure), run(unsure)
+    assert [o[1] for o in quiet] == [False] * 3 + [True] * 3 == [o[1] for o in busy]
+    assert not any(o[2] for o in quiet) and all(o[2] for o in busy[:3])
+    for (a, *_), (b, *_) in zip(quiet, busy, strict=True):
+        np.testing.assert_allclose(a, b, atol=1e-6)
+    assert any(not np.allclose(a, policy) for a, _, _, policy in quiet[3:])  # DIS did act
+
+
 def test_a_negative_dis_min_gain_is_a_one_line_error():
     from omegaconf import OmegaConf
 

@@ -126,9 +126,11 @@ def load(path: Path) -> ThetaModel:
     return model.eval()
 
 
-def sample_theta(post, m: int, rng: np.random.Generator) -> np.ndarray:
+def sample_theta(post, m: int, rng: np.random.Generator, dense: bool = False) -> np.ndarray:
     """``[N, M, K]`` θ samples from the posterior (kind, then its delay or mixture scale; the
-    other components nominal), in belief units."""
+    other components nominal), in belief units. ``dense``: draw every kind's numbers even where
+    no sample picked it, so each row consumes the same count of draws per call (with a
+    per-row ``rng``, :class:`epistrap.regime.dis_theta.RowGenerators`)."""
     n, kinds = post.n, post.dyn_kinds
     out = np.zeros((n, m, len(kinds) - 1))
     out[..., 1:] = 1.0
@@ -136,7 +138,7 @@ def sample_theta(post, m: int, rng: np.random.Generator) -> np.ndarray:
     kind = (u > np.cumsum(post.p_kind, 1)[:, None, :]).sum(-1).clip(max=len(kinds) - 1)
     for j, name in enumerate(kinds[1:], start=1):
         rows = kind == j
-        if not rows.any():
+        if not rows.any() and not dense:
             continue
         if name == "action_delay":
             cdf = np.cumsum(post.delay_probs, 1)[:, None, :]

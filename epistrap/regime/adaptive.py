@@ -34,12 +34,14 @@ class DISController:
         self.centre = (self.low + self.high) / 2
         self.rng = np.random.default_rng([int(seed), 7411])
 
-    def candidates(self, actions: np.ndarray, regime: np.ndarray) -> np.ndarray:
-        """``[K, N, a]``: candidate 0 is the policy's action; std by regime (0 in Low)."""
+    def candidates(self, actions: np.ndarray, regime: np.ndarray, eps=None) -> np.ndarray:
+        """``[K, N, a]``: candidate 0 is the policy's action; std by regime (0 in Low).
+        ``eps`` ``[K-1, N, a]``: the standard normal draws (default: this controller's)."""
         std = np.where(
             regime == HIGH, self.noise, np.where(regime == TRANSITION, self.noise / 2, 0.0)
         )
-        eps = self.rng.standard_normal((self.k - 1, *actions.shape))
+        if eps is None:
+            eps = self.rng.standard_normal((self.k - 1, *actions.shape))
         cand = actions[None] + eps * std[None, :, None]
         return np.clip(np.concatenate([actions[None], cand]), self.low, self.high)
 

@@ -11,6 +11,10 @@ I(θ; o_{t+1} | b_t, a)): ``regime=adaptive_theta``.
   the best candidate is executed at full scale; with ``dis_min_gain`` > 0 only where its
   information exceeds the policy's own action's by that many nats (the second design). Nothing
   here reads the simulator or the privileged channel.
+- **Pairing**: each env row draws its candidates and θ samples from its own generator, seeded
+  with its episode seed (:class:`RowGenerators`), and only at the steps where DIS is on for it,
+  so a row's episode does not depend on what the job's other rows do: C1's episodes are the
+  same in every configuration of a sweep, as without DIS.
 """
 
 from __future__ import annotations
@@ -63,17 +67,42 @@ def belief_unsure(post, u_on: float) -> np.ndarray:
     return 1.0 - post.p_kind.max(1) > float(u_on)
 
 
-class DISTheta:
-    """``choose(obs, act, post, regime_prev, stepped) -> (executed actions, dis flags)``."""
+class RowGenerators:
+    """One numpy generator per env row, seeded with the row's seed: ``random(shape)`` and
+    ``standard_normal(shape)`` (``shape[0]`` = rows) draw for the rows in :attr:`active` only,
+    each from its own generator (the others get zeros and do not advance), so a row's draws
+    depend on its seed and its own history, never on the other rows of the batch."""
 
-    def __init__(self, regime_cfg, low, high, seed: int, max_delay: int, act_dim: int, n: int):
+    def __init__(self, seeds, tag: int):
+        self.gens = [np.random.default_rng([int(s), int(tag)]) for s in seeds]
+        self.active = np.ones(len(self.gens), dtype=bool)
+
+    def _draw(self, method: str, shape: tuple) -> np.ndarray:
+        out = np.zeros(shape)
+        for i in np.flatnonzero(self.active):
+            out[i] = getattr(self.gens[i], method)(shape[1:])
+        return out
+
+    def random(self, shape: tuple) -> np.ndarray:
+        return self._draw("random", shape)
+
+    def standard_normal(self, shape: tuple) -> np.ndarray:
+        return self._draw("standard_normal", shape)
+
+
+class DISTheta:
+    """``choose(obs, act, post, regime_prev, stepped) -> (executed actions, dis flags)``;
+    ``seeds``: each env row's episode seed (its own generator: :class:`RowGenerators`)."""
+
+    def __init__(self, regime_cfg, low, high, seed: int, max_delay: int, act_dim: int, n: int,
+                 *, seeds):  # fmt: skip
         from epistrap.belief.predictive import ActionHistory, load
         from epistrap.regime.adaptive import DISController
 
         self.cfg = regime_cfg
         self.model = load(resolve_theta_model(str(regime_cfg.theta_model)))
         self.controller = DISController(regime_cfg, low, high, seed=int(seed))
-        self.rng = np.random.default_rng([int(seed), 0xD15])
+        self.rows = RowGenerators(seeds, 0xD15)
         self.m, self.max_delay = int(regime_cfg.dis_theta_samples), int(max_delay)
         self.u_on = float(regime_cfg.dis_uncertainty)
         self.min_gain = float(regime_cfg.dis_min_gain)
@@ -91,8 +120,11 @@ class DISTheta:
         on = self.triggered(post, regime_prev, stepped)
         out = act.copy()
         if on.any() and self.controller.k > 1:
-            cand = self.controller.candidates(act, np.where(on, TRANSITION, LOW))
-            theta = sample_theta(post, self.m, self.rng)
+            self.rows.active = on  # only these rows draw, each from its own generator
+            k, (n, a) = self.controller.k, act.shape
+            eps = self.rows.standard_normal((n, k - 1, a)).transpose(1, 0, 2)
+            cand = self.controller.candidates(act, np.where(on, TRANSITION, LOW), eps=eps)
+            theta = sample_theta(post, self.m, self.rows, dense=True)
             visible = 1.0 - post.p_hidden
             ig = np.stack([
                 expected_information(self.model, obs, self.history.lags(c), theta, visible,
