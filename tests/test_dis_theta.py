@@ -156,7 +156,7 @@ def test_dis_on_theta_draws_per_row_so_paired_episodes_stay_paired():
     sure, unsure = [1.0, 0, 0, 0, 0], [0.5, 0, 0.5, 0, 0]
 
     def run(other_first):
-        dis = DISTheta(cfg, -np.ones(6), np.ones(6), 0, 3, 6, 2, seeds=[5, 6])
+        dis = DISTheta(cfg, -np.ones(6), np.ones(6), 0, 3, 6, seeds=[5, 6])
         rng, out = np.random.default_rng(1), []
         for t in range(6):
             post = _post(sure, n=2)

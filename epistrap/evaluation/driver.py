@@ -106,7 +106,7 @@ class Evaluation:
         if str(r.dis_score) == "theta":
             space, max_delay = b.action_space, int(belief.spec.max_delay)
             self.dis_theta = DISTheta(r, space.low, space.high, cfg.seed, max_delay, self.act_dim,
-                                      b.n, seeds=b.seeds())  # fmt: skip
+                                      seeds=b.seeds())  # fmt: skip
         else:
             self.dis = DISStep(r, self.kappa, cfg.kappa.name, b.action_space, cfg.seed)
 

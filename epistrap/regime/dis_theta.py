@@ -94,8 +94,7 @@ class DISTheta:
     """``choose(obs, act, post, regime_prev, stepped) -> (executed actions, dis flags)``;
     ``seeds``: each env row's episode seed (its own generator: :class:`RowGenerators`)."""
 
-    def __init__(self, regime_cfg, low, high, seed: int, max_delay: int, act_dim: int, n: int,
-                 *, seeds):  # fmt: skip
+    def __init__(self, regime_cfg, low, high, seed: int, max_delay: int, act_dim: int, *, seeds):
         from epistrap.belief.predictive import ActionHistory, load
         from epistrap.regime.adaptive import DISController
 
@@ -106,7 +105,7 @@ class DISTheta:
         self.m, self.max_delay = int(regime_cfg.dis_theta_samples), int(max_delay)
         self.u_on = float(regime_cfg.dis_uncertainty)
         self.min_gain = float(regime_cfg.dis_min_gain)
-        self.history = ActionHistory(n, act_dim)
+        self.history = ActionHistory(len(seeds), act_dim)
 
     def triggered(self, post, regime_prev, stepped) -> np.ndarray:
         if str(self.cfg.dis_trigger) == "belief":

@@ -98,7 +98,7 @@ def launch(launcher, job_overrides: Sequence[Sequence[str]], initial_job_idx: in
         for part in parts
     ]
     args = (launcher.hydra_context, config, launcher.task_function, Singleton.get_state(),
-            bool(launcher.fuse), bool(getattr(launcher, "share_rows", True)))  # fmt: skip
+            bool(launcher.fuse), bool(launcher.share_rows))  # fmt: skip
     if workers == 1 or len(tasks) <= 1:
         results = [run_chunk(t, *args) for t in tasks]
     else:
