@@ -342,6 +342,10 @@ class AgentConfig:
     #: a frozen belief over θ whose posterior summary the policy also reads (#21; RMA's recipe;
     #: epistrap.belief.conditioning): a shipped belief name (walker2d) or a belief.pt; "" = off
     belief_input: str = ""
+    #: training-only (RMA's phase 1, epistrap.belief.teacher): the policy reads the *true* θ in
+    #: belief_input's feature format instead of the belief's posterior; a teacher checkpoint
+    #: cannot be evaluated: resume it with belief_teacher=false to fine-tune onto the belief
+    belief_teacher: bool = False
     #: with resume=: the checkpoint's policy may read fewer inputs (e.g. robust_single without
     #: the belief): its weights for them are kept, the new inputs (appended at the end) start at
     #: zero weight, so the run starts from the old policy's behaviour (epistrap.agents.widen)

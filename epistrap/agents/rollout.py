@@ -189,6 +189,11 @@ def load_actor(path, obs_dim: int | None = None, env_name: str | None = None):
     act_dim = int(ckpt.get("action_dim", 0))
     prev = act_dim if agent_cfg.get("prev_action", False) else 0
     belief = str(agent_cfg.get("belief_input", "") or "")
+    if agent_cfg.get("belief_teacher", False):
+        raise EpistrapError(
+            f"checkpoint {str(path)!r} reads the privileged θ (agent.belief_teacher, RMA phase "
+            "1): fine-tune it onto the belief first (resume= it with experiment=belief_rma)"
+        )
     trained_env = ckpt["config"].get("env", {}).get("gym_id")
     extra = input_extra(agent_cfg, act_dim, path, env_id=env_name or trained_env)
     if obs_dim is not None and int(ckpt["obs_dim"]) != int(obs_dim) + extra:

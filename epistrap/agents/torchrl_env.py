@@ -94,10 +94,13 @@ def _make_agent_env(
     env_index: int = 0,
     prev_action: bool = False,
     risk: bool = False,
+    teacher: str = "",
 ):
     """One agent-side env: a fixed stressor, or (``randomize`` = (config, sampler seed)) one
     redrawn per episode for env ``env_index``; ``prev_action`` appends the last action;
-    ``risk`` adds the trainer-only ``cost`` / ``nominal`` info (:mod:`epistrap.envs.risk`)."""
+    ``risk`` adds the trainer-only ``cost`` / ``nominal`` info (:mod:`epistrap.envs.risk`);
+    ``teacher`` (a belief name) appends the true θ's features in that belief's format
+    (training-only, RMA phase 1: :mod:`epistrap.belief.teacher`)."""
     if randomize is None:
         env = make_env(env_cfg, stressor_cfg, condition)
     else:
@@ -112,8 +115,16 @@ def _make_agent_env(
         from epistrap.envs.risk import RiskCost
 
         env = RiskCost(env, env_cfg["risk"])
-    env = StripPrivileged(env, TRAINER_INFO_KEYS if risk else ())
-    return PreviousAction(env) if prev_action else env
+    keep = TRAINER_INFO_KEYS if risk else ()
+    if teacher:
+        from epistrap.belief.teacher import TEACHER_KEY, AppendTeacherFeatures, TeacherTheta
+        from epistrap.envs.perturbations import get
+
+        env = TeacherTheta(env, teacher, get(env_cfg, "gym_id"))
+        width, keep = env.width, (*keep, TEACHER_KEY)
+    env = StripPrivileged(env, keep)
+    env = PreviousAction(env) if prev_action else env
+    return AppendTeacherFeatures(env, width) if teacher else env
 
 
 def make_vector_env(
@@ -126,6 +137,7 @@ def make_vector_env(
     prev_action: bool = False,
     risk: bool = False,
     belief_input: str = "",
+    belief_teacher: bool = False,
 ) -> gym.vector.VectorEnv:
     fns = [
         partial(
@@ -137,12 +149,13 @@ def make_vector_env(
             i,
             bool(prev_action),
             bool(risk),
+            str(belief_input) if belief_teacher else "",
         )
         for i in range(int(num_envs))
     ]
     cls = gym.vector.AsyncVectorEnv if vector == "async" else gym.vector.SyncVectorEnv
     venv = cls(fns, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
-    if belief_input:  # one batched belief step per vector step (epistrap.belief.conditioning)
+    if belief_input and not belief_teacher:  # a batched belief step per vector step (conditioning)
         from epistrap.belief.conditioning import BeliefFeatures
         from epistrap.envs.perturbations import get
 
@@ -180,6 +193,7 @@ def make_train_env(
         bool(agent_cfg.get("prev_action", False)),
         risk,
         str(agent_cfg.get("belief_input", "") or ""),
+        bool(agent_cfg.get("belief_teacher", False)),
     )
     base = GymWrapper(venv, device="cpu")
     if risk:

@@ -1,0 +1,114 @@
+"""RMA's phase 1 for the belief-conditioned agent (issue #21; Kumar et al. 2021): the policy
+first trains on the *true* θ, written in exactly the format of
+:func:`~epistrap.belief.conditioning.policy_features` (one-hot P(kind), the true scale with
+std 0, the true delay, the true observation kind and hidden dims), then fine-tunes onto the
+frozen belief's features (phase 2: same columns, ``agent.belief_teacher=false``), which are the
+belief's estimate of the same numbers.
+
+``agent.belief_teacher=true`` is training-only: the features come from the privileged channel,
+so a teacher checkpoint cannot be evaluated (:func:`epistrap.agents.rollout.load_actor` refuses
+it). The privileged dict is read on the trainer side only, before ``StripPrivileged``; the
+features travel in ``info["teacher_features"]`` and :class:`AppendTeacherFeatures` moves them
+onto the observation after the previous action, where the belief's features go.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from epistrap.belief.conditioning import policy_features
+from epistrap.belief.posterior import Posterior
+from epistrap.belief.targets import kind_index, row_targets
+
+TEACHER_KEY = "teacher_features"
+
+
+def oracle_posterior(template: Posterior, spec, privileged: dict, first: bool) -> Posterior:
+    """A one-row :class:`Posterior` that is certain of the true θ of this step (the targets the
+    belief is fit to, :func:`epistrap.belief.targets.row_targets`), shaped like ``template`` (the
+    belief's posterior at a reset): E[scale | kind] and its std of the kinds not in force stay
+    the template's, as the belief reports them when it sees no evidence for a kind."""
+    t = row_targets(privileged, spec, first)
+    theta, kind = t["theta"], int(kind_index(t["theta"], spec))
+    p_kind = np.zeros((1, len(spec.dyn_kinds)))
+    p_kind[0, kind] = 1.0
+    delay = np.zeros_like(template.delay_probs)
+    if delay.shape[1] and spec.dyn_kinds[kind] == "action_delay":
+        j = spec.components.index("action_delay")
+        delay[0, int(np.clip(round(theta[j]), 1, delay.shape[1])) - 1] = 1.0
+    p_obs = np.zeros_like(template.p_obs_kind)
+    p_obs[0, min(int(t["obs_kind"]), p_obs.shape[1] - 1)] = 1.0
+    post = Posterior(
+        dyn_kinds=template.dyn_kinds,
+        obs_kinds=template.obs_kinds,
+        p_kind=p_kind,
+        p_nominal=p_kind[:, 0].copy(),
+        delay_probs=delay,
+        p_obs_kind=p_obs,
+        p_hidden=t["hidden"][None, : template.p_hidden.shape[1]].astype(np.float64),
+    )
+    for k in template.scale_mean:  # a kind not in force keeps the belief's no-evidence values
+        true = spec.dyn_kinds[kind] == k
+        post.scale_mean[k] = (
+            np.array([theta[spec.components.index(k)]]) if true else template.scale_mean[k]
+        )
+        post.scale_std[k] = np.zeros(1) if true else template.scale_std[k]
+    return post
+
+
+class TeacherTheta(gym.Wrapper):
+    """Trainer side, inside ``StripPrivileged``: ``info["teacher_features"]`` = the true θ's
+    features of this step (nominal at a reset, as the belief's targets)."""
+
+    def __init__(self, env: gym.Env, belief_name: str, env_id: str | None = None):
+        super().__init__(env)
+        from epistrap.belief.conditioning import load
+
+        belief = load(belief_name, obs_dim=None, env_id=env_id)
+        self.belief_spec = belief.spec
+        belief.reset(1)
+        d, a = int(self.belief_spec.obs_dim), int(self.belief_spec.act_dim)
+        self.template = belief.step(np.zeros((1, d), np.float32), np.zeros((1, a), np.float32))
+        self.width = int(policy_features(self.template).shape[1])
+
+    def _features(self, info: dict, first: bool) -> np.ndarray:
+        post = oracle_posterior(
+            self.template, self.belief_spec, info.get("privileged") or {}, first
+        )
+        return policy_features(post)[0]
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        info[TEACHER_KEY] = self._features(info, first=True)
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info[TEACHER_KEY] = self._features(info, first=False)
+        return obs, reward, terminated, truncated, info
+
+
+class AppendTeacherFeatures(gym.Wrapper):
+    """Agent side: ``info["teacher_features"]`` moves onto the end of the observation (where
+    :class:`~epistrap.belief.conditioning.BeliefFeatures` puts the belief's)."""
+
+    def __init__(self, env: gym.Env, width: int):
+        super().__init__(env)
+        o = env.observation_space
+        self.observation_space = gym.spaces.Box(
+            np.concatenate([o.low, np.full(width, -np.inf)]),
+            np.concatenate([o.high, np.full(width, np.inf)]),
+            dtype=np.float64,
+        )
+
+    def _with(self, obs, info: dict) -> np.ndarray:
+        return np.concatenate([obs, np.asarray(info.pop(TEACHER_KEY), dtype=np.float64)])
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        return self._with(obs, info), info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return self._with(obs, info), reward, terminated, truncated, info

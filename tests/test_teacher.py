@@ -1,0 +1,85 @@
+"""RMA's phase 1 (epistrap/belief/teacher.py): the true θ in the belief's feature format, a
+training-only teacher that evaluate refuses, and phase 2 resuming it onto the belief."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from epistrap.belief.conditioning import BeliefInput, load, policy_features
+from epistrap.belief.teacher import oracle_posterior
+
+BASE = ["+randomize=grid_single", "agent.prev_action=true", "agent.belief_input=walker2d",
+        "agent.num_envs=2", "agent.rollout_len=64", "progress=false",
+        "agent.collector=sync"]  # fmt: skip
+
+
+def _teacher_env(dyn: str, onset: int = 5):
+    from epistrap.agents.torchrl_env import make_vector_env
+    from epistrap.compose import compose_config
+
+    cfg = compose_config("train", ["+stressor=combined", f"+dynamics={dyn}",
+                                   f"stressor.onset={onset}"])  # fmt: skip
+    return make_vector_env(cfg.env, cfg.stressor, 1, "C4", "sync", None, True, False,
+                           "walker2d", True)  # fmt: skip
+
+
+@pytest.mark.parametrize(("dyn", "kind", "column"), [("mass1_5", "mass", "mass"),
+                                                     ("delay2", "action_delay", None)])  # fmt: skip
+def test_teacher_features_are_the_true_theta_in_the_belief_format(dyn, kind, column):
+    belief = load("walker2d", obs_dim=17)
+    spec = belief.spec
+    venv = _teacher_env(dyn)
+    obs, _ = venv.reset(seed=0)
+    width = BeliefInput("walker2d", 17, 6, 1).features(obs[:, :17]).shape[1]
+    assert obs.shape[1] == 17 + 6 + width  # o_t, a_{t-1}, then the features where the belief's go
+    p_kind = obs[0, 23 : 23 + len(spec.dyn_kinds)]
+    assert p_kind.tolist() == [1.0] + [0.0] * (len(spec.dyn_kinds) - 1)  # nominal before onset
+    for _ in range(10):
+        obs, *_ = venv.step(np.zeros((1, 6)))
+    feats = obs[0, 23:]
+    p_kind = feats[: len(spec.dyn_kinds)]
+    assert p_kind[spec.dyn_kinds.index(kind)] == 1.0 and p_kind.sum() == 1.0
+    belief.reset(1)
+    template = belief.step(np.zeros((1, 17), np.float32), np.zeros((1, 6), np.float32))
+    names = list(template.scale_mean)
+    if column is not None:  # log E[scale | kind] of the true kind is the true log-ratio, std 0
+        j = len(spec.dyn_kinds) + 2 * names.index(column)
+        assert feats[j] == pytest.approx(np.log(1.5), abs=1e-5) and feats[j + 1] == 0.0
+    else:  # E[τ] in steps
+        assert feats[len(spec.dyn_kinds) + 2 * len(names)] == pytest.approx(2.0)
+
+
+def test_oracle_posterior_keeps_the_belief_format_and_no_evidence_columns():
+    belief = load("walker2d", obs_dim=17)
+    belief.reset(1)
+    template = belief.step(np.zeros((1, 17), np.float32), np.zeros((1, 6), np.float32))
+    nominal = oracle_posterior(template, belief.spec, {}, first=True)
+    a, b = policy_features(nominal), policy_features(template)
+    assert a.shape == b.shape
+    d = len(belief.spec.dyn_kinds)
+    np.testing.assert_allclose(a[:, d : d + 2 * len(template.scale_mean)],
+                               b[:, d : d + 2 * len(template.scale_mean)])  # fmt: skip
+
+
+def test_a_teacher_is_refused_by_evaluate_and_resumes_onto_the_belief(tmp_path):
+    import torch
+
+    from epistrap.compose import compose_config
+    from epistrap.evaluate import evaluate
+    from epistrap.train import train
+    from epistrap.utils import EpistrapError
+
+    teacher = [*BASE, "agent.belief_teacher=true", "agent.total_frames=128"]
+    train(compose_config("train", teacher), tmp_path / "teacher")
+    ckpt = tmp_path / "teacher" / "checkpoint.pt"
+    ev = compose_config("evaluate", [f"checkpoint={ckpt}", "episodes=1", "kappa=none",
+                                     "progress=false"])  # fmt: skip
+    with pytest.raises(EpistrapError, match="privileged θ"):
+        evaluate(ev, tmp_path / "eval")
+    student = [*BASE, "agent.total_frames=256", f"resume={ckpt}"]
+    train(compose_config("train", student), tmp_path / "student")
+    first, second = (torch.load(p, weights_only=False) for p in
+                     (ckpt, tmp_path / "student" / "checkpoint.pt"))  # fmt: skip
+    assert second["obs_dim"] == first["obs_dim"] and not second["config"]["agent"]["belief_teacher"]
+    assert second["frames"] > first["frames"]
