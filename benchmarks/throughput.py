@@ -114,6 +114,7 @@ def train_rate(collector: str, batches: int, warmup: int, extra: list) -> dict:
     wall = steady.wall_s.iloc[-1] - log.wall_s.iloc[warmup - 1]
     return {
         "frames_per_s": frames / wall,
+        "frames_per_batch": fpb,
         "batches": int(len(steady)),
         "collect_s_per_batch": float(steady.collect_s.mean()),
         "update_s_per_batch": float(steady.update_s.mean()),
@@ -223,8 +224,17 @@ def _issue_ratios(r: dict, gym_rate: float) -> list[str]:
         loop = r["evaluate_kappa_on"]["steps_per_s_loop"] / gym_rate
         out.append(f"- evaluate (κ on), rollout loop: {loop:.2f}× gym (target ≥ 0.80×)")
     if "train_async" in r:
-        tr = r["train_async"]["frames_per_s"] / gym_rate
+        t = r["train_async"]
+        tr = t["frames_per_s"] / gym_rate
         out.append(f"- async training: {tr:.2f}× one core's gym rate (target ≥ 0.85×)")
+        # the two bounds of the async loop: the update alone (on its core) and collection alone
+        fpb, upd = t.get("frames_per_batch", 2048), t["update_s_per_batch"]
+        out.append(f"  - the update alone caps it at {fpb / upd / gym_rate:.2f}× "
+                   f"({upd:.2f} s per {fpb:,}-frame batch)")  # fmt: skip
+        if "train_async_collect" in r:
+            alone = r["train_async_collect"]["frames_per_s"] / gym_rate
+            out.append(f"  - collection alone (the same loop with a 1-minibatch, 1-epoch update): "
+                       f"{alone:.2f}×")  # fmt: skip
     return [*out, ""] if out else []
 
 
@@ -267,13 +277,15 @@ def table(res: dict) -> str:
                 f"{e['steps_per_s_loop'] / gym_rate:.2f}× gym",
             )
         )
-    for k in ("async", "async_torchrl", "sync", "sync_torchrl"):
+    for k in ("async", "async_torchrl", "async_collect", "sync", "sync_torchrl"):
         if f"train_{k}" not in r:
             continue
         t, collector = r[f"train_{k}"], k.split("_")[0]
         what = (
             f"`epistrap train agent.collector={collector}` (LSTM-PPO defaults, incl. updates)"
             if "_" not in k
+            else "  same, `agent.epochs=1 agent.num_minibatches=1` (collection-bound)"
+            if k.endswith("collect")
             else "  same, `agent.impl=torchrl` (ClipPPOLoss and TorchRL policy modules)"
         )
         rows.append(
@@ -371,6 +383,10 @@ def main(argv=None) -> None:
                 name = f"train_{k}" if impl == "fused" else f"train_{k}_torchrl"
                 r[name] = train_rate(k, args.batches, args.warmup, [f"agent.impl={impl}"])
                 print(f"train {k} impl={impl}: {r[name]['frames_per_s']:,.0f} frames/s", flush=True)
+        # the async loop with an update ~1/80 of the default's: what collection alone reaches
+        tiny = ["agent.epochs=1", "agent.num_minibatches=1"]
+        r["train_async_collect"] = train_rate("async", args.batches, args.warmup, tiny)
+        print(f"train async, collection-bound: {r['train_async_collect']['frames_per_s']:,.0f}")
     if "sweep" not in args.skip:
         from sweep_floor import run as sweep_run
 

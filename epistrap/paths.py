@@ -34,6 +34,7 @@ AGENTS = {
     "adaptive": "walker2d_adaptive",
     "belief_agent": "walker2d_belief_agent",  # reads the belief's posterior (#21)
     "belief_finetune": "walker2d_belief_finetune",  # robust_single fine-tuned onto it (#21)
+    "belief_rma": "walker2d_belief_rma",  # RMA's two phases: true θ, then the belief (#21)
 }
 DEFAULT_AGENT = "nominal"
 REFERENCE_AGENT = AGENTS[DEFAULT_AGENT]

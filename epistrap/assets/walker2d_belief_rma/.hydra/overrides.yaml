@@ -1,0 +1,3 @@
+- experiment=belief_rma
+- resume=/work/runs/rma/teacher/checkpoint.pt
+- progress=false
