@@ -231,10 +231,15 @@ def _issue_ratios(r: dict, gym_rate: float) -> list[str]:
         fpb, upd = t.get("frames_per_batch", 2048), t["update_s_per_batch"]
         out.append(f"  - the update alone caps it at {fpb / upd / gym_rate:.2f}× "
                    f"({upd:.2f} s per {fpb:,}-frame batch)")  # fmt: skip
+        # the learner waits collect_s for a batch the worker gathered during the update
+        wait = t["collect_s_per_batch"]
+        bound = fpb / (upd + wait) / gym_rate
+        out.append(f"  - the learner waits {wait:.2f} s per batch: the worker collects one in at "
+                   f"most {upd + wait:.2f} s, ≥ {bound:.2f}× alone")  # fmt: skip
         if "train_async_collect" in r:
             alone = r["train_async_collect"]["frames_per_s"] / gym_rate
-            out.append(f"  - collection alone (the same loop with a 1-minibatch, 1-epoch update): "
-                       f"{alone:.2f}×")  # fmt: skip
+            out.append(f"  - the same loop with a 1-epoch, 1-minibatch update: {alone:.2f}× "
+                       "(another policy, so other episodes and resets)")  # fmt: skip
     return [*out, ""] if out else []
 
 

@@ -23,6 +23,8 @@ TRAIN_PRESETS = (
     "adaptive",
     "belief_agent",
     "belief_finetune",
+    "belief_rma_teacher",
+    "belief_rma",
 )
 
 

@@ -1,0 +1,2 @@
+- experiment=belief_rma_teacher
+- progress=false
