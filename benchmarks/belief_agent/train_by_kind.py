@@ -5,7 +5,8 @@ better than one that does not on the episodes θ describes.
 
     python benchmarks/belief_agent/train_by_kind.py \
         robust_single=epistrap/assets/walker2d_robust_single:2.9e6:3.4e6 \
-        teacher=/work/runs/rma/teacher:4.4e6:4.9e6 --out benchmarks/results/belief_agent/rma_by_kind.md
+        teacher=benchmarks/results/belief_agent/rma/teacher:4.4e6:4.9e6 \
+        --out benchmarks/results/belief_agent/rma/by_kind.md
 """
 
 from __future__ import annotations
