@@ -25,6 +25,8 @@ TRAIN_PRESETS = (
     "belief_finetune",
     "belief_rma_teacher",
     "belief_rma",
+    "belief_rma_joint",
+    "robust_single_joint",
 )
 
 
