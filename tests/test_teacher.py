@@ -83,3 +83,15 @@ def test_a_teacher_is_refused_by_evaluate_and_resumes_onto_the_belief(tmp_path):
                      (ckpt, tmp_path / "student" / "checkpoint.pt"))  # fmt: skip
     assert second["obs_dim"] == first["obs_dim"] and not second["config"]["agent"]["belief_teacher"]
     assert second["frames"] > first["frames"]
+
+
+def test_a_teacher_without_a_belief_format_is_a_one_line_error(tmp_path):
+    from epistrap.compose import compose_config
+    from epistrap.train import train
+    from epistrap.utils import EpistrapError
+
+    cfg = compose_config("train", ["agent.belief_teacher=true", "agent.total_frames=128",
+                                   "progress=false"])  # fmt: skip
+    with pytest.raises(EpistrapError, match="needs agent.belief_input"):
+        train(cfg, tmp_path / "run")
+    assert not (tmp_path / "run" / "checkpoint.pt").exists()

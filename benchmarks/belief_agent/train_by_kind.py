@@ -1,7 +1,7 @@
 """Mean training return per stressor kind of randomised training runs, side by side, each over
 its own frame window (train_episodes.csv[.gz]: C1 = nominal, C2 = its observation kind, C3 = its
-dynamics kind). Asks whether a policy that reads θ (the RMA teacher, the belief agents) does
-better than one that does not on the episodes θ describes.
+dynamics kind, C4 = "both: " its dynamics kind). Asks whether a policy that reads θ (the RMA
+teacher, the belief agents) does better than one that does not on the episodes θ describes.
 
     python benchmarks/belief_agent/train_by_kind.py \
         robust_single=epistrap/assets/walker2d_robust_single:2.9e6:3.4e6 \
@@ -32,6 +32,8 @@ def by_kind(d: pd.DataFrame, lo: float, hi: float) -> pd.Series:
     d["kind"] = "nominal"
     d.loc[d.condition == "C2", "kind"] = head("observation_stressor")
     d.loc[d.condition == "C3", "kind"] = head("dynamics_stressor")
+    both = d.condition == "C4"  # joint draws: both halves at once, named by the dynamics kind
+    d.loc[both, "kind"] = "both: " + head("dynamics_stressor")[both]
     out = d.groupby("kind")["return"].mean()
     out["episodes"] = len(d)
     return out

@@ -97,6 +97,11 @@ def validate_agent(a: DictConfig, seed: int = 0) -> None:
         raise EpistrapError(f"agent.collector={a.collector!r}: expected sync or async")
     if a.lr <= 0:
         raise EpistrapError(f"agent.lr={a.lr}: must be > 0")
+    if a.get("belief_teacher", False) and not a.get("belief_input", ""):
+        raise EpistrapError(
+            "agent.belief_teacher=true: needs agent.belief_input (the belief whose feature "
+            "columns the true θ is written in)"
+        )
     if not float(a.get("fall_penalty", 0.0)) >= 0:
         raise EpistrapError(f"agent.fall_penalty={a.get('fall_penalty')}: must be >= 0")
     if not 0.0 < float(a.gamma) < 1.0:
