@@ -1,0 +1,2 @@
+- experiment=belief_rma_joint
+- progress=false

@@ -1,0 +1,2 @@
+- experiment=robust_single_joint
+- progress=false
