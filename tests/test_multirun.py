@@ -252,6 +252,7 @@ def test_tiny_joblib_sweep_completes_then_rerun_skips(tmp_path, ckpt):
     }
     assert all((sd / str(i) / f).is_file() for i in range(4) for f in ("episodes.csv", "trace.csv"))
     assert "[4/4 done]" in r.stdout and "4 complete (4 ran now, 0 skipped" in r.stdout
+    assert "env steps:" not in r.stdout  # nothing shared: no line about it
     assert f"epistrap analyze {sd}" in r.stdout
     assert not (tmp_path / "multirun").exists()  # hydra.sweep.dir honoured
     # the sweep analysed itself: no second command
@@ -283,6 +284,12 @@ def test_batched_launcher_writes_what_one_hydra_job_per_configuration_writes(tmp
               "hydra.launcher.n_jobs=2", cwd=tmp_path)  # fmt: skip
     assert one.returncode == 0 and two.returncode == 0, one.stdout + one.stderr + two.stderr
     assert "launcher batched" in one.stdout and "[4/4 done]" in one.stdout
+    timing = [json.loads((tmp_path / "b" / str(i) / "summary.json").read_text())["timing"]
+              for i in range(4)]  # fmt: skip
+    written, simulated = (sum(t[k] for t in timing) for k in ("env_steps", "simulated_steps"))
+    assert simulated < written  # the chunk's jobs share their C1 episodes (share_rows)
+    assert f"env steps: {simulated:,} simulated of {written:,} written" in one.stdout
+    assert "env steps:" not in two.stdout  # one Hydra job each: nothing shared
     for i in range(4):
         b, j = tmp_path / "b" / str(i), tmp_path / "j" / str(i)
         assert (b / ".hydra" / "overrides.yaml").read_text() == (

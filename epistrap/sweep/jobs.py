@@ -226,6 +226,9 @@ class JobStatus:
     configuration_id: str = ""
     error: str = ""
     overrides: list[str] = field(default_factory=list)
+    #: env steps the job wrote and simulated itself (summary.json timing; 0 if not recorded)
+    env_steps: int = 0
+    simulated_steps: int = 0
 
 
 def stale_job_dirs(sweep_dir: Path, since: float) -> int:
@@ -257,7 +260,10 @@ def job_statuses(sweep_dir: Path, since: float | None = None) -> list[JobStatus]
                 old = since is not None and (job / "summary.json").stat().st_mtime < since
             except OSError:
                 old = False
-            out.append(JobStatus(rel, "skipped" if old else "ok", cid, "", ovs))
+            timing = summary.get("timing") or {}
+            steps = int(timing.get("env_steps", 0) or 0)
+            sim = int(timing.get("simulated_steps", steps) or 0)
+            out.append(JobStatus(rel, "skipped" if old else "ok", cid, "", ovs, steps, sim))
         else:
             out.append(
                 JobStatus(
@@ -289,6 +295,13 @@ def report(
         f"({n['ok']} ran now, {n['skipped']} skipped as already complete), "
         f"{n['failed']} failed, {n['missing'] + not_started} missing",
     ]
+    ran = [s for s in statuses if s.status == "ok"]
+    written, simulated = sum(s.env_steps for s in ran), sum(s.simulated_steps for s in ran)
+    if written and simulated < written:  # hydra.launcher.share_rows took some episodes' steps
+        lines.append(
+            f"  env steps: {simulated:,} simulated of {written:,} written "
+            f"({simulated / written:.0%}; episodes shared between jobs, hydra.launcher.share_rows)"
+        )
     failed = [s for s in statuses if s.status in ("failed", "missing")]
     if failed:
         lines.append("  failed / missing jobs (rerun the same command to retry only these):")
