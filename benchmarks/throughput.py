@@ -227,7 +227,7 @@ def _issue_ratios(r: dict, gym_rate: float) -> list[str]:
         t = r["train_async"]
         tr = t["frames_per_s"] / gym_rate
         out.append(f"- async training: {tr:.2f}× one core's gym rate (target ≥ 0.85×)")
-        # the two bounds of the async loop: the update alone (on its core) and collection alone
+        # the async loop's bounds: the update alone (on its core), and how long it waits for data
         fpb, upd = t.get("frames_per_batch", 2048), t["update_s_per_batch"]
         out.append(f"  - the update alone caps it at {fpb / upd / gym_rate:.2f}× "
                    f"({upd:.2f} s per {fpb:,}-frame batch)")  # fmt: skip
@@ -289,7 +289,7 @@ def table(res: dict) -> str:
         what = (
             f"`epistrap train agent.collector={collector}` (LSTM-PPO defaults, incl. updates)"
             if "_" not in k
-            else "  same, `agent.epochs=1 agent.num_minibatches=1` (collection-bound)"
+            else "  same, `agent.epochs=1 agent.num_minibatches=1` (another policy's collection)"
             if k.endswith("collect")
             else "  same, `agent.impl=torchrl` (ClipPPOLoss and TorchRL policy modules)"
         )
@@ -388,10 +388,10 @@ def main(argv=None) -> None:
                 name = f"train_{k}" if impl == "fused" else f"train_{k}_torchrl"
                 r[name] = train_rate(k, args.batches, args.warmup, [f"agent.impl={impl}"])
                 print(f"train {k} impl={impl}: {r[name]['frames_per_s']:,.0f} frames/s", flush=True)
-        # the async loop with an update ~1/80 of the default's: what collection alone reaches
+        # the async loop with an update ~1/80 of the default's (its policy, episodes differ)
         tiny = ["agent.epochs=1", "agent.num_minibatches=1"]
         r["train_async_collect"] = train_rate("async", args.batches, args.warmup, tiny)
-        print(f"train async, collection-bound: {r['train_async_collect']['frames_per_s']:,.0f}")
+        print(f"train async, 1-epoch update: {r['train_async_collect']['frames_per_s']:,.0f}")
     if "sweep" not in args.skip:
         from sweep_floor import run as sweep_run
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from epistrap.belief.conditioning import BeliefInput, load, policy_features
+from epistrap.belief.conditioning import BeliefInput, blank_posterior, load, policy_features
 from epistrap.belief.teacher import oracle_posterior
 
 BASE = ["+randomize=grid_single", "agent.prev_action=true", "agent.belief_input=walker2d",
@@ -40,8 +40,7 @@ def test_teacher_features_are_the_true_theta_in_the_belief_format(dyn, kind, col
     feats = obs[0, 23:]
     p_kind = feats[: len(spec.dyn_kinds)]
     assert p_kind[spec.dyn_kinds.index(kind)] == 1.0 and p_kind.sum() == 1.0
-    belief.reset(1)
-    template = belief.step(np.zeros((1, 17), np.float32), np.zeros((1, 6), np.float32))
+    template = blank_posterior(belief)
     names = list(template.scale_mean)
     if column is not None:  # log E[scale | kind] of the true kind is the true log-ratio, std 0
         j = len(spec.dyn_kinds) + 2 * names.index(column)
@@ -52,8 +51,7 @@ def test_teacher_features_are_the_true_theta_in_the_belief_format(dyn, kind, col
 
 def test_oracle_posterior_keeps_the_belief_format_and_no_evidence_columns():
     belief = load("walker2d", obs_dim=17)
-    belief.reset(1)
-    template = belief.step(np.zeros((1, 17), np.float32), np.zeros((1, 6), np.float32))
+    template = blank_posterior(belief)
     nominal = oracle_posterior(template, belief.spec, {}, first=True)
     a, b = policy_features(nominal), policy_features(template)
     assert a.shape == b.shape

@@ -36,12 +36,17 @@ def load(name: str, obs_dim: int, env_id: str | None = None):
     return Belief.load(name, obs_dim=obs_dim, env_id=env_id)
 
 
-def n_features(belief, n_envs: int = 1) -> int:
-    """F of :func:`policy_features` for this belief (one dummy step on a scratch batch)."""
+def blank_posterior(belief) -> Posterior:
+    """The belief's posterior after one step on zeros, on a fresh one-env batch: its columns and
+    the values it reports without evidence for a kind (used by epistrap.belief.teacher)."""
     belief.reset(1)
     d, a = int(belief.spec.obs_dim), int(belief.spec.act_dim)
-    post = belief.step(np.zeros((1, d), np.float32), np.zeros((1, a), np.float32))
-    return int(policy_features(post).shape[1])
+    return belief.step(np.zeros((1, d), np.float32), np.zeros((1, a), np.float32))
+
+
+def n_features(belief, n_envs: int = 1) -> int:
+    """F of :func:`policy_features` for this belief (one dummy step on a scratch batch)."""
+    return int(policy_features(blank_posterior(belief)).shape[1])
 
 
 class BeliefInput:

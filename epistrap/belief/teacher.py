@@ -63,13 +63,10 @@ class TeacherTheta(gym.Wrapper):
 
     def __init__(self, env: gym.Env, belief_name: str, env_id: str | None = None):
         super().__init__(env)
-        from epistrap.belief.conditioning import load
+        from epistrap.belief.conditioning import blank_posterior, load
 
         belief = load(belief_name, obs_dim=None, env_id=env_id)
-        self.belief_spec = belief.spec
-        belief.reset(1)
-        d, a = int(self.belief_spec.obs_dim), int(self.belief_spec.act_dim)
-        self.template = belief.step(np.zeros((1, d), np.float32), np.zeros((1, a), np.float32))
+        self.belief_spec, self.template = belief.spec, blank_posterior(belief)
         self.width = int(policy_features(self.template).shape[1])
 
     def _features(self, info: dict, first: bool) -> np.ndarray:
