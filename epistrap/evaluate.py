@@ -26,6 +26,7 @@ from omegaconf import DictConfig
 
 from epistrap.agents.adapters import checkpoint as checkpoint_adapter
 from epistrap.agents.adapters import load_source
+from epistrap.agents.oracle import ORACLE_SUFFIX
 from epistrap.agents.protocol import EnvInfo, LoadedAgent, check_agent, set_deterministic
 from epistrap.agents.rollout import PolicyRunner
 from epistrap.contracts import CONDITIONS
@@ -134,6 +135,11 @@ def load_evaluated_agent(cfg: DictConfig, env: EnvInfo, agent=None) -> Evaluated
         raise EpistrapError(
             f"agent_source={source} and checkpoint={cfg.checkpoint}: give one of them"
         )
+    if cfg.get("oracle_theta", False) and (agent is not None or source is not None):
+        raise EpistrapError(
+            "oracle_theta=true evaluates an RMA teacher checkpoint (agent.belief_teacher) with "
+            "the true θ: give it as checkpoint=, not as an agent object or agent_source="
+        )
     if agent is not None:
         if source is not None or checkpoint is not None:
             raise EpistrapError(
@@ -144,13 +150,17 @@ def load_evaluated_agent(cfg: DictConfig, env: EnvInfo, agent=None) -> Evaluated
         loaded = LoadedAgent(agent, python_agent_id(agent), None, f"python:{type(agent).__name__}")
         ev = EvaluatedAgent(agent, loaded, None, {})
     elif source is None:
-        loaded, actor, ckpt = checkpoint_adapter.load(checkpoint, env, det, PolicyRunner)
+        oracle = bool(cfg.get("oracle_theta", False))
+        loaded, actor, ckpt = checkpoint_adapter.load(checkpoint, env, det, PolicyRunner,
+                                                      oracle_theta=oracle)  # fmt: skip
         ev = EvaluatedAgent(actor, loaded, int(ckpt["frames"]), trainer_evaluation_info(ckpt))
     else:
         loaded = load_source(str(source), env, det)
         ev = EvaluatedAgent(loaded.agent, loaded, None, {})
     set_deterministic(loaded.agent, det)
     loaded.agent_id = label or loaded.agent_id
+    if cfg.get("oracle_theta", False) and not loaded.agent_id.endswith(ORACLE_SUFFIX):
+        loaded.agent_id += ORACLE_SUFFIX  # a label never hides that it read the true θ
     return ev
 
 
@@ -289,6 +299,7 @@ def _summary(cfg, meta, eps, trace, timing, estimator, ev: EvaluatedAgent, *,
         "checkpoint": ev.loaded.source if is_ckpt else None,
         "checkpoint_frames": ev.frames,
         "agent_source": None if is_ckpt else ev.loaded.source,
+        "oracle_theta": bool(cfg.get("oracle_theta", False)),
         "episodes": int(cfg.episodes),
         "kappa": cfg.kappa.name,
         "mse_dims": cfg.kappa.mse_dims,

@@ -27,6 +27,8 @@ TRAIN_PRESETS = (
     "belief_rma",
     "belief_rma_joint",
     "robust_single_joint",
+    "belief_rma_teacher_scratch",
+    "belief_rma_scratch",
 )
 
 

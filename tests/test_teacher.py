@@ -1,5 +1,6 @@
 """RMA's phase 1 (epistrap/belief/teacher.py): the true θ in the belief's feature format, a
-training-only teacher that evaluate refuses, and phase 2 resuming it onto the belief."""
+training-only teacher that evaluate refuses (unless asked for the exact-θ upper bound,
+oracle_theta=true: epistrap/agents/oracle.py), and phase 2 resuming it onto the belief."""
 
 from __future__ import annotations
 
@@ -60,7 +61,18 @@ def test_oracle_posterior_keeps_the_belief_format_and_no_evidence_columns():
                                b[:, d : d + 2 * len(template.scale_mean)])  # fmt: skip
 
 
-def test_a_teacher_is_refused_by_evaluate_and_resumes_onto_the_belief(tmp_path):
+@pytest.fixture(scope="module")
+def teacher_ckpt(tmp_path_factory):
+    from epistrap.compose import compose_config
+    from epistrap.train import train
+
+    d = tmp_path_factory.mktemp("teacher")
+    train(compose_config("train", [*BASE, "agent.belief_teacher=true",
+                                   "agent.total_frames=128"]), d)  # fmt: skip
+    return d / "checkpoint.pt"
+
+
+def test_a_teacher_is_refused_by_evaluate_and_resumes_onto_the_belief(tmp_path, teacher_ckpt):
     import torch
 
     from epistrap.compose import compose_config
@@ -68,9 +80,7 @@ def test_a_teacher_is_refused_by_evaluate_and_resumes_onto_the_belief(tmp_path):
     from epistrap.train import train
     from epistrap.utils import EpistrapError
 
-    teacher = [*BASE, "agent.belief_teacher=true", "agent.total_frames=128"]
-    train(compose_config("train", teacher), tmp_path / "teacher")
-    ckpt = tmp_path / "teacher" / "checkpoint.pt"
+    ckpt = teacher_ckpt
     ev = compose_config("evaluate", [f"checkpoint={ckpt}", "episodes=1", "kappa=none",
                                      "progress=false"])  # fmt: skip
     with pytest.raises(EpistrapError, match="privileged θ"):
@@ -93,3 +103,71 @@ def test_a_teacher_without_a_belief_format_is_a_one_line_error(tmp_path):
     with pytest.raises(EpistrapError, match="needs agent.belief_input"):
         train(cfg, tmp_path / "run")
     assert not (tmp_path / "run" / "checkpoint.pt").exists()
+
+
+ORACLE = ["+stressor=combined", "+observation=mask3", "+dynamics=mass1_5", "stressor.onset=5",
+          "env.max_episode_steps=20", "episodes=2", "kappa=none", "progress=false",
+          "oracle_theta=true"]  # fmt: skip
+
+
+def test_oracle_theta_hands_the_teacher_the_true_theta_of_each_row(tmp_path, teacher_ckpt,
+                                                                   monkeypatch):  # fmt: skip
+    import pandas as pd
+
+    from epistrap.agents.oracle import OracleRunner
+    from epistrap.compose import compose_config
+    from epistrap.evaluate import evaluate
+
+    seen = []
+    real = OracleRunner._belief_features
+
+    def spy(self, obs):
+        out = real(self, obs)
+        seen.append(out.copy())
+        return out
+
+    monkeypatch.setattr(OracleRunner, "_belief_features", spy)
+    summary = evaluate(compose_config("evaluate", [f"checkpoint={teacher_ckpt}", *ORACLE]),
+                       tmp_path / "eval")  # fmt: skip
+    spec = load("walker2d", obs_dim=17).spec
+    d, mass = len(spec.dyn_kinds), spec.dyn_kinds.index("mass")
+    p_kind = np.stack(seen)[:, :, :d]  # [steps, rows (C1 e0, C1 e1, C2 .., C3 .., C4 ..), kinds]
+    assert (p_kind[:6, :, 0] == 1.0).all()  # nominal up to and at the onset step's input
+    late = p_kind[8]
+    assert (late[:4, 0] == 1.0).all()  # C1 and C2: dynamics nominal
+    assert (late[4:, mass] == 1.0).all()  # C3 and C4: the true mass shift
+    eps = pd.read_csv(tmp_path / "eval" / "episodes.csv")
+    assert set(eps["agent"]) == {eps["agent"].iloc[0]} and eps["agent"].iloc[0].endswith(
+        "+oracle_theta"
+    )
+    assert summary["oracle_theta"] is True
+
+
+def test_oracle_theta_in_a_batch_equals_alone(tmp_path, teacher_ckpt):
+    import pandas as pd
+
+    from epistrap.compose import compose_config
+    from epistrap.evaluate import evaluate
+    from epistrap.evaluate_batch import evaluate_batch
+
+    cfgs = [compose_config("evaluate", [f"checkpoint={teacher_ckpt}", *ORACLE, f"seed={s}"])
+            for s in (0, 1)]  # fmt: skip
+    res = evaluate_batch([(c, tmp_path / f"b{i}") for i, c in enumerate(cfgs)])
+    assert [r["status"] for r in res] == ["ok", "ok"]
+    for i, c in enumerate(cfgs):
+        evaluate(c, tmp_path / f"a{i}")
+        a, b = (pd.read_csv(tmp_path / f"{k}{i}" / "episodes.csv") for k in "ab")
+        np.testing.assert_allclose(a["return"], b["return"], rtol=1e-4)
+
+
+def test_oracle_theta_refuses_what_is_not_a_teacher(tmp_path):
+    from epistrap.compose import compose_config
+    from epistrap.evaluate import evaluate
+    from epistrap.utils import EpistrapError
+
+    with pytest.raises(EpistrapError, match="not trained on the true θ"):
+        evaluate(compose_config("evaluate", ["checkpoint=nominal", *ORACLE]), tmp_path / "a")
+    with pytest.raises(EpistrapError, match="give it as checkpoint="):
+        evaluate(compose_config("evaluate", ["agent_source=callable:math:sin", *ORACLE]),
+                 tmp_path / "b")  # fmt: skip
+    assert not (tmp_path / "a" / "episodes.csv").exists()

@@ -181,18 +181,28 @@ class PolicyRunner:
         return x
 
 
-def load_actor(path, obs_dim: int | None = None, env_name: str | None = None):
+def load_actor(path, obs_dim: int | None = None, env_name: str | None = None,
+               oracle_theta: bool = False):  # fmt: skip
     """(actor, agent_cfg, checkpoint dict) from ``checkpoint.pt``. Names the mismatch if the
-    checkpoint was trained on an env with another observation size."""
+    checkpoint was trained on an env with another observation size. ``oracle_theta``: load an
+    RMA teacher (``agent.belief_teacher``) for :class:`~epistrap.agents.oracle.OracleRunner`;
+    any other checkpoint is then a one-line error, as a teacher is without it."""
     ckpt = load_checkpoint(path)
     agent_cfg = OmegaConf.create(ckpt["config"]["agent"])
     act_dim = int(ckpt.get("action_dim", 0))
     prev = act_dim if agent_cfg.get("prev_action", False) else 0
     belief = str(agent_cfg.get("belief_input", "") or "")
-    if agent_cfg.get("belief_teacher", False):
+    teacher = bool(agent_cfg.get("belief_teacher", False))
+    if teacher and not oracle_theta:
         raise EpistrapError(
             f"checkpoint {str(path)!r} reads the privileged θ (agent.belief_teacher, RMA phase "
-            "1): fine-tune it onto the belief first (resume= it with experiment=belief_rma)"
+            "1): fine-tune it onto the belief first (resume= it with experiment=belief_rma), "
+            "or evaluate it as the exact-θ upper bound with oracle_theta=true"
+        )
+    if oracle_theta and not teacher:
+        raise EpistrapError(
+            f"oracle_theta=true: checkpoint {str(path)!r} was not trained on the true θ "
+            "(agent.belief_teacher=false); only an RMA teacher reads it"
         )
     trained_env = ckpt["config"].get("env", {}).get("gym_id")
     extra = input_extra(agent_cfg, act_dim, path, env_id=env_name or trained_env)
@@ -219,6 +229,7 @@ def load_actor(path, obs_dim: int | None = None, env_name: str | None = None):
     agent.actor.eval()
     agent.actor.prev_action_dim = prev
     agent.actor.belief_input, agent.actor.belief_act_dim = belief, act_dim
+    agent.actor.oracle_theta = teacher  # the driver runs it in an OracleRunner
     return agent.actor, agent_cfg, ckpt
 
 

@@ -6,10 +6,12 @@ frozen belief's features (phase 2: same columns, ``agent.belief_teacher=false``)
 belief's estimate of the same numbers.
 
 ``agent.belief_teacher=true`` is training-only: the features come from the privileged channel,
-so a teacher checkpoint cannot be evaluated (:func:`epistrap.agents.rollout.load_actor` refuses
-it). The privileged dict is read on the trainer side only, before ``StripPrivileged``; the
-features travel in ``info["teacher_features"]`` and :class:`AppendTeacherFeatures` moves them
-onto the observation after the previous action, where the belief's features go.
+so ``evaluate`` refuses a teacher checkpoint (:func:`epistrap.agents.rollout.load_actor`) unless
+asked for the upper bound it gives, ``oracle_theta=true`` (:mod:`epistrap.agents.oracle`: the
+evaluator hands the same features to the policy, and ``+oracle_theta`` marks the agent id).
+In training the privileged dict is read on the trainer side only, before ``StripPrivileged``;
+the features travel in ``info["teacher_features"]`` and :class:`AppendTeacherFeatures` moves
+them onto the observation after the previous action, where the belief's features go.
 """
 
 from __future__ import annotations
@@ -57,32 +59,40 @@ def oracle_posterior(template: Posterior, spec, privileged: dict, first: bool) -
     return post
 
 
-class TeacherTheta(gym.Wrapper):
-    """Trainer side, inside ``StripPrivileged``: ``info["teacher_features"]`` = the true θ's
-    features of this step (nominal at a reset, as the belief's targets)."""
+class TeacherFeatures:
+    """The true θ's policy features of one step, in the format of the belief ``belief_name``
+    (its spec and its no-evidence posterior as the template)."""
 
-    def __init__(self, env: gym.Env, belief_name: str, env_id: str | None = None):
-        super().__init__(env)
+    def __init__(self, belief_name: str, env_id: str | None = None):
         from epistrap.belief.conditioning import blank_posterior, load
 
         belief = load(belief_name, obs_dim=None, env_id=env_id)
         self.belief_spec, self.template = belief.spec, blank_posterior(belief)
         self.width = int(policy_features(self.template).shape[1])
 
-    def _features(self, info: dict, first: bool) -> np.ndarray:
-        post = oracle_posterior(
-            self.template, self.belief_spec, info.get("privileged") or {}, first
-        )
+    def __call__(self, privileged: dict | None, first: bool) -> np.ndarray:
+        """``[F]`` from one env's ``info["privileged"]`` (``first``: at a reset: nominal)."""
+        post = oracle_posterior(self.template, self.belief_spec, privileged or {}, first)
         return policy_features(post)[0]
+
+
+class TeacherTheta(gym.Wrapper):
+    """Trainer side, inside ``StripPrivileged``: ``info["teacher_features"]`` = the true θ's
+    features of this step (nominal at a reset, as the belief's targets)."""
+
+    def __init__(self, env: gym.Env, belief_name: str, env_id: str | None = None):
+        super().__init__(env)
+        self.features = TeacherFeatures(belief_name, env_id)
+        self.width = self.features.width
 
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
-        info[TEACHER_KEY] = self._features(info, first=True)
+        info[TEACHER_KEY] = self.features(info.get("privileged"), first=True)
         return obs, info
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
-        info[TEACHER_KEY] = self._features(info, first=False)
+        info[TEACHER_KEY] = self.features(info.get("privileged"), first=False)
         return obs, reward, terminated, truncated, info
 
 

@@ -62,6 +62,7 @@ class Evaluation:
             if on is not None:
                 self.timing[name] = 0.0
         self.max_t = int(cfg.env.max_episode_steps)
+        self.oracle = bool(cfg.get("oracle_theta", False))
         self.dis_trigger = cfg.regime.get("dis_trigger", "kappa")
         self.dis_uncertainty = cfg.regime.get("dis_uncertainty", 0.2)
 
@@ -147,6 +148,8 @@ class Evaluation:
             self.timing["belief_s"] += tb - t0
             t0 = tb
         if act is None:
+            if self.oracle:  # evaluator-only: an RMA teacher reads the true θ (agents/oracle.py)
+                self.runner.see_privileged(*b.privileged_inputs())
             act = act_batch(self.runner, obs, self.act_dim)
         act, dis = self._choose(obs, act, stepped, post)
         act = b.shared_actions(act)  # rows another job simulates execute its actions
@@ -232,7 +235,10 @@ def policy_agent(actor, deterministic: bool):
     when it is one, else an epistrap actor module (``load_actor``) in a :class:`PolicyRunner`,
     whose ``memory()`` is its recurrent state."""
     if isinstance(actor, torch.nn.Module):
-        return RunnerAgent.of_actor(actor, deterministic, runner_cls=PolicyRunner)
+        runner_cls = PolicyRunner
+        if getattr(actor, "oracle_theta", False):  # an RMA teacher: the true θ's features
+            from epistrap.agents.oracle import OracleRunner as runner_cls
+        return RunnerAgent.of_actor(actor, deterministic, runner_cls=runner_cls)
     set_deterministic(check_agent(actor, "run_conditions"), deterministic)
     return actor
 

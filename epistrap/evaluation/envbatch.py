@@ -56,6 +56,9 @@ class EnvBatch:
         self.last: EnvStep | None = None
         self.last_act: np.ndarray | None = None
         self._reset_obs: np.ndarray | None = None
+        #: each row's last info["privileged"] and whether it is at a reset (oracle_theta only)
+        self.privileged: list[dict] = [{} for _ in range(self.n)]
+        self.at_reset = np.ones(self.n, dtype=bool)
 
     def _build(self, env_cfg, st) -> list:
         """The first condition x episode's env, validated against its model; the others are
@@ -77,6 +80,11 @@ class EnvBatch:
     @property
     def action_space(self):
         return self.envs[0].action_space
+
+    def privileged_inputs(self) -> tuple[list[dict], np.ndarray]:
+        """(each row's last ``info["privileged"]``, whether it is at a reset): what an RMA
+        teacher reads under ``oracle_theta`` (evaluator-only; never the agent's own input)."""
+        return self.privileged, self.at_reset.copy()
 
     def seeds(self) -> list[int]:
         return [episode_seed(self.seed, e) for _, e in self.jobs]
@@ -124,11 +132,15 @@ class EnvBatch:
     def reset(self) -> np.ndarray:
         self._build_rest()
         seeds = self.seeds()
-        obs = [env.reset(seed=s)[0] if own else None
-               for env, s, own in zip(self.envs, seeds, self._own, strict=True)]  # fmt: skip
+        obs = [None] * self.n
+        for i, (env, s, own) in enumerate(zip(self.envs, seeds, self._own, strict=True)):
+            if own:
+                obs[i], info = env.reset(seed=s)
+                self.privileged[i] = info.get("privileged") or {}
         for rows, src, src_rows in self._mirrors:
             for i, k in zip(rows, src_rows, strict=True):
-                obs[i] = src._reset_obs[k]
+                obs[i], self.privileged[i] = src._reset_obs[k], src.privileged[k]
+        self.at_reset[:] = True
         self._reset_obs = np.stack(obs)
         return self._reset_obs.copy()
 
@@ -142,7 +154,8 @@ class EnvBatch:
         self.simulated += len(stepping)
         for i in stepping:
             o, r, term, trunc, info = self.envs[i].step(act[i])
-            priv = info["privileged"]
+            priv = self.privileged[i] = info["privileged"]
+            self.at_reset[i] = False
             next_obs[i], reward[i], vx[i] = o, r, priv["vx"]
             if self._qpos is None:
                 self._qpos = np.zeros((n, len(priv["qpos"])))
@@ -175,5 +188,8 @@ class EnvBatch:
             for a in ("next_obs", "reward", "vx", "cost"):
                 getattr(out, a)[r] = getattr(last, a)[k]
             out.theta.update({int(i): last.theta[int(j)] for i, j in zip(r, k, strict=True)})
+            for i, j in zip(r, k, strict=True):
+                self.privileged[i] = src.privileged[j]
+            self.at_reset[r] = False
             self.ret[r], self.length[r] = src.ret[k], src.length[k]
             self.alive[r], self.fell[r] = src.alive[k], src.fell[k]

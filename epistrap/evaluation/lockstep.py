@@ -181,6 +181,10 @@ def run_lockstep(evals: list, shared: SharedPolicy, progress: bool = False,
         if not live:
             break
         t0 = time.perf_counter()
+        if evals[0].oracle:  # an RMA teacher's true θ, every job's rows (agents/oracle.py)
+            parts_of = [ev.batch.privileged_inputs() for ev in evals]
+            shared.agent.see_privileged([p for rows, _ in parts_of for p in rows],
+                                        np.concatenate([f for _, f in parts_of]))  # fmt: skip
         act = shared.act(np.concatenate(obs))
         share = (time.perf_counter() - t0) / shared.n
         parts: dict[int, object] = {}

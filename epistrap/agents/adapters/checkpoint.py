@@ -60,6 +60,10 @@ class RunnerAgent:
     def act(self, obs: np.ndarray) -> np.ndarray:
         return self.runner.act(obs)
 
+    def see_privileged(self, privileged: list[dict], first: np.ndarray) -> None:
+        """The true θ of each row for the next ``act`` (an OracleRunner's; evaluator-only)."""
+        self.runner.see_privileged(privileged, first)
+
     def memory(self) -> np.ndarray | None:
         state = self.runner.state
         if not state:
@@ -68,15 +72,21 @@ class RunnerAgent:
 
 
 def load(
-    value, env: EnvInfo, deterministic: bool = True, runner_cls=None
+    value, env: EnvInfo, deterministic: bool = True, runner_cls=None, oracle_theta: bool = False
 ) -> tuple[LoadedAgent, object, dict]:
     """(the agent, its actor module, the checkpoint dict) of a ``checkpoint=`` value; the
     agent id is :func:`epistrap.paths.resolve_checkpoint`'s, the κ cache key the file's sha1;
-    ``runner_cls``: the runner (default :class:`~epistrap.agents.rollout.PolicyRunner`)."""
+    ``runner_cls``: the runner (default :class:`~epistrap.agents.rollout.PolicyRunner`);
+    ``oracle_theta``: an RMA teacher read with the true θ (:mod:`epistrap.agents.oracle`)."""
     from epistrap.agents.rollout import load_actor
     from epistrap.paths import file_sha1, resolve_checkpoint
 
     path, agent_id = resolve_checkpoint(value)
-    actor, _, ckpt = load_actor(path, env.obs_shape[0], env.gym_id)
+    actor, _, ckpt = load_actor(path, env.obs_shape[0], env.gym_id, oracle_theta=oracle_theta)
+    key, source = file_sha1(path), str(path)
+    if oracle_theta:
+        from epistrap.agents.oracle import ORACLE_SUFFIX, OracleRunner
+
+        runner_cls, agent_id, key = OracleRunner, agent_id + ORACLE_SUFFIX, key + ORACLE_SUFFIX
     agent = RunnerAgent.of_actor(actor, deterministic, runner_cls)
-    return LoadedAgent(agent, agent_id, file_sha1(path), str(path)), actor, ckpt
+    return LoadedAgent(agent, agent_id, key, source), actor, ckpt
