@@ -15,7 +15,6 @@ per batch, columns :data:`epistrap.contracts.TRAIN_LOG_COLUMNS` plus any a hook 
 from __future__ import annotations
 
 import json
-import random
 import signal
 import time
 from collections.abc import Iterator
@@ -43,6 +42,7 @@ from epistrap.agents.signals import StopSignals, TrainingInterrupted, worker_env
 from epistrap.agents.smoothness import minibatch_loc, temporal_smoothness
 from epistrap.agents.torchrl_env import env_factory, make_train_env
 from epistrap.agents.trainer_state import CheckpointMixin
+from epistrap.agents.validate import seed_everything, validate_agent
 from epistrap.envs import half_names
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
 from epistrap.utils.versions import package_versions
@@ -68,54 +68,6 @@ def trainer_class(agent_cfg: Any) -> type:
     if name not in TRAINERS:
         raise EpistrapError(f"agent.trainer={name!r}: expected one of {', '.join(TRAINERS)}")
     return TRAINERS[name]
-
-
-def seed_everything(seed: int) -> None:
-    random.seed(seed)
-    np.random.seed(seed)
-    torch.manual_seed(seed)
-
-
-def validate_agent(a: DictConfig, seed: int = 0) -> None:
-    if seed < 0:
-        raise EpistrapError(f"seed={seed}: must be >= 0")
-    for key in ("total_frames", "num_envs", "rollout_len", "epochs", "num_minibatches", "seq_len"):
-        if int(a[key]) < 1:
-            raise EpistrapError(f"agent.{key}={a[key]}: must be >= 1")
-    if a.recurrent and a.rollout_len % a.seq_len:
-        raise EpistrapError(
-            f"agent.seq_len={a.seq_len}: must divide agent.rollout_len={a.rollout_len}"
-        )
-    n_items = a.num_envs * (a.rollout_len // a.seq_len if a.recurrent else a.rollout_len)
-    if a.num_minibatches > n_items:
-        raise EpistrapError(
-            f"agent.num_minibatches={a.num_minibatches}: more than the {n_items} items per batch"
-        )
-    if a.get("impl", "fused") not in ("fused", "torchrl"):
-        raise EpistrapError(f"agent.impl={a.impl!r}: expected fused or torchrl")
-    if a.collector not in ("sync", "async"):
-        raise EpistrapError(f"agent.collector={a.collector!r}: expected sync or async")
-    if a.lr <= 0:
-        raise EpistrapError(f"agent.lr={a.lr}: must be > 0")
-    if a.get("belief_teacher", False) and not a.get("belief_input", ""):
-        raise EpistrapError(
-            "agent.belief_teacher=true: needs agent.belief_input (the belief whose feature "
-            "columns the true θ is written in)"
-        )
-    if not float(a.get("fall_penalty", 0.0)) >= 0:
-        raise EpistrapError(f"agent.fall_penalty={a.get('fall_penalty')}: must be >= 0")
-    if not 0.0 < float(a.gamma) < 1.0:
-        raise EpistrapError(f"agent.gamma={a.gamma}: must be in (0, 1)")
-    smooth = float(a.get("smooth_coeff", 0.0))
-    if not smooth >= 0:
-        raise EpistrapError(f"agent.smooth_coeff={a.get('smooth_coeff')}: must be >= 0")
-    if smooth > 0 and not a.recurrent:
-        raise EpistrapError(
-            f"agent.smooth_coeff={smooth}: needs a recurrent agent (its minibatches are "
-            "sequences; an MLP agent's are shuffled frames)"
-        )
-    if str(a.device).startswith("cuda") and not torch.cuda.is_available():
-        raise EpistrapError(f"agent.device={a.device!r}: torch sees no CUDA device on this machine")
 
 
 @register_trainer("ppo")

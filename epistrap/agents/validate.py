@@ -1,0 +1,61 @@
+"""The checks an ``agent`` config passes before :class:`~epistrap.agents.trainer.PPOTrainer`
+builds anything (each bad value a one-line :class:`~epistrap.utils.EpistrapError` naming it),
+and the seeding every run starts from."""
+
+from __future__ import annotations
+
+import random
+
+import numpy as np
+import torch
+from omegaconf import DictConfig
+
+from epistrap.utils import EpistrapError
+
+
+def seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def validate_agent(a: DictConfig, seed: int = 0) -> None:
+    if seed < 0:
+        raise EpistrapError(f"seed={seed}: must be >= 0")
+    for key in ("total_frames", "num_envs", "rollout_len", "epochs", "num_minibatches", "seq_len"):
+        if int(a[key]) < 1:
+            raise EpistrapError(f"agent.{key}={a[key]}: must be >= 1")
+    if a.recurrent and a.rollout_len % a.seq_len:
+        raise EpistrapError(
+            f"agent.seq_len={a.seq_len}: must divide agent.rollout_len={a.rollout_len}"
+        )
+    n_items = a.num_envs * (a.rollout_len // a.seq_len if a.recurrent else a.rollout_len)
+    if a.num_minibatches > n_items:
+        raise EpistrapError(
+            f"agent.num_minibatches={a.num_minibatches}: more than the {n_items} items per batch"
+        )
+    if a.get("impl", "fused") not in ("fused", "torchrl"):
+        raise EpistrapError(f"agent.impl={a.impl!r}: expected fused or torchrl")
+    if a.collector not in ("sync", "async"):
+        raise EpistrapError(f"agent.collector={a.collector!r}: expected sync or async")
+    if a.lr <= 0:
+        raise EpistrapError(f"agent.lr={a.lr}: must be > 0")
+    if a.get("belief_teacher", False) and not a.get("belief_input", ""):
+        raise EpistrapError(
+            "agent.belief_teacher=true: needs agent.belief_input (the belief whose feature "
+            "columns the true θ is written in)"
+        )
+    if not float(a.get("fall_penalty", 0.0)) >= 0:
+        raise EpistrapError(f"agent.fall_penalty={a.get('fall_penalty')}: must be >= 0")
+    if not 0.0 < float(a.gamma) < 1.0:
+        raise EpistrapError(f"agent.gamma={a.gamma}: must be in (0, 1)")
+    smooth = float(a.get("smooth_coeff", 0.0))
+    if not smooth >= 0:
+        raise EpistrapError(f"agent.smooth_coeff={a.get('smooth_coeff')}: must be >= 0")
+    if smooth > 0 and not a.recurrent:
+        raise EpistrapError(
+            f"agent.smooth_coeff={smooth}: needs a recurrent agent (its minibatches are "
+            "sequences; an MLP agent's are shuffled frames)"
+        )
+    if str(a.device).startswith("cuda") and not torch.cuda.is_available():
+        raise EpistrapError(f"agent.device={a.device!r}: torch sees no CUDA device on this machine")
