@@ -1,7 +1,8 @@
 """The κ proxy of paper Sec. 2.2: κ = σ_θ + σ_s (Eq. kappa_approx), batched over N envs.
 
-Formula functions (pure, vectorised) and :class:`KappaEstimator`, which owns the frozen
-bootstrapped ensemble (``ensemble.py``) and the streaming features (``features.py``).
+:class:`KappaEstimator` owns the frozen bootstrapped ensemble (``ensemble.py``) and the
+streaming features (``features.py``) and applies the formulas of ``formulas.py`` (re-exported
+here, with the config checks of ``validate.py``).
 
 MSE units and dims (documented choice). ``MSE_t`` (Eq. MSE_ensemble) is computed as
 ``(1/M) Σ_m Σ_{j ∈ selected} ((f_m,j − Δo_j) / s_j)²`` with ``s_j`` the pre-training std of Δo_j,
@@ -39,152 +40,27 @@ from typing import Any
 import numpy as np
 import torch
 
-from epistrap.config import KappaConfig
 from epistrap.kappa.ensemble import BatchedEnsemble
 from epistrap.kappa.features import FeatureHistory, buffer_features
+from epistrap.kappa.formulas import (  # noqa: F401 (re-exported: the estimator's vocabulary)
+    _EPS,
+    MAD_TO_SD,
+    MSE_DIMS,
+    NOISE_FLOORS,
+    SIGMA_THETA_VARIANTS,
+    STANDARDISE,
+    kappa,
+    per_dim_score,
+    sigma_s,
+    sigma_theta,
+)
 from epistrap.kappa.registry import (
     estimator_class,
     estimator_from_state_dict,
-    estimator_names,
     register_estimator,
 )
+from epistrap.kappa.validate import as_kappa_config, validate_kappa_config  # noqa: F401
 from epistrap.utils import EpistrapError
-
-MSE_DIMS = ("observed", "all")
-#: σ_θ variants (``kappa.sigma_theta``): what per-dim quantity is standardised against the buffer
-SIGMA_THETA_VARIANTS = ("paper", "nll", "epistemic")
-NOISE_FLOORS = ("oob", "in_bag", "holdout")
-STANDARDISE = ("moments", "robust")
-MAD_TO_SD = 1.4826  # 1 / Φ⁻¹(3/4): the MAD of a Gaussian times this is its standard deviation
-_EPS = 1e-12
-
-
-# ------------------------------------------------------------------------- formulas
-def sigma_theta(mse, mu0, sigma0, clip_c: float = 5.0):
-    """Eq. (sigma_theta): ``clip((MSE_t − μ0)/σ0, 0, C) / C`` ∈ [0, 1]. A non-positive σ0 (a
-    constant baseline error) gives 0 rather than a division by zero."""
-    mse, mu0, sigma0 = np.asarray(mse, float), np.asarray(mu0, float), np.asarray(sigma0, float)
-    ok = sigma0 > _EPS
-    z = (mse - mu0) / np.where(ok, sigma0, 1.0) * ok
-    return _scalar_or_array(np.minimum(np.maximum(z, 0.0), clip_c) / clip_c)
-
-
-def sigma_s(po, delay_steps, c_tau: float = 0.3, active=True):
-    """Eq. (sigma_s): ``PO + Delay·(1 + PO)`` with ``Delay = clip(c_τ·τ, 0, 1)``; 0 where the
-    stressor is not active (before onset). PO = d_masked/d_total ∈ [0, 1], so σ_s ∈ [0, 3]."""
-    po, tau = np.asarray(po, float), np.asarray(delay_steps, float)
-    delay = np.clip(c_tau * tau, 0.0, 1.0)
-    return _scalar_or_array(np.where(np.asarray(active, bool), po + delay * (1.0 + po), 0.0))
-
-
-def kappa(sigma_theta_value, sigma_s_value):
-    """Eq. (kappa_approx): ``κ = σ_θ + σ_s`` ∈ [0, 4] (entropy-additive bound, App. A)."""
-    return _scalar_or_array(np.asarray(sigma_theta_value, float) + np.asarray(sigma_s_value, float))
-
-
-def _scalar_or_array(x: np.ndarray):
-    return float(x) if np.ndim(x) == 0 else x
-
-
-# ----------------------------------------------------------------------- validation
-def as_kappa_config(cfg: Any) -> KappaConfig:
-    """A KappaConfig from itself, a dict or an OmegaConf node (Hydra's composed ``cfg.kappa``)."""
-    if isinstance(cfg, KappaConfig):
-        return cfg
-    try:
-        from omegaconf import OmegaConf
-
-        if OmegaConf.is_config(cfg):
-            cfg = OmegaConf.to_container(cfg, resolve=True)
-    except ImportError:  # pragma: no cover - omegaconf is a dependency
-        pass
-    if not isinstance(cfg, Mapping):
-        raise EpistrapError(f"kappa config must be a mapping, got {type(cfg).__name__}")
-    known = {f.name for f in dataclasses.fields(KappaConfig)}
-    unknown = [k for k in cfg if k not in known and not str(k).startswith("_")]
-    if unknown:
-        raise EpistrapError(f"unknown kappa config key {unknown[0]!r}")
-    return KappaConfig(**{k: v for k, v in cfg.items() if k in known})
-
-
-def validate_kappa_config(cfg: Any) -> KappaConfig:
-    """Value checks a type cannot express; raises EpistrapError naming the bad value."""
-    cfg = as_kappa_config(cfg)
-    checks = [
-        (
-            cfg.name in estimator_names(),
-            f"kappa.name must be one of {'|'.join(estimator_names())}, got {cfg.name!r}",
-        ),
-        (cfg.members >= 1, f"kappa.members (ensemble size M) must be >= 1, got {cfg.members}"),
-        (cfg.hidden >= 1, f"kappa.hidden must be >= 1, got {cfg.hidden}"),
-        (cfg.t_pre >= 3, f"kappa.t_pre must be >= 3 (acc_t needs two past steps), got {cfg.t_pre}"),
-        (cfg.clip_c > 0, f"kappa.clip_c (clip ceiling C) must be > 0, got {cfg.clip_c}"),
-        (cfg.c_tau >= 0, f"kappa.c_tau must be >= 0, got {cfg.c_tau}"),
-        (
-            cfg.sigma_theta in SIGMA_THETA_VARIANTS,
-            f"kappa.sigma_theta must be one of {'|'.join(SIGMA_THETA_VARIANTS)}, "
-            f"got {cfg.sigma_theta!r}",
-        ),
-        (
-            cfg.mse_dims in MSE_DIMS,
-            f"kappa.mse_dims must be one of {'|'.join(MSE_DIMS)}, got {cfg.mse_dims!r}",
-        ),
-        (
-            cfg.noise_floor in NOISE_FLOORS,
-            f"kappa.noise_floor must be one of {'|'.join(NOISE_FLOORS)}, got {cfg.noise_floor!r}",
-        ),
-        (0 < cfg.holdout_frac < 1, f"kappa.holdout_frac must be in (0, 1), got {cfg.holdout_frac}"),
-        (
-            cfg.standardise in STANDARDISE,
-            f"kappa.standardise must be one of {'|'.join(STANDARDISE)}, got {cfg.standardise!r}",
-        ),
-        (cfg.epochs >= 1, f"kappa.epochs must be >= 1, got {cfg.epochs}"),
-        (cfg.lr > 0, f"kappa.lr must be > 0, got {cfg.lr}"),
-        (cfg.batch_size >= 1, f"kappa.batch_size must be >= 1, got {cfg.batch_size}"),
-        (cfg.online_lr > 0, f"kappa.online_lr must be > 0, got {cfg.online_lr}"),
-        (cfg.online_steps >= 0, f"kappa.online_steps must be >= 0, got {cfg.online_steps}"),
-        (cfg.online_buffer >= 1, f"kappa.online_buffer must be >= 1, got {cfg.online_buffer}"),
-        (
-            0 < cfg.online_mask_prob <= 1,
-            f"kappa.online_mask_prob must be in (0, 1], got {cfg.online_mask_prob}",
-        ),
-    ]
-    for ok, msg in checks:
-        if not ok:
-            raise EpistrapError(msg)
-    return cfg
-
-
-def per_dim_score(mean, var, yn, variant: str = "paper", weights=None):
-    """Per-transition per-dim surprise ``[B, d]`` from member means and variances ``[M, B, d]``
-    (normalised units) and the observed ``yn [B, d]``; ``weights [M, B, 1]`` average the members
-    (default uniform). σ_θ standardises its sum over the selected dims against the buffer.
-
-    - ``paper``: squared error, member mean (Eq. MSE_ensemble).
-    - ``nll``: negative log-likelihood of yn under the ensemble's moment-matched Gaussian
-      N(μ̄, σ̄²_ale + σ²_epi) — noise within the predicted variance is not surprise.
-    - ``epistemic``: ``log(1 + σ²_epi / σ̄²_ale)``, MaxInfoRL's information gain per dim: member
-      disagreement relative to the predicted noise; yn does not enter.
-    """
-    mean, var, yn = np.asarray(mean, float), np.asarray(var, float), np.asarray(yn, float)
-    w = (
-        np.full(mean.shape[:2] + (1,), 1.0 / mean.shape[0])
-        if weights is None
-        else np.asarray(weights, float)
-    )
-    if variant == "paper":
-        return (((mean - yn) ** 2) * w).sum(0)
-    mu = (mean * w).sum(0)
-    ale = np.maximum((var * w).sum(0), 1e-8)
-    epi = (((mean - mu) ** 2) * w).sum(0)
-    if variant == "nll":
-        total = ale + epi
-        return 0.5 * (np.log(2 * np.pi * total) + (yn - mu) ** 2 / total)
-    if variant == "epistemic":
-        return np.log1p(epi / ale)
-    raise EpistrapError(
-        f"kappa.sigma_theta must be one of {'|'.join(SIGMA_THETA_VARIANTS)}, got {variant!r}"
-    )
 
 
 # ------------------------------------------------------------------------ estimator
