@@ -346,6 +346,10 @@ class AgentConfig:
     #: belief_input's feature format instead of the belief's posterior; a teacher checkpoint
     #: cannot be evaluated: resume it with belief_teacher=false to fine-tune onto the belief
     belief_teacher: bool = False
+    #: the belief's (or teacher's) feature columns through the running observation normaliser
+    #: (true, as before) or as they are (false: they are already O(1); a column that is rarely
+    #: non-zero gets a tiny running std, so its rare value lands on the ±10 clip)
+    norm_features: bool = True
     #: with resume=: the checkpoint's policy may read fewer inputs (e.g. robust_single without
     #: the belief): its weights for them are kept, the new inputs (appended at the end) start at
     #: zero weight, so the run starts from the old policy's behaviour (epistrap.agents.widen)

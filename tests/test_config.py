@@ -29,6 +29,8 @@ TRAIN_PRESETS = (
     "robust_single_joint",
     "belief_rma_teacher_scratch",
     "belief_rma_scratch",
+    "belief_rma_teacher_raw",
+    "belief_rma_raw",
 )
 
 

@@ -81,3 +81,40 @@ def test_return_scaler_divides_by_the_std_of_the_discounted_return():
         twin(nxt, torch.zeros_like(nxt, dtype=torch.bool)).numpy(),
         scaler(nxt, torch.zeros_like(nxt, dtype=torch.bool)).numpy(),
     )
+
+
+def test_raw_tail_columns_pass_unnormalised_and_the_rest_are_normalised():
+    norm = RunningObsNorm(5, raw_tail=2)
+    x = torch.randn(1000, 5) * 3.0 + 7.0
+    norm.update(x)
+    z = norm(x)
+    torch.testing.assert_close(z[:, 3:], x[:, 3:])  # the features, as they are
+    assert z[:, :3].mean(0).abs().max() < 0.05 and (z[:, :3].std(0) - 1).abs().max() < 0.05
+    assert set(norm.state_dict()) == set(RunningObsNorm(5).state_dict())
+
+
+def test_norm_features_false_trains_and_leaves_the_teacher_columns_raw(tmp_path):
+    from epistrap.agents.checkpoint import load_checkpoint
+    from epistrap.compose import compose_config
+    from epistrap.train import train
+    from epistrap.utils import EpistrapError
+
+    base = ["+randomize=grid_single", "agent.prev_action=true", "agent.num_envs=2",
+            "agent.rollout_len=64", "progress=false", "agent.collector=sync",
+            "agent.total_frames=128", "agent.norm_features=false"]  # fmt: skip
+    with pytest.raises(EpistrapError, match="norm_features=false: needs agent.belief_input"):
+        train(compose_config("train", base), tmp_path / "bad")
+    cfg = compose_config(
+        "train", [*base, "agent.belief_input=walker2d", "agent.belief_teacher=true"]
+    )
+    train(cfg, tmp_path / "run")
+    from epistrap.agents.rollout import load_actor
+
+    actor, _, _ = load_actor(tmp_path / "run" / "checkpoint.pt", 17, oracle_theta=True)
+    norm = actor.module[0].module[0].module
+    assert norm.raw_tail == 32 and load_checkpoint(tmp_path / "run" / "checkpoint.pt")
+    ckpt = tmp_path / "run" / "checkpoint.pt"
+    resumed = [*base, "agent.belief_input=walker2d", "agent.norm_features=true",
+               "agent.total_frames=256", f"resume={ckpt}"]  # fmt: skip
+    with pytest.raises(EpistrapError, match="trained with agent.norm_features=False"):
+        train(compose_config("train", resumed), tmp_path / "resumed")

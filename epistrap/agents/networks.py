@@ -120,12 +120,23 @@ class Agent:
         return get_primers_from_module(module if module is not None else self.policy, warn=False)
 
 
+def feature_width(agent_cfg: Any) -> int:
+    """The number of belief (or teacher) feature columns at the end of the policy's input."""
+    name = str(agent_cfg.get("belief_input", "") or "")
+    if not name:
+        return 0
+    from epistrap.belief.conditioning import load, n_features
+
+    return int(n_features(load(name, obs_dim=None)))
+
+
 def build_agent(agent_cfg: Any, obs_dim: int, action_spec) -> Agent:
     """Actor and critic for ``agent_cfg`` (recurrent with ``agent.memory`` or plain MLPs)."""
     act_dim = action_spec.shape[-1]
     recurrent = bool(agent_cfg.recurrent)
     cells = list(agent_cfg.mlp_hidden)
-    obs_norm = RunningObsNorm(obs_dim) if agent_cfg.normalize_obs else nn.Identity()
+    raw = 0 if agent_cfg.get("norm_features", True) else feature_width(agent_cfg)
+    obs_norm = RunningObsNorm(obs_dim, raw_tail=raw) if agent_cfg.normalize_obs else nn.Identity()
     norm = TensorDictModule(obs_norm, in_keys=["observation"], out_keys=["observation_norm"])
     mem_a, mem_c, a_in, c_in, a_dim = _memories(agent_cfg, obs_dim, recurrent)
     # built in this order (actor memory, critic memory, actor head, critic head): the seed's

@@ -22,15 +22,20 @@ class RunningObsNorm(nn.Module):
     with the sync collector a batch is scored with the normalisation that collected it (with
     ``collector=async`` the worker may run one weight version, stats included, behind)."""
 
-    def __init__(self, dim: int, clip: float = 10.0, eps: float = 1e-8):
+    def __init__(self, dim: int, clip: float = 10.0, eps: float = 1e-8, raw_tail: int = 0):
         super().__init__()
-        self.clip, self.eps = clip, eps
+        # raw_tail: the last columns pass as they are (agent.norm_features=false; their
+        # statistics are still kept, so the state dict is the same either way)
+        self.clip, self.eps, self.raw_tail = clip, eps, int(raw_tail)
         self.register_buffer("mean", torch.zeros(dim))
         self.register_buffer("var", torch.ones(dim))
         self.register_buffer("count", torch.tensor(1e-4))
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return ((obs - self.mean) / torch.sqrt(self.var + self.eps)).clamp(-self.clip, self.clip)
+        z = ((obs - self.mean) / torch.sqrt(self.var + self.eps)).clamp(-self.clip, self.clip)
+        if self.raw_tail:
+            z = torch.cat([z[..., : -self.raw_tail], obs[..., -self.raw_tail :]], -1)
+        return z
 
     @torch.no_grad()
     def update(self, x: torch.Tensor) -> None:

@@ -67,6 +67,12 @@ class CheckpointMixin:
                 f"resume={source}: checkpoint was written by trainer {trainer!r}, "
                 f"this run uses {self.a.get('trainer') or 'ppo'!r}"
             )
+        norm = bool(state.get("config", {}).get("agent", {}).get("norm_features", True))
+        if norm != bool(self.a.get("norm_features", True)):  # same weights, other inputs
+            raise EpistrapError(
+                f"resume={source}: checkpoint was trained with agent.norm_features={norm}, "
+                f"this run sets {not norm}: set agent.norm_features={norm}"
+            )
         try:
             self.agent.actor.load_state_dict(state["actor"])
             self.agent.critic.load_state_dict(state["critic"])

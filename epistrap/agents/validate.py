@@ -40,11 +40,7 @@ def validate_agent(a: DictConfig, seed: int = 0) -> None:
         raise EpistrapError(f"agent.collector={a.collector!r}: expected sync or async")
     if a.lr <= 0:
         raise EpistrapError(f"agent.lr={a.lr}: must be > 0")
-    if a.get("belief_teacher", False) and not a.get("belief_input", ""):
-        raise EpistrapError(
-            "agent.belief_teacher=true: needs agent.belief_input (the belief whose feature "
-            "columns the true θ is written in)"
-        )
+    _validate_belief_inputs(a)
     if not float(a.get("fall_penalty", 0.0)) >= 0:
         raise EpistrapError(f"agent.fall_penalty={a.get('fall_penalty')}: must be >= 0")
     if not 0.0 < float(a.gamma) < 1.0:
@@ -59,3 +55,19 @@ def validate_agent(a: DictConfig, seed: int = 0) -> None:
         )
     if str(a.device).startswith("cuda") and not torch.cuda.is_available():
         raise EpistrapError(f"agent.device={a.device!r}: torch sees no CUDA device on this machine")
+
+
+def _validate_belief_inputs(a: DictConfig) -> None:
+    """Options that act on the belief's feature columns need ``agent.belief_input``."""
+    if a.get("belief_input", ""):
+        return
+    if a.get("belief_teacher", False):
+        raise EpistrapError(
+            "agent.belief_teacher=true: needs agent.belief_input (the belief whose feature "
+            "columns the true θ is written in)"
+        )
+    if not a.get("norm_features", True):
+        raise EpistrapError(
+            "agent.norm_features=false: needs agent.belief_input (the feature columns it leaves "
+            "unnormalised)"
+        )

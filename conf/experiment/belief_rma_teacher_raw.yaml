@@ -1,0 +1,33 @@
+# @package _global_
+# The belief-conditioned agent, sixth design (#21): the fifth (experiment=belief_rma_teacher_scratch,
+# RMA phase 1 from scratch) with the feature columns left out of the running observation
+# normaliser (agent.norm_features=false: rare one-hot columns got tiny stds there). The fifth:
+# RMA phase 1 as Kumar et al. (2021) run it,
+# from scratch: LSTM-PPO that reads the *true* θ of each step (agent.belief_teacher, in the
+# belief's feature format: epistrap/belief/teacher.py) from its first frame, under the same
+# randomisation, loss options and 4M frames as `robust_single`. The third design
+# (experiment=belief_rma_teacher) instead widened the shipped robust_single, whose weights
+# had already learnt to walk without θ. Training-only (its checkpoint reads the privileged θ);
+# phase 2 is experiment=belief_rma_scratch.
+#   epistrap train experiment=belief_rma_teacher_raw
+defaults:
+  - /randomize: grid_single
+  - override /env: walker2d
+  - override /agent: lstm_ppo
+experiment:
+  name: belief_rma_teacher_raw
+agent:
+  total_frames: 4000000
+  num_envs: 16
+  rollout_len: 128
+  collector: async
+  checkpoint_interval: 100000
+  keep_checkpoints: false
+  prev_action: true
+  belief_input: walker2d
+  belief_teacher: true
+  norm_features: false
+  smooth_coeff: 1.0
+  fall_penalty: 200.0
+  gamma: 0.995
+seed: 0
