@@ -37,13 +37,20 @@ from pathlib import Path
 import pandas as pd
 
 from epistrap import paths
+from epistrap.ship_checks import (  # noqa: F401  (re-exported)
+    RUN_FILES,
+    check_run_dir,
+    check_seed,
+    find_candidates,
+    resolve_target,
+    write_average,
+)
 from epistrap.utils import EpistrapError, atomic_write_csv
 
 CONDITIONS = ("C1", "C2", "C3")
 #: the committed rule's defaults (RULE.md)
 VALIDATION_SEED, EPISODES, MIN_R_C1 = 1000, 10, 3000.0
 #: files a run dir must hold to be shipped (train_episodes.csv is optional)
-RUN_FILES = ("summary.json", "train_log.csv", ".hydra/config.yaml", ".hydra/overrides.yaml")
 SCORE_COLUMNS = [
     "checkpoint", "frames", "R_C1", "R_C2", "R_C3", "loss_C2", "loss_C3",
     "fell_C1", "fell_C2", "fell_C3", "score",
@@ -148,77 +155,6 @@ def choose(table: pd.DataFrame, min_r_c1: float = MIN_R_C1) -> tuple[pd.DataFram
 
 
 # ---------------------------------------------------------------------------- the inputs
-def find_candidates(run_dir: Path) -> list[Path]:
-    """``RUN_DIR/checkpoints/frames_*.pt`` (``agent.keep_checkpoints=true``) by name, then
-    ``RUN_DIR/checkpoint.pt``: those that exist."""
-    run_dir = Path(run_dir)
-    found = sorted((run_dir / "checkpoints").glob("frames_*.pt"))
-    last = run_dir / "checkpoint.pt"
-    return [*found, last] if last.is_file() else found
-
-
-def write_average(run_dir: Path, k: int) -> Path:
-    """``RUN_DIR/checkpoints/average_last<K>_<frames>.pt``: the weight average of the last ``k``
-    kept checkpoints (:func:`epistrap.agents.checkpoint.average_checkpoints`), written
-    atomically; one-line errors for k < 2 or fewer kept checkpoints."""
-    from epistrap.agents.checkpoint import average_checkpoints, save_checkpoint
-
-    kept = sorted((Path(run_dir) / "checkpoints").glob("frames_*.pt"))
-    if k < 2 or len(kept) < k:
-        raise EpistrapError(
-            f"--average-last {k}: needs 2 <= K <= the run's kept checkpoints ({len(kept)} in "
-            f"{Path(run_dir) / 'checkpoints'}; train with agent.keep_checkpoints=true)"
-        )
-    state = average_checkpoints(kept[-k:])
-    path = Path(run_dir) / "checkpoints" / f"average_last{k}_{int(state['frames']):08d}.pt"
-    state.pop("format", None)
-    return save_checkpoint(path, **state)
-
-
-def resolve_target(name: str, seed_of_family: int | None = None) -> tuple[str, int | None, str]:
-    """``NAME`` / ``NAME@SEED`` (+ ``--seed-of-family``) -> (family, seed or None, agent id as
-    written to the ``agent`` column). Unknown names are a one-line error listing the valid ones."""
-    family, seed = paths.split_agent(name)
-    if family not in paths.AGENTS:
-        raise EpistrapError(
-            f"unknown agent name {name!r} (valid: {', '.join(paths.AGENTS)}; "
-            f"NAME{paths.SEED_SEP}SEED or --seed-of-family S for another training seed)"
-        )
-    if seed_of_family is not None:
-        if seed_of_family < 0:
-            raise EpistrapError(f"--seed-of-family {seed_of_family}: must be >= 0")
-        if seed is not None and seed != seed_of_family:
-            raise EpistrapError(
-                f"{name} and --seed-of-family {seed_of_family} name two different seeds"
-            )
-        seed = seed_of_family
-    return family, seed, paths.agent_id(family, seed)
-
-
-def check_run_dir(run_dir: Path) -> None:
-    if not run_dir.is_dir():
-        raise EpistrapError(f"run dir {str(run_dir)!r} does not exist")
-    missing = [f for f in RUN_FILES if not (run_dir / f).is_file()]
-    if missing:
-        raise EpistrapError(
-            f"run dir {str(run_dir)!r} lacks {', '.join(missing)} "
-            "(not an `epistrap train` run dir?)"
-        )
-    try:
-        summary = json.loads((run_dir / "summary.json").read_text())
-        columns = set(pd.read_csv(run_dir / "train_log.csv", nrows=0).columns)
-    except (OSError, ValueError) as e:
-        raise EpistrapError(
-            f"run dir {str(run_dir)!r}: unreadable summary.json or train_log.csv "
-            f"({type(e).__name__})"
-        ) from None
-    if not isinstance(summary, dict) or "frames" not in columns:
-        raise EpistrapError(
-            f"run dir {str(run_dir)!r}: summary.json is not an object or train_log.csv has no "
-            "frames column"
-        )
-
-
 def _expected_env(overrides: Sequence[str]):
     """(env config the shipped agent is evaluated on, its observation size)."""
     from epistrap.envs import make_env
@@ -261,25 +197,6 @@ def check_candidates(checkpoints: Sequence[Path], overrides: Sequence[str] = ())
             seen.add(digest)
             out[Path(p)] = ckpt
     return out
-
-
-def check_seed(family: str, seed: int | None, name: str, trained_seed) -> None:
-    """The run's training seed must be the one it is shipped as: ``NAME@S`` is seed S; a plain
-    ``NAME`` is the family's default seed (its folder's summary.json ``seed``) when shipped."""
-    if not isinstance(trained_seed, int):
-        return
-    if seed is not None and trained_seed != seed:
-        raise EpistrapError(
-            f"the checkpoint was trained with seed {trained_seed}, not {seed}: ship it as "
-            f"{family}{paths.SEED_SEP}{trained_seed}"
-        )
-    default = paths.default_seed(family)
-    if seed is None and default is not None and trained_seed != default:
-        raise EpistrapError(
-            f"{name}'s shipped default seed is {default}; the checkpoint was trained with seed "
-            f"{trained_seed}: ship it as {family}{paths.SEED_SEP}{trained_seed} "
-            f"(or --seed-of-family {trained_seed})"
-        )
 
 
 # ------------------------------------------------------------------------------ shipping
