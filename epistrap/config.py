@@ -350,6 +350,10 @@ class AgentConfig:
     #: (true, as before) or as they are (false: they are already O(1); a column that is rarely
     #: non-zero gets a tiny running std, so its rare value lands on the ±10 clip)
     norm_features: bool = True
+    #: from scratch: the weights that read the feature columns start at zero, so the fresh
+    #: policy first learns as one without them (widen_inputs's start without a checkpoint;
+    #: epistrap.agents.widen.zero_feature_inputs); a resume keeps the checkpoint's weights
+    zero_features: bool = False
     #: with resume=: the checkpoint's policy may read fewer inputs (e.g. robust_single without
     #: the belief): its weights for them are kept, the new inputs (appended at the end) start at
     #: zero weight, so the run starts from the old policy's behaviour (epistrap.agents.widen)

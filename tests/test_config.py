@@ -30,6 +30,7 @@ TRAIN_PRESETS = (
     "belief_rma_teacher_scratch",
     "belief_rma_scratch",
     "belief_rma_teacher_raw",
+    "belief_rma_teacher_zero",
     "belief_rma_raw",
 )
 

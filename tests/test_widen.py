@@ -80,3 +80,24 @@ def test_widening_a_wider_or_different_checkpoint_is_a_one_line_error(narrow, tm
     odd = {**ckpt, "actor": {k: v for k, v in ckpt["actor"].items() if k != first}}
     with pytest.raises(EpistrapError, match="differs in more than its input width"):
         widen_checkpoint(odd, *args, trainer.obs_dim)
+
+
+def test_zero_features_starts_a_fresh_policy_blind_to_the_feature_columns(tmp_path):
+    feats = ["agent.belief_input=walker2d", "agent.belief_teacher=true", "agent.total_frames=256"]
+    with pytest.raises(EpistrapError, match="zero_features=true: needs agent.belief_input"):
+        make_trainer(compose_config("train", [*BASE, "agent.zero_features=true"]), tmp_path / "b")
+    for zero in (True, False):
+        cfg = compose_config("train", [*BASE, *feats, f"agent.zero_features={zero}"])
+        trainer = make_trainer(cfg, tmp_path / f"z{zero}")
+        rng = np.random.default_rng(0)
+        a, b = PolicyRunner(trainer.agent.actor.eval(), 2), PolicyRunner(trainer.agent.actor, 2)
+        same = True
+        for _ in range(5):  # the memories carry the inputs: a whole sequence
+            obs = rng.normal(size=(2, trainer.obs_dim)).astype(np.float32)
+            other = obs.copy()
+            other[:, -32:] = rng.normal(scale=3.0, size=(2, 32))  # only the features differ
+            same &= bool(np.allclose(a.act(obs), b.act(other), rtol=1e-5, atol=1e-6))
+        assert same is zero, f"zero_features={zero}: the action ignores the features: {same}"
+        weights = [p for n, p in trainer.agent.policy.named_parameters() if "weight_ih" in n]
+        assert len(weights) == 2 and all(bool((w[:, -32:] == 0).all()) is zero for w in weights)
+        assert all(bool((w[:, :-32] != 0).any()) for w in weights)  # the rest keeps its init

@@ -36,7 +36,7 @@ from tqdm.auto import tqdm
 from epistrap.agents.episodes import EpisodeRecorder
 from epistrap.agents.fused import FusedPolicy, FusedPPOLoss
 from epistrap.agents.logging import library_chatter_to_file, make_logger
-from epistrap.agents.networks import Agent, build_agent, set_torch_threads
+from epistrap.agents.networks import Agent, build_agent, feature_width, set_torch_threads
 from epistrap.agents.normalizers import RunningReturnScaler
 from epistrap.agents.signals import StopSignals, TrainingInterrupted, worker_env
 from epistrap.agents.smoothness import minibatch_loc, temporal_smoothness
@@ -117,7 +117,12 @@ class PPOTrainer(CheckpointMixin):
 
     # ------------------------------------------------------------------ builders
     def make_agent(self) -> Agent:
-        return build_agent(self.a, self.obs_dim, self.action_spec)
+        agent = build_agent(self.a, self.obs_dim, self.action_spec)
+        if self.a.get("zero_features", False):  # a resume loads its own weights over these
+            from epistrap.agents.widen import zero_feature_inputs
+
+            zero_feature_inputs([agent.actor, agent.critic], self.obs_dim, feature_width(self.a))
+        return agent
 
     def make_loss(self) -> ClipPPOLoss:
         a = self.a

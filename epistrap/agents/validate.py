@@ -71,3 +71,8 @@ def _validate_belief_inputs(a: DictConfig) -> None:
             "agent.norm_features=false: needs agent.belief_input (the feature columns it leaves "
             "unnormalised)"
         )
+    if a.get("zero_features", False):
+        raise EpistrapError(
+            "agent.zero_features=true: needs agent.belief_input (the feature columns whose "
+            "weights it zeroes)"
+        )

@@ -8,6 +8,10 @@ inputs and gets zero columns for the new ones; the observation normaliser's stat
 multiplied by zero) and PPO learns how much to read them — RMA's adaptation phase without its
 privileged teacher (Kumar et al. 2021), and the "zero-initialised belief inputs" design of
 docs/belief_agent.md. Adam's moments for the new columns start at zero.
+
+The same start without a checkpoint (``agent.zero_features=true``, :func:`zero_feature_inputs`):
+a fresh policy whose weights on the feature columns are zero, so it first learns as one that
+does not read them.
 """
 
 from __future__ import annotations
@@ -71,3 +75,25 @@ def widen_checkpoint(ckpt: dict, actor, critic, optim, obs_dim: int) -> dict:
         "optim": widen_optim_state(ckpt["optim"], params, extra),
         "obs_dim": int(obs_dim),
     }
+
+
+def zero_feature_inputs(modules, obs_dim: int, width: int) -> int:
+    """Zero the last ``width`` input columns of every weight in ``modules`` that reads the
+    ``obs_dim``-wide policy input (an LSTM/GRU's ``weight_ih_l0``, an LRU's or MLP's first
+    projection: 2-D, last axis ``obs_dim``, not a hidden-to-hidden ``*_hh*``). Returns how many
+    weights were changed; a one-line error when none reads the input."""
+    seen, changed = set(), 0
+    for module in modules:
+        for name, p in module.named_parameters():
+            if id(p) in seen or p.dim() != 2 or p.shape[-1] != obs_dim or "_hh" in name:
+                continue
+            seen.add(id(p))
+            with torch.no_grad():
+                p[:, obs_dim - int(width) :] = 0.0
+            changed += 1
+    if not changed or not 0 < int(width) <= obs_dim:
+        raise EpistrapError(
+            f"agent.zero_features: no weight reads a {obs_dim}-wide input with {width} feature "
+            "columns"
+        )
+    return changed
