@@ -1,0 +1,78 @@
+"""Training curves of several runs side by side: mean `episode_return_mean` of each run's
+train_log.csv per frame window (a Markdown table) and one plot. Asks whether a policy that
+reads the belief's (or the true θ's) feature columns learns as fast from scratch as
+`robust_single`, which reads none.
+
+    python benchmarks/belief_agent/curves.py robust_single=epistrap/assets/walker2d_robust_single \
+        teacher_raw=benchmarks/results/belief_agent/rma_raw/teacher \
+        --window 250000 --upto 2000000 --out benchmarks/results/belief_agent/curves.md
+
+A run's log starts where it started (a resumed run's first rows are its parent's frames):
+pass runs trained from scratch to compare early learning. The plot goes beside --out (.png).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import matplotlib
+import pandas as pd
+
+from epistrap.analysis.report_format import md_table
+
+matplotlib.use("Agg")  # no display
+
+
+def window_means(run: Path, window: int, upto: float) -> pd.Series:
+    """Mean training return per ``window`` frames (labelled by the window's end), up to
+    ``upto`` frames."""
+    path = Path(run) / "train_log.csv"
+    if not path.is_file():
+        raise SystemExit(f"curves: no train_log.csv in {run}")
+    log = pd.read_csv(path)
+    log = log[log.frames <= upto]
+    end = ((log.frames - 1) // window + 1) * window
+    return log.groupby(end).episode_return_mean.mean()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("runs", nargs="+", metavar="LABEL=RUN_DIR")
+    ap.add_argument("--window", type=int, default=250_000, help="frames per window")
+    ap.add_argument("--upto", type=float, default=2e6, help="last frame shown")
+    ap.add_argument("--out", type=Path, required=True, help="Markdown table (plot beside, .png)")
+    args = ap.parse_args()
+    curves = {}
+    for spec in args.runs:
+        label, sep, run = spec.partition("=")
+        if not sep:
+            raise SystemExit(f"curves: {spec!r} is not LABEL=RUN_DIR")
+        curves[label] = window_means(Path(run), args.window, args.upto)
+    table = pd.DataFrame(curves)
+    rows = [
+        [f"{int(f) / 1e6:.2f}M", *(f"{v:,.0f}" if pd.notna(v) else "—" for v in table.loc[f])]
+        for f in table.index
+    ]
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    text = md_table(["frames (window end)", *curves], rows)
+    command = " ".join(["python benchmarks/belief_agent/curves.py", *args.runs])
+    command += f" --window {args.window} --upto {args.upto:g} --out {args.out}"
+    per = f"Mean training return per {args.window:,}-frame window."
+    args.out.write_text(f"`{command}`\n\n{per}\n\n{text}\n")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for label, series in curves.items():
+        ax.plot(series.index / 1e6, series.values, marker="o", label=label)
+    ax.set(xlabel="frames (M)", ylabel="mean training return", title="Learning from scratch")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(args.out.with_suffix(".png"), dpi=120)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
