@@ -59,7 +59,7 @@ def main() -> None:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     text = md_table(["frames (window end)", *curves], rows)
     command = " ".join(["python benchmarks/belief_agent/curves.py", *args.runs])
-    command += f" --window {args.window} --upto {args.upto:g} --out {args.out}"
+    command += f" --window {args.window} --upto {int(args.upto)} --out {args.out}"
     per = f"Mean training return per {args.window:,}-frame window."
     args.out.write_text(f"`{command}`\n\n{per}\n\n{text}\n")
     import matplotlib.pyplot as plt
