@@ -1,0 +1,1 @@
+- experiment=belief_rma_teacher_zero
