@@ -1,0 +1,2 @@
+- experiment=belief_rma_raw
+- resume=/work/runs/rma3/teacher_zero/checkpoint.pt
