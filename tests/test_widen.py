@@ -101,3 +101,16 @@ def test_zero_features_starts_a_fresh_policy_blind_to_the_feature_columns(tmp_pa
         weights = [p for n, p in trainer.agent.policy.named_parameters() if "weight_ih" in n]
         assert len(weights) == 2 and all(bool((w[:, -32:] == 0).all()) is zero for w in weights)
         assert all(bool((w[:, :-32] != 0).any()) for w in weights)  # the rest keeps its init
+
+
+def test_zero_feature_inputs_touches_only_the_input_weights_feature_columns():
+    from epistrap.agents.widen import zero_feature_inputs
+
+    lstm = torch.nn.LSTM(5, 5)  # hidden == input width: weight_hh must still be left alone
+    hh = lstm.weight_hh_l0.detach().clone()
+    assert zero_feature_inputs([lstm, lstm], 5, 2) == 1  # a shared module counted once
+    assert torch.equal(lstm.weight_ih_l0[:, 3:], torch.zeros(20, 2))
+    assert bool((lstm.weight_ih_l0[:, :3] != 0).any()) and torch.equal(lstm.weight_hh_l0, hh)
+    for width in (0, 6):
+        with pytest.raises(EpistrapError, match="zero_features: no weight reads a 5-wide"):
+            zero_feature_inputs([torch.nn.Linear(5, 3)], 5, width)

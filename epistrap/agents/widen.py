@@ -83,7 +83,7 @@ def zero_feature_inputs(modules, obs_dim: int, width: int) -> int:
     projection: 2-D, last axis ``obs_dim``, not a hidden-to-hidden ``*_hh*``). Returns how many
     weights were changed; a one-line error when none reads the input."""
     seen, changed = set(), 0
-    for module in modules:
+    for module in modules if 0 < int(width) <= obs_dim else ():
         for name, p in module.named_parameters():
             if id(p) in seen or p.dim() != 2 or p.shape[-1] != obs_dim or "_hh" in name:
                 continue
@@ -91,7 +91,7 @@ def zero_feature_inputs(modules, obs_dim: int, width: int) -> int:
             with torch.no_grad():
                 p[:, obs_dim - int(width) :] = 0.0
             changed += 1
-    if not changed or not 0 < int(width) <= obs_dim:
+    if not changed:
         raise EpistrapError(
             f"agent.zero_features: no weight reads a {obs_dim}-wide input with {width} feature "
             "columns"
