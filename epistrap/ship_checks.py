@@ -1,5 +1,6 @@
-"""`epistrap ship`'s input checks: the run dir, the target name and seed, the candidate list
-(re-exported by :mod:`epistrap.ship`)."""
+"""`epistrap ship`'s inputs: the run dir and the target name and seed checked, the candidate
+checkpoints found (and ``--average-last``'s average written beside them); re-exported by
+:mod:`epistrap.ship`."""
 
 from __future__ import annotations
 
