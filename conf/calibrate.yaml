@@ -9,7 +9,7 @@ defaults:
   - _self_
   - experiment: default   # last, as in train.yaml: a preset's values win over those above
 # Other fields (checkpoint, C1-C4, q_low / q_high 0.95, grid 0.05): CalibrateConfig's defaults
-# (epistrap/config.py).
+# (epistrap/config/top.py).
 
 episodes: 5
 trace_episodes: 5

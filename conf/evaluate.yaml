@@ -8,7 +8,7 @@ defaults:
   - _self_
   - experiment: default   # last, as in train.yaml: a preset's values win over those above
 # Top-level fields (checkpoint = the nominal agent, C1-C4, 10 episodes, 1 traced, seed 0, greedy
-# actions, ...): EvaluateConfig's defaults (epistrap/config.py).
+# actions, ...): EvaluateConfig's defaults (epistrap/config/top.py).
 
 hydra:
   help:

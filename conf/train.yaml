@@ -7,7 +7,7 @@ defaults:
   - regime: passive
   - _self_
   - experiment: default   # last: a preset's values (seed, agent.*, ...) win over those above
-# Top-level fields (seed 0, resume, progress, logger): TrainConfig's defaults (epistrap/config.py).
+# Top-level fields (seed 0, resume, progress, logger): TrainConfig's defaults (epistrap/config/top.py).
 
 hydra:
   help:

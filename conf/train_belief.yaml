@@ -5,7 +5,7 @@ defaults:
   - belief: walker2d
   - _self_
 # Top-level fields (seed 0, resume, data, ship, progress): TrainBeliefConfig's defaults
-# (epistrap/config.py).
+# (epistrap/config/belief.py).
 
 hydra:
   help:

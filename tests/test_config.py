@@ -193,7 +193,7 @@ def _yaml_and_parent(path):
     ids=lambda p: f"{p.parent.name}/{p.stem}",
 )
 def test_a_yaml_sets_only_what_differs_from_its_schema_or_parent(path):
-    """A default lives in one place: the schema (epistrap/config.py documents each field) or the
+    """A default lives in one place: the schema (epistrap/config/ documents each field) or the
     YAML that changes it. ``name`` is an option's identity and may equal the schema's default.
     env/, stressor/, randomize/ options stay complete descriptions (envs/registry.py reads env and
     stressor YAMLs raw for the gym ids), so they are not held to this."""

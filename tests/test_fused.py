@@ -165,3 +165,67 @@ def test_a_variant_overriding_make_loss_runs_its_own_loss(tmp_path):
 
     assert Custom(cfg_of(), tmp_path / "c").fused_loss is None
     assert PPOTrainer(cfg_of(), Path(tmp_path / "b")).fused_loss is not None
+
+
+def _loss_and_grads(tr: PPOTrainer, mb):
+    out = tr.fused_loss(mb.clone())
+    grads = torch.autograd.grad(out["loss_objective"], tr.parameters(), allow_unused=True)
+    return out, [g for g in grads if g is not None]
+
+
+def test_decoupled_objective_without_lag_is_the_plain_one(tmp_path):
+    """π_prox = π_behaviour (the sync collector's data): the same loss and gradients."""
+    tr = PPOTrainer(cfg_of(), tmp_path)
+    mb = batch_after_gae(tr).reshape(-1, 16)
+    plain, g_plain = _loss_and_grads(tr, mb)
+    mb_prox = mb.clone()
+    mb_prox["prox_log_prob"] = mb["action_log_prob"].clone()
+    dec, g_dec = _loss_and_grads(tr, mb_prox)
+    torch.testing.assert_close(dec["loss_objective"], plain["loss_objective"])
+    for a, b in zip(g_plain, g_dec, strict=True):
+        torch.testing.assert_close(b, a)
+
+
+def test_decoupled_objective_clips_against_the_updates_start_not_the_stale_data(tmp_path):
+    """Data collected by an older policy (behaviour log-probs off by ±0.5): the plain objective
+    clips many samples from the first step, the decoupled one none (π = π_prox there), with each
+    sample weighted by π_prox / π_behaviour truncated at BEHAVIOUR_WEIGHT_MAX."""
+    from epistrap.agents.fused import BEHAVIOUR_WEIGHT_MAX
+
+    tr = PPOTrainer(cfg_of(), tmp_path)
+    mb = batch_after_gae(tr).reshape(-1, 16)
+    current = tr.fused_loss.log_prob(mb)
+    sign = torch.where(
+        torch.rand(current.shape, generator=torch.Generator().manual_seed(0)) < 0.5, 1.0, -1.0
+    )
+    mb["action_log_prob"] = current + 0.5 * sign
+    plain, _ = _loss_and_grads(tr, mb)
+    mb["prox_log_prob"] = current
+    dec, g_dec = _loss_and_grads(tr, mb)
+    assert float(plain["clip_fraction"]) > 0.3
+    assert float(dec["clip_fraction"]) == 0.0
+    assert sum(float(g.abs().sum()) for g in g_dec) > 0
+    adv = mb["advantage"]
+    adv = (adv - adv.mean()) / adv.std(correction=0).clamp_min(1e-4)
+    weight = (-0.5 * sign).exp().clamp(max=BEHAVIOUR_WEIGHT_MAX).unsqueeze(-1)
+    torch.testing.assert_close(dec["loss_objective"], -(weight * adv).mean(), rtol=1e-4, atol=1e-5)
+
+
+def test_kl_lag_is_zero_with_the_sync_collector_and_decoupled_trains(tmp_path):
+    """The first minibatch of a sync update is scored by the policy that collected it: kl_lag ≈ 0
+    and nothing clipped; lag_correction=decoupled runs the same loop with π_prox set."""
+    for lag in ("none", "decoupled"):
+        tr = PPOTrainer(
+            cfg_of(f"agent.lag_correction={lag}", "agent.total_frames=256"), tmp_path / lag
+        )
+        tr.train()
+        for row in tr.log_rows:
+            assert abs(row["kl_lag"]) < 1e-5 and row["clip_fraction_lag"] == 0.0
+            assert row["kl_approx"] != 0.0  # the later minibatches moved the policy
+
+
+def test_bad_lag_correction_is_a_one_line_error(tmp_path):
+    with pytest.raises(EpistrapError, match="agent.lag_correction='vtrace'"):
+        PPOTrainer(cfg_of("agent.lag_correction=vtrace"), tmp_path)
+    with pytest.raises(EpistrapError, match="needs agent.impl=fused"):
+        PPOTrainer(cfg_of("agent.lag_correction=decoupled", "agent.impl=torchrl"), tmp_path)

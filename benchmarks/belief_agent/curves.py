@@ -24,16 +24,20 @@ from epistrap.analysis.report_format import md_table
 matplotlib.use("Agg")  # no display
 
 
-def window_means(run: Path, window: int, upto: float) -> pd.Series:
-    """Mean training return per ``window`` frames (labelled by the window's end), up to
-    ``upto`` frames."""
+def window_means(
+    run: Path, window: int, upto: float, column: str = "episode_return_mean"
+) -> pd.Series:
+    """Mean of a train_log column (default the training return) per ``window`` frames (labelled
+    by the window's end), up to ``upto`` frames; NaN where a run's log lacks the column."""
     path = Path(run) / "train_log.csv"
     if not path.is_file():
         raise SystemExit(f"curves: no train_log.csv in {run}")
     log = pd.read_csv(path)
     log = log[log.frames <= upto]
     end = ((log.frames - 1) // window + 1) * window
-    return log.groupby(end).episode_return_mean.mean()
+    if column not in log:
+        return pd.Series(float("nan"), index=end.unique())
+    return log.groupby(end)[column].mean()
 
 
 def main() -> None:
@@ -43,6 +47,9 @@ def main() -> None:
     ap.add_argument("runs", nargs="+", metavar="LABEL=RUN_DIR")
     ap.add_argument("--window", type=int, default=250_000, help="frames per window")
     ap.add_argument("--upto", type=float, default=2e6, help="last frame shown")
+    ap.add_argument(
+        "--column", default="episode_return_mean", help="train_log.csv column (e.g. kl_lag)"
+    )
     ap.add_argument("--out", type=Path, required=True, help="Markdown table (plot beside, .png)")
     args = ap.parse_args()
     curves = {}
@@ -50,24 +57,27 @@ def main() -> None:
         label, sep, run = spec.partition("=")
         if not sep:
             raise SystemExit(f"curves: {spec!r} is not LABEL=RUN_DIR")
-        curves[label] = window_means(Path(run), args.window, args.upto)
+        curves[label] = window_means(Path(run), args.window, args.upto, args.column)
     table = pd.DataFrame(curves)
+    fmt = "{:,.0f}" if args.column == "episode_return_mean" else "{:.4f}"
     rows = [
-        [f"{int(f) / 1e6:.2f}M", *(f"{v:,.0f}" if pd.notna(v) else "—" for v in table.loc[f])]
+        [f"{int(f) / 1e6:.2f}M", *(fmt.format(v) if pd.notna(v) else "—" for v in table.loc[f])]
         for f in table.index
     ]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     text = md_table(["frames (window end)", *curves], rows)
     command = " ".join(["python benchmarks/belief_agent/curves.py", *args.runs])
     command += f" --window {args.window} --upto {int(args.upto)} --out {args.out}"
-    per = f"Mean training return per {args.window:,}-frame window."
+    command += "" if args.column == "episode_return_mean" else f" --column {args.column}"
+    what = "training return" if args.column == "episode_return_mean" else f"`{args.column}`"
+    per = f"Mean {what} per {args.window:,}-frame window."
     args.out.write_text(f"`{command}`\n\n{per}\n\n{text}\n")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4))
     for label, series in curves.items():
         ax.plot(series.index / 1e6, series.values, marker="o", label=label)
-    ax.set(xlabel="frames (M)", ylabel="mean training return", title="Learning from scratch")
+    ax.set(xlabel="frames (M)", ylabel=f"mean {what}", title="Learning from scratch")
     ax.legend()
     fig.tight_layout()
     fig.savefig(args.out.with_suffix(".png"), dpi=120)

@@ -1,5 +1,5 @@
 # Feed-forward PPO (CleanRL-style MLP actor and critic); same loss and data path as lstm_ppo.
-# Fields not set here are AgentConfig's defaults (epistrap/config.py).
+# Fields not set here are AgentConfig's defaults (epistrap/config/agent.py).
 defaults: [schema, _self_]
 name: mlp_ppo
 recurrent: false

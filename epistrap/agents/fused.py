@@ -101,6 +101,11 @@ def _mask_like(mask: torch.Tensor | None, x: torch.Tensor) -> torch.Tensor | Non
     return mask.reshape(mask.shape + (1,) * (x.ndim - mask.ndim)).expand_as(x)
 
 
+#: truncation of the decoupled objective's staleness weight π_prox / π_behaviour (V-trace's ρ̄
+#: idea: a stale sample's weight may not grow without bound)
+BEHAVIOUR_WEIGHT_MAX = 2.0
+
+
 class FusedPPOLoss(nn.Module):
     """``forward(minibatch) -> {loss_objective, loss_critic[, loss_entropy, entropy], kl_approx,
     clip_fraction, explained_variance}``, the keys and reductions of ClipPPOLoss."""
@@ -128,7 +133,21 @@ class FusedPPOLoss(nn.Module):
             return x, x
         return memory_sequence(a.actor_memory, x, mb), memory_sequence(a.critic_memory, x, mb)
 
+    @torch.no_grad()
+    def log_prob(self, items: TensorDictBase) -> torch.Tensor:
+        """log π(action) of the current actor on ``items [B, T]`` (sequences as the minibatches
+        cut them, memories from their stored start states): the decoupled objective's π_prox."""
+        a = self.agent
+        x = a.obs_norm(items["observation"])
+        embed = memory_sequence(a.actor_memory, x, items) if a.recurrent else x
+        return TanhNormal(*a.loc_net(embed), **a.dist_kwargs).log_prob(items["action"])
+
     def forward(self, mb: TensorDictBase) -> dict[str, torch.Tensor]:
+        """ClipPPOLoss's objective; with ``prox_log_prob`` in ``mb`` the decoupled one
+        (Hilton et al. 2021, "Batch size-invariance for policy optimization", Eq. 3): the ratio
+        is clipped against π_prox (the policy at the update's start) and weighted by
+        π_prox / π_behaviour (truncated at ``BEHAVIOUR_WEIGHT_MAX``), so data an async collector
+        gathered with older weights is not clipped away from the first step."""
         a = self.agent
         embed_actor, embed_critic = self.embeds(mb)
         loc, scale = a.loc_net(embed_actor)
@@ -147,9 +166,12 @@ class FusedPPOLoss(nn.Module):
             scale_adv = (((advantage - loc_adv).pow(2) * m).sum() / count).sqrt().clamp_min(1e-4)
             advantage = (advantage - loc_adv) / scale_adv
 
-        log_weight = (log_prob - prev).unsqueeze(-1)
+        prox = mb.get("prox_log_prob", None)
+        log_weight = (log_prob - (prev if prox is None else prox)).unsqueeze(-1)
         clipped = log_weight.clamp(self.clip_low, self.clip_high)
         gain = torch.minimum(log_weight.exp() * advantage, clipped.exp() * advantage)
+        if prox is not None:  # decoupled: the clip is about the update's start, staleness weighted
+            gain = gain * (prox - prev).exp().clamp(max=BEHAVIOUR_WEIGHT_MAX).unsqueeze(-1)
         out = {
             "loss_objective": _masked_mean(-gain, mask),
             "clip_fraction": (clipped != log_weight).to(log_weight.dtype).mean(),

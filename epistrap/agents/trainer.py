@@ -107,6 +107,11 @@ class PPOTrainer(CheckpointMixin):
         self.smooth_coeff = float(self.a.get("smooth_coeff", 0.0))
         if self.fused_loss is not None:
             self.fused_loss.keep_loc = self.smooth_coeff > 0
+        elif self.a.get("lag_correction", "none") != "none":
+            raise EpistrapError(
+                f"agent.lag_correction={self.a.lag_correction}: trainer {self.a.trainer!r} "
+                "brings its own loss (the decoupled objective is FusedPPOLoss's)"
+            )
         self.optim = self.make_optimizer()
         self.reward_scaler = RunningReturnScaler(self.a.gamma)
         self.generator = torch.Generator().manual_seed(self.seed)
@@ -207,17 +212,18 @@ class PPOTrainer(CheckpointMixin):
         """After the update and weight sync; add columns to ``row`` (this batch's log row)."""
 
     # ---------------------------------------------------------------- algorithm
-    def minibatches(self, batch: TensorDictBase) -> Iterator[TensorDictBase]:
-        """Sequences of seq_len steps (recurrent) or single steps, shuffled into num_minibatches.
-        Items hold each step's own entries: ``next`` (already consumed by GAE) is left out."""
+    def items(self, batch: TensorDictBase) -> TensorDictBase:
+        """The batch as sequences of seq_len steps (recurrent) or single steps. Items hold each
+        step's own entries: ``next`` (already consumed by GAE) is left out."""
         batch = batch.exclude("next", "collector")
-        if self.a.recurrent:
-            n, t = batch.shape
-            items = batch.reshape(n, t // self.a.seq_len, self.a.seq_len).reshape(
-                -1, self.a.seq_len
-            )
-        else:
-            items = batch.reshape(-1)
+        if not self.a.recurrent:
+            return batch.reshape(-1)
+        n, t = batch.shape
+        return batch.reshape(n, t // self.a.seq_len, self.a.seq_len).reshape(-1, self.a.seq_len)
+
+    def minibatches(self, batch: TensorDictBase) -> Iterator[TensorDictBase]:
+        """:meth:`items` shuffled into num_minibatches."""
+        items = self.items(batch)
         perm = torch.randperm(items.shape[0], generator=self.generator)
         for idx in perm.chunk(int(self.a.num_minibatches)):
             yield items[idx]
@@ -229,8 +235,13 @@ class PPOTrainer(CheckpointMixin):
             self.adv_module(batch)
 
     def update(self, batch: TensorDictBase) -> dict[str, float]:
-        """GAE over the whole batch, then E epochs of minibatch PPO steps; mean loss metrics."""
+        """GAE over the whole batch, then E epochs of minibatch PPO steps; mean loss metrics, plus
+        the first minibatch's KL and clip fraction (``kl_lag``, ``clip_fraction_lag``)."""
         self.estimate_advantages(batch)
+        if self.a.get("lag_correction", "none") == "decoupled":  # π_prox: this update's start
+            batch.set(
+                "prox_log_prob", self.fused_loss.log_prob(self.items(batch)).reshape(batch.shape)
+            )
         params, values = self.parameters(), {}
         for _ in range(int(self.a.epochs)):
             for mb in self.minibatches(batch):
@@ -257,7 +268,13 @@ class PPOTrainer(CheckpointMixin):
                 for k, v in [*((k, lv.get(k, None)) for k in LOSS_METRICS), *terms.items()]:
                     if v is not None:
                         values.setdefault(k, []).append(v.detach().float().mean())
-        return {k: float(torch.stack(v).mean()) for k, v in values.items()}
+        out = {k: float(torch.stack(v).mean()) for k, v in values.items()}
+        # policy lag: the first minibatch is scored before any step on this batch, so its KL is
+        # the behaviour policy's distance from the one being updated (0 with collector=sync)
+        for k in ("kl_approx", "clip_fraction"):
+            if values.get(k):
+                out[k.replace("_approx", "") + "_lag"] = float(values[k][0])
+        return out
 
     def train(self) -> dict:
         """Collect -> update until ``agent.total_frames``; checkpoint every

@@ -36,6 +36,7 @@ def validate_agent(a: DictConfig, seed: int = 0) -> None:
         )
     if a.get("impl", "fused") not in ("fused", "torchrl"):
         raise EpistrapError(f"agent.impl={a.impl!r}: expected fused or torchrl")
+    _validate_lag_correction(a)
     if a.collector not in ("sync", "async"):
         raise EpistrapError(f"agent.collector={a.collector!r}: expected sync or async")
     if a.lr <= 0:
@@ -55,6 +56,14 @@ def validate_agent(a: DictConfig, seed: int = 0) -> None:
         )
     if str(a.device).startswith("cuda") and not torch.cuda.is_available():
         raise EpistrapError(f"agent.device={a.device!r}: torch sees no CUDA device on this machine")
+
+
+def _validate_lag_correction(a: DictConfig) -> None:
+    lag = a.get("lag_correction", "none")
+    if lag not in ("none", "decoupled"):
+        raise EpistrapError(f"agent.lag_correction={lag!r}: expected none or decoupled")
+    if lag == "decoupled" and a.get("impl", "fused") != "fused":
+        raise EpistrapError("agent.lag_correction=decoupled: needs agent.impl=fused")
 
 
 def _validate_belief_inputs(a: DictConfig) -> None:
