@@ -11,6 +11,7 @@ them: the env gets :meth:`Agent.primers`, the evaluator's
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -123,8 +124,12 @@ class Agent:
 def feature_width(agent_cfg: Any) -> int:
     """The number of belief (or teacher) feature columns at the end of the policy's input."""
     name = str(agent_cfg.get("belief_input", "") or "")
-    if not name:
-        return 0
+    return _feature_width_of(name) if name else 0
+
+
+@functools.lru_cache(maxsize=8)
+def _feature_width_of(name: str) -> int:
+    # loading a belief takes a while; the trainer asks twice (the normaliser, zero_features)
     from epistrap.belief.conditioning import load, n_features
 
     return int(n_features(load(name, obs_dim=None)))
