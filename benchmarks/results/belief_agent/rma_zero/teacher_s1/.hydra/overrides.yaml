@@ -1,0 +1,3 @@
+- experiment=belief_rma_teacher_zero
+- seed=1
+- progress=false
