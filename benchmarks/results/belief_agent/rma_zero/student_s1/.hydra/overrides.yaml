@@ -1,0 +1,4 @@
+- experiment=belief_rma_raw
+- resume=/work/runs/s5/teacher_zero_s1/checkpoint.pt
+- seed=1
+- progress=false
