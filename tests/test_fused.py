@@ -229,3 +229,10 @@ def test_bad_lag_correction_is_a_one_line_error(tmp_path):
         PPOTrainer(cfg_of("agent.lag_correction=vtrace"), tmp_path)
     with pytest.raises(EpistrapError, match="needs agent.impl=fused"):
         PPOTrainer(cfg_of("agent.lag_correction=decoupled", "agent.impl=torchrl"), tmp_path)
+
+    class Custom(PPOTrainer):
+        def make_loss(self):
+            return super().make_loss()
+
+    with pytest.raises(EpistrapError, match="brings its own loss"):
+        Custom(cfg_of("agent.lag_correction=decoupled"), tmp_path / "custom")

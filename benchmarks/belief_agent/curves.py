@@ -22,11 +22,10 @@ import pandas as pd
 from epistrap.analysis.report_format import md_table
 
 matplotlib.use("Agg")  # no display
+RETURN = "episode_return_mean"  # the default column, shown as whole numbers
 
 
-def window_means(
-    run: Path, window: int, upto: float, column: str = "episode_return_mean"
-) -> pd.Series:
+def window_means(run: Path, window: int, upto: float, column: str = RETURN) -> pd.Series:
     """Mean of a train_log column (default the training return) per ``window`` frames (labelled
     by the window's end), up to ``upto`` frames; NaN where a run's log lacks the column."""
     path = Path(run) / "train_log.csv"
@@ -47,9 +46,7 @@ def main() -> None:
     ap.add_argument("runs", nargs="+", metavar="LABEL=RUN_DIR")
     ap.add_argument("--window", type=int, default=250_000, help="frames per window")
     ap.add_argument("--upto", type=float, default=2e6, help="last frame shown")
-    ap.add_argument(
-        "--column", default="episode_return_mean", help="train_log.csv column (e.g. kl_lag)"
-    )
+    ap.add_argument("--column", default=RETURN, help="train_log.csv column (e.g. kl_lag)")
     ap.add_argument("--out", type=Path, required=True, help="Markdown table (plot beside, .png)")
     args = ap.parse_args()
     curves = {}
@@ -59,7 +56,7 @@ def main() -> None:
             raise SystemExit(f"curves: {spec!r} is not LABEL=RUN_DIR")
         curves[label] = window_means(Path(run), args.window, args.upto, args.column)
     table = pd.DataFrame(curves)
-    fmt = "{:,.0f}" if args.column == "episode_return_mean" else "{:.4f}"
+    fmt = "{:,.0f}" if args.column == RETURN else "{:.4f}"
     rows = [
         [f"{int(f) / 1e6:.2f}M", *(fmt.format(v) if pd.notna(v) else "—" for v in table.loc[f])]
         for f in table.index
@@ -68,8 +65,8 @@ def main() -> None:
     text = md_table(["frames (window end)", *curves], rows)
     command = " ".join(["python benchmarks/belief_agent/curves.py", *args.runs])
     command += f" --window {args.window} --upto {int(args.upto)} --out {args.out}"
-    command += "" if args.column == "episode_return_mean" else f" --column {args.column}"
-    what = "training return" if args.column == "episode_return_mean" else f"`{args.column}`"
+    command += "" if args.column == RETURN else f" --column {args.column}"
+    what = "training return" if args.column == RETURN else f"`{args.column}`"
     per = f"Mean {what} per {args.window:,}-frame window."
     args.out.write_text(f"`{command}`\n\n{per}\n\n{text}\n")
     import matplotlib.pyplot as plt

@@ -105,11 +105,13 @@ class PPOTrainer(CheckpointMixin):
         self.loss_module = self.make_loss()
         self.fused_loss = self.make_fused_loss()
         self.smooth_coeff = float(self.a.get("smooth_coeff", 0.0))
+        #: agent.lag_correction=decoupled (validate_agent allows none | decoupled)
+        self.decoupled = self.a.get("lag_correction", "none") == "decoupled"
         if self.fused_loss is not None:
             self.fused_loss.keep_loc = self.smooth_coeff > 0
-        elif self.a.get("lag_correction", "none") != "none":
+        elif self.decoupled:
             raise EpistrapError(
-                f"agent.lag_correction={self.a.lag_correction}: trainer {self.a.trainer!r} "
+                f"agent.lag_correction=decoupled: trainer {self.a.trainer!r} "
                 "brings its own loss (the decoupled objective is FusedPPOLoss's)"
             )
         self.optim = self.make_optimizer()
@@ -238,7 +240,7 @@ class PPOTrainer(CheckpointMixin):
         """GAE over the whole batch, then E epochs of minibatch PPO steps; mean loss metrics, plus
         the first minibatch's KL and clip fraction (``kl_lag``, ``clip_fraction_lag``)."""
         self.estimate_advantages(batch)
-        if self.a.get("lag_correction", "none") == "decoupled":  # π_prox: this update's start
+        if self.decoupled:  # π_prox: the policy at this update's start
             batch.set(
                 "prox_log_prob", self.fused_loss.log_prob(self.items(batch)).reshape(batch.shape)
             )
