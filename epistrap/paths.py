@@ -35,6 +35,8 @@ AGENTS = {
     "belief_agent": "walker2d_belief_agent",  # reads the belief's posterior (#21)
     "belief_finetune": "walker2d_belief_finetune",  # robust_single fine-tuned onto it (#21)
     "belief_rma": "walker2d_belief_rma",  # RMA's two phases: true θ, then the belief (#21)
+    # RMA from scratch, feature weights zero at the start, then the belief (#21, seventh design)
+    "belief_rma_zero": "walker2d_belief_rma_zero",
 }
 DEFAULT_AGENT = "nominal"
 REFERENCE_AGENT = AGENTS[DEFAULT_AGENT]

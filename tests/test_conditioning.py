@@ -121,6 +121,37 @@ def test_the_policy_reads_no_privileged_field(monkeypatch):
     np.testing.assert_array_equal(clean, scrambled)
 
 
+#: shipped families whose policy reads the belief's features (#21)
+BELIEF_FAMILIES = ("belief_agent", "belief_finetune", "belief_rma", "belief_rma_zero")
+
+
+@pytest.mark.parametrize("family", BELIEF_FAMILIES)
+def test_every_shipped_belief_agent_reads_the_belief_and_no_true_theta(family):
+    """Each shipped seed of a belief family: its config names the shipped belief and is no RMA
+    teacher (a teacher's feature columns hold the true θ: training-only), its policy's input is
+    the observation + the belief's feature columns, and no input key names a privileged field."""
+    import torch
+
+    from epistrap import paths
+    from epistrap.agents.networks import feature_width
+    from epistrap.agents.rollout import load_actor
+
+    seeds = paths.family_seeds(family)
+    assert seeds, f"{family} has no shipped seed"
+    for seed in seeds:
+        path, _ = paths.resolve_checkpoint(paths.agent_id(family, seed))
+        ckpt = torch.load(path, weights_only=False)
+        agent_cfg = ckpt["config"]["agent"]
+        assert agent_cfg["belief_input"] == "walker2d" and not agent_cfg.get("belief_teacher")
+        actor, _, _ = load_actor(str(path), 17)
+        keys = [str(k) for k in actor.in_keys]
+        assert "observation" in keys
+        assert not [k for k in keys if any(w in k for w in PRIVILEGED_WORDS)], (family, seed)
+        width = 17 + (6 if agent_cfg.get("prev_action") else 0) + feature_width(agent_cfg)
+        norm = actor.module[0].module[0]  # the policy's first module: RunningObsNorm
+        assert ckpt["obs_dim"] == norm.mean.shape[-1] == width, (family, seed)
+
+
 def _edit_checkpoint(tmp_path, belief_input: str):
     import torch
 

@@ -1,0 +1,3 @@
+- experiment=belief_rma_raw
+- resume=benchmarks/results/belief_agent/rma_zero/teacher/checkpoint.pt
+- seed=0

@@ -1,0 +1,3 @@
+- experiment=belief_rma_raw
+- resume=/work/runs/s6/teacher_zero_s2/checkpoint.pt
+- seed=2
