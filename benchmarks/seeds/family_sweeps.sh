@@ -4,8 +4,8 @@
 #   nohup bash benchmarks/seeds/family_sweeps.sh /work/runs/families > /work/runs/families.log 2>&1 &
 #   bash benchmarks/seeds/family_sweeps.sh OUT nominal adaptive_dis   # some stages only
 # Stages (default: all, in this order):
-#   adaptive nominal robust_single robust_joint belief_finetune — each family's shipped seeds
-#     with its default (passive) run-time regime, 8 paired episodes per condition;
+#   adaptive nominal robust_single robust_joint belief_finetune belief_rma_zero — each family's
+#     shipped seeds with its default (passive) run-time regime, 8 paired episodes per condition;
 #   passive_lstm — adaptive's passive comparator (docs/adaptive.md: robust_single_v1 at 32 x 64,
 #     3M frames, one training seed: benchmarks/results/memories/lstm_robust_single/), labelled
 #     passive_lstm@0, as the families;
@@ -22,7 +22,7 @@
 set -euo pipefail
 out=${1:?OUT}; shift || true
 stages=("$@")
-[ ${#stages[@]} -gt 0 ] || stages=(adaptive nominal robust_single robust_joint belief_finetune passive_lstm adaptive_dis adaptive_nodis4)
+[ ${#stages[@]} -gt 0 ] || stages=(adaptive nominal robust_single robust_joint belief_finetune belief_rma_zero passive_lstm adaptive_dis adaptive_nodis4)
 
 ids() {  # ids FAMILY -> comma-separated shipped agent ids (nominal,nominal@2,nominal@3)
   python -c "import sys; from epistrap.paths import agent_id, family_seeds
