@@ -243,9 +243,13 @@ def test_bad_config_values_are_one_line_errors():
     from epistrap.belief.train import check_config
     from epistrap.compose import compose_config
 
+    ok = "belief.policies=[{name: 'robust_single@1', weight: 1}, {name: random, weight: 1}]"
+    check_config(compose_config("train_belief", [ok]))  # another shipped seed by NAME@SEED
+
     for args, needle in (
         (["belief=none"], "belief=none: nothing to train"),
         (["belief.policies=[{name: nope, weight: 1}]"], "belief.policies.0: 'nope'"),
+        (["belief.policies=[{name: 'robust_single@99', weight: 1}]"], "'robust_single@99'"),
         (["belief.action_noise=[-0.1]"], "belief.action_noise"),
         (["belief.hidden=0"], "belief.hidden=0"),
         (["belief.name=mine", "ship=true"], "ship=true: belief.name='mine'"),
@@ -376,3 +380,18 @@ def test_nominal_innovations_zero_the_dims_that_read_zero():
     r = model.residuals(x, torch.zeros(fs.dim), torch.ones(fs.dim)).reshape(3, 2, 3)
     assert (r[0] == 0).all()  # t = 0: no transition
     assert (r[1:, :, 1] == 0).all() and (r[1:, :, [0, 2]] != 0).all()
+
+
+def test_a_belief_reading_agent_and_another_training_seed_can_be_behaviour_policies():
+    """A shipped agent that reads the belief's features (and one named NAME@SEED) drives the
+    belief's data collection as the evaluator runs it (the belief checked against the gym id)."""
+    from epistrap.belief.collect import collect
+    from epistrap.belief.train import check_config, make_spec, prior_of
+    from epistrap.compose import compose_config
+
+    mix = "belief.policies=[{name: belief_agent, weight: 1}, {name: 'robust_single@1', weight: 1}]"
+    cfg = compose_config("train_belief", [*TINY, mix, "belief.data_steps=200"])
+    check_config(cfg)
+    data = collect(cfg.belief, prior_of(cfg), cfg.env, make_spec(cfg), 0)
+    assert len(data["obs"]) >= 200 and set(data["ep_policy"]) <= {"belief_agent", "robust_single@1"}
+    assert np.isfinite(data["obs"]).all()

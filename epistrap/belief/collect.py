@@ -162,8 +162,9 @@ class _Collector:
             for i in range(self.n)
         ]
         self.space = self.envs[0].action_space
+        # the gym id, as the evaluator passes it: a belief-reading agent checks its belief's env
         self.mix = PolicyMixture(
-            [p["name"] for p in self.policies], self.n, spec.obs_dim, str(env_cfg.name)
+            [p["name"] for p in self.policies], self.n, spec.obs_dim, str(env_cfg.gym_id)
         )
         self.done: list[dict] = []
         self.metas: list[dict] = []

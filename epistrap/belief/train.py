@@ -51,7 +51,7 @@ def prior_of(cfg):
 def check_config(cfg) -> None:
     """One-line errors before anything is written."""
     from epistrap.envs.randomize import validate_randomize
-    from epistrap.paths import AGENTS
+    from epistrap.paths import AGENTS, family_seeds, split_agent
 
     b = cfg.belief
     if b.name == "none":
@@ -71,10 +71,12 @@ def check_config(cfg) -> None:
             f"(got {b.delta_features}, {b.action_lags})"
         )
     for i, p in enumerate(b.policies):
-        if p.name not in (*AGENTS, RANDOM) or float(p.weight) <= 0:
+        family, seed = split_agent(p.name)  # NAME@SEED: another shipped training seed
+        shipped = family in AGENTS and (seed is None or seed in family_seeds(family))
+        if not (shipped or p.name == RANDOM) or float(p.weight) <= 0:
             raise EpistrapError(
                 f"belief.policies.{i}: {p.name!r} weight {p.weight} (a shipped "
-                f"agent, {', '.join(AGENTS)}, or {RANDOM}, with weight > 0)"
+                f"agent, {', '.join(AGENTS)}[@SEED], or {RANDOM}, with weight > 0)"
             )
     if any(float(x) < 0 for x in b.action_noise):
         raise EpistrapError(f"belief.action_noise={list(b.action_noise)}: stds must be >= 0")
