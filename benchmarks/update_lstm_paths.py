@@ -1,0 +1,130 @@
+"""Two ways the PPO update's LSTMs could run faster on CPU, measured side by side (#24).
+
+    python benchmarks/update_lstm_paths.py --out benchmarks/results/issue24/update_lstm_paths.md
+
+1. oneDNN's fused RNN kernel (what ``nn.LSTM`` uses on CPU when ``torch.backends.mkldnn`` is
+   enabled, the default) against PyTorch's own per-step kernels: one whole default update
+   (LSTM-PPO defaults, 10 epochs x 8 minibatches on one 2,048-frame batch), from the same weights.
+2. The actor's and the critic's LSTMs (hidden 64 each, both read the same normalised
+   observation) as one LSTM of hidden 128 — block-diagonal weights would make it the same
+   function — against two calls: forward and backward of one minibatch's sequences
+   (16 sequences x 16 steps). One call would pay per-call overhead once; it only helps if the
+   two small calls are overhead-bound.
+
+Timings alternate the variants and keep the best of ``--repeats`` rounds, so a variant is not
+favoured by the machine's load at the time; read the ratios.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import torch
+from throughput import machine  # beside this script
+from torch import nn
+
+from epistrap.analysis.report import md_table
+from epistrap.compose import compose_config
+
+
+def best_of(fns: dict, repeats: int) -> dict[str, float]:
+    """Seconds per call of each function: the best of ``repeats`` alternating rounds."""
+    times = {k: float("inf") for k in fns}
+    for _ in range(repeats):
+        for k, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            times[k] = min(times[k], time.perf_counter() - t0)
+    return times
+
+
+def update_rows(repeats: int) -> list[list[str]]:
+    from epistrap.agents.trainer import PPOTrainer
+
+    cfg = compose_config("train", ["progress=false", "agent.checkpoint_interval=0"])
+    tr = PPOTrainer(cfg, Path(tempfile.mkdtemp()))
+    col = tr.make_collector(tr.frames_per_batch)
+    batch = tr.process_batch(next(iter(col)))
+    col.shutdown()
+    start = tr.state_dict()
+
+    def run(mkldnn: bool):
+        def fn():
+            torch.backends.mkldnn.enabled = mkldnn
+            tr.load_state_dict(start)
+            tr.update(batch.clone())
+
+        return fn
+
+    try:
+        t = best_of({"oneDNN": run(True), "native": run(False)}, repeats)
+    finally:
+        torch.backends.mkldnn.enabled = True
+    return [
+        ["one update, oneDNN's RNN kernel (default)", f"{t['oneDNN']:.3f} s", "1.00×"],
+        ["one update, PyTorch's per-step kernels", f"{t['native']:.3f} s",
+         f"{t['native'] / t['oneDNN']:.2f}×"],
+    ]  # fmt: skip
+
+
+def lstm_rows(repeats: int, calls: int = 20) -> list[list[str]]:
+    seqs, steps, obs_dim, hidden = 16, 16, 17, 64
+    actor, critic = (
+        nn.LSTM(obs_dim, hidden, batch_first=True),
+        nn.LSTM(obs_dim, hidden, batch_first=True),
+    )
+    both = nn.LSTM(obs_dim, 2 * hidden, batch_first=True)
+    x = torch.randn(seqs, steps, obs_dim)
+    h = [torch.randn(1, seqs, hidden) for _ in range(4)]
+
+    def two():
+        for _ in range(calls):
+            ya, _ = actor(x, (h[0], h[1]))
+            yc, _ = critic(x, (h[2], h[3]))
+            (ya.sum() + yc.sum()).backward()
+
+    def one():
+        for _ in range(calls):
+            y, _ = both(x, (torch.cat([h[0], h[2]], -1), torch.cat([h[1], h[3]], -1)))
+            y.sum().backward()
+
+    t = best_of({"two": two, "one": one}, repeats)
+    us = {k: v / calls * 1e6 for k, v in t.items()}
+    return [
+        ["actor and critic LSTMs (hidden 64), two calls, forward + backward", f"{us['two']:.0f} µs",
+         "1.00×"],
+        ["one LSTM of hidden 128 for both, forward + backward", f"{us['one']:.0f} µs",
+         f"{us['one'] / us['two']:.2f}×"],
+    ]  # fmt: skip
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--out", default="benchmarks/results/issue24/update_lstm_paths.md")
+    ap.add_argument("--repeats", type=int, default=5, help="alternating rounds per variant")
+    args = ap.parse_args(argv)
+    torch.set_num_threads(1)  # the update's core in async training
+    rows = update_rows(args.repeats) + lstm_rows(6 * args.repeats)
+    m = machine()
+    text = "\n".join(
+        [
+            f"Measured by `python benchmarks/update_lstm_paths.py --out {args.out}` at commit "
+            f"{m['commit']} on {m['cores']} cores ({m['cpu']}), torch threads 1, best of "
+            f"{args.repeats} alternating rounds (the LSTM rows {6 * args.repeats}).",
+            "",
+            md_table(["what", "time", "× the first row of its pair"], rows),
+            "",
+        ]
+    )
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
