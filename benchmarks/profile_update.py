@@ -20,6 +20,15 @@ from throughput import machine  # beside this script
 from epistrap.compose import compose_config
 
 
+def collected_batch(trainer):
+    """One batch from ``trainer``'s own collector, processed as its update reads it."""
+    col = trainer.make_collector(trainer.frames_per_batch)
+    try:
+        return trainer.process_batch(next(iter(col)))
+    finally:
+        col.shutdown()
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -41,9 +50,7 @@ def main(argv=None) -> None:
         for impl in ("torchrl", "fused")
     }
     trainers["fused"].load_state_dict(trainers["torchrl"].state_dict())
-    col = trainers["torchrl"].make_collector(trainers["torchrl"].frames_per_batch)
-    batch = trainers["torchrl"].process_batch(next(iter(col)))
-    col.shutdown()
+    batch = collected_batch(trainers["torchrl"])
     m = machine()
     lines = [
         f"Measured by `python benchmarks/profile_update.py --out {args.out}` at commit "

@@ -23,7 +23,8 @@ import time
 from pathlib import Path
 
 import torch
-from throughput import machine  # beside this script
+from profile_update import collected_batch  # beside this script
+from throughput import machine
 from torch import nn
 
 from epistrap.analysis.report import md_table
@@ -46,9 +47,7 @@ def update_rows(repeats: int) -> list[list[str]]:
 
     cfg = compose_config("train", ["progress=false", "agent.checkpoint_interval=0"])
     tr = PPOTrainer(cfg, Path(tempfile.mkdtemp()))
-    col = tr.make_collector(tr.frames_per_batch)
-    batch = tr.process_batch(next(iter(col)))
-    col.shutdown()
+    batch = collected_batch(tr)
     start = tr.state_dict()
 
     def run(mkldnn: bool):
