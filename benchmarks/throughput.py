@@ -1,5 +1,6 @@
 """Throughput, side by side in one run: MuJoCo, gymnasium, epistrap evaluate (κ on/off), epistrap
-train (sync/async) and — with the `bench` extra — SB3 PPO and sb3-contrib RecurrentPPO.
+train (lean/async/sync collectors) and — with the `bench` extra — SB3 PPO and sb3-contrib
+RecurrentPPO.
 
     pip install -e ".[bench]"      # optional: stable-baselines3, sb3-contrib, pyinstrument
     python benchmarks/throughput.py --out benchmarks/results/throughput
@@ -112,13 +113,16 @@ def train_rate(collector: str, batches: int, warmup: int, extra: list) -> dict:
     steady = log.iloc[warmup:]
     frames = steady.frames.iloc[-1] - log.frames.iloc[warmup - 1]
     wall = steady.wall_s.iloc[-1] - log.wall_s.iloc[warmup - 1]
-    return {
+    out = {
         "frames_per_s": frames / wall,
         "frames_per_batch": fpb,
         "batches": int(len(steady)),
         "collect_s_per_batch": float(steady.collect_s.mean()),
         "update_s_per_batch": float(steady.update_s.mean()),
     }
+    if "collector_s" in steady and steady.collector_s.notna().all():  # the lean collectors
+        out["collector_s_per_batch"] = float(steady.collector_s.mean())
+    return out
 
 
 class _Clock:
@@ -224,9 +228,17 @@ def _issue_ratios(r: dict, gym_rate: float) -> list[str]:
         loop = r["evaluate_kappa_on"]["steps_per_s_loop"] / gym_rate
         out.append(f"- evaluate (κ on), rollout loop: {loop:.2f}× gym (target ≥ 0.80×)")
     if "train_async" in r:
-        t = r["train_async"]
+        torchrl = r["train_async"]["frames_per_s"] / gym_rate
+        key = "train_lean" if "train_lean" in r else "train_async"
+        t = r[key]
         tr = t["frames_per_s"] / gym_rate
-        out.append(f"- async training: {tr:.2f}× one core's gym rate (target ≥ 0.85×)")
+        what = "`agent.collector=lean`" if key == "train_lean" else "`agent.collector=async`"
+        out.append(f"- async training ({what}): {tr:.2f}× one core's gym rate (target ≥ 0.85×; "
+                   f"TorchRL's async collector {torchrl:.2f}×)")  # fmt: skip
+        if "collector_s_per_batch" in t:  # the worker's own time, beside the update
+            fpb, own = t.get("frames_per_batch", 2048), t["collector_s_per_batch"]
+            out.append(f"  - its collector, beside the update: {fpb / own / gym_rate:.2f}× "
+                       f"({own:.3f} s per batch in the worker)")  # fmt: skip
         # the async loop's bounds: the update alone (on its core), and how long it waits for data
         fpb, upd = t.get("frames_per_batch", 2048), t["update_s_per_batch"]
         out.append(f"  - the update alone caps it at {fpb / upd / gym_rate:.2f}× "
@@ -282,13 +294,15 @@ def table(res: dict) -> str:
                 f"{e['steps_per_s_loop'] / gym_rate:.2f}× gym",
             )
         )
-    for k in ("async", "async_torchrl", "async_collect", "sync", "sync_torchrl"):
+    for k in ("lean", "async", "async_torchrl", "async_collect", "lean_sync", "sync",
+              "sync_torchrl"):  # fmt: skip
         if f"train_{k}" not in r:
             continue
-        t, collector = r[f"train_{k}"], k.split("_")[0]
+        t = r[f"train_{k}"]
+        collector = k if k.startswith("lean") else k.split("_")[0]
         what = (
             f"`epistrap train agent.collector={collector}` (LSTM-PPO defaults, incl. updates)"
-            if "_" not in k
+            if "_" not in k or k == "lean_sync"
             else "  same, `agent.epochs=1 agent.num_minibatches=1` (another policy's collection)"
             if k.endswith("collect")
             else "  same, `agent.impl=torchrl` (ClipPPOLoss and TorchRL policy modules)"
@@ -297,7 +311,12 @@ def table(res: dict) -> str:
             (
                 what,
                 f"{t['frames_per_s']:,.0f} frames/s ({t['update_s_per_batch']:.2f} s update, "
-                f"{t['collect_s_per_batch']:.2f} s collect per batch)",
+                f"{t['collect_s_per_batch']:.2f} s collect per batch"
+                + (
+                    f"; the collector's own {t['collector_s_per_batch']:.2f} s)"
+                    if "collector_s_per_batch" in t
+                    else ")"
+                ),  # fmt: skip
                 f"{ratio(t['frames_per_s'], ref)} RecurrentPPO, "
                 f"{ratio(t['frames_per_s'], ppo)} SB3 PPO",
             )
@@ -383,6 +402,9 @@ def main(argv=None) -> None:
                 flush=True,
             )
     if "train" not in args.skip:
+        for k in ("lean", "lean_sync"):  # the lean collector (agents/lean_collector.py)
+            r[f"train_{k}"] = train_rate(k, args.batches, args.warmup, [])
+            print(f"train {k}: {r[f'train_{k}']['frames_per_s']:,.0f} frames/s", flush=True)
         for k in ("async", "sync"):
             for impl in ("fused", "torchrl"):
                 name = f"train_{k}" if impl == "fused" else f"train_{k}_torchrl"

@@ -200,22 +200,44 @@ class FusedPPOLoss(nn.Module):
         return out
 
 
+def state_keys(memory: nn.Module) -> list:
+    """The recurrent-state keys an LSTM (h, c) or GRU (h) memory reads and writes."""
+    return list(memory.in_keys[1:3] if isinstance(memory, LSTMModule) else memory.in_keys[1:2])
+
+
+def rnn_step(memory: nn.Module, x: torch.Tensor, states, is_init: torch.Tensor):
+    """One step of an LSTM / GRU memory for N envs on plain tensors: ``states`` (each
+    ``[N, layers, H]``, :func:`state_keys` order) are zeroed where ``is_init [N]`` (as TorchRL's
+    sequential mode does); returns the output ``[N, H]`` and the new states."""
+    init = is_init.reshape(-1, 1, 1)
+    s = [torch.where(init, 0.0, v).transpose(0, 1).contiguous() for v in states]
+    rnn = memory.lstm if isinstance(memory, LSTMModule) else memory.gru
+    y, new = rnn(x.unsqueeze(1), tuple(s) if len(s) > 1 else s[0])
+    new = new if isinstance(new, tuple) else (new,)
+    return y.squeeze(1), tuple(v.transpose(0, 1) for v in new)
+
+
 def _memory_step(memory: nn.Module, x: torch.Tensor, td: TensorDictBase) -> torch.Tensor:
-    """One step of the memory for every env of ``td [N]``: reads its state (zeroed where
-    ``is_init``, as TorchRL's sequential mode does), writes ``("next", state)``, returns the
-    output."""
+    """One step of the memory for every env of ``td [N]``: reads its state, writes
+    ``("next", state)``, returns the output."""
     if isinstance(memory, (LSTMModule, GRUModule)):
-        is_init = td["is_init"].reshape(-1, 1, 1)
-        keys = memory.in_keys[1:3] if isinstance(memory, LSTMModule) else memory.in_keys[1:2]
-        states = [torch.where(is_init, 0.0, td[k]).transpose(0, 1).contiguous() for k in keys]
-        rnn = memory.lstm if isinstance(memory, LSTMModule) else memory.gru
-        y, new = rnn(x.unsqueeze(1), tuple(states) if len(states) > 1 else states[0])
-        new = new if isinstance(new, tuple) else (new,)
-        for k, v in zip(keys, new, strict=False):
-            td.set(("next", k), v.transpose(0, 1))
-        return y.squeeze(1)
+        keys = state_keys(memory)
+        y, new = rnn_step(memory, x, [td[k] for k in keys], td["is_init"])
+        for k, v in zip(keys, new, strict=True):
+            td.set(("next", k), v)
+        return y
     memory(td.set(memory.in_keys[0], x))
     return td[memory.out_keys[0]]
+
+
+def sample_step(agent: Agent, embed_actor: torch.Tensor, embed_critic: torch.Tensor):
+    """The heads of one collection step: (action, log_prob, state_value); one reparameterised
+    TanhNormal draw, as ProbabilisticActor samples."""
+    loc, scale = agent.loc_net(embed_actor)
+    action, log_prob = sample_and_log_prob(
+        TanhNormal(loc, scale, **agent.dist_kwargs), reparameterize=True
+    )
+    return action, log_prob, agent.value_net(embed_critic)
 
 
 class FusedPolicy(TensorDictModuleBase):
@@ -240,13 +262,10 @@ class FusedPolicy(TensorDictModuleBase):
         x = a.obs_norm(flat["observation"])
         ea = _memory_step(a.actor_memory, x, flat) if a.recurrent else x
         ec = _memory_step(a.critic_memory, x, flat) if a.recurrent else x
-        loc, scale = a.loc_net(ea)
-        action, log_prob = sample_and_log_prob(
-            TanhNormal(loc, scale, **a.dist_kwargs), reparameterize=True
-        )
+        action, log_prob, value = sample_step(a, ea, ec)
         flat.set("action", action)
         flat.set("action_log_prob", log_prob)
-        flat.set("state_value", a.value_net(ec))
+        flat.set("state_value", value)
         if flat is not td:
             td.update(flat.reshape(shape))
         return td

@@ -166,6 +166,29 @@ def make_vector_env(
     return venv
 
 
+def vector_env_factory(
+    env_cfg, stressor_cfg, agent_cfg, condition=None, randomize=None, risk: bool = False
+):
+    """A picklable constructor of the trainer's gymnasium vector env (what :func:`make_train_env`
+    wraps for TorchRL; ``agent.collector=lean`` steps it directly)."""
+    a = OmegaConf.create(agent_cfg) if isinstance(agent_cfg, dict) else agent_cfg
+    if randomize is not None:
+        randomize = (_plain(randomize[0]), int(randomize[1]))
+    return partial(
+        make_vector_env,
+        _plain(env_cfg),
+        _plain(stressor_cfg),
+        int(a.num_envs),
+        condition,
+        str(a.vector),
+        randomize,
+        bool(a.get("prev_action", False)),
+        bool(risk),
+        str(a.get("belief_input", "") or ""),
+        bool(a.get("belief_teacher", False)),
+    )
+
+
 def make_train_env(
     env_cfg,
     stressor_cfg,
@@ -183,18 +206,7 @@ def make_train_env(
     ``risk``: add the trainer-only ``cost`` / ``nominal`` entries (:mod:`epistrap.envs.risk`)."""
     if isinstance(agent_cfg, dict):
         agent_cfg = OmegaConf.create(agent_cfg)
-    venv = make_vector_env(
-        env_cfg,
-        stressor_cfg,
-        agent_cfg.num_envs,
-        condition,
-        agent_cfg.vector,
-        randomize,
-        bool(agent_cfg.get("prev_action", False)),
-        risk,
-        str(agent_cfg.get("belief_input", "") or ""),
-        bool(agent_cfg.get("belief_teacher", False)),
-    )
+    venv = vector_env_factory(env_cfg, stressor_cfg, agent_cfg, condition, randomize, risk)()
     base = GymWrapper(venv, device="cpu")
     if risk:
         from torchrl.data import Unbounded

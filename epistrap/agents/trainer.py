@@ -35,12 +35,13 @@ from tqdm.auto import tqdm
 
 from epistrap.agents.episodes import EpisodeRecorder
 from epistrap.agents.fused import FusedPolicy, FusedPPOLoss
+from epistrap.agents.lean_collector import LEAN_MEMORIES, LeanCollector
 from epistrap.agents.logging import library_chatter_to_file, make_logger
 from epistrap.agents.networks import Agent, build_agent, feature_width, set_torch_threads
 from epistrap.agents.normalizers import RunningReturnScaler
 from epistrap.agents.signals import StopSignals, TrainingInterrupted, worker_env
 from epistrap.agents.smoothness import minibatch_loc, temporal_smoothness
-from epistrap.agents.torchrl_env import env_factory, make_train_env
+from epistrap.agents.torchrl_env import env_factory, make_train_env, vector_env_factory
 from epistrap.agents.trainer_state import CheckpointMixin
 from epistrap.agents.validate import seed_everything, validate_agent
 from epistrap.envs import half_names
@@ -181,11 +182,33 @@ class PPOTrainer(CheckpointMixin):
         kw = dict(
             frames_per_batch=self.frames_per_batch, total_frames=remaining, device=self.a.device
         )
+        if self.a.collector in ("lean", "lean_sync"):
+            return self.make_lean_collector(remaining, seed, randomize)
         policy = self.agent.policy if self.fused_loss is None else FusedPolicy(self.agent)
         if self.a.collector == "async":
             worker_make = partial(worker_env, make, self.run_dir)  # signals stay ours
             return Collector(worker_make, policy, num_collectors=1, sync=False, **kw)
         return Collector(make(), policy, **kw)
+
+    def make_lean_collector(self, remaining: int, seed: int, randomize) -> LeanCollector:
+        """``agent.collector=lean`` (a worker) / ``lean_sync``: the fused policy on the gymnasium
+        vector env itself (agents/lean_collector.py); the plain PPO path only."""
+        memory = str(self.a.get("memory", "lstm")) if self.a.recurrent else "none"
+        why = (
+            "its trainer brings its own loss or policy" if self.fused_loss is None
+            else "its trainer adds the risk cost" if self.uses_risk_cost
+            else f"agent.memory={memory} steps through TorchRL" if memory not in LEAN_MEMORIES
+            else ""
+        )  # fmt: skip
+        if why:
+            raise EpistrapError(f"agent.collector={self.a.collector}: {why}; use sync or async")
+        make = vector_env_factory(self.cfg.env, self.cfg.stressor, self.a, randomize=randomize)
+        return LeanCollector(
+            make, self.agent, obs_dim=self.obs_dim, act_dim=int(self.action_spec.shape[-1]),
+            num_envs=int(self.a.num_envs), rollout_len=int(self.a.rollout_len),
+            total_frames=remaining, seed=seed, worker=self.a.collector == "lean",
+            run_dir=self.run_dir, env_processes=self.a.vector == "async",
+        )  # fmt: skip
 
     # --------------------------------------------------------------------- hooks
     def process_batch(self, batch: TensorDictBase) -> TensorDictBase:
@@ -227,8 +250,10 @@ class PPOTrainer(CheckpointMixin):
         """:meth:`items` shuffled into num_minibatches."""
         items = self.items(batch)
         perm = torch.randperm(items.shape[0], generator=self.generator)
+        shuffled, start = items[perm], 0  # one gather per epoch; minibatches are slices of it
         for idx in perm.chunk(int(self.a.num_minibatches)):
-            yield items[idx]
+            yield shuffled[start : start + idx.numel()]
+            start += idx.numel()
 
     def estimate_advantages(self, batch: TensorDictBase) -> None:
         """Writes ``advantage`` / ``value_target`` into the batch. Default: shifted GAE over the
@@ -265,7 +290,7 @@ class PPOTrainer(CheckpointMixin):
                     loss = loss + v
                 self.optim.zero_grad(set_to_none=True)
                 loss.backward()
-                torch.nn.utils.clip_grad_norm_(params, self.a.max_grad_norm)
+                torch.nn.utils.clip_grad_norm_(params, self.a.max_grad_norm, foreach=True)
                 self.optim.step()
                 for k, v in [*((k, lv.get(k, None)) for k in LOSS_METRICS), *terms.items()]:
                     if v is not None:
@@ -366,6 +391,8 @@ class PPOTrainer(CheckpointMixin):
             "update_s": now - t_update,
             "wall_s": now - t_start,
         }
+        if hasattr(collector, "collect_s"):  # the lean collectors: its own seconds for the batch
+            row["collector_s"] = float(collector.collect_s)  # (the worker's, beside the update)
         self.on_iteration_end(batch, row)
         self.log_rows.append(row)
         return row, ep_ret.tolist()

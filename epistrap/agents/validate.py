@@ -19,6 +19,11 @@ def seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
+#: TorchRL's Collector in this process (sync) or a worker (async); the lean collector
+#: (agents/lean_collector.py) in a worker (lean) or in this process (lean_sync)
+COLLECTORS = ("sync", "async", "lean", "lean_sync")
+
+
 def validate_agent(a: DictConfig, seed: int = 0) -> None:
     if seed < 0:
         raise EpistrapError(f"seed={seed}: must be >= 0")
@@ -37,8 +42,10 @@ def validate_agent(a: DictConfig, seed: int = 0) -> None:
     if a.get("impl", "fused") not in ("fused", "torchrl"):
         raise EpistrapError(f"agent.impl={a.impl!r}: expected fused or torchrl")
     _validate_lag_correction(a)
-    if a.collector not in ("sync", "async"):
-        raise EpistrapError(f"agent.collector={a.collector!r}: expected sync or async")
+    if a.collector not in COLLECTORS:
+        raise EpistrapError(
+            f"agent.collector={a.collector!r}: expected one of {', '.join(COLLECTORS)}"
+        )
     if a.lr <= 0:
         raise EpistrapError(f"agent.lr={a.lr}: must be > 0")
     _validate_belief_inputs(a)
