@@ -1,6 +1,6 @@
 """Where training's collection time goes: the trainer's own collector, alone (no update).
 
-    python benchmarks/profile_collect.py --out benchmarks/results/issue24/profile_collect.md
+    python benchmarks/profile_collect.py --out benchmarks/results/issue24/profile_collect_lean.md
     python benchmarks/profile_collect.py --checkpoint nominal ...   # a trained policy's episodes
 
 The collector is the one `epistrap train` builds (LSTM-PPO defaults, `agent.collector=sync`,
@@ -10,7 +10,9 @@ Timers around Walker2d's own `step`, the gymnasium vector env's `step` and the p
 forward split each batch's wall time into: the simulator's step (what gymnasium's rate
 measures), epistrap's wrappers and the vector env, the policy, and the rest (TorchRL's env
 wrapper, transforms, resets, the collector's tensordicts). The gymnasium rate is measured in the
-same run (benchmarks/throughput.py's `gym_step_rate`).
+same run, before and after (benchmarks/throughput.py's `gym_step_rate`). Each weight setting runs
+TorchRL's collector (`sync`) and the lean one (`lean_sync`, the same policy code on the gymnasium
+vector env directly).
 """
 
 from __future__ import annotations
@@ -25,6 +27,12 @@ from throughput import gym_step_rate, machine  # beside this script
 
 from epistrap.analysis.report import md_table
 from epistrap.compose import compose_config
+
+#: what the time outside the simulator, the vector env and the policy is, per collector
+REST = {
+    "sync": "TorchRL env, transforms, resets, collector",
+    "lean_sync": "the lean collector's batch writes",
+}
 
 
 class Timer:
@@ -48,18 +56,20 @@ class Timer:
         setattr(self.owner, self.name, self.inner)
 
 
-def collect(batches: int, checkpoint: str | None) -> dict:
-    """Collection alone over ``batches`` batches after one warm-up batch, with the split."""
+def collect(batches: int, checkpoint: str | None, kind: str = "sync") -> dict:
+    """Collection alone over ``batches`` batches after one warm-up batch, with the split;
+    ``kind`` sync (TorchRL's Collector) or lean_sync (agents/lean_collector.py)."""
     import gymnasium as gym
     import torch
     from gymnasium.envs.mujoco.walker2d_v5 import Walker2dEnv
 
     from epistrap.agents.fused import FusedPolicy
+    from epistrap.agents.lean_collector import LeanRollout
     from epistrap.train import make_trainer
 
     torch.set_num_threads(1)
     cfg = compose_config(
-        "train", ["agent.collector=sync", "progress=false", "agent.checkpoint_interval=0"]
+        "train", [f"agent.collector={kind}", "progress=false", "agent.checkpoint_interval=0"]
     )
     trainer = make_trainer(cfg, Path(tempfile.mkdtemp()))
     if checkpoint:
@@ -75,7 +85,9 @@ def collect(batches: int, checkpoint: str | None) -> dict:
     timers = {
         "sim": Timer(Walker2dEnv, "step"),
         "vector": Timer(gym.vector.SyncVectorEnv, "step"),
-        "policy": Timer(FusedPolicy, "forward"),
+        "policy": Timer(LeanRollout, "_policy")
+        if kind == "lean_sync"
+        else Timer(FusedPolicy, "forward"),
     }
     frames, done, t0 = 0, 0, time.perf_counter()
     for _ in range(batches):
@@ -97,7 +109,7 @@ def collect(batches: int, checkpoint: str | None) -> dict:
             "walker2d step": sim,
             "epistrap wrappers + vector env": vec - sim,
             "policy forward": pol,
-            "TorchRL env, transforms, resets, collector": wall - vec - pol,
+            REST[kind]: wall - vec - pol,
         },
     }
 
@@ -106,19 +118,23 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    ap.add_argument("--out", default="benchmarks/results/issue24/profile_collect.md")
+    ap.add_argument("--out", default="benchmarks/results/issue24/profile_collect_lean.md")
     ap.add_argument("--batches", type=int, default=20, help="timed 2048-frame batches per run")
     ap.add_argument("--checkpoint", nargs="*", default=[None, "nominal"],
                     help="policy weights per run: none (fresh) or a checkpoint= value")  # fmt: skip
+    ap.add_argument("--collector", nargs="*", default=["sync", "lean_sync"],
+                    help="agent.collector per run: sync (TorchRL) and/or lean_sync")  # fmt: skip
     ap.add_argument("--seconds", type=float, default=5.0, help="seconds of the gymnasium rate")
     args = ap.parse_args(argv)
-    gym_rate = gym_step_rate(args.seconds)
+    before = gym_step_rate(args.seconds)
     runs = {}
     for ck in args.checkpoint:
         ck = None if ck in (None, "none") else ck
-        runs[ck or "fresh weights"] = r = collect(args.batches, ck)
-        ratio = r["frames_per_s"] / gym_rate
-        print(f"{ck or 'fresh'}: {r['frames_per_s']:,.0f} frames/s ({ratio:.2f}x gym)")
+        for col in args.collector:
+            name = f"{ck or 'fresh weights'}, {col}"
+            runs[name] = r = collect(args.batches, ck, col)
+            print(f"{name}: {r['frames_per_s']:,.0f} frames/s ({r['frames_per_s'] / before:.2f}x)")
+    gym_rate = (before + gym_step_rate(args.seconds)) / 2  # the run's reference: before and after
     rows = []
     for name, r in runs.items():
         for part, s in r["split_s"].items():
@@ -129,11 +145,14 @@ def main(argv=None) -> None:
     text = (
         f"Measured by `python benchmarks/profile_collect.py --out {args.out}` at commit "
         f"{m.get('commit', '?')} on {m.get('cpu', '?')}; gymnasium Walker2d-v5 "
-        f"{gym_rate:,.0f} steps/s in the same run (reference, {1e6 / gym_rate:.0f} µs/step); "
+        f"{gym_rate:,.0f} steps/s in the same run (mean of before and after; reference, "
+        f"{1e6 / gym_rate:.0f} µs/step); "
         f"episodes per run: "
         + ", ".join(f"{k} {r['frames_per_episode']:.0f} frames each" for k, r in runs.items())
         + ".\n\n"
-        + md_table(["policy weights", "part of a collected frame", "µs / frame", "share"], rows)
+        + md_table(
+            ["policy weights, collector", "part of a collected frame", "µs / frame", "share"], rows
+        )
     )
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -21,6 +21,7 @@ import sys
 import tempfile
 import time
 import warnings
+from functools import partial
 from pathlib import Path
 
 from epistrap.analysis.report import md_table
@@ -58,6 +59,23 @@ def gym_step_rate(seconds: float) -> float:
         if term or trunc:
             env.reset()
     return n / (time.perf_counter() - t0)
+
+
+def beside_gym(measure, seconds: float) -> dict:
+    """``measure()`` with the gymnasium rate taken just before and after it: its ratio's own
+    reference (this VM's speed drifts by up to 25 % within minutes; the run's first gymnasium
+    figure alone made later rows look slower than they were)."""
+    before = gym_step_rate(seconds)
+    row = measure()
+    row["gym_rate"] = (before + gym_step_rate(seconds)) / 2
+    return row
+
+
+def median_round(rounds: list) -> dict:
+    """The round with the median ratio to its own gymnasium rate, all rounds' ratios beside."""
+    ratios = [x["frames_per_s"] / x["gym_rate"] for x in rounds]
+    mid = sorted(range(len(rounds)), key=lambda i: ratios[i])[len(rounds) // 2]
+    return {**rounds[mid], "round_ratios": ratios}
 
 
 def evaluate_rate(kappa: str, episodes: int) -> dict:
@@ -224,34 +242,34 @@ def _issue_ratios(r: dict, gym_rate: float) -> list[str]:
     out = []
     if "sweep" in r:
         out.append(f"- sweep: {r['sweep']['ratio_to_floor']:.2f}× its floor (target ≤ 1.3×)")
+
+    def ref(row: dict) -> float:
+        return row.get("gym_rate", gym_rate)
+
     if "evaluate_kappa_on" in r:
-        loop = r["evaluate_kappa_on"]["steps_per_s_loop"] / gym_rate
-        out.append(f"- evaluate (κ on), rollout loop: {loop:.2f}× gym (target ≥ 0.80×)")
+        e = r["evaluate_kappa_on"]
+        out.append(f"- evaluate (κ on), rollout loop: {e['steps_per_s_loop'] / ref(e):.2f}× gym "
+                   "(target ≥ 0.80×)")  # fmt: skip
     if "train_async" in r:
-        torchrl = r["train_async"]["frames_per_s"] / gym_rate
+        torchrl = r["train_async"]["frames_per_s"] / ref(r["train_async"])
         key = "train_lean" if "train_lean" in r else "train_async"
         t = r[key]
-        tr = t["frames_per_s"] / gym_rate
+        g = ref(t)
         what = "`agent.collector=lean`" if key == "train_lean" else "`agent.collector=async`"
-        out.append(f"- async training ({what}): {tr:.2f}× one core's gym rate (target ≥ 0.85×; "
-                   f"TorchRL's async collector {torchrl:.2f}×)")  # fmt: skip
+        rounds = t.get("round_ratios")
+        each = f", rounds {' / '.join(f'{x:.2f}' for x in rounds)}" if rounds else ""
+        out.append(f"- async training ({what}): {t['frames_per_s'] / g:.2f}× one core's gym rate "
+                   f"(target ≥ 0.85×{each}; TorchRL's async collector {torchrl:.2f}×)")  # fmt: skip
+        fpb, upd = t.get("frames_per_batch", 2048), t["update_s_per_batch"]
         if "collector_s_per_batch" in t:  # the worker's own time, beside the update
-            fpb, own = t.get("frames_per_batch", 2048), t["collector_s_per_batch"]
-            out.append(f"  - its collector, beside the update: {fpb / own / gym_rate:.2f}× "
+            own = t["collector_s_per_batch"]
+            out.append(f"  - its collector, beside the update: {fpb / own / g:.2f}× "
                        f"({own:.3f} s per batch in the worker)")  # fmt: skip
         # the async loop's bounds: the update alone (on its core), and how long it waits for data
-        fpb, upd = t.get("frames_per_batch", 2048), t["update_s_per_batch"]
-        out.append(f"  - the update alone caps it at {fpb / upd / gym_rate:.2f}× "
+        out.append(f"  - the update alone caps it at {fpb / upd / g:.2f}× "
                    f"({upd:.2f} s per {fpb:,}-frame batch)")  # fmt: skip
-        # the learner waits collect_s for a batch the worker gathered during the update
-        wait = t["collect_s_per_batch"]
-        bound = fpb / (upd + wait) / gym_rate
-        out.append(f"  - the learner waits {wait:.2f} s per batch: the worker collects one in at "
-                   f"most {upd + wait:.2f} s, ≥ {bound:.2f}× alone")  # fmt: skip
-        if "train_async_collect" in r:
-            alone = r["train_async_collect"]["frames_per_s"] / gym_rate
-            out.append(f"  - the same loop with a 1-epoch, 1-minibatch update: {alone:.2f}× "
-                       "(another policy, so other episodes and resets)")  # fmt: skip
+        wait = t["collect_s_per_batch"]  # the learner waits this for the worker's next batch
+        out.append(f"  - the learner waits {wait:.2f} s per batch for the collector")
     return [*out, ""] if out else []
 
 
@@ -284,14 +302,14 @@ def table(res: dict) -> str:
             (
                 f"`epistrap evaluate +stressor=combined` κ {k} (whole command)",
                 f"{e['steps_per_s_total']:,.0f} env steps/s",
-                f"{e['steps_per_s_total'] / gym_rate:.2f}× gym",
+                f"{e['steps_per_s_total'] / e.get('gym_rate', gym_rate):.2f}× gym",
             )
         )
         rows.append(
             (
                 f"  same, rollout loop only (κ {k})",
                 f"{e['steps_per_s_loop']:,.0f} env steps/s",
-                f"{e['steps_per_s_loop'] / gym_rate:.2f}× gym",
+                f"{e['steps_per_s_loop'] / e.get('gym_rate', gym_rate):.2f}× gym",
             )
         )
     for k in ("lean", "async", "async_torchrl", "async_collect", "lean_sync", "sync",
@@ -317,6 +335,7 @@ def table(res: dict) -> str:
                     if "collector_s_per_batch" in t
                     else ")"
                 ),  # fmt: skip
+                f"{t['frames_per_s'] / t.get('gym_rate', gym_rate):.2f}× gym, "
                 f"{ratio(t['frames_per_s'], ref)} RecurrentPPO, "
                 f"{ratio(t['frames_per_s'], ppo)} SB3 PPO",
             )
@@ -359,6 +378,31 @@ def table(res: dict) -> str:
     )
 
 
+def train_rows(r: dict, args, gap: float) -> None:
+    """The training rows; the two async layouts (lean, TorchRL's) in alternating rounds."""
+
+    def one(collector: str, extra: list) -> dict:
+        return beside_gym(partial(train_rate, collector, args.batches, args.warmup, extra), gap)
+
+    rounds: dict = {"lean": [], "async": []}
+    for i in range(args.rounds):
+        for k in ("lean", "async") if i % 2 == 0 else ("async", "lean"):
+            rounds[k].append(one(k, []))
+            t = rounds[k][-1]
+            print(f"train {k} (round {i + 1}): {t['frames_per_s'] / t['gym_rate']:.2f}x gym",
+                  flush=True)  # fmt: skip
+    r["train_lean"], r["train_async"] = (median_round(rounds[k]) for k in ("lean", "async"))
+    r["train_lean_sync"] = one("lean_sync", [])
+    r["train_sync"] = one("sync", [])
+    for k in ("async", "sync"):
+        r[f"train_{k}_torchrl"] = one(k, ["agent.impl=torchrl"])
+    # the async loop with an update ~1/80 of the default's (its policy, episodes differ)
+    r["train_async_collect"] = one("async", ["agent.epochs=1", "agent.num_minibatches=1"])
+    for k in ("lean_sync", "sync", "async_torchrl", "sync_torchrl", "async_collect"):
+        t = r[f"train_{k}"]
+        print(f"train {k}: {t['frames_per_s'] / t['gym_rate']:.2f}x gym", flush=True)
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -374,6 +418,12 @@ def main(argv=None) -> None:
         "--batches", type=int, default=30, help="training batches (2048 frames each) per run"
     )
     ap.add_argument("--warmup", type=int, default=3, help="training batches excluded as start-up")
+    ap.add_argument(
+        "--rounds",
+        type=int,
+        default=3,
+        help="alternating rounds of the two async layouts (median reported)",
+    )
     ap.add_argument("--sb3-cycles", type=int, default=3, help="SB3 rollout+update cycles timed")
     ap.add_argument("--skip", nargs="*", default=[], help="parts to skip: evaluate train sweep sb3")
     ap.add_argument(
@@ -394,26 +444,15 @@ def main(argv=None) -> None:
         f"mj_step {r['mj_step']['steps_per_s']:,.0f}/s, gym {r['gym_step']['steps_per_s']:,.0f}/s",
         flush=True,
     )
+    gap = args.seconds / 2  # each row's own gymnasium reference: this long before and after
     if "evaluate" not in args.skip:
         for k, kappa in (("on", "ensemble"), ("off", "none")):
-            r[f"evaluate_kappa_{k}"] = evaluate_rate(kappa, args.episodes)
-            print(
-                f"evaluate kappa {k}: {r[f'evaluate_kappa_{k}']['steps_per_s_total']:,.0f} steps/s",
-                flush=True,
-            )
+            e = beside_gym(partial(evaluate_rate, kappa, args.episodes), gap)
+            r[f"evaluate_kappa_{k}"] = e
+            loop = e["steps_per_s_loop"] / e["gym_rate"]
+            print(f"evaluate kappa {k}: {loop:.2f}x gym", flush=True)
     if "train" not in args.skip:
-        for k in ("lean", "lean_sync"):  # the lean collector (agents/lean_collector.py)
-            r[f"train_{k}"] = train_rate(k, args.batches, args.warmup, [])
-            print(f"train {k}: {r[f'train_{k}']['frames_per_s']:,.0f} frames/s", flush=True)
-        for k in ("async", "sync"):
-            for impl in ("fused", "torchrl"):
-                name = f"train_{k}" if impl == "fused" else f"train_{k}_torchrl"
-                r[name] = train_rate(k, args.batches, args.warmup, [f"agent.impl={impl}"])
-                print(f"train {k} impl={impl}: {r[name]['frames_per_s']:,.0f} frames/s", flush=True)
-        # the async loop with an update ~1/80 of the default's (its policy, episodes differ)
-        tiny = ["agent.epochs=1", "agent.num_minibatches=1"]
-        r["train_async_collect"] = train_rate("async", args.batches, args.warmup, tiny)
-        print(f"train async, 1-epoch update: {r['train_async_collect']['frames_per_s']:,.0f}")
+        train_rows(r, args, gap)
     if "sweep" not in args.skip:
         from sweep_floor import run as sweep_run
 

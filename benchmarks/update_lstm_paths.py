@@ -1,4 +1,4 @@
-"""Two ways the PPO update's LSTMs could run faster on CPU, measured side by side (#24).
+"""Two ways the PPO update's LSTMs could run faster on CPU, and its arithmetic floor (#24).
 
     python benchmarks/update_lstm_paths.py --out benchmarks/results/issue24/update_lstm_paths.md
 
@@ -10,6 +10,8 @@
    function — against two calls: forward and backward of one minibatch's sequences
    (16 sequences x 16 steps). One call would pay per-call overhead once; it only helps if the
    two small calls are overhead-bound.
+3. The update's arithmetic alone (the same modules and minibatches, forward + backward + Adam,
+   a sum for the loss): the bound on any faster implementation of the same defaults.
 
 Timings alternate the variants and keep the best of ``--repeats`` rounds, so a variant is not
 favoured by the machine's load at the time; read the ratios.
@@ -24,7 +26,7 @@ from pathlib import Path
 
 import torch
 from profile_update import collected_batch  # beside this script
-from throughput import machine
+from throughput import gym_step_rate, machine
 from torch import nn
 
 from epistrap.analysis.report import md_table
@@ -42,7 +44,37 @@ def best_of(fns: dict, repeats: int) -> dict[str, float]:
     return times
 
 
-def update_rows(repeats: int) -> list[list[str]]:
+def arithmetic_only(tr, batch):
+    """The update's arithmetic alone: the agent's own memories and heads, forward + backward +
+    Adam over the same 10 x 8 minibatches (16 sequences x 16 steps, one piece each), with a sum
+    for the loss and the minibatches cut beforehand: no PPO loss, GAE, clipping or data
+    handling. What any implementation of these defaults pays per update."""
+    a = tr.agent
+    items = tr.items(batch)
+    x = a.obs_norm(items["observation"]).detach()
+    keys = [k for m in (a.actor_memory, a.critic_memory) for k in m.in_keys[1:3]]
+    h0 = [items[k][:, 0].transpose(0, 1).contiguous() for k in keys]
+    cuts = torch.arange(x.shape[0]).chunk(int(tr.a.num_minibatches))
+    params = [p for m in (a.actor_memory, a.critic_memory, a.loc_net, a.value_net)
+              for p in m.parameters()]  # fmt: skip
+    opt = torch.optim.Adam(params, lr=1e-6, fused=True)
+
+    def fn():
+        torch.backends.mkldnn.enabled = True  # the default kernels (another row turns them off)
+        for _ in range(int(tr.a.epochs)):
+            for idx in cuts:
+                ya, _ = a.actor_memory.lstm(x[idx], (h0[0][:, idx], h0[1][:, idx]))
+                yc, _ = a.critic_memory.lstm(x[idx], (h0[2][:, idx], h0[3][:, idx]))
+                loc, scale = a.loc_net(ya)
+                loss = loc.sum() + scale.sum() + a.value_net(yc).sum()
+                opt.zero_grad(set_to_none=True)
+                loss.backward()
+                opt.step()
+
+    return fn
+
+
+def update_rows(repeats: int, gym_rate: float) -> list[list[str]]:
     from epistrap.agents.trainer import PPOTrainer
 
     cfg = compose_config("train", ["progress=false", "agent.checkpoint_interval=0"])
@@ -59,13 +91,23 @@ def update_rows(repeats: int) -> list[list[str]]:
         return fn
 
     try:
-        t = best_of({"oneDNN": run(True), "native": run(False)}, repeats)
+        t = best_of({"oneDNN": run(True), "native": run(False),
+                     "floor": arithmetic_only(tr, batch)}, repeats)  # fmt: skip
     finally:
         torch.backends.mkldnn.enabled = True
+    fpb = tr.frames_per_batch
+
+    def cap(sec: float) -> str:  # the async loop's bound if the update took this long
+        return f"; caps async training at {fpb / sec / gym_rate:.2f}× gym"
+
     return [
-        ["one update, oneDNN's RNN kernel (default)", f"{t['oneDNN']:.3f} s", "1.00×"],
+        ["one update, oneDNN's RNN kernel (default)", f"{t['oneDNN']:.3f} s{cap(t['oneDNN'])}",
+         "1.00×"],
         ["one update, PyTorch's per-step kernels", f"{t['native']:.3f} s",
          f"{t['native'] / t['oneDNN']:.2f}×"],
+        ["its arithmetic alone (same modules and minibatches, forward + backward + Adam, no "
+         "PPO loss or data handling)", f"{t['floor']:.3f} s{cap(t['floor'])}",
+         f"{t['floor'] / t['oneDNN']:.2f}×"],
     ]  # fmt: skip
 
 
@@ -108,13 +150,15 @@ def main(argv=None) -> None:
     ap.add_argument("--repeats", type=int, default=5, help="alternating rounds per variant")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)  # the update's core in async training
-    rows = update_rows(args.repeats) + lstm_rows(6 * args.repeats)
+    gym_rate = gym_step_rate(5.0)
+    rows = update_rows(args.repeats, gym_rate) + lstm_rows(6 * args.repeats)
     m = machine()
     text = "\n".join(
         [
             f"Measured by `python benchmarks/update_lstm_paths.py --out {args.out}` at commit "
             f"{m['commit']} on {m['cores']} cores ({m['cpu']}), torch threads 1, best of "
-            f"{args.repeats} alternating rounds (the LSTM rows {6 * args.repeats}).",
+            f"{args.repeats} alternating rounds (the LSTM rows {6 * args.repeats}); gymnasium "
+            f"Walker2d {gym_rate:,.0f} steps/s in the same run (`throughput.py`'s reference).",
             "",
             md_table(["what", "time", "× the first row of its pair"], rows),
             "",
