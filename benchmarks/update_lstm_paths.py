@@ -10,7 +10,9 @@
    function — against two calls: forward and backward of one minibatch's sequences
    (16 sequences x 16 steps). One call would pay per-call overhead once; it only helps if the
    two small calls are overhead-bound.
-3. The update's arithmetic alone (the same modules and minibatches, forward + backward + Adam,
+3. The same update on the batch with no episode start inside a training sequence (timing only):
+   what cutting sequences at episode starts costs (each piece is a row of its own in the LSTM).
+4. The update's arithmetic alone (the same modules and minibatches, forward + backward + Adam,
    a sum for the loss): the bound on any faster implementation of the same defaults.
 
 Timings alternate the variants and keep the best of ``--repeats`` rounds, so a variant is not
@@ -82,16 +84,20 @@ def update_rows(repeats: int, gym_rate: float) -> list[list[str]]:
     batch = collected_batch(tr)
     start = tr.state_dict()
 
-    def run(mkldnn: bool):
+    one_piece = batch.clone()  # timing only: no episode start inside a training sequence
+    one_piece["is_init"][:] = False
+    one_piece["is_init"][:, :: int(tr.a.seq_len)] = True
+
+    def run(mkldnn: bool, data=batch):
         def fn():
             torch.backends.mkldnn.enabled = mkldnn
             tr.load_state_dict(start)
-            tr.update(batch.clone())
+            tr.update(data.clone())
 
         return fn
 
     try:
-        t = best_of({"oneDNN": run(True), "native": run(False),
+        t = best_of({"oneDNN": run(True), "native": run(False), "one_piece": run(True, one_piece),
                      "floor": arithmetic_only(tr, batch)}, repeats)  # fmt: skip
     finally:
         torch.backends.mkldnn.enabled = True
@@ -105,6 +111,9 @@ def update_rows(repeats: int, gym_rate: float) -> list[list[str]]:
          "1.00×"],
         ["one update, PyTorch's per-step kernels", f"{t['native']:.3f} s",
          f"{t['native'] / t['oneDNN']:.2f}×"],
+        ["the same update with no episode start inside a training sequence (timing only: each "
+         "sequence one piece, as in long episodes)", f"{t['one_piece']:.3f} s{cap(t['one_piece'])}",
+         f"{t['one_piece'] / t['oneDNN']:.2f}×"],
         ["its arithmetic alone (same modules and minibatches, forward + backward + Adam, no "
          "PPO loss or data handling)", f"{t['floor']:.3f} s{cap(t['floor'])}",
          f"{t['floor'] / t['oneDNN']:.2f}×"],
