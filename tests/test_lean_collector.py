@@ -49,8 +49,10 @@ def batches(tr: PPOTrainer, n: int) -> list:
         [],  # LSTM
         ["agent=gru_ppo", "agent.prev_action=true", "+randomize=grid_single"],
         ["agent=mlp_ppo"],
+        ["+randomize=grid_single", "agent.prev_action=true", "agent.belief_input=walker2d"],
+        ["+randomize=grid_single", "agent.belief_input=walker2d", "agent.belief_teacher=true"],
     ],
-    ids=["lstm", "gru_prev_action_randomized", "mlp"],
+    ids=["lstm", "gru_prev_action_randomized", "mlp", "belief_features", "belief_teacher"],
 )
 def test_lean_sync_batch_equals_torchrl_sync_collectors(tmp_path, overrides):
     """Same process, same seed, same policy code: every entry equal, bit for bit (the same ops on
