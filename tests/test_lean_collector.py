@@ -30,8 +30,10 @@ TINY = [
 
 
 def trainer(tmp_path, collector, *overrides) -> PPOTrainer:
+    import epistrap.agents.maxinfo  # noqa: F401  (registers maxinfo_ppo)
+
     cfg = compose_config("train", [*TINY, f"agent.collector={collector}", *overrides])
-    return PPOTrainer(cfg, tmp_path / collector)
+    return trainer_class(cfg.agent)(cfg, tmp_path / collector)
 
 
 def batches(tr: PPOTrainer, n: int) -> list:
@@ -51,8 +53,16 @@ def batches(tr: PPOTrainer, n: int) -> list:
         ["agent=mlp_ppo"],
         ["+randomize=grid_single", "agent.prev_action=true", "agent.belief_input=walker2d"],
         ["+randomize=grid_single", "agent.belief_input=walker2d", "agent.belief_teacher=true"],
+        ["agent=maxinfo_ppo", "+stressor=combined"],  # the trainer-only risk cost and nominal flag
     ],
-    ids=["lstm", "gru_prev_action_randomized", "mlp", "belief_features", "belief_teacher"],
+    ids=[
+        "lstm",
+        "gru_prev_action_randomized",
+        "mlp",
+        "belief_features",
+        "belief_teacher",
+        "maxinfo_risk_cost",
+    ],  # fmt: skip
 )
 def test_lean_sync_batch_equals_torchrl_sync_collectors(tmp_path, overrides):
     """Same process, same seed, same policy code: every entry equal, bit for bit (the same ops on
@@ -135,12 +145,10 @@ def test_a_failing_or_killed_worker_is_a_one_line_error(tmp_path):
     ("overrides", "why"),
     [
         (["agent=lru_ppo", "agent.collector=lean"], "agent.memory=lru steps through TorchRL"),
-        (["agent=maxinfo_ppo", "agent.collector=lean_sync"], "adds the risk cost"),
+        (["agent.impl=torchrl", "agent.collector=lean_sync"], "brings its own loss or policy"),
     ],
 )
 def test_lean_where_it_does_not_apply_is_a_one_line_error(tmp_path, overrides, why):
-    import epistrap.agents.maxinfo  # noqa: F401  (registers maxinfo_ppo)
-
     cfg = compose_config("train", [*TINY, *overrides])
     tr = trainer_class(cfg.agent)(cfg, tmp_path)
     with pytest.raises(EpistrapError, match=why):

@@ -12,6 +12,8 @@ The batch has the keys, shapes, dtypes and semantics of the TorchRL batch the tr
 primers): at a done step ``("next", "observation")`` is the episode's last observation and the
 next row starts from the reset with ``is_init`` set, zero states, counters and return. Same
 numbers as TorchRL's sync collector for the same seeds (``tests/test_lean_collector.py``).
+For a trainer with the risk cost (MaxInfo-PPO) the batch also holds the env info's ``cost`` and
+``nominal`` (the root's in float64, ``next``'s in float32, as TorchRL's info reader writes them).
 ``collector/traj_ids`` is left out (nothing reads it).
 
 ``lean`` runs the rollout in one worker process that collects batch k+1 while the trainer updates
@@ -57,8 +59,10 @@ def _memories(agent: Agent) -> list:
     return [m for m in (agent.actor_memory, agent.critic_memory) if m is not None]
 
 
-def batch_buffer(num_envs: int, rollout_len: int, obs_dim: int, act_dim: int, agent: Agent):
-    """A zeroed ``[num_envs, rollout_len]`` TensorDict with the TorchRL batch's entries."""
+def batch_buffer(num_envs: int, rollout_len: int, obs_dim: int, act_dim: int, agent: Agent,
+                 info_keys: tuple = ()):  # fmt: skip
+    """A zeroed ``[num_envs, rollout_len]`` TensorDict with the TorchRL batch's entries;
+    ``info_keys``: trainer-only scalars read from the env's info into ``("next", key)``."""
     n, t = num_envs, rollout_len
 
     def f(*shape, dtype=torch.float32):
@@ -80,7 +84,9 @@ def batch_buffer(num_envs: int, rollout_len: int, obs_dim: int, act_dim: int, ag
             states[k] = f(rnn.num_layers, rnn.hidden_size)
     root = {k: v.clone() for k, v in step.items()}
     root.update(states, action=f(act_dim), action_log_prob=f(), state_value=f(1))
+    root.update({k: f(dtype=torch.float64) for k in info_keys})  # as TorchRL's reset writes them
     nxt = {**step, **{k: v.clone() for k, v in states.items()}, "reward": f(1)}
+    nxt.update({k: f() for k in info_keys})
     names = [None, "time"]  # the collector's time mark, which GAE reads
     return TensorDict({**root, "next": TensorDict(nxt, [n, t], names=names)}, [n, t], names=names)
 
@@ -89,12 +95,16 @@ class LeanRollout:
     """N envs stepped by the fused policy, ``rollout_len`` steps per :meth:`collect`; the envs'
     state (episodes, memories, counters) carries over from one batch to the next."""
 
-    def __init__(self, venv, agent: Agent, rollout_len: int, seed: int):
+    def __init__(self, venv, agent: Agent, rollout_len: int, seed: int, info_keys: tuple = ()):
         self.venv, self.agent, self.rollout_len = venv, agent, int(rollout_len)
+        self.info_keys = tuple(info_keys)
         self.n = venv.num_envs
         self.keys = [(m, state_keys(m)) for m in _memories(agent)]
         venv.reset(seed=int(seed))  # GymWrapper.set_seed, then the collector's own reset
-        obs, _ = venv.reset()
+        obs, info = venv.reset()
+        self.info = {
+            k: torch.from_numpy(np.asarray(info[k], dtype=np.float64)) for k in self.info_keys
+        }
         self.obs = torch.from_numpy(np.asarray(obs)).to(torch.float32)
         self.is_init = torch.ones(self.n, dtype=torch.bool)
         self.count = torch.zeros(self.n, dtype=torch.int64)
@@ -126,6 +136,8 @@ class LeanRollout:
 
     def _step(self, t: int, root: dict, nxt: dict, names: list) -> None:
         root["observation"][:, t] = self.obs
+        for k in self.info_keys:  # the root: the previous step's, in float64 (as TorchRL's)
+            root[k][:, t] = self.info[k]
         root["is_init"][:, t, 0] = self.is_init
         root["step_count"][:, t, 0] = self.count
         root["episode_reward"][:, t, 0] = self.ep_return
@@ -151,6 +163,9 @@ class LeanRollout:
         nxt["truncated"][:, t, 0] = torch.from_numpy(np.asarray(truncated))
         for k, v in zip(names, new, strict=True):
             nxt[k][:, t] = v
+        for k in self.info_keys:  # at a done step RiskCost's reset info holds the last step's
+            self.info[k] = torch.from_numpy(np.asarray(info[k], dtype=np.float64))
+            nxt[k][:, t] = self.info[k].to(torch.float32)
         self.states, self.is_init = list(new), d
         self.obs = torch.from_numpy(np.asarray(obs)).to(torch.float32)
         self.count = torch.where(d, 0, self.count)
@@ -167,20 +182,21 @@ class LeanCollector:
     def __init__(self, make_venv: Callable, agent: Agent, *, obs_dim: int, act_dim: int,
                  num_envs: int, rollout_len: int, total_frames: int, seed: int,
                  worker: bool, run_dir: Path | None = None,
-                 env_processes: bool = False):  # fmt: skip
+                 env_processes: bool = False, info_keys: tuple = ()):  # fmt: skip
         self.agent, self.worker = agent, bool(worker)
         #: seconds the last batch took to collect (in the worker, beside the update)
         self.collect_s = float("nan")
         self.batches = max(0, -(-int(total_frames) // (num_envs * rollout_len)))
-        self.buf = batch_buffer(num_envs, rollout_len, obs_dim, act_dim, agent)
+        self.buf = batch_buffer(num_envs, rollout_len, obs_dim, act_dim, agent, info_keys)
         if not self.worker:
-            self.rollout = LeanRollout(make_venv(), agent, rollout_len, seed)
+            self.rollout = LeanRollout(make_venv(), agent, rollout_len, seed, info_keys)
             return
         self.buf.share_memory_()
         _pieces(agent).share_memory()  # in place: the worker's modules alias these weights
         ctx = mp.get_context("spawn")
         self.cmd, self.out = ctx.Queue(), ctx.Queue()
-        args = (make_venv, agent, self.buf, self.cmd, self.out, rollout_len, int(seed), run_dir)
+        args = (make_venv, agent, self.buf, self.cmd, self.out, rollout_len, int(seed), run_dir,
+                tuple(info_keys))  # fmt: skip
         # daemonic (gone with the trainer) unless it starts env processes of its own
         self.proc = ctx.Process(target=_worker_main, args=args, daemon=not env_processes)
         self.proc.start()
@@ -234,7 +250,7 @@ class LeanCollector:
             self.proc.join(timeout=5)
 
 
-def _worker_main(make_venv, agent, buf, cmd, out, rollout_len, seed, run_dir):
+def _worker_main(make_venv, agent, buf, cmd, out, rollout_len, seed, run_dir, info_keys):
     """The worker process: build the envs, then one batch per "go" until "stop"."""
     from epistrap.agents.signals import ignore_in_worker
 
@@ -248,7 +264,7 @@ def _worker_main(make_venv, agent, buf, cmd, out, rollout_len, seed, run_dir):
     venv = None
     try:
         venv = make_venv()
-        rollout = LeanRollout(venv, agent, rollout_len, seed)
+        rollout = LeanRollout(venv, agent, rollout_len, seed, info_keys)
         while cmd.get() == "go":
             t0 = time.perf_counter()
             rollout.collect(buf)

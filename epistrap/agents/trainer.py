@@ -41,7 +41,12 @@ from epistrap.agents.networks import Agent, build_agent, feature_width, set_torc
 from epistrap.agents.normalizers import RunningReturnScaler
 from epistrap.agents.signals import StopSignals, TrainingInterrupted, worker_env
 from epistrap.agents.smoothness import minibatch_loc, temporal_smoothness
-from epistrap.agents.torchrl_env import env_factory, make_train_env, vector_env_factory
+from epistrap.agents.torchrl_env import (
+    TRAINER_INFO_KEYS,
+    env_factory,
+    make_train_env,
+    vector_env_factory,
+)
 from epistrap.agents.trainer_state import CheckpointMixin
 from epistrap.agents.validate import seed_everything, validate_agent
 from epistrap.envs import half_names
@@ -192,22 +197,26 @@ class PPOTrainer(CheckpointMixin):
 
     def make_lean_collector(self, remaining: int, seed: int, randomize) -> LeanCollector:
         """``agent.collector=lean`` (a worker) / ``lean_sync``: the fused policy on the gymnasium
-        vector env itself (agents/lean_collector.py); the plain PPO path only."""
+        vector env itself (agents/lean_collector.py); trainers on the fused loss and policy."""
         memory = str(self.a.get("memory", "lstm")) if self.a.recurrent else "none"
         why = (
-            "its trainer brings its own loss or policy" if self.fused_loss is None
-            else "its trainer adds the risk cost" if self.uses_risk_cost
+            "its trainer brings its own loss or policy (agent.impl=fused only)"
+            if self.fused_loss is None
             else f"agent.memory={memory} steps through TorchRL" if memory not in LEAN_MEMORIES
             else ""
         )  # fmt: skip
         if why:
             raise EpistrapError(f"agent.collector={self.a.collector}: {why}; use sync or async")
-        make = vector_env_factory(self.cfg.env, self.cfg.stressor, self.a, randomize=randomize)
+        risk = self.uses_risk_cost
+        make = vector_env_factory(
+            self.cfg.env, self.cfg.stressor, self.a, randomize=randomize, risk=risk
+        )
         return LeanCollector(
             make, self.agent, obs_dim=self.obs_dim, act_dim=int(self.action_spec.shape[-1]),
             num_envs=int(self.a.num_envs), rollout_len=int(self.a.rollout_len),
             total_frames=remaining, seed=seed, worker=self.a.collector == "lean",
             run_dir=self.run_dir, env_processes=self.a.vector == "async",
+            info_keys=TRAINER_INFO_KEYS if risk else (),
         )  # fmt: skip
 
     # --------------------------------------------------------------------- hooks

@@ -130,7 +130,7 @@ class AgentConfig:
     #: collects batch k+1 while the trainer updates on batch k (uses both cores; the data is one
     #: policy version old, which PPO's importance ratio accounts for; not bit-reproducible) |
     #: lean / lean_sync: the same two layouts without TorchRL's env and collector plumbing
-    #: (agents/lean_collector.py; LSTM, GRU and MLP agents of the plain PPO trainer)
+    #: (agents/lean_collector.py; LSTM, GRU and MLP agents on the fused loss)
     collector: str = "sync"
     #: none (the paper's PPO: ratio and clip against the policy that collected the data) |
     #: decoupled (Hilton et al. 2021: clip against the policy at the update's start, the data's
