@@ -145,13 +145,23 @@ def test_a_failing_or_killed_worker_is_a_one_line_error(tmp_path):
     ("overrides", "why"),
     [
         (["agent=lru_ppo", "agent.collector=lean"], "agent.memory=lru steps through TorchRL"),
-        (["agent.impl=torchrl", "agent.collector=lean_sync"], "brings its own loss or policy"),
+        (["agent.impl=torchrl", "agent.collector=lean_sync"], "agent.impl=torchrl runs TorchRL's"),
     ],
 )
-def test_lean_where_it_does_not_apply_is_a_one_line_error(tmp_path, overrides, why):
+def test_lean_where_it_does_not_apply_is_a_one_line_error_before_training(tmp_path, overrides, why):
     cfg = compose_config("train", [*TINY, *overrides])
-    tr = trainer_class(cfg.agent)(cfg, tmp_path)
     with pytest.raises(EpistrapError, match=why):
+        trainer_class(cfg.agent)(cfg, tmp_path)
+
+
+def test_lean_refuses_a_trainer_with_its_own_loss(tmp_path):
+    class OwnLoss(PPOTrainer):
+        def make_loss(self):
+            return super().make_loss()
+
+    cfg = compose_config("train", [*TINY, "agent.collector=lean"])
+    tr = OwnLoss(cfg, tmp_path)
+    with pytest.raises(EpistrapError, match="brings its own loss or policy; use sync or async"):
         tr.make_collector(tr.frames_per_batch)
 
 

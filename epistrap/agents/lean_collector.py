@@ -42,9 +42,6 @@ from epistrap.agents.fused import rnn_step, sample_step, state_keys
 from epistrap.agents.networks import Agent
 from epistrap.utils import EpistrapError
 
-#: the memories whose step runs on plain tensors (the LRU steps through its TorchRL module)
-LEAN_MEMORIES = ("lstm", "gru", "none")
-
 #: how long the trainer waits for a worker message before checking the worker is alive (s)
 POLL_S = 1.0
 

@@ -35,7 +35,7 @@ from tqdm.auto import tqdm
 
 from epistrap.agents.episodes import EpisodeRecorder
 from epistrap.agents.fused import FusedPolicy, FusedPPOLoss
-from epistrap.agents.lean_collector import LEAN_MEMORIES, LeanCollector
+from epistrap.agents.lean_collector import LeanCollector
 from epistrap.agents.logging import library_chatter_to_file, make_logger
 from epistrap.agents.networks import Agent, build_agent, feature_width, set_torch_threads
 from epistrap.agents.normalizers import RunningReturnScaler
@@ -198,15 +198,11 @@ class PPOTrainer(CheckpointMixin):
     def make_lean_collector(self, remaining: int, seed: int, randomize) -> LeanCollector:
         """``agent.collector=lean`` (a worker) / ``lean_sync``: the fused policy on the gymnasium
         vector env itself (agents/lean_collector.py); trainers on the fused loss and policy."""
-        memory = str(self.a.get("memory", "lstm")) if self.a.recurrent else "none"
-        why = (
-            "its trainer brings its own loss or policy (agent.impl=fused only)"
-            if self.fused_loss is None
-            else f"agent.memory={memory} steps through TorchRL" if memory not in LEAN_MEMORIES
-            else ""
-        )  # fmt: skip
-        if why:
-            raise EpistrapError(f"agent.collector={self.a.collector}: {why}; use sync or async")
+        if self.fused_loss is None:  # the memory and agent.impl are checked by validate_agent
+            raise EpistrapError(
+                f"agent.collector={self.a.collector}: trainer {self.a.get('trainer') or 'ppo'!r} "
+                "brings its own loss or policy; use sync or async"
+            )
         risk = self.uses_risk_cost
         make = vector_env_factory(
             self.cfg.env, self.cfg.stressor, self.a, randomize=randomize, risk=risk

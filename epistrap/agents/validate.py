@@ -22,6 +22,24 @@ def seed_everything(seed: int) -> None:
 #: TorchRL's Collector in this process (sync) or a worker (async); the lean collector
 #: (agents/lean_collector.py) in a worker (lean) or in this process (lean_sync)
 COLLECTORS = ("sync", "async", "lean", "lean_sync")
+#: the memories whose step the lean collector runs on plain tensors (the LRU steps through its
+#: TorchRL module)
+LEAN_MEMORIES = ("lstm", "gru")
+
+
+def _validate_lean(a) -> None:
+    """The lean collectors run the fused policy on LSTM, GRU or MLP agents only."""
+    if a.collector not in ("lean", "lean_sync"):
+        return
+    memory = str(a.get("memory", "lstm"))
+    lru = a.recurrent and memory not in LEAN_MEMORIES
+    why = (
+        f"agent.memory={memory} steps through TorchRL" if lru
+        else "agent.impl=torchrl runs TorchRL's policy" if a.get("impl", "fused") == "torchrl"
+        else ""
+    )  # fmt: skip
+    if why:
+        raise EpistrapError(f"agent.collector={a.collector}: {why}; use sync or async")
 
 
 def validate_agent(a: DictConfig, seed: int = 0) -> None:
@@ -46,6 +64,7 @@ def validate_agent(a: DictConfig, seed: int = 0) -> None:
         raise EpistrapError(
             f"agent.collector={a.collector!r}: expected one of {', '.join(COLLECTORS)}"
         )
+    _validate_lean(a)
     if a.lr <= 0:
         raise EpistrapError(f"agent.lr={a.lr}: must be > 0")
     _validate_belief_inputs(a)
