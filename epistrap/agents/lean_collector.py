@@ -248,19 +248,15 @@ class LeanCollector:
 
 
 def _worker_main(make_venv, agent, buf, cmd, out, rollout_len, seed, run_dir, info_keys):
-    """The worker process: build the envs, then one batch per "go" until "stop"."""
-    from epistrap.agents.signals import ignore_in_worker
+    """The worker process: build the envs (signals left to the trainer, library chatter to
+    ``run_dir``, as TorchRL's async worker), then one batch per "go" until "stop"."""
+    from epistrap.agents.signals import worker_env
 
-    ignore_in_worker()
-    if run_dir is not None:
-        from epistrap.agents.logging import library_chatter_to_file
-
-        library_chatter_to_file(run_dir)
     torch.set_num_threads(1)
     torch.manual_seed(seed)
     venv = None
     try:
-        venv = make_venv()
+        venv = worker_env(make_venv, run_dir)
         rollout = LeanRollout(venv, agent, rollout_len, seed, info_keys)
         while cmd.get() == "go":
             t0 = time.perf_counter()

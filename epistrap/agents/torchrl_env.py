@@ -86,6 +86,11 @@ def _plain(cfg: Any) -> Any:
     return OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else cfg
 
 
+def _plain_randomize(randomize):
+    """(RandomizeConfig, sampler seed) as picklable plain values, or None."""
+    return None if randomize is None else (_plain(randomize[0]), int(randomize[1]))
+
+
 def _make_agent_env(
     env_cfg,
     stressor_cfg,
@@ -145,7 +150,7 @@ def make_vector_env(
             _plain(env_cfg),
             _plain(stressor_cfg),
             condition,
-            None if randomize is None else (_plain(randomize[0]), int(randomize[1])),
+            _plain_randomize(randomize),
             i,
             bool(prev_action),
             bool(risk),
@@ -172,8 +177,7 @@ def vector_env_factory(
     """A picklable constructor of the trainer's gymnasium vector env (what :func:`make_train_env`
     wraps for TorchRL; ``agent.collector=lean`` steps it directly)."""
     a = OmegaConf.create(agent_cfg) if isinstance(agent_cfg, dict) else agent_cfg
-    if randomize is not None:
-        randomize = (_plain(randomize[0]), int(randomize[1]))
+    randomize = _plain_randomize(randomize)
     return partial(
         make_vector_env,
         _plain(env_cfg),
@@ -238,8 +242,7 @@ def env_factory(
     risk: bool = False,
 ):
     """A picklable constructor for collector worker processes."""
-    if randomize is not None:
-        randomize = (_plain(randomize[0]), int(randomize[1]))
+    randomize = _plain_randomize(randomize)
     return partial(
         make_train_env,
         _plain(env_cfg),

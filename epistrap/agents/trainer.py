@@ -175,6 +175,8 @@ class PPOTrainer(CheckpointMixin):
         seed = self.seed + self.frames
         randomize = None if self.cfg.get("randomize") is None else (self.cfg.randomize, seed)
         self.episodes.start(seed)
+        if self.a.collector in ("lean", "lean_sync"):
+            return self.make_lean_collector(remaining, seed, randomize)
         make = env_factory(
             self.cfg.env,
             self.cfg.stressor,
@@ -187,8 +189,6 @@ class PPOTrainer(CheckpointMixin):
         kw = dict(
             frames_per_batch=self.frames_per_batch, total_frames=remaining, device=self.a.device
         )
-        if self.a.collector in ("lean", "lean_sync"):
-            return self.make_lean_collector(remaining, seed, randomize)
         policy = self.agent.policy if self.fused_loss is None else FusedPolicy(self.agent)
         if self.a.collector == "async":
             worker_make = partial(worker_env, make, self.run_dir)  # signals stay ours
