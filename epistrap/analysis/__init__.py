@@ -10,6 +10,8 @@ fast. :func:`run_analyze` computes everything first, then writes each output ato
   when none)
 - ``summary.md``, ``tables.tex``: headline numbers beside the paper's
 - ``figure2_replica.png``, ``synergy_heatmap.png``, ``kappa_by_condition.png``, ``loss_bars.png``
+- ``provenance.json`` (command, config hash, versions, machine, date), then ``report.html``:
+  one self-contained page built from the files above (:mod:`epistrap.analysis.report_html`)
 """
 
 from __future__ import annotations
@@ -33,19 +35,36 @@ def _check_args(sweep_dir: Path, out_dir: Path, n_boot: int) -> None:
         raise EpistrapError(f"n_boot must be a positive integer, got {n_boot!r}")
 
 
-def _figure2(sweep, effects, rep) -> bytes:
-    """Figure 2 replica of the representative case (else the most synergistic traced one)."""
+def _pick(sweep, effects, rep) -> dict | None:
+    """The traced episode Figure 2 and the clip show: the representative case's (else the most
+    synergistic traced configuration's) — ``configuration_id``, ``episode``, ``job``,
+    ``representative`` (whether it is the representative case)."""
     from epistrap.analysis import plots
 
     preferred = rep["configuration_ids"] if rep else []
     fallback = list(effects.sort_values("synergy_frac", ascending=False)["configuration_id"])
     pick = plots.pick_traced(sweep.trace, preferred, fallback)
     if pick is None:
-        return plots.placeholder("Figure 2 replica", "no usable trace.csv in this sweep")
+        return None
     cid, episode = pick
+    job = sweep.meta.set_index("configuration_id").loc[cid, "job"]
+    return dict(configuration_id=cid, episode=int(episode), representative=cid in preferred,
+                job=str(sweep.sweep_dir / str(job)))  # fmt: skip
+
+
+def _figure2(sweep, effects, rep) -> bytes:
+    """Figure 2 replica of the representative case (else the most synergistic traced one)."""
+    from epistrap.analysis import plots
+
+    pick = _pick(sweep, effects, rep)
+    if pick is None:
+        return plots.placeholder("Figure 2 replica", "no usable trace.csv in this sweep")
+    cid, episode = pick["configuration_id"], pick["episode"]
     m = sweep.meta.set_index("configuration_id").loc[cid]
     e = effects.set_index("configuration_id").loc[cid]
-    which = "representative" if cid in preferred else "no mask:1 × action_delay:1 trace; showing"
+    which = (
+        "representative" if pick["representative"] else "no mask:1 × action_delay:1 trace; showing"
+    )
     title = (
         f"{which} {cid}: {e['env']}, {e['observation_stressor'] or 'none'} × "
         f"{e['dynamics_stressor'] or 'none'}, seed {e['seed']}, episode {episode}"
@@ -230,7 +249,24 @@ def run_analyze(
         atomic_write_text(out / name, text)
     for name, data in figures.items():
         atomic_write_bytes(out / name, data)
+    _write_report(sweep, results, sweep_dir, out)
     return out
+
+
+def _write_report(sweep, results: dict, sweep_dir: Path, out: Path) -> None:
+    """provenance.json, representative.json (per agent: the traced episode Figure 2 shows, which
+    ``epistrap analyze --clip`` renders), then report.html from the files just written."""
+    import json
+
+    from epistrap.analysis.provenance import provenance
+    from epistrap.analysis.report_html import PROVENANCE_FILE, REPRESENTATIVE_FILE, write_report
+
+    prov = provenance(sweep_dir, sweep.n_job_dirs, len(sweep.failed), exclude=out)
+    atomic_write_text(out / PROVENANCE_FILE, json.dumps(prov, indent=2) + "\n")
+    picks = {a: _pick(r["sweep"], r["effects"], r["rep"]) for a, r in results.items()}
+    picks = {a: p for a, p in picks.items() if p is not None}
+    atomic_write_text(out / REPRESENTATIVE_FILE, json.dumps(picks, indent=2) + "\n")
+    write_report(out)
 
 
 def _check_usable(sweep, sweep_dir: Path) -> None:

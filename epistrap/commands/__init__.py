@@ -16,6 +16,7 @@ COMMANDS = {
         "calibrate tau_low / tau_high from kappa under C1 and single stressors (paper App. B)"
     ),
     "analyze": "interaction-effect tables, statistics and plots from a sweep dir",
+    "report": "report.html (one self-contained page) from an analysis dir; --screenshot checks it",
     "ship": "ship a training run as a named agent (--select: its checkpoint by validation seeds)",
     "train-belief": "train (and ship=true: ship) an amortised belief over theta (Hydra overrides)",
 }

@@ -13,9 +13,12 @@ def main(argv):
 
     out = run_analyze(args.sweep_dir, args.out, n_boot=args.n_boot, seed=args.seed, k=args.k)
     print(f"epistrap analyze: {args.sweep_dir} -> {out}")
+    if args.clip:
+        add_clip(out)
     failed = _failed_jobs(out)
     _print_failed(failed)
     print(f"  summary: {out / 'summary.md'}")
+    print(f"  report:  {out / 'report.html'}")
     _raise_if_malformed(failed)
 
 
@@ -39,7 +42,8 @@ def parser():
             alarms per configuration and condition), summary.md, tables.tex, figure2_replica.png,
             synergy_heatmap.png, kappa_by_condition.png, loss_bars.png, kappa_vs_loss.png;
             several agents in one sweep: compared side by side (agents_representative.png,
-            synergy_heatmap_<agent>.png), never merged"""
+            synergy_heatmap_<agent>.png), never merged; provenance.json and
+            report.html (one self-contained page of all of it; `epistrap report` rebuilds it)"""
         ),
         epilog="example: epistrap analyze multirun/evaluate/paper/2026-01-01_12-00-00",
     )
@@ -60,6 +64,12 @@ def parser():
         "--seed", metavar="S", type=int, default=0, help="bootstrap / permutation seed (default 0)"
     )
     p.add_argument(
+        "--clip",
+        action="store_true",
+        help="render C1 | C4 of the representative episode into clip.gif for the report "
+        "(MuJoCo off-screen: MUJOCO_GL=egl by default, or osmesa)",
+    )
+    p.add_argument(
         "--k",
         metavar="K",
         type=int,
@@ -67,6 +77,45 @@ def parser():
         help="kappa validity: steps kappa must stay >= tau_low to count as a detection (default 5)",
     )
     return p
+
+
+def add_clip(out: Path) -> None:
+    """Render the representative episode's C1 | C4 clip into ``out/clip.gif`` and rebuild the
+    report; without a renderer, ``clip_note.txt`` says why in one line (the report shows it)."""
+    import json
+    import os
+
+    os.environ.setdefault("MUJOCO_GL", "egl")  # read when mujoco is first imported
+    from epistrap.analysis.report_html import (
+        CLIP_FILE,
+        CLIP_NOTE_FILE,
+        REPRESENTATIVE_FILE,
+        write_report,
+    )
+    from epistrap.utils import atomic_write_bytes, atomic_write_text
+
+    picks = json.loads((out / REPRESENTATIVE_FILE).read_text())
+    if not picks:
+        note = "no clip: no traced episode in this sweep"
+    else:
+        agent, pick = next(iter(picks.items()))
+        try:
+            from epistrap.clip import render_clip
+
+            gif = render_clip(pick["job"], pick["episode"])
+            atomic_write_bytes(out / CLIP_FILE, gif)
+            (out / CLIP_NOTE_FILE).unlink(missing_ok=True)
+            note = None
+            print(f"  clip:    {out / CLIP_FILE} ({agent}, {pick['configuration_id']}, "
+                  f"episode {pick['episode']})")  # fmt: skip
+        except Exception as e:  # no GL context, no display: the report says so, whole otherwise
+            first = (str(e).strip().splitlines() or [type(e).__name__])[0]
+            note = f"no clip: rendering failed (MUJOCO_GL={os.environ['MUJOCO_GL']}): {first}"
+    if note is not None:  # a clip of an earlier analysis would not be this one's
+        (out / CLIP_FILE).unlink(missing_ok=True)
+        atomic_write_text(out / CLIP_NOTE_FILE, note + "\n")
+        print(f"  {note}")
+    write_report(out)
 
 
 def _print_failed(failed: list, shown: int = 20) -> None:

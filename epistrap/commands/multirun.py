@@ -85,6 +85,7 @@ def analyse_sweep(sweep_dir: Path, missing: int) -> None:
         print(f"epistrap multirun: no analysis: {e}", file=sys.stderr, flush=True)
         return
     print(f"  -> {out}/summary.md, interaction_effects.csv, tables.tex, *.png", flush=True)
+    print(f"  report: {out / 'report.html'}", flush=True)
 
 
 class _ValidateFirstJobOnly:

@@ -187,7 +187,9 @@ class Evaluation:
             memory=part.memory, theta=env.theta, belief=part.belief, probe_rank=part.probe,
         )  # fmt: skip
 
-    def run(self, progress: bool) -> None:
+    def run(self, progress: bool, after_step=None) -> None:
+        """Roll every env to its episode's end; ``after_step(t, batch)`` (optional) is called
+        after each step, e.g. to render the envs (:mod:`epistrap.clip`)."""
         obs = self.batch.reset()
         bar = tqdm(total=self.max_t, desc="evaluate", unit="step", disable=not progress,
                    leave=False)  # fmt: skip
@@ -195,6 +197,8 @@ class Evaluation:
             if not self.batch.alive.any():
                 break
             obs = self.observe(self.step(t, obs))
+            if after_step is not None and after_step(t, self.batch) is False:
+                break
             bar.update(1)
         bar.close()
         self.finish()
