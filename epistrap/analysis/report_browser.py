@@ -62,12 +62,22 @@ def check_report(html_path: str | Path, screenshot: str | Path | None = None,
     first two cells of each leaderboard row before and after clicking header ``sort_column``,
     empty when the page has no leaderboard); writes a ``screenshot`` PNG if given: of the whole
     page, or of the section whose id is ``section`` (an unknown id is a one-line error)."""
-    from playwright.sync_api import sync_playwright
-
     why = why_unavailable()
     if why:
         raise EpistrapError(f"browser check: {why}")
-    url = Path(html_path).resolve().as_uri()
+    from playwright.sync_api import Error as PlaywrightError
+
+    try:
+        return _check(Path(html_path), screenshot, sort_column, section)
+    except PlaywrightError as e:  # Chromium failed to start or the page to load: one line
+        first = (str(e).strip().splitlines() or [type(e).__name__])[0]
+        raise EpistrapError(f"browser check of {html_path}: {first}") from None
+
+
+def _check(html_path: Path, screenshot, sort_column: int, section: str | None) -> dict:
+    from playwright.sync_api import sync_playwright
+
+    url = html_path.resolve().as_uri()
     errors: list[str] = []
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=find_chromium(), args=CHROMIUM_ARGS)
@@ -81,10 +91,10 @@ def check_report(html_path: str | Path, screenshot: str | Path | None = None,
                 "Array.from(document.querySelectorAll('section[data-section]')).map(s => s.id)"
             )
             before = after = []
-            if page.query_selector("#leaderboard") is not None:
-                before = page.evaluate(_FIRST_COLUMN_JS, "leaderboard")
-                page.click(f"#leaderboard thead th:nth-child({sort_column + 1})")
-                after = page.evaluate(_FIRST_COLUMN_JS, "leaderboard")
+            if page.query_selector("#leaderboard-table") is not None:
+                before = page.evaluate(_FIRST_COLUMN_JS, "leaderboard-table")
+                page.click(f"#leaderboard-table thead th:nth-child({sort_column + 1})")
+                after = page.evaluate(_FIRST_COLUMN_JS, "leaderboard-table")
             if screenshot is not None and section is None:
                 page.screenshot(path=str(screenshot), full_page=True)
             elif screenshot is not None:

@@ -93,7 +93,11 @@ def write_report(
     files = AnalysisFiles(Path(out_dir), max_width)
     sections = []
     for anchor, title, build in SECTIONS:
-        body = build(files)
+        try:
+            body = build(files)
+        except Exception as e:  # noqa: BLE001 - one odd file must not cost the whole page
+            why = f"{type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}"
+            body = f'<p class="note error">this section could not be built: {html.escape(why)}</p>'
         if body:
             sections.append((anchor, title, body))
     prov = files.json(PROVENANCE_FILE) or {}

@@ -32,6 +32,11 @@ _STR_COLUMNS = {
 }  # fmt: skip
 
 
+#: the tables with one block per agent; an analysis from before agents were named has one
+_PER_AGENT = ("interaction_effects", "leaderboard", "safety_metrics", "kappa_validity")
+UNNAMED_AGENT = "agent"
+
+
 class AnalysisFiles:
     """The files of one analysis dir, read on demand (a missing optional file is ``None``)."""
 
@@ -54,6 +59,8 @@ class AnalysisFiles:
             return pd.DataFrame()
         for col in set(_STR_COLUMNS) & set(df.columns):
             df[col] = df[col].fillna("")
+        if "agent" not in df.columns and name in _PER_AGENT:  # analyses older than `agent`
+            df.insert(0, "agent", UNNAMED_AGENT)
         return df
 
     def has(self, name: str) -> bool:

@@ -13,6 +13,7 @@ import html
 import numpy as np
 import pandas as pd
 
+from epistrap.analysis.effects import MEANINGFUL_FRAC
 from epistrap.analysis.report_format import PAPER
 from epistrap.analysis.report_html_parts import (
     CLIP_FILE,
@@ -110,12 +111,15 @@ def headline(files: AnalysisFiles) -> str:
     note = (
         "L2, L3, L4: loss of C2 (observation half), C3 (dynamics half), C4 (both) as a share "
         "of the configuration's R_C1; S = L4 − (L2 + L3) (paper Eq. 1), bootstrap 95 % CIs over "
-        "configurations (leaderboard.csv). Meaningfully super-additive: S above 10 % of R_C1 "
-        "with its CI above zero, Wilson 95 % interval over configurations "
+        "configurations (leaderboard.csv). Meaningfully super-additive: the configuration's "
+        f"S above {100 * MEANINGFUL_FRAC:.0f} % of its R_C1 (the paper's threshold), the share "
+        "of configurations with its Wilson 95 % interval "
         "(interaction_effects.csv, column class). Falls: share of episodes that end in a fall "
         "(safety_metrics.csv)."
     )
-    return table(head, rows, sortable=True, table_id="headline") + f'<p class="note">{note}</p>'
+    return (
+        table(head, rows, sortable=True, table_id="headline-table") + f'<p class="note">{note}</p>'
+    )
 
 
 def heatmaps(files: AnalysisFiles) -> str:
@@ -162,7 +166,7 @@ def leaderboard(files: AnalysisFiles) -> str:
         cells.append((_pct(f4), f4))
         rows.append(cells)
     head = ["agent", "suite", "configurations", *[c for c, _ in _BOARD_COLUMNS], "falls C4"]
-    out = table(head, rows, sortable=True, table_id="leaderboard")
+    out = table(head, rows, sortable=True, table_id="leaderboard-table")
     out += '<p class="note">Click a column header to sort (again to reverse). Falls C4 only for rows over the whole sweep (suite none).</p>'  # noqa: E501
     uri = files.image("leaderboard.png")
     return out + (figure(uri, "leaderboard", "observed L4 per suite level, 95 % CI") if uri else "")
@@ -186,7 +190,7 @@ def safety(files: AnalysisFiles) -> str:
             ]
         rows.append(cells)
     head = ["agent"] + [f"{c} {what}" for c in conds for what in ("return", "falls")]
-    return table(head, rows, sortable=True, table_id="safety")
+    return table(head, rows, sortable=True, table_id="safety-table")
 
 
 def figure2(files: AnalysisFiles) -> str:
@@ -251,7 +255,9 @@ def seeds(files: AnalysisFiles) -> str:
             r = g.loc[m] if m in g.index else {}
             cells.append(_ci(r, "mean", fmt[m]) if len(r) else ("n/a", None))
         rows.append(cells)
-    out = table(["family", "seeds", *metrics], rows, sortable=True, table_id="seed-aggregates")
+    out = table(
+        ["family", "seeds", *metrics], rows, sortable=True, table_id="seed-aggregates-table"
+    )
     out += '<p class="note">Mean over training seeds with a stratified bootstrap 95 % CI (seed_aggregates.csv).</p>'  # noqa: E501
     poi = files.csv("probability_of_improvement")
     if poi is not None and not poi.empty:
@@ -269,7 +275,7 @@ def failed_jobs(files: AnalysisFiles) -> str:
         return ""
     rows = [[r.get("job", ""), r.get("configuration_id", ""), r.get("status", ""),
              r.get("reason", "")] for _, r in failed.iterrows()]  # fmt: skip
-    return table(["job", "configuration", "status", "reason"], rows, table_id="failed-jobs")
+    return table(["job", "configuration", "status", "reason"], rows, table_id="failed-jobs-table")
 
 
 def provenance(files: AnalysisFiles) -> str:
