@@ -167,6 +167,7 @@ def load_evaluated_agent(cfg: DictConfig, env: EnvInfo, agent=None) -> Evaluated
 def trainer_evaluation_info(ckpt: dict) -> dict:
     """The checkpoint's trainer hook (``evaluation_info``): λ, tuned α, ... for the logs."""
     import epistrap.agents.maxinfo  # noqa: F401 (registers its trainer)
+    import epistrap.agents.sac  # noqa: F401 (registers its trainer)
     from epistrap.agents.trainer import trainer_class
 
     return trainer_class(ckpt["config"]["agent"]).evaluation_info(ckpt)

@@ -11,6 +11,7 @@ from pathlib import Path
 from omegaconf import DictConfig
 
 import epistrap.agents.maxinfo  # noqa: F401  (registers agent.trainer=maxinfo_ppo)
+import epistrap.agents.sac  # noqa: F401  (registers agent.trainer=sac)
 from epistrap.agents.checkpoint import load_checkpoint
 from epistrap.agents.trainer import PPOTrainer, trainer_class
 from epistrap.config import RegimeConfig

@@ -136,7 +136,12 @@ def _feature_width_of(name: str) -> int:
 
 
 def build_agent(agent_cfg: Any, obs_dim: int, action_spec) -> Agent:
-    """Actor and critic for ``agent_cfg`` (recurrent with ``agent.memory`` or plain MLPs)."""
+    """Actor and critic for ``agent_cfg`` (recurrent with ``agent.memory`` or plain MLPs);
+    ``agent.trainer=sac``: the off-policy learner's (:mod:`epistrap.agents.sac_nets`)."""
+    if (agent_cfg.get("trainer") or "ppo") == "sac":
+        from epistrap.agents.sac_nets import build_sac_agent
+
+        return build_sac_agent(agent_cfg, obs_dim, action_spec)
     act_dim = action_spec.shape[-1]
     recurrent = bool(agent_cfg.recurrent)
     cells = list(agent_cfg.mlp_hidden)

@@ -15,7 +15,13 @@ from __future__ import annotations
 
 from hydra.core.config_store import ConfigStore
 
-from epistrap.config.agent import AgentConfig, ExperimentConfig, LoggerConfig, MaxInfoConfig
+from epistrap.config.agent import (
+    AgentConfig,
+    ExperimentConfig,
+    LoggerConfig,
+    MaxInfoConfig,
+    SACConfig,
+)
 from epistrap.config.belief import BeliefConfig, BeliefPolicyConfig, TrainBeliefConfig
 from epistrap.config.env import (
     EnvConfig,
@@ -41,6 +47,7 @@ __all__ = [
     "KappaConfig",
     "LoggerConfig",
     "MaxInfoConfig",
+    "SACConfig",
     "PerturbationConfig",
     "RandomPerturbationConfig",
     "RandomizeConfig",

@@ -45,6 +45,28 @@ class MaxInfoConfig:
 
 
 @dataclass
+class SACConfig:
+    """The off-policy learner (agent=sac, epistrap.agents.sac): SAC on TorchRL's SACLoss over a
+    history window. Defaults: SB3 / RL Zoo's SAC for MuJoCo, but the buffer (300k, not 1M)."""
+
+    #: the state: the last N agent inputs (observation, + previous action with
+    #: agent.prev_action), zeros before an episode's first step; 1 = the observation alone
+    history: int = 4
+    #: the actor's and each Q network's hidden layers (ReLU)
+    hidden: list[int] = field(default_factory=lambda: [256, 256])
+    batch_size: int = 256
+    buffer_size: int = 300_000
+    #: uniform random actions (and no gradient step) for the first N frames
+    learning_starts: int = 10_000
+    #: gradient steps per env frame (update-to-data ratio)
+    utd: float = 1.0
+    #: Polyak step of the target Q networks
+    tau: float = 0.005
+    #: initial entropy temperature α (tuned towards the target entropy −act_dim)
+    alpha_init: float = 1.0
+
+
+@dataclass
 class AgentConfig:
     """PPO hyper-parameters (CleanRL-style names; TorchRL 0.14 ClipPPOLoss/GAE underneath)."""
 
@@ -142,6 +164,8 @@ class AgentConfig:
     torch_threads: int = 1
     #: MaxInfo-PPO only (agent=maxinfo_ppo)
     maxinfo: MaxInfoConfig = field(default_factory=lambda: MaxInfoConfig())
+    #: the off-policy learner only (agent=sac)
+    sac: SACConfig = field(default_factory=lambda: SACConfig())
 
 
 @dataclass
