@@ -17,6 +17,7 @@ COMMANDS = {
     ),
     "analyze": "interaction-effect tables, statistics and plots from a sweep dir",
     "report": "report.html (one self-contained page) from an analysis dir; --screenshot checks it",
+    "study": "run a declared study: train seeds, select, sweep, analyse (resumable; status)",
     "ship": "ship a training run as a named agent (--select: its checkpoint by validation seeds)",
     "train-belief": "train (and ship=true: ship) an amortised belief over theta (Hydra overrides)",
 }

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import textwrap
 import time
@@ -150,6 +151,12 @@ def main(argv):
     print(text, flush=True)
     if analyze and hydra_exit in (None, 0) and sweep_dir.is_dir():
         analyse_sweep(sweep_dir, missing=bad)
+    if hydra_exit in (128 + signal.SIGTERM, 128 + signal.SIGINT):  # the launcher's workers ended
+        name = signal.Signals(hydra_exit - 128).name
+        print(f"epistrap: error: stopped by {name}: every worker ended, complete jobs kept; "
+              f"resume: rerun the same command with hydra.sweep.dir={plan.sweep_dir}",
+              file=sys.stderr)  # fmt: skip
+        raise SystemExit(hydra_exit)
     if hydra_exit not in (None, 0):
         print(
             f"epistrap: error: the multirun stopped early (Hydra exit status {hydra_exit})",

@@ -34,9 +34,13 @@ from epistrap.config.env import (
 )
 from epistrap.config.kappa import KappaConfig
 from epistrap.config.regime import RegimeConfig
+from epistrap.config.study import RecipeConfig, StudyConfig, SweepConfig
 from epistrap.config.top import CalibrateConfig, EvaluateConfig, TrainConfig
 
 __all__ = [
+    "RecipeConfig",
+    "StudyConfig",
+    "SweepConfig",
     "AgentConfig",
     "BeliefConfig",
     "BeliefPolicyConfig",
@@ -76,3 +80,4 @@ def register_configs() -> None:
     cs.store(group="experiment", name="schema", node=ExperimentConfig)
     cs.store(name="train_belief_schema", node=TrainBeliefConfig)
     cs.store(group="belief", name="schema", node=BeliefConfig)
+    cs.store(group="study", name="schema", node=StudyConfig)

@@ -102,14 +102,42 @@ def launch(launcher, job_overrides: Sequence[Sequence[str]], initial_job_idx: in
     if workers == 1 or len(tasks) <= 1:
         results = [run_chunk(t, *args) for t in tasks]
     else:
-        from joblib import Parallel, delayed
-
-        results = Parallel(n_jobs=workers, backend="loky", batch_size=1)(
-            delayed(run_chunk)(t, *args) for t in tasks
-        )
+        results = _parallel(tasks, args, workers)
     by_index = {idx: r for task, rets in zip(tasks, results, strict=True)
                 for (idx, _), r in zip(task, rets, strict=True)}  # fmt: skip
     return [by_index[initial_job_idx + i] for i in range(len(job_overrides))]
+
+
+class _Stopped(Exception):
+    """Raised in the launcher's process by a SIGTERM / SIGINT while its workers run."""
+
+
+def _parallel(tasks, args, workers: int) -> list:
+    """The chunks on joblib's loky workers. A SIGTERM or SIGINT to this process stops the
+    sweep and ends every worker before it returns (loky's workers outlive their parent
+    otherwise, running their queued jobs): complete jobs stay complete, the ones being
+    evaluated have no summary.json and run again on the rerun."""
+    import signal
+
+    from joblib import Parallel, delayed
+
+    def stop(signum, _frame):
+        raise _Stopped(signum)
+
+    old = {sig: signal.signal(sig, stop) for sig in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        return Parallel(n_jobs=workers, backend="loky", batch_size=1)(
+            delayed(run_chunk)(t, *args) for t in tasks
+        )
+    except _Stopped as e:
+        from joblib.externals.loky import get_reusable_executor
+
+        get_reusable_executor().shutdown(wait=True, kill_workers=True)
+        # SystemExit passes through Hydra (no traceback); `epistrap multirun` reports the sweep
+        raise SystemExit(128 + int(e.args[0])) from None
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
 
 
 def run_chunk(jobs, hydra_context, config, task_function, singleton_state, fuse,

@@ -1,0 +1,52 @@
+"""Schema of the study group (``conf/study/NAME.yaml``, ``epistrap study NAME``; #37)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass
+class RecipeConfig:
+    """A training recipe: ``epistrap train`` with ``overrides``, once per seed in ``seeds``."""
+
+    name: str = "???"
+    #: epistrap train overrides (experiment=..., agent.total_frames=..., +randomize=...)
+    overrides: list[str] = field(default_factory=list)
+    seeds: list[int] = field(default_factory=lambda: [0])
+    #: which checkpoint of a run is evaluated: last (its final checkpoint.pt) | rule (epistrap
+    #: ship's selection rule over the checkpoints it kept, every agent.checkpoint_interval)
+    select: str = "last"
+
+
+@dataclass
+class SweepConfig:
+    """A grid or suite every agent of the study is evaluated on (``epistrap multirun``)."""
+
+    name: str = "???"
+    #: epistrap multirun overrides (sweep=paper, episodes=8, +suite=..., regime=adaptive ...)
+    overrides: list[str] = field(default_factory=list)
+    #: appended to each agent's family name in its label (".dis": adaptive.dis@0), so the
+    #: analysis keeps the run-time variant a family of its own
+    label_suffix: str = ""
+    #: evaluate only these agents (labels or family names) here; empty = every agent
+    agents: list[str] = field(default_factory=list)
+
+
+@dataclass
+class StudyConfig:
+    name: str = "???"
+    #: where every stage writes (outside the package); relative to the working directory
+    dir: str = "outputs/study/${name}"
+    #: shipped agents: NAME (its default seed), NAME@SEED, or NAME@* (every shipped seed)
+    shipped: list[str] = field(default_factory=list)
+    recipes: list[RecipeConfig] = field(default_factory=list)
+    #: foreign agents: agent_source= values (sb3:model.zip, callable:module:function)
+    sources: list[str] = field(default_factory=list)
+    sweeps: list[SweepConfig] = field(default_factory=list)
+    #: local (one job after another on this machine) | submitit_local | submitit_slurm (every
+    #: training seed a submitit job; every sweep shard a job of hydra/launcher=submitit_*)
+    launcher: str = "local"
+    #: submitit / hydra.launcher settings for those engines (timeout_min=60, partition=cpu ...)
+    launcher_overrides: list[str] = field(default_factory=list)
+    #: bootstrap resamples of the analysis
+    n_boot: int = 2000

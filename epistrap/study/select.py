@@ -1,0 +1,50 @@
+"""The select stage of a study: which checkpoint of a training run its sweeps evaluate
+(``python -m epistrap.study.select RUN_DIR OUT_DIR RULE``; ``selected.json`` in OUT_DIR).
+
+``last``: the run's final ``checkpoint.pt``. ``rule``: ``epistrap ship``'s committed selection
+rule (:func:`epistrap.ship.choose`) over the checkpoints the run kept, scored on validation seeds;
+the scored table goes to ``selection.csv``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
+
+
+def select(run_dir: Path, out: Path, rule: str) -> dict:
+    run_dir, out = Path(run_dir), Path(out)
+    last = run_dir / "checkpoint.pt"
+    if not last.is_file():
+        raise EpistrapError(f"select: {run_dir} has no checkpoint.pt")
+    if rule == "last":
+        chosen = {"checkpoint": str(last.resolve()), "rule": "last"}
+    else:
+        from epistrap.ship import choose, find_candidates, score_candidates
+
+        table = score_candidates(find_candidates(run_dir), progress=False)
+        table, row = choose(table)
+        out.mkdir(parents=True, exist_ok=True)
+        atomic_write_csv(table, out / "selection.csv")
+        chosen = {"checkpoint": str(Path(row.checkpoint).resolve()), "rule": "rule",
+                  "frames": int(row.frames), "score": float(row.score)}  # fmt: skip
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "selected.json", json.dumps(chosen, indent=2) + "\n")
+    return chosen
+
+
+def main(argv: list[str]) -> None:
+    run_dir, out, rule = argv
+    try:
+        chosen = select(Path(run_dir), Path(out), rule)
+    except EpistrapError as e:
+        print(f"epistrap: error: {e}", file=sys.stderr)
+        raise SystemExit(2) from None
+    print(f"selected {chosen['checkpoint']}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

@@ -1,0 +1,192 @@
+"""A study file (``conf/study/NAME.yaml`` or a path) read against its schema
+(:class:`epistrap.config.study.StudyConfig`) and expanded into its stage graph.
+
+Stages, each a list of :class:`Job` with the keys of what it depends on:
+
+- ``train``: one ``epistrap train`` per recipe × seed (``train/<recipe>_s<seed>/``);
+- ``select``: which checkpoint of that run is evaluated (``select/<recipe>_s<seed>/``);
+- ``sweep``: one ``epistrap multirun`` per sweep × agent (``sweeps/<sweep>/<label>/``);
+- ``analyse``: one ``epistrap analyze`` per sweep over all its agents (``analysis/<sweep>/``).
+
+A job's **key** hashes its own resolved inputs and its dependencies' keys, so a changed
+override changes the key of that job and of everything downstream of it, and nothing else: a
+rerun redoes exactly those (:mod:`epistrap.study.runner`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+from omegaconf import OmegaConf
+from omegaconf.errors import ConfigKeyError, OmegaConfBaseException, ValidationError
+
+from epistrap.config.study import StudyConfig
+from epistrap.utils import EpistrapError
+
+STAGES = ("train", "select", "sweep", "analyse")
+SELECT_RULES = ("last", "rule")
+LAUNCHERS = ("local", "submitit_local", "submitit_slurm")
+
+
+@dataclass
+class Job:
+    stage: str
+    name: str
+    dir: Path
+    #: the command's argv after ``epistrap`` (None: done in-process, the select stage)
+    argv: list[str] | None
+    inputs: dict
+    deps: list[Job] = field(default_factory=list)
+    #: select: the recipe's rule; sweep: the agent's checkpoint= / agent_source= value (or the
+    #: select job's output when it comes from a recipe)
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def id(self) -> str:
+        return f"{self.stage}/{self.name}"
+
+    @property
+    def key(self) -> str:
+        blob = json.dumps({"inputs": self.inputs, "deps": [d.key for d in self.deps]},
+                          sort_keys=True, default=str)  # fmt: skip
+        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def study_path(name_or_path: str) -> Path:
+    """``NAME`` -> ``conf/study/NAME.yaml``; a path to a .yaml as given."""
+    from epistrap.paths import conf_dir
+
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml"):
+        if not p.is_file():
+            raise EpistrapError(f"study file {p} does not exist")
+        return p
+    cand = conf_dir() / "study" / f"{name_or_path}.yaml"
+    if not cand.is_file():
+        known = sorted(q.stem for q in (conf_dir() / "study").glob("*.yaml"))
+        raise EpistrapError(
+            f"study {name_or_path!r}: no conf/study/{name_or_path}.yaml "
+            f"(studies: {', '.join(known)}; or give a path to a .yaml)"
+        )
+    return cand
+
+
+def load_study(name_or_path: str, overrides: list[str] = ()) -> StudyConfig:
+    """The study file merged over its schema, then ``overrides`` (``key=value`` dotlist); an
+    unknown key or a wrong type at any depth is one line naming it."""
+    path = study_path(name_or_path)
+    try:
+        raw = OmegaConf.load(path)
+        raw.pop("defaults", None)
+        cfg = OmegaConf.merge(OmegaConf.structured(StudyConfig), raw)
+        for item in overrides:  # KEY=VALUE, VALUE in YAML; a list index as recipes.0.seeds
+            key, _, value = item.partition("=")
+            if OmegaConf.select(cfg, key, default="__missing__") == "__missing__":
+                raise ConfigKeyError(f"no key {key!r} in the study")
+            OmegaConf.update(cfg, key, yaml.safe_load(value), merge=False)
+        OmegaConf.resolve(cfg)
+        study = OmegaConf.to_object(cfg)
+    except (ConfigKeyError, ValidationError) as e:
+        key = getattr(e, "full_key", None)
+        msg = str(e).splitlines()[0]
+        schema = getattr(e, "object_type", None)
+        if dataclasses.is_dataclass(schema):  # the keys that are there
+            msg += f" (valid: {', '.join(f.name for f in dataclasses.fields(schema))})"
+        raise EpistrapError(f"study {path}: " + (f"key {key!r}: " if key else "") + msg) from None
+    except yaml.YAMLError as e:
+        raise EpistrapError(f"study {path}: an override's value is not YAML: {e}") from None
+    except OmegaConfBaseException as e:
+        raise EpistrapError(f"study {path}: {str(e).splitlines()[0]}") from None
+    _validate(study, path)
+    return study
+
+
+def _validate(s: StudyConfig, path: Path) -> None:
+    def bad(msg: str):
+        raise EpistrapError(f"study {path}: {msg}")
+
+    if s.name == "???" or not s.name:
+        bad("name: missing")
+    if s.launcher not in LAUNCHERS:
+        bad(f"launcher={s.launcher!r}: expected one of {', '.join(LAUNCHERS)}")
+    names = [r.name for r in s.recipes]
+    for i, r in enumerate(s.recipes):
+        if r.name == "???" or not r.name or "@" in r.name or "/" in r.name:
+            bad(f"recipes.{i}.name={r.name!r}: a name without '@' or '/'")
+        if r.select not in SELECT_RULES:
+            bad(f"recipes.{i}.select={r.select!r}: expected one of {', '.join(SELECT_RULES)}")
+        if not r.seeds or len(set(r.seeds)) != len(r.seeds) or min(r.seeds) < 0:
+            bad(f"recipes.{i}.seeds={r.seeds}: distinct non-negative seeds")
+    if len(set(names)) != len(names):
+        bad(f"recipes: a name twice ({', '.join(names)})")
+    for i, w in enumerate(s.sweeps):
+        if w.name == "???" or not w.name or "/" in w.name:
+            bad(f"sweeps.{i}.name={w.name!r}: a name without '/'")
+    if not s.sweeps and not s.recipes:
+        bad("nothing to do: no recipes and no sweeps")
+    if s.sweeps and not (s.shipped or s.recipes or s.sources):
+        bad("sweeps but no agents (shipped, recipes or sources)")
+
+
+def shipped_agents(refs: list[str]) -> list[str]:
+    """``NAME``, ``NAME@SEED`` or ``NAME@*`` (every shipped seed) -> shipped agent ids."""
+    from epistrap import paths
+
+    out = []
+    for ref in refs:
+        name, _, seed = str(ref).partition("@")
+        if name not in paths.AGENTS:
+            raise EpistrapError(f"study shipped: {ref!r} is not a shipped agent "
+                                f"(shipped: {', '.join(paths.shipped_agents())})")  # fmt: skip
+        if seed == "*":
+            out += [paths.agent_id(name, s) for s in paths.family_seeds(name)]
+        else:
+            paths.resolve_checkpoint(ref)  # an unshipped seed: one line listing the shipped ones
+            out.append(paths.agent_id(*paths.family_of(ref)) if seed else name)
+    return list(dict.fromkeys(out))
+
+
+def expand(s: StudyConfig, root: Path) -> list[Job]:
+    """The stage graph of study ``s`` writing under ``root``, in execution order."""
+    jobs: list[Job] = []
+    agents: list[tuple[str, dict, list[Job]]] = []  # (label, sweep argument, deps)
+    for r in s.recipes:
+        for seed in r.seeds:
+            name = f"{r.name}_s{seed}"
+            argv = ["train", *r.overrides, f"seed={seed}", "progress=false"]
+            if r.select == "rule":
+                argv.append("agent.keep_checkpoints=true")
+            inputs = {"overrides": list(r.overrides), "seed": seed, "select": r.select}
+            train = Job("train", name, root / "train" / name, argv, inputs)
+            select = Job("select", name, root / "select" / name, None, {"rule": r.select},
+                         [train], {"rule": r.select, "run_dir": str(train.dir)})  # fmt: skip
+            jobs += [train, select]
+            agents.append((f"{r.name}@{seed}", {"select": select}, [select]))
+    for aid in shipped_agents(s.shipped):
+        agents.append((aid, {"checkpoint": aid}, []))
+    for src in s.sources:
+        label = "src-" + hashlib.sha1(src.encode()).hexdigest()[:8]
+        agents.append((label, {"agent_source": src}, []))
+    for w in s.sweeps:
+        sweeps = []
+        for label, arg, deps in agents:
+            family, _, seed = label.partition("@")
+            if w.agents and label not in w.agents and family not in w.agents:
+                continue
+            shown = f"{family}{w.label_suffix}@{seed}" if seed else f"{label}{w.label_suffix}"
+            inputs = {"overrides": list(w.overrides), "agent": {k: v for k, v in arg.items()
+                      if k != "select"}, "label": shown, "launcher": s.launcher,
+                      "launcher_overrides": list(s.launcher_overrides)}  # fmt: skip
+            sweeps.append(Job("sweep", f"{w.name}/{shown}", root / "sweeps" / w.name / shown,
+                              None, inputs, list(deps), {**arg, "label": shown}))  # fmt: skip
+        analysis = Job("analyse", w.name, root / "analysis" / w.name,
+                       ["analyze", str(root / "sweeps" / w.name), "--out",
+                        str(root / "analysis" / w.name), "--n-boot", str(s.n_boot)],
+                       {"n_boot": s.n_boot}, sweeps)  # fmt: skip
+        jobs += [*sweeps, analysis]
+    return jobs

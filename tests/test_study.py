@@ -1,0 +1,197 @@
+"""`epistrap study` (epistrap/study/, #37): the stage graph and its keys, a study that runs,
+skips what is done and redoes only what changed, status after a failure, submitit's local
+executor with a failing and a killed job, SIGTERM with no process left behind, two studies in
+one directory, and one-line errors for a bad study file."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from epistrap.study import expand, load_study, status_table
+from epistrap.study.commands import job_argv
+from epistrap.utils import EpistrapError
+
+TRAIN = ["agent.total_frames=512", "agent.num_envs=4", "agent.rollout_len=64"]
+SWEEP = ["sweep=tiny", "+observation=mask1", "+dynamics=delay1", "episodes=1",
+         "env.max_episode_steps=40", "kappa=none"]  # fmt: skip
+
+
+def _study(tmp_path: Path, name="t", recipes=None, sweeps=None, **top) -> Path:
+    recipes = recipes if recipes is not None else [{"name": "tiny", "overrides": TRAIN}]
+    body = {"name": name, "dir": str(tmp_path / "out"), "recipes": recipes,
+            "sweeps": sweeps if sweeps is not None else [], **top}  # fmt: skip
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(json.dumps(body))  # JSON is YAML
+    return path
+
+
+def _cli(*args, timeout=600, **kw):
+    return subprocess.run([sys.executable, "-m", "epistrap.cli", "study", *map(str, args)],
+                          capture_output=True, text=True, timeout=timeout, **kw)  # fmt: skip
+
+
+def _rows(path: Path, *overrides) -> dict[str, dict]:
+    study = load_study(str(path), list(overrides))
+    return {f"{r['stage']}/{r['job']}": r for r in status_table(expand(study, Path(study.dir)))}
+
+
+def test_a_changed_override_changes_only_its_dependants_keys(tmp_path):
+    path = _study(tmp_path, recipes=[{"name": "a", "overrides": TRAIN, "seeds": [0, 1]}],
+                  shipped=["nominal"], sweeps=[{"name": "g", "overrides": SWEEP}])  # fmt: skip
+    keys = {j.id: j.key for j in expand(load_study(str(path)), tmp_path)}
+    assert list(keys) == ["train/a_s0", "select/a_s0", "train/a_s1", "select/a_s1",
+                          "sweep/g/a@0", "sweep/g/a@1", "sweep/g/nominal", "analyse/g"]  # fmt: skip
+    changed = {j.id: j.key for j in expand(load_study(str(path), ["recipes.0.seeds=[0,2]"]),
+                                           tmp_path)}  # fmt: skip
+    same = {k for k in keys if changed.get(k) == keys[k]}
+    assert same == {"train/a_s0", "select/a_s0", "sweep/g/a@0", "sweep/g/nominal"}
+    more = {j.id: j.key for j in expand(load_study(str(path), ["sweeps.0.overrides=[episodes=2]"]),
+                                        tmp_path)}  # fmt: skip
+    assert {k for k in keys if more[k] == keys[k]} == {"train/a_s0", "select/a_s0",
+                                                       "train/a_s1", "select/a_s1"}  # fmt: skip
+
+
+def test_study_runs_skips_what_is_done_and_redoes_only_what_changed(tmp_path):
+    path = _study(tmp_path, sweeps=[{"name": "g", "overrides": SWEEP}])
+    r = _cli(path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "[study t] 4/4 done, 0 failed" in r.stdout
+    rows = _rows(path)
+    assert all(row["status"] == "done" for row in rows.values())
+    report = tmp_path / "out" / "analysis" / "g" / "report.html"
+    assert report.is_file() and "tiny@0" in report.read_text()
+    again = _cli(path)
+    assert again.returncode == 0 and " done in " not in again.stdout  # nothing ran
+    changed = _cli(path, "sweeps.0.overrides=[" + ",".join([*SWEEP[:-1], "kappa=ensemble"]) + "]")
+    assert changed.returncode == 0, changed.stderr
+    ran = [ln.split(" · ")[1].split(" done")[0] for ln in changed.stdout.splitlines()
+           if " done in " in ln]  # fmt: skip
+    assert ran == ["sweep/g/tiny@0", "analyse/g"]
+    # the stale sweep moved aside (then out of the analysed dir), never deleted
+    assert [p.name for p in (tmp_path / "out" / "unused" / "g").iterdir()][0].startswith(
+        "tiny@0.old-"
+    )
+    status = _cli(path, "status", "sweeps.0.overrides=[" + ",".join(
+        [*SWEEP[:-1], "kappa=ensemble"]) + "]")  # fmt: skip
+    assert "4 done; time spent" in status.stdout
+
+
+def test_a_failed_job_is_reported_with_its_reason_and_blocks_its_dependants(tmp_path):
+    path = _study(tmp_path, recipes=[{"name": "bad", "overrides": [*TRAIN, "agent.lr=-1"]}],
+                  sweeps=[{"name": "g", "overrides": SWEEP}])  # fmt: skip
+    r = _cli(path)
+    assert r.returncode == 1
+    rows = _rows(path)
+    assert rows["train/bad_s0"]["status"] == "failed"
+    assert "agent.lr=-1.0: must be > 0" in rows["train/bad_s0"]["reason"]
+    assert rows["select/bad_s0"]["status"] == "pending"
+    table = _cli(path, "status").stdout
+    assert "failed" in table and "agent.lr=-1.0: must be > 0" in table
+
+
+def _pids_with(text: str) -> list[int]:
+    out = subprocess.run(["pgrep", "-f", text], capture_output=True, text=True).stdout
+    return [int(p) for p in out.split() if int(p) != os.getpid()]
+
+
+def test_sigterm_stops_every_process_and_a_rerun_resumes_the_training(tmp_path):
+    long = ["agent.total_frames=400000", "agent.num_envs=4", "agent.rollout_len=64",
+            "agent.checkpoint_interval=2048"]  # fmt: skip
+    path = _study(tmp_path, recipes=[{"name": "long", "overrides": long}])
+    proc = subprocess.Popen([sys.executable, "-m", "epistrap.cli", "study", str(path)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    log = tmp_path / "out" / "train" / "long_s0" / "train_log.csv"
+    deadline = time.time() + 120
+    while not (log.is_file() and len(log.read_text().splitlines()) > 2) and time.time() < deadline:
+        time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    out, _ = proc.communicate(timeout=180)
+    assert proc.returncode == 128 + signal.SIGTERM
+    assert "resume: epistrap study" in out
+    time.sleep(1)
+    assert _pids_with(str(tmp_path / "out")) == []  # no worker left behind
+    row = _rows(path)["train/long_s0"]
+    assert row["status"] == "interrupted" and "SIGTERM at" in row["reason"]
+    job = expand(load_study(str(path)), tmp_path / "out")[0]
+    assert f"resume={job.dir / 'checkpoint.pt'}" in job_argv(job, load_study(str(path)))
+
+
+def test_submitit_local_records_the_true_status_of_a_failing_and_a_killed_job(tmp_path):
+    pytest.importorskip("submitit")
+    slow = ["agent.total_frames=400000", "agent.num_envs=4", "agent.rollout_len=64"]
+    path = _study(tmp_path, launcher="submitit_local", recipes=[
+        {"name": "ok", "overrides": TRAIN}, {"name": "bad", "overrides": [*TRAIN, "agent.lr=-1"]},
+        {"name": "killed", "overrides": slow}])  # fmt: skip
+    proc = subprocess.Popen([sys.executable, "-m", "epistrap.cli", "study", str(path)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    victim = tmp_path / "out" / "train" / "killed_s0" / "train_log.csv"
+    deadline = time.time() + 180
+    while not victim.is_file() and time.time() < deadline:
+        time.sleep(0.5)
+    for pid in _pids_with(f"hydra.run.dir={victim.parent}"):
+        os.kill(pid, signal.SIGKILL)
+    out, err = proc.communicate(timeout=300)
+    rows = _rows(path)
+    assert rows["train/ok_s0"]["status"] == "done", out + err
+    assert rows["train/bad_s0"]["status"] == "failed"
+    assert "agent.lr=-1.0: must be > 0" in rows["train/bad_s0"]["reason"]
+    assert rows["train/killed_s0"]["status"] == "failed"  # the engine's word is not taken
+    # the rerun does only the failed ones (the bad recipe fixed)
+    fixed = ["recipes.1.overrides=[" + ",".join(TRAIN) + "]",
+             "recipes.2.overrides=[" + ",".join(TRAIN) + "]"]  # fmt: skip
+    r = _cli(path, *fixed)
+    assert r.returncode == 0, r.stdout + r.stderr
+    ran = [ln.split(" · ")[1].split(" ")[0] for ln in r.stdout.splitlines() if " in " in ln
+           and ln.startswith("[study")]  # fmt: skip
+    assert "train/ok_s0" not in ran and {"train/bad_s0", "train/killed_s0"} <= set(ran)
+
+
+def test_two_studies_into_one_directory_do_each_job_once(tmp_path):
+    path = _study(tmp_path, recipes=[{"name": "tiny", "overrides": TRAIN, "seeds": [0, 1]}])
+    procs = [subprocess.Popen([sys.executable, "-m", "epistrap.cli", "study", str(path)],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for _ in range(2)]  # fmt: skip
+    for p in procs:
+        p.communicate(timeout=300)
+    rows = _rows(path)
+    assert all(r["status"] == "done" for r in rows.values()), rows
+    for seed in (0, 1):
+        log = (tmp_path / "out" / "train" / f"tiny_s{seed}" / "study_job.log").read_text()
+        assert log.count("$ epistrap train") == 1
+
+
+@pytest.mark.parametrize(
+    "body, message",
+    [({"name": "x", "recipes": [{"name": "a", "overides": []}]},
+      "key 'overides': Key 'overides' not in 'RecipeConfig' (valid: name, overrides, seeds"),
+     ({"name": "x", "sweeps": [{"name": "g", "episodes": 3}]}, "key 'episodes'"),
+     ({"name": "x", "recipes": [{"name": "a", "select": "best"}]},
+      "recipes.0.select='best': expected one of last, rule"),
+     ({"name": "x", "launcher": "ray"}, "launcher='ray': expected one of local"),
+     ({"name": "x", "shipped": ["nosuch"], "sweeps": [{"name": "g"}]},
+      "'nosuch' is not a shipped agent")],
+)  # fmt: skip
+def test_a_bad_study_file_is_a_one_line_error(tmp_path, body, message):
+    path = tmp_path / "bad.yaml"
+    path.write_text(json.dumps({"dir": str(tmp_path / "o"), **body}))
+    r = _cli(path, timeout=60)
+    assert r.returncode == 2 and message in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+
+
+def test_unknown_override_key_and_study_name_are_one_line_errors(tmp_path):
+    path = _study(tmp_path)
+    with pytest.raises(EpistrapError, match="no key 'recipes.0.sedes'"):
+        load_study(str(path), ["recipes.0.sedes=[1]"])
+    with pytest.raises(EpistrapError, match="no conf/study/nosuch.yaml"):
+        load_study("nosuch")
+    r = _cli(path, "--dir", "/proc/no/such/dir")
+    assert r.returncode == 2 and "cannot be created" in r.stderr
