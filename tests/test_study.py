@@ -195,3 +195,52 @@ def test_unknown_override_key_and_study_name_are_one_line_errors(tmp_path):
         load_study("nosuch")
     r = _cli(path, "--dir", "/proc/no/such/dir")
     assert r.returncode == 2 and "cannot be created" in r.stderr
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in (Path(__file__).parent.parent / "conf"
+                                                         / "study").glob("*.yaml")))  # fmt: skip
+def test_every_shipped_study_file_loads_and_expands(tmp_path, name):
+    study = load_study(name, [f"dir={tmp_path}"])
+    jobs = expand(study, tmp_path)
+    assert jobs and jobs[-1].stage == "analyse"
+    assert len({j.dir for j in jobs}) == len(jobs)  # no two jobs share a dir
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def test_sigterm_to_multirun_ends_its_loky_workers(tmp_path):
+    proc = subprocess.Popen([sys.executable, "-m", "epistrap.cli", "multirun", "sweep=tiny",
+                             "episodes=2", "env.max_episode_steps=1000", "hydra.launcher.n_jobs=2",
+                             "hydra.launcher.batch_jobs=1", f"hydra.sweep.dir={tmp_path / 's'}"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    deadline, workers = time.time() + 90, []
+    while time.time() < deadline and len(workers) < 2:
+        workers = [p for p in _children(proc.pid)
+                   if "loky" in Path(f"/proc/{p}/cmdline").read_text(errors="replace")]  # fmt: skip
+        time.sleep(0.3)
+    assert len(workers) >= 2
+    time.sleep(2)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM
+    assert "stopped by SIGTERM: every worker ended" in err
+    time.sleep(1)
+    assert not [p for p in workers if _alive(p)]

@@ -30,6 +30,9 @@ class SweepConfig:
     label_suffix: str = ""
     #: evaluate only these agents (labels or family names) here; empty = every agent
     agents: list[str] = field(default_factory=list)
+    #: sweeps with the same analysis name are analysed together (one analysis dir: families
+    #: side by side, probabilities of improvement across them); "" = this sweep's name
+    analysis: str = ""
 
 
 @dataclass
@@ -42,6 +45,8 @@ class StudyConfig:
     recipes: list[RecipeConfig] = field(default_factory=list)
     #: foreign agents: agent_source= values (sb3:model.zip, callable:module:function)
     sources: list[str] = field(default_factory=list)
+    #: other checkpoints by the label they are analysed under (passive_lstm@0: path/to/ckpt.pt)
+    checkpoints: dict[str, str] = field(default_factory=dict)
     sweeps: list[SweepConfig] = field(default_factory=list)
     #: local (one job after another on this machine) | submitit_local | submitit_slurm (every
     #: training seed a submitit job; every sweep shard a job of hydra/launcher=submitit_*)

@@ -151,6 +151,13 @@ def shipped_agents(refs: list[str]) -> list[str]:
     return list(dict.fromkeys(out))
 
 
+def _family_seed(label: str, arg: dict) -> tuple[str, int | None]:
+    """(family, training seed) of an agent: a shipped id's (its default seed when plain)."""
+    from epistrap.paths import family_of, split_agent
+
+    return family_of(label) if arg.get("checkpoint") == label else split_agent(label)
+
+
 def expand(s: StudyConfig, root: Path) -> list[Job]:
     """The stage graph of study ``s`` writing under ``root``, in execution order."""
     jobs: list[Job] = []
@@ -169,24 +176,34 @@ def expand(s: StudyConfig, root: Path) -> list[Job]:
             agents.append((f"{r.name}@{seed}", {"select": select}, [select]))
     for aid in shipped_agents(s.shipped):
         agents.append((aid, {"checkpoint": aid}, []))
+    for label, path in s.checkpoints.items():
+        agents.append((label, {"checkpoint": path}, []))
     for src in s.sources:
         label = "src-" + hashlib.sha1(src.encode()).hexdigest()[:8]
         agents.append((label, {"agent_source": src}, []))
+    groups: dict[str, list[Job]] = {}
     for w in s.sweeps:
-        sweeps = []
+        group = w.analysis or w.name
         for label, arg, deps in agents:
-            family, _, seed = label.partition("@")
+            family, seed = _family_seed(label, arg)
             if w.agents and label not in w.agents and family not in w.agents:
                 continue
-            shown = f"{family}{w.label_suffix}@{seed}" if seed else f"{label}{w.label_suffix}"
+            shown = label
+            if w.label_suffix:  # adaptive (seed 0) -> adaptive.dis@0, a family of its own
+                shown = f"{family}{w.label_suffix}" + (f"@{seed}" if seed is not None else "")
             inputs = {"overrides": list(w.overrides), "agent": {k: v for k, v in arg.items()
                       if k != "select"}, "label": shown, "launcher": s.launcher,
                       "launcher_overrides": list(s.launcher_overrides)}  # fmt: skip
-            sweeps.append(Job("sweep", f"{w.name}/{shown}", root / "sweeps" / w.name / shown,
-                              None, inputs, list(deps), {**arg, "label": shown}))  # fmt: skip
-        analysis = Job("analyse", w.name, root / "analysis" / w.name,
-                       ["analyze", str(root / "sweeps" / w.name), "--out",
-                        str(root / "analysis" / w.name), "--n-boot", str(s.n_boot)],
-                       {"n_boot": s.n_boot}, sweeps)  # fmt: skip
-        jobs += [*sweeps, analysis]
+            job = Job("sweep", f"{w.name}/{shown}", root / "sweeps" / group / shown, None,
+                      inputs, list(deps), {**arg, "label": shown})  # fmt: skip
+            if any(j.dir == job.dir for j in groups.get(group, [])):
+                raise EpistrapError(f"study: agent {shown!r} twice in analysis {group!r} "
+                                    "(give the sweeps different label_suffix)")  # fmt: skip
+            groups.setdefault(group, []).append(job)
+            jobs.append(job)
+    for group, sweeps in groups.items():
+        out = root / "analysis" / group
+        argv = ["analyze", str(root / "sweeps" / group), "--out", str(out), "--n-boot",
+                str(s.n_boot)]  # fmt: skip
+        jobs.append(Job("analyse", group, out, argv, {"n_boot": s.n_boot}, sweeps))
     return jobs
