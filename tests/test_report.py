@@ -83,7 +83,7 @@ def test_identification_and_seed_sections_appear_with_their_data(tmp_path):
 def test_long_tables_fold_and_leaderboard_is_sortable(tmp_path):
     out = run_analyze(_two_agent_sweep(tmp_path / "sweep"), n_boot=100)
     page = (out / "report.html").read_text()
-    assert 'id="leaderboard" class="sortable"' in page and "addEventListener('click'" in page
+    assert 'id="leaderboard-table" class="sortable"' in page and "addEventListener('click'" in page
     assert 'data-v="2000.0"' in page  # numbers sort as numbers
 
 
