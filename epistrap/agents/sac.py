@@ -204,17 +204,10 @@ class SACTrainer(PPOTrainer):
         try:
             while self.frames < self.total_iters * self.frames_per_batch:
                 row = envs.iteration(t_start)
-                if row["iteration"] % self.cfg.logger.log_interval == 0:
-                    logger.log(row, self.frames)
-                    self.write_log()
-                bar.update(self.frames_per_batch)
-                ret = row["episode_return_mean"]
-                bar.set_postfix(fps=f"{row['fps']:.0f}", ret="n/a" if ret != ret else f"{ret:.0f}",
-                                refresh=False)  # fmt: skip
-                if self.frames >= next_ckpt:
-                    self.save(self.run_dir / "checkpoint.pt")
-                    self.keep_snapshot()
-                    next_ckpt += interval
+                r = row["episode_return_mean"]
+                ret = "n/a" if r != r else f"{r:.0f}"
+                next_ckpt = self.after_iteration(row, logger, bar, self.frames_per_batch, ret,
+                                                 next_ckpt)  # fmt: skip
                 if stop.signum:
                     break
         finally:

@@ -347,20 +347,26 @@ class PPOTrainer(CheckpointMixin):
                 row, returns = self._iteration(collector, batch, t_batch, t_start)
                 recent = returns or recent
                 t_batch = t_start + row["wall_s"]
-                if row["iteration"] % self.cfg.logger.log_interval == 0:
-                    logger.log(row, self.frames)
-                    self.write_log()
-                bar.update(batch.numel())
                 ret = f"{np.mean(recent):.0f}" if recent else "n/a"
-                bar.set_postfix(fps=f"{row['fps']:.0f}", ret=ret, refresh=False)
-                if self.frames >= next_ckpt:
-                    self.save(self.run_dir / "checkpoint.pt")
-                    self.keep_snapshot()
-                    next_ckpt += interval
+                next_ckpt = self.after_iteration(row, logger, bar, batch.numel(), ret, next_ckpt)
                 if stop.signum:
                     break
         finally:
             collector.shutdown()
+
+    def after_iteration(self, row: dict, logger, bar, frames: int, ret: str, next_ckpt: int) -> int:
+        """Log the row, advance the bar, checkpoint when due; the next checkpoint's frames
+        (every trainer's loop ends its iteration here)."""
+        if row["iteration"] % self.cfg.logger.log_interval == 0:
+            logger.log(row, self.frames)
+            self.write_log()
+        bar.update(frames)
+        bar.set_postfix(fps=f"{row['fps']:.0f}", ret=ret, refresh=False)
+        if self.frames >= next_ckpt:
+            self.save(self.run_dir / "checkpoint.pt")
+            self.keep_snapshot()
+            next_ckpt += int(self.a.checkpoint_interval) or 10**18
+        return next_ckpt
 
     def _iteration(self, collector, batch, t_batch: float, t_start: float) -> tuple[dict, list]:
         """One collector batch: GAE + PPO update; its train_log row and finished returns."""
