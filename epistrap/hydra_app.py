@@ -7,6 +7,7 @@ tree; :func:`fail` is the one-line ``epistrap: error: ...`` exit every command u
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -146,6 +147,31 @@ def _first_value(ov) -> str:
     return ov.get_value_element_as_str()
 
 
+#: the overrides that name where a command writes (Hydra creates them, with a traceback when it
+#: cannot)
+OUTPUT_DIR_KEYS = ("hydra.run.dir", "hydra.sweep.dir")
+
+
+def check_output_dirs(argv: list[str]) -> None:
+    """An output dir given on the command line that cannot be created (or is a file) is one
+    line naming it, before Hydra tries (the dir itself is left to Hydra to make)."""
+    for arg in argv:
+        key, sep, value = arg.partition("=")
+        if not sep or key not in OUTPUT_DIR_KEYS or "${" in value:
+            continue
+        path = Path(value).expanduser()
+        if path.exists() and not path.is_dir():
+            raise EpistrapError(f"{key}={value}: exists and is not a directory")
+        parent = next((q for q in [path, *path.parents] if q.exists()), None)
+        if parent is None or not parent.is_dir() or not os.access(parent, os.W_OK):
+            raise EpistrapError(f"{key}={value}: cannot be created ({parent} is not a "
+                                "writable directory)")  # fmt: skip
+        try:
+            path.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise EpistrapError(f"{key}={value}: cannot be created: {e.strerror}") from None
+
+
 def run_hydra(config_name: str, task: Callable, argv: list[str]) -> None:
     """Run ``task(cfg, run_dir)`` as the Hydra app ``conf/<config_name>.yaml`` on ``argv``;
     an EpistrapError inside the task exits with its one line."""
@@ -158,6 +184,7 @@ def run_hydra(config_name: str, task: Callable, argv: list[str]) -> None:
     if not any(a in _INFO_FLAGS for a in argv):
         check_group_overrides(argv)
         check_override_keys(config_name, argv)
+        check_output_dirs(argv)
 
     @hydra.main(config_path=str(conf_dir()), config_name=config_name, version_base="1.3")
     def _main(cfg):

@@ -244,3 +244,20 @@ def test_sigterm_to_multirun_ends_its_loky_workers(tmp_path):
     assert "stopped by SIGTERM: every worker ended" in err
     time.sleep(1)
     assert not [p for p in workers if _alive(p)]
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [(["evaluate", "hydra.run.dir=/proc/no/such", "episodes=1"],
+      "hydra.run.dir=/proc/no/such: cannot be created"),
+     (["multirun", "sweep=tiny", "hydra.sweep.dir=/proc/no/such"],
+      "hydra.sweep.dir=/proc/no/such: cannot be created"),
+     (["train", "hydra.run.dir={file}"], "exists and is not a directory")],
+)  # fmt: skip
+def test_an_output_dir_that_cannot_be_created_is_one_line(tmp_path, argv, message):
+    (tmp_path / "f").write_text("")
+    argv = [a.format(file=tmp_path / "f") for a in argv]
+    r = subprocess.run([sys.executable, "-m", "epistrap.cli", *argv], capture_output=True,
+                       text=True, timeout=120)  # fmt: skip
+    assert r.returncode == 2 and message.format(file=tmp_path / "f") in r.stderr
+    assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
