@@ -120,11 +120,13 @@ def score_candidates(
     progress: bool = True,
 ) -> pd.DataFrame:
     """:func:`score_checkpoint` of each (a tqdm bar over them), one row each, by frames."""
-    from tqdm.auto import tqdm
+    from epistrap.utils.progress import progress_bar
 
     rows = [
         score_checkpoint(p, seed, episodes, overrides)
-        for p in tqdm(list(checkpoints), desc="checkpoints", unit="ckpt", disable=not progress)
+        for p in progress_bar(
+            list(checkpoints), desc="checkpoints", unit="ckpt", disable=not progress
+        )
     ]
     return pd.DataFrame(rows, columns=SCORE_COLUMNS).sort_values("frames", kind="stable")
 

@@ -261,3 +261,20 @@ def test_an_output_dir_that_cannot_be_created_is_one_line(tmp_path, argv, messag
                        text=True, timeout=120)  # fmt: skip
     assert r.returncode == 2 and message.format(file=tmp_path / "f") in r.stderr
     assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_progress_off_a_terminal_is_plain_lines_at_a_modest_rate(tmp_path):
+    """`epistrap train` writing to a file (not a terminal): no carriage returns, one line per
+    EPISTRAP_PROGRESS_S seconds with frames, rate and ETA, and a last line at the end."""
+    env = {**os.environ, "EPISTRAP_PROGRESS_S": "0.5"}
+    with open(tmp_path / "log", "w") as log:
+        subprocess.run([sys.executable, "-m", "epistrap.cli", "train", "agent.total_frames=4096",
+                        "agent.num_envs=4", "agent.rollout_len=64",
+                        f"hydra.run.dir={tmp_path / 'run'}"], stdout=log, stderr=log, env=env,
+                       check=True, timeout=300)  # fmt: skip
+    text = (tmp_path / "log").read_text()
+    assert "\r" not in text
+    lines = [ln for ln in text.splitlines() if " f/s" in ln]
+    assert lines and lines[-1].startswith("4,096/4,096 f (100 %)")
+    assert any("ETA" in ln for ln in lines[:-1]) or len(lines) == 1
+    assert len(lines) < 4096 // 256  # not one line per batch

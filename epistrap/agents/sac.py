@@ -29,7 +29,6 @@ from tensordict import TensorDict
 from torchrl.data import Bounded, LazyTensorStorage, ReplayBuffer
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.objectives import SACLoss, SoftUpdate
-from tqdm.auto import tqdm  # noqa: F401  (the bar is PPOTrainer.train's)
 
 from epistrap.agents.episodes import EpisodeRecorder
 from epistrap.agents.logging import library_chatter_to_file

@@ -31,7 +31,6 @@ from torchrl.collectors import Collector
 from torchrl.modules import set_recurrent_mode
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
-from tqdm.auto import tqdm
 
 from epistrap.agents.episodes import EpisodeRecorder
 from epistrap.agents.fused import FusedPolicy, FusedPPOLoss
@@ -51,6 +50,7 @@ from epistrap.agents.trainer_state import CheckpointMixin
 from epistrap.agents.validate import seed_everything, validate_agent
 from epistrap.envs import half_names
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
+from epistrap.utils.progress import progress_bar
 from epistrap.utils.versions import package_versions
 
 TRAINERS: dict[str, type] = {}
@@ -318,8 +318,8 @@ class PPOTrainer(CheckpointMixin):
         remaining = max(0, self.total_iters * self.frames_per_batch - self.frames)
         logger = make_logger(self.cfg.logger, self.run_dir)
         t_start = time.perf_counter()
-        bar = tqdm(total=self.total_iters * self.frames_per_batch, initial=self.frames, unit="f",
-                   disable=not self.cfg.progress, dynamic_ncols=True)  # fmt: skip
+        bar = progress_bar(total=self.total_iters * self.frames_per_batch, initial=self.frames,
+                           unit="f", disable=not self.cfg.progress, dynamic_ncols=True)  # fmt: skip
         with StopSignals() as stop:
             if remaining > 0:
                 self._loop(remaining, logger, bar, t_start, stop)

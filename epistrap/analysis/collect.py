@@ -292,9 +292,9 @@ def collect_sweep(
     seen: dict[tuple, str] = {}
     iterator = jobs
     if progress if progress is not None else len(jobs) > 20:
-        from tqdm import tqdm
+        from epistrap.utils.progress import progress_bar
 
-        iterator = tqdm(jobs, desc="reading jobs", unit="job", file=sys.stderr)
+        iterator = progress_bar(jobs, desc="reading jobs", unit="job", file=sys.stderr)
     for job in iterator:
         rel = job.relative_to(sweep_dir).as_posix() if job != sweep_dir else "."
         read = _read_job(job, rel, failed, notes)

@@ -107,9 +107,9 @@ def interaction_effects(
     """One row per configuration with :data:`EFFECT_COLUMNS` (sorted by configuration_id)."""
     groups = list(episodes.groupby("configuration_id", sort=True))
     if progress if progress is not None else len(groups) > 20:
-        from tqdm import tqdm
+        from epistrap.utils.progress import progress_bar
 
-        groups = tqdm(groups, desc="interaction effects", unit="cfg", file=sys.stderr)
+        groups = progress_bar(groups, desc="interaction effects", unit="cfg", file=sys.stderr)
     rows = []
     for cid, rows_c in groups:
         first = rows_c.iloc[0]

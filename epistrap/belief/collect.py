@@ -221,8 +221,8 @@ class _Collector:
 def collect(bcfg, prior, env_cfg, spec: BeliefSpec, seed: int, progress: bool = False):
     """About ``bcfg.data_steps`` rows (whole episodes; the run stops starting new ones once the
     rows collected and under way reach it) from the prior and the policy mixture."""
-    from tqdm.auto import tqdm
+    from epistrap.utils.progress import progress_bar
 
     steps = int(bcfg.data_steps)
-    with tqdm(total=steps, desc="belief data", unit="step", disable=not progress) as bar:
+    with progress_bar(total=steps, desc="belief data", unit="step", disable=not progress) as bar:
         return _Collector(bcfg, prior, env_cfg, spec, seed).run(steps, bar)

@@ -162,13 +162,13 @@ class BeliefFitter:
     def run(self, progress: bool = False, on_checkpoint=None) -> list[dict]:
         """Train to ``epochs`` (from wherever a resumed state left off); ``on_checkpoint(self)``
         every ``checkpoint_every`` updates (at the next batch boundary) and at the end."""
-        from tqdm.auto import tqdm
+        from epistrap.utils.progress import progress_bar
 
         every, ck_every = int(self.cfg.eval_every), int(self.cfg.checkpoint_every)
         self.last_eval = getattr(self, "last_eval", 0)
         self.last_ckpt = getattr(self, "last_ckpt", 0)
         t0 = time.time() - self.wall
-        with tqdm(
+        with progress_bar(
             total=self.total, initial=self.update, desc="belief", unit="upd", disable=not progress
         ) as bar:
             while self.epoch < int(self.cfg.epochs):

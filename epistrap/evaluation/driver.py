@@ -9,7 +9,6 @@ import time
 import numpy as np
 import pandas as pd
 import torch
-from tqdm.auto import tqdm
 
 from epistrap.agents.adapters.checkpoint import RunnerAgent
 from epistrap.agents.protocol import (
@@ -26,6 +25,7 @@ from epistrap.evaluation.metrics import METRICS, Metric
 from epistrap.evaluation.step import HalfStep, KappaOut, StepData
 from epistrap.evaluation.trace import TraceRecorder
 from epistrap.utils import EpistrapError
+from epistrap.utils.progress import progress_bar
 
 TIMERS = ("policy_s", "env_s", "kappa_s")
 
@@ -191,7 +191,7 @@ class Evaluation:
         """Roll every env to its episode's end; ``after_step(t, batch)`` (optional) is called
         after each step, e.g. to render the envs (:mod:`epistrap.clip`)."""
         obs = self.batch.reset()
-        bar = tqdm(total=self.max_t, desc="evaluate", unit="step", disable=not progress,
+        bar = progress_bar(total=self.max_t, desc="evaluate", unit="step", disable=not progress,
                    leave=False)  # fmt: skip
         for t in range(self.max_t):
             if not self.batch.alive.any():

@@ -20,11 +20,11 @@ from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from epistrap.agents.protocol import act_batch, agent_memory, start_batch
 from epistrap.evaluation.components import RegimeTracker
 from epistrap.evaluation.step import HalfStep, KappaOut
+from epistrap.utils.progress import progress_bar
 
 
 class SharedPolicy:
@@ -173,7 +173,7 @@ def run_lockstep(evals: list, shared: SharedPolicy, progress: bool = False,
     obs = [ev.batch.reset() for ev in evals]
     bounds = np.cumsum([0] + [ev.batch.n for ev in evals])
     max_t = max(ev.max_t for ev in evals)
-    bar = tqdm(total=max_t, desc="evaluate", unit="step", disable=not progress, leave=False)
+    bar = progress_bar(total=max_t, desc="evaluate", unit="step", disable=not progress, leave=False)
     fused = [(js, FusedKappa([evals[j] for j in js])) for js in FusedKappa.groups(evals)]
     alone = set(range(len(evals))) - {j for js, _ in fused for j in js}
     for t in range(max_t):
