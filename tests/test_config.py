@@ -15,6 +15,7 @@ from epistrap.paths import conf_dir
 
 GROUPS = ["env", "stressor", "randomize", "kappa", "regime", "agent", "experiment"]
 TRAIN_PRESETS = (
+    "walker2d_base",
     "learning_curve",
     "robust_single",
     "robust_joint",
@@ -220,3 +221,18 @@ def test_plus_stressor_adds_the_stressor_option_as_is(name, stressor):
     raw.pop("defaults")
     want = OmegaConf.merge(OmegaConf.structured(C.StressorConfig), raw)
     assert _leaves(cfg.stressor) == _leaves(want)
+
+
+def test_presets_inherit_and_compose_to_what_they_composed_to_before():
+    """The presets list only their differences (#39): robust_single's recipe on
+    walker2d_base, the belief designs on it, each composing to its full recipe."""
+    rs = _compose("train", ["experiment=robust_single"])
+    assert (rs.agent.num_envs, rs.agent.rollout_len, rs.agent.collector) == (16, 128, "async")
+    assert rs.agent.prev_action and rs.agent.gamma == 0.995 and rs.randomize.name == "grid_single"
+    zero = _compose("train", ["experiment=belief_rma_teacher_zero"])
+    assert zero.agent.belief_teacher and zero.agent.zero_features and not zero.agent.norm_features
+    assert zero.agent.fall_penalty == 200.0 and zero.experiment.name == "belief_rma_teacher_zero"
+    joint = _compose("train", ["experiment=belief_rma_joint"])
+    assert joint.randomize.name == "grid_joint" and joint.resume == "belief_rma"
+    adaptive = _compose("train", ["experiment=adaptive"])
+    assert adaptive.agent.trainer == "maxinfo_ppo" and adaptive.agent.num_envs == 32

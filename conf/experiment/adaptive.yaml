@@ -4,10 +4,11 @@
 # (randomize=single, 3M frames, 32 envs x 64 steps, seed 0: benchmarks/results/memories/lstm_robust_single).
 # Without the warm-up (OmniSafe's behaviour) the agent learned to stand: benchmarks/results/adaptive/no_warmup.
 defaults:
+  - walker2d_base
   - /randomize: single
-  - override /env: walker2d
   - override /agent: maxinfo_ppo
   - override /regime: adaptive
+  - _self_
 experiment:
   name: adaptive
 agent:
@@ -16,6 +17,3 @@ agent:
   total_frames: 3000000
   num_envs: 32
   rollout_len: 64
-  collector: async
-  checkpoint_interval: 100000
-seed: 0

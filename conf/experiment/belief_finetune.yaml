@@ -7,23 +7,11 @@
 # plateaued at half robust_single's training return (docs/belief_agent.md).
 #   epistrap train experiment=belief_finetune
 defaults:
-  - /randomize: grid_single
-  - override /env: walker2d
-  - override /agent: lstm_ppo
+  - belief_agent
+  - _self_
 experiment:
   name: belief_finetune
 resume: robust_single
 agent:
   total_frames: 5400000
-  num_envs: 16
-  rollout_len: 128
-  collector: async
-  checkpoint_interval: 100000
-  keep_checkpoints: true
-  prev_action: true
-  belief_input: walker2d
   widen_inputs: true
-  smooth_coeff: 1.0
-  fall_penalty: 200.0
-  gamma: 0.995
-seed: 0

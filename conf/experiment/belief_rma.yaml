@@ -5,23 +5,10 @@
 # checkpoints kept for `epistrap ship ... --select`.
 #   epistrap train experiment=belief_rma resume=RUN_OF_THE_TEACHER/checkpoint.pt
 defaults:
-  - /randomize: grid_single
-  - override /env: walker2d
-  - override /agent: lstm_ppo
+  - belief_agent
+  - _self_
 experiment:
   name: belief_rma
 resume: TEACHER_RUN/checkpoint.pt  # replace: the belief_rma_teacher run this continues
 agent:
   total_frames: 5900000
-  num_envs: 16
-  rollout_len: 128
-  collector: async
-  checkpoint_interval: 100000
-  keep_checkpoints: true
-  prev_action: true
-  belief_input: walker2d
-  belief_teacher: false
-  smooth_coeff: 1.0
-  fall_penalty: 200.0
-  gamma: 0.995
-seed: 0

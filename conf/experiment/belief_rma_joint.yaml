@@ -5,22 +5,11 @@
 # the belief: experiment=robust_single_joint (the same draws and frames from robust_single).
 #   epistrap train experiment=belief_rma_joint
 defaults:
-  - /randomize: grid_joint
-  - override /env: walker2d
-  - override /agent: lstm_ppo
+  - belief_agent
+  - override /randomize: grid_joint
+  - _self_
 experiment:
   name: belief_rma_joint
 resume: belief_rma
 agent:
   total_frames: 6900000
-  num_envs: 16
-  rollout_len: 128
-  collector: async
-  checkpoint_interval: 100000
-  keep_checkpoints: true
-  prev_action: true
-  belief_input: walker2d
-  smooth_coeff: 1.0
-  fall_penalty: 200.0
-  gamma: 0.995
-seed: 0

@@ -7,24 +7,11 @@
 # (experiment=belief_rma) fine-tunes it onto the belief's estimate of the same numbers.
 #   epistrap train experiment=belief_rma_teacher
 defaults:
-  - /randomize: grid_single
-  - override /env: walker2d
-  - override /agent: lstm_ppo
+  - belief_rma_teacher_scratch
+  - _self_
 experiment:
   name: belief_rma_teacher
 resume: robust_single
 agent:
   total_frames: 4900000
-  num_envs: 16
-  rollout_len: 128
-  collector: async
-  checkpoint_interval: 100000
-  keep_checkpoints: false
-  prev_action: true
-  belief_input: walker2d
-  belief_teacher: true
   widen_inputs: true
-  smooth_coeff: 1.0
-  fall_penalty: 200.0
-  gamma: 0.995
-seed: 0

@@ -9,24 +9,9 @@
 # resume= this run's checkpoint.
 #   epistrap train experiment=belief_rma_teacher_zero
 defaults:
-  - /randomize: grid_single
-  - override /env: walker2d
-  - override /agent: lstm_ppo
+  - belief_rma_teacher_raw
+  - _self_
 experiment:
   name: belief_rma_teacher_zero
 agent:
-  total_frames: 4000000
-  num_envs: 16
-  rollout_len: 128
-  collector: async
-  checkpoint_interval: 100000
-  keep_checkpoints: false
-  prev_action: true
-  belief_input: walker2d
-  belief_teacher: true
-  norm_features: false
   zero_features: true
-  smooth_coeff: 1.0
-  fall_penalty: 200.0
-  gamma: 0.995
-seed: 0

@@ -4,16 +4,11 @@
 # independently with p 1/2, so both co-occur in 1/4 of the episodes); the shipped checkpoint is
 # the one benchmarks/select_checkpoint.py picked on validation seeds.
 defaults:
+  - walker2d_base
   - /randomize: mild_joint
-  - override /env: walker2d
-  - override /agent: lstm_ppo
+  - _self_
 experiment:
   name: robust_joint
 resume: nominal
 agent:
   total_frames: 6000000
-  num_envs: 16
-  rollout_len: 128
-  collector: async
-  checkpoint_interval: 100000
-seed: 0

@@ -5,19 +5,14 @@
 # longer horizon (gamma 0.995), 4M frames from scratch; the shipped checkpoint is the one
 # benchmarks/select_checkpoint.py picked on validation seeds (3.4M frames).
 defaults:
+  - walker2d_base
   - /randomize: grid_single
-  - override /env: walker2d
-  - override /agent: lstm_ppo
+  - _self_
 experiment:
   name: robust_single
 agent:
   total_frames: 4000000
-  num_envs: 16
-  rollout_len: 128
-  collector: async
-  checkpoint_interval: 100000
   prev_action: true
   smooth_coeff: 1.0
   fall_penalty: 200.0
   gamma: 0.995
-seed: 0

@@ -4,21 +4,12 @@
 # episodes), same recipe (#21).
 #   epistrap train experiment=robust_single_joint
 defaults:
-  - /randomize: grid_joint
-  - override /env: walker2d
-  - override /agent: lstm_ppo
+  - robust_single
+  - override /randomize: grid_joint
+  - _self_
 experiment:
   name: robust_single_joint
 resume: robust_single
 agent:
   total_frames: 4400000
-  num_envs: 16
-  rollout_len: 128
-  collector: async
-  checkpoint_interval: 100000
   keep_checkpoints: true
-  prev_action: true
-  smooth_coeff: 1.0
-  fall_penalty: 200.0
-  gamma: 0.995
-seed: 0

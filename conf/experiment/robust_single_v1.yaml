@@ -3,15 +3,10 @@
 # LSTM-PPO on Walker2d-v5 under `randomize=single` (each
 # episode nominal, observation half only or dynamics half only), 3M frames, async collector.
 defaults:
+  - walker2d_base   # 16 x 128, as the shipped agent was trained (the defaults are now 32 x 64)
   - /randomize: single
-  - override /env: walker2d
-  - override /agent: lstm_ppo
+  - _self_
 experiment:
   name: robust_single_v1
 agent:
   total_frames: 3000000
-  num_envs: 16      # as the shipped agent was trained (the defaults are now 32 x 64)
-  rollout_len: 128
-  collector: async
-  checkpoint_interval: 100000
-seed: 0
