@@ -25,7 +25,7 @@ from pathlib import Path
 
 import pandas as pd
 from kappa_grids import overrides  # beside this script: SIGMA[+STANDARDISE][@FLOOR] -> overrides
-from throughput import machine
+from machine_info import machine
 
 from epistrap.analysis.report import md_table
 from epistrap.compose import compose_config

@@ -24,10 +24,9 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent
-sys.path.insert(0, str(ROOT))
+from machine_info import gym_step_rate, machine
 
-from throughput import gym_step_rate, machine  # noqa: E402
+ROOT = Path(__file__).resolve().parent
 
 
 def _cli(args, cwd):

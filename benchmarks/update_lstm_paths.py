@@ -27,8 +27,8 @@ import time
 from pathlib import Path
 
 import torch
+from machine_info import gym_step_rate, machine
 from profile_update import collected_batch  # beside this script
-from throughput import gym_step_rate, machine
 from torch import nn
 
 from epistrap.analysis.report import md_table

@@ -18,9 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-
-sys.path.insert(0, str(Path(__file__).parent))
-from measure import DYNAMICS, EXTRA  # noqa: E402 - the grid measure.py runs, minus its extras
+from measure import DYNAMICS, EXTRA  # the grid measure.py runs, minus its extras (same dir)
 
 GRID = [d for d in DYNAMICS if d not in EXTRA]
 
