@@ -186,3 +186,18 @@ def build_sweep(root: Path) -> Path:
     )
     write_job(root, "10", cid="X0", summary=False)  # .hydra/ only: the job never finished
     return root
+
+
+def suite_sweep(root: Path) -> Path:
+    """Agent a on two suite levels (2 configurations each), agent b on one; known returns:
+    leaderboard rows a/easy (L4 30 %), a/hard (L4 90 %), b/easy (L4 20 %), in that order."""
+    jobs = [("a", "graded/easy", 0, (1000, 900, 900, 700)), ("a", "graded/easy", 1,
+            (1000, 900, 900, 700)), ("a", "graded/hard", 0, (1000, 800, 700, 100)),
+            ("a", "graded/hard", 1, (1000, 800, 700, 100)), ("b", "graded/easy", 0,
+            (2000, 1800, 1800, 1600))]  # fmt: skip
+    for i, (agent, suite, seed, r) in enumerate(jobs):
+        level = suite.split("/")[1]
+        write_job(root, str(i), cid=f"walker2d|{level}|x|seed{seed}|{agent}", obs=level,
+                  seed=seed, returns=paired(*r), agent=agent,
+                  extra={"suite": dict.fromkeys(CONDS, suite)})  # fmt: skip
+    return root

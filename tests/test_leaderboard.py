@@ -5,28 +5,14 @@ from __future__ import annotations
 
 import pandas as pd
 import pytest
-from analysis_fixtures import paired, write_job
+from analysis_fixtures import suite_sweep
 
 from epistrap.analysis import run_analyze
 from epistrap.analysis.leaderboard import probe_did
 
 
-def _suite_sweep(root):
-    """Agent a on two suite levels (2 configurations each), agent b on one; known returns."""
-    jobs = [("a", "graded/easy", 0, (1000, 900, 900, 700)), ("a", "graded/easy", 1,
-            (1000, 900, 900, 700)), ("a", "graded/hard", 0, (1000, 800, 700, 100)),
-            ("a", "graded/hard", 1, (1000, 800, 700, 100)), ("b", "graded/easy", 0,
-            (2000, 1800, 1800, 1600))]  # fmt: skip
-    for i, (agent, suite, seed, r) in enumerate(jobs):
-        level = suite.split("/")[1]
-        write_job(root, str(i), cid=f"walker2d|{level}|x|seed{seed}|{agent}", obs=level,
-                  seed=seed, returns=paired(*r), agent=agent,
-                  extra={"suite": dict.fromkeys(("C1", "C2", "C3", "C4"), suite)})  # fmt: skip
-    return root
-
-
 def test_one_row_per_agent_and_level_with_the_known_losses(tmp_path):
-    out = run_analyze(_suite_sweep(tmp_path / "sweep"), n_boot=200)
+    out = run_analyze(suite_sweep(tmp_path / "sweep"), n_boot=200)
     board = pd.read_csv(out / "leaderboard.csv").set_index(["agent", "suite"])
     assert sorted(board.index) == [("a", "graded/easy"), ("a", "graded/hard"),
                                    ("b", "graded/easy")]  # fmt: skip

@@ -6,30 +6,16 @@ where no Chromium (or no Playwright client) is installed; `.ci/run` installs Deb
 from __future__ import annotations
 
 import pytest
-from analysis_fixtures import build_sweep, paired, write_job
+from analysis_fixtures import build_sweep, suite_sweep
 
 from epistrap.analysis import run_analyze
 from epistrap.analysis.report_browser import check_report, why_unavailable
 
 pytestmark = pytest.mark.skipif(why_unavailable() is not None, reason=str(why_unavailable()))
 
-LEVELS = [("a", "graded/easy", 0, (1000, 900, 900, 700)),
-          ("a", "graded/hard", 0, (1000, 800, 700, 100)),
-          ("b", "graded/easy", 0, (2000, 1800, 1800, 1600))]  # fmt: skip
-
-
-def _board_sweep(root):
-    """Leaderboard rows a/easy (L4 30 %), a/hard (L4 90 %), b/easy (L4 20 %), in that order."""
-    for i, (agent, suite, seed, r) in enumerate(LEVELS):
-        level = suite.split("/")[1]
-        write_job(root, str(i), cid=f"walker2d|{level}|x|seed{seed}|{agent}", obs=level,
-                  seed=seed, returns=paired(*r), agent=agent,
-                  extra={"suite": dict.fromkeys(("C1", "C2", "C3", "C4"), suite)})  # fmt: skip
-    return root
-
 
 def test_report_opens_cleanly_and_the_leaderboard_sorts(tmp_path):
-    out = run_analyze(_board_sweep(tmp_path / "sweep"), n_boot=100)
+    out = run_analyze(suite_sweep(tmp_path / "sweep"), n_boot=100)
     shot = tmp_path / "report.png"
     found = check_report(out / "report.html", shot, sort_column=6)  # the L4 column
     assert found["console_errors"] == []

@@ -52,11 +52,11 @@ def _pick(sweep, effects, rep) -> dict | None:
                 job=str(sweep.sweep_dir / str(job)))  # fmt: skip
 
 
-def _figure2(sweep, effects, rep) -> bytes:
-    """Figure 2 replica of the representative case (else the most synergistic traced one)."""
+def _figure2(sweep, effects, pick: dict | None) -> bytes:
+    """Figure 2 replica of ``pick`` (:func:`_pick`: the representative case, else the most
+    synergistic traced one)."""
     from epistrap.analysis import plots
 
-    pick = _pick(sweep, effects, rep)
     if pick is None:
         return plots.placeholder("Figure 2 replica", "no usable trace.csv in this sweep")
     cid, episode = pick["configuration_id"], pick["episode"]
@@ -97,6 +97,7 @@ def _analyse(sweep, n_boot: int, seed: int, k: int) -> dict:
         by_cfg=by_cfg,
         h=headline(effects),
         rep=rep,
+        pick=_pick(sweep, effects, rep),
         rep_kappa=kappa.pooled_kappa(by_cfg, rep["configuration_ids"]) if rep else None,
         validity=val,
         harm=harm,
@@ -133,7 +134,7 @@ def _figures(results: dict) -> dict[str, bytes]:
 
     first = next(iter(results.values()))
     figures = {
-        "figure2_replica.png": _figure2(first["sweep"], first["effects"], first["rep"]),
+        "figure2_replica.png": _figure2(first["sweep"], first["effects"], first["pick"]),
         "synergy_heatmap.png": plots.synergy_heatmap(first["effects"]),
         "kappa_by_condition.png": plots.kappa_bars(first["by_cond"]),
         "loss_bars.png": plots.loss_bars(first["effects"]),
@@ -149,7 +150,7 @@ def _figures(results: dict) -> dict[str, bytes]:
             figures[f"synergy_heatmap_{a}.png"] = plots.synergy_heatmap(
                 r["effects"], title_prefix=f"{a}: "
             )
-            figures[f"figure2_replica_{a}.png"] = _figure2(r["sweep"], r["effects"], r["rep"])
+            figures[f"figure2_replica_{a}.png"] = _figure2(r["sweep"], r["effects"], r["pick"])
     return figures
 
 
@@ -263,8 +264,7 @@ def _write_report(sweep, results: dict, sweep_dir: Path, out: Path) -> None:
 
     prov = provenance(sweep_dir, sweep.n_job_dirs, len(sweep.failed), exclude=out)
     atomic_write_text(out / PROVENANCE_FILE, json.dumps(prov, indent=2) + "\n")
-    picks = {a: _pick(r["sweep"], r["effects"], r["rep"]) for a, r in results.items()}
-    picks = {a: p for a, p in picks.items() if p is not None}
+    picks = {a: r["pick"] for a, r in results.items() if r["pick"] is not None}
     atomic_write_text(out / REPRESENTATIVE_FILE, json.dumps(picks, indent=2) + "\n")
     write_report(out)
 

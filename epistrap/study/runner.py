@@ -99,13 +99,16 @@ class StudyRunner:
                 _move_aside(job)
             start = time.perf_counter()
             ok, reason = self._execute(job)
-            seconds = time.perf_counter() - start
-            stopped = bool(self.signum)
-            state = "done" if ok else ("interrupted" if stopped else "failed")
-            reason = reason.split("; resume:")[0]  # the study prints its own resume command
-            write_state(job, state, seconds, "" if ok else reason or "stopped")
-            self.ran.append(seconds)
-        self._progress(job, state, seconds, reason, time.perf_counter() - t0)
+            self._record(job, ok, reason, time.perf_counter() - start, time.perf_counter() - t0)
+
+    def _record(self, job: Job, ok: bool, reason: str, seconds: float, elapsed: float,
+                **extra) -> None:  # fmt: skip
+        """A job's end: done, else interrupted (a stop signal) or failed; its record and line."""
+        state = "done" if ok else ("interrupted" if self.signum else "failed")
+        reason = "" if ok else reason.split("; resume:")[0] or "stopped"  # the study prints its own
+        write_state(job, state, seconds, reason, **extra)
+        self.ran.append(seconds)
+        self._progress(job, state, seconds, reason, elapsed)
 
     def _execute(self, job: Job) -> tuple[bool, str]:
         from epistrap.study.commands import job_argv
@@ -185,13 +188,10 @@ class StudyRunner:
             if self.signum:
                 sub.cancel(check=False)
             ok, why = self._outcome(job, 0)  # the job's own files, not the engine's word
-            seconds = time.perf_counter() - start
-            state = "done" if ok else ("interrupted" if self.signum else "failed")
             if not ok and sub.done() and not self.signum:
                 why = _submitit_error(sub) or why
-            write_state(job, state, seconds, "" if ok else why, engine_job=str(sub.job_id))
-            self.ran.append(seconds)
-            self._progress(job, state, seconds, why, time.perf_counter() - t0)
+            self._record(job, ok, why, time.perf_counter() - start, time.perf_counter() - t0,
+                         engine_job=str(sub.job_id))  # fmt: skip
 
     # ----------------------------------------------------------------- output
     def _progress(self, job: Job, state: str, seconds: float, reason: str, elapsed: float):

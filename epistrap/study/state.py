@@ -9,7 +9,7 @@ import json
 import time
 
 from epistrap.study.spec import Job
-from epistrap.sweep.lock import LOCK_NAME
+from epistrap.sweep.lock import JobLock
 from epistrap.utils import atomic_write_text
 
 STATE_FILE = "study_job.json"
@@ -32,22 +32,7 @@ def write_state(job: Job, status: str, seconds: float, reason: str = "", **extra
 
 def locked_elsewhere(job: Job) -> bool:
     """Whether another process holds this job's lock (it is running there now)."""
-    import fcntl
-    import os
-
-    path = job.dir / LOCK_NAME
-    if not path.is_file():
-        return False
-    fd = os.open(path, os.O_RDWR)
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        return True
-    else:
-        fcntl.flock(fd, fcntl.LOCK_UN)
-        return False
-    finally:
-        os.close(fd)
+    return JobLock.held_elsewhere(job.dir)
 
 
 def outputs_ok(job: Job) -> tuple[bool, str]:

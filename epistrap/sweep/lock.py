@@ -36,3 +36,21 @@ class JobLock:
             fcntl.flock(self._fd, fcntl.LOCK_UN)
             os.close(self._fd)
             self._fd = None
+
+    @staticmethod
+    def held_elsewhere(job_dir: Path) -> bool:
+        """Whether another process holds ``job_dir``'s lock now (a probe: no dir or lock file
+        is created, the lock is released at once when free)."""
+        path = Path(job_dir) / LOCK_NAME
+        if not path.is_file():
+            return False
+        fd = os.open(path, os.O_RDWR)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return True
+        else:
+            fcntl.flock(fd, fcntl.LOCK_UN)
+            return False
+        finally:
+            os.close(fd)
