@@ -34,10 +34,10 @@ def main() -> None:
     args = ap.parse_args()
     warnings.filterwarnings("ignore")
     torch.set_num_threads(1)
-    from epistrap.agents.rollout import PolicyRunner, load_actor
     from epistrap.compose import compose_config
     from epistrap.evaluate import pretrain_kappa, run_conditions
     from epistrap.paths import reference_checkpoint
+    from epistrap.policy.runner import PolicyRunner, load_actor
 
     over = ["+stressor=combined", f"episodes={args.episodes}", "progress=false"]
     cfg = compose_config("evaluate", over)

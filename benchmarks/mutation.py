@@ -43,7 +43,7 @@ MODULES = {
     ],
     "epistrap/kappa/features.py": ["tests/test_features.py"],
     "epistrap/envs/stressors.py": ["tests/test_stressors.py", "tests/test_envs.py"],
-    "epistrap/agents/checkpoint.py": ["tests/test_checkpoint.py"],
+    "epistrap/policy/checkpoint.py": ["tests/test_checkpoint.py"],
 }
 
 

@@ -29,11 +29,11 @@ E, ST, FX, SS = (
     "epistrap/envs/stressors.py",
 )
 TR, EB, DR, NO, RO = (
-    "epistrap/agents/trainer.py",
+    "epistrap/rl/trainer.py",
     "epistrap/evaluation/envbatch.py",
     "epistrap/evaluation/driver.py",
-    "epistrap/agents/normalizers.py",
-    "epistrap/agents/rollout.py",
+    "epistrap/policy/normalizers.py",
+    "epistrap/policy/runner.py",
 )
 RESUME_TESTS = ["tests/test_structure.py", "-k", "resume"]
 #: name -> (file, [(old, new), ...], test args)

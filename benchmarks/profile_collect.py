@@ -63,8 +63,8 @@ def collect(batches: int, checkpoint: str | None, kind: str = "sync") -> dict:
     import torch
     from gymnasium.envs.mujoco.walker2d_v5 import Walker2dEnv
 
-    from epistrap.agents.fused import FusedPolicy
-    from epistrap.agents.lean_collector import LeanRollout
+    from epistrap.rl.fused import FusedPolicy
+    from epistrap.rl.lean_collector import LeanRollout
     from epistrap.train import make_trainer
 
     torch.set_num_threads(1)
@@ -73,8 +73,8 @@ def collect(batches: int, checkpoint: str | None, kind: str = "sync") -> dict:
     )
     trainer = make_trainer(cfg, Path(tempfile.mkdtemp()))
     if checkpoint:
-        from epistrap.agents.checkpoint import load_checkpoint
         from epistrap.paths import resolve_checkpoint
+        from epistrap.policy.checkpoint import load_checkpoint
 
         trainer.agent.actor.load_state_dict(
             load_checkpoint(resolve_checkpoint(checkpoint)[0])["actor"]

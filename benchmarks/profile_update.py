@@ -38,7 +38,7 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     from pyinstrument import Profiler
 
-    from epistrap.agents.trainer import PPOTrainer
+    from epistrap.rl.trainer import PPOTrainer
 
     trainers = {
         impl: PPOTrainer(

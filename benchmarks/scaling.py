@@ -79,7 +79,7 @@ def param_count(agent: str) -> int:
     import torch
     from torchrl.data import Bounded
 
-    from epistrap.agents.networks import build_agent
+    from epistrap.policy.networks import build_agent
 
     cfg = compose_config("train", [f"agent={agent}"])
     spec = Bounded(-torch.ones(6), torch.ones(6), shape=(6,))

@@ -46,7 +46,7 @@ def episodes_mean(act, make_env) -> float:
 
 class EpistrapPolicy:
     def __init__(self, path: Path):
-        from epistrap.agents.rollout import PolicyRunner, load_actor
+        from epistrap.policy.runner import PolicyRunner, load_actor
 
         actor, _, _ = load_actor(path, obs_dim=17)
         self.runner = PolicyRunner(actor, n_envs=1)

@@ -77,7 +77,7 @@ def arithmetic_only(tr, batch):
 
 
 def update_rows(repeats: int, gym_rate: float) -> list[list[str]]:
-    from epistrap.agents.trainer import PPOTrainer
+    from epistrap.rl.trainer import PPOTrainer
 
     cfg = compose_config("train", ["progress=false", "agent.checkpoint_interval=0"])
     tr = PPOTrainer(cfg, Path(tempfile.mkdtemp()))

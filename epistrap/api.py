@@ -66,7 +66,7 @@ def agent_overrides(agent) -> tuple[list[str], object]:
     """(overrides, agent object or None): None -> the default agent; a ``KIND:SPEC`` string ->
     ``agent_source=``; another string or a path -> ``checkpoint=`` (a shipped name,
     ``NAME@SEED``, a ``.pt`` file, a run dir); anything else must be a protocol agent."""
-    from epistrap.agents.adapters import SOURCES
+    from epistrap.policy.adapters import SOURCES
 
     if agent is None:
         return [], None

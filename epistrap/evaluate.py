@@ -24,11 +24,6 @@ import pandas as pd
 import torch
 from omegaconf import DictConfig
 
-from epistrap.agents.adapters import checkpoint as checkpoint_adapter
-from epistrap.agents.adapters import load_source
-from epistrap.agents.oracle import ORACLE_SUFFIX
-from epistrap.agents.protocol import EnvInfo, LoadedAgent, check_agent, set_deterministic
-from epistrap.agents.rollout import PolicyRunner
 from epistrap.contracts import CONDITIONS
 from epistrap.envs import configuration_id, half_names, make_env, validate_stressor
 from epistrap.evaluation import episode_seed, run_conditions  # noqa: F401 (re-exported)
@@ -40,6 +35,11 @@ from epistrap.kappa_pretrain import (  # noqa: F401 (re-exported)
     pretrain_kappa,
 )
 from epistrap.paths import resolve_checkpoint
+from epistrap.policy.adapters import checkpoint as checkpoint_adapter
+from epistrap.policy.adapters import load_source
+from epistrap.policy.oracle import ORACLE_SUFFIX
+from epistrap.policy.protocol import EnvInfo, LoadedAgent, check_agent, set_deterministic
+from epistrap.policy.runner import PolicyRunner
 from epistrap.regime import resolve_thresholds, validate_regime_config
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
 from epistrap.utils.versions import package_versions
@@ -166,9 +166,9 @@ def load_evaluated_agent(cfg: DictConfig, env: EnvInfo, agent=None) -> Evaluated
 
 def trainer_evaluation_info(ckpt: dict) -> dict:
     """The checkpoint's trainer hook (``evaluation_info``): λ, tuned α, ... for the logs."""
-    import epistrap.agents.maxinfo  # noqa: F401 (registers its trainer)
-    import epistrap.agents.sac  # noqa: F401 (registers its trainer)
-    from epistrap.agents.trainer import trainer_class
+    import epistrap.rl.maxinfo  # noqa: F401 (registers its trainer)
+    import epistrap.rl.sac  # noqa: F401 (registers its trainer)
+    from epistrap.rl.trainer import trainer_class
 
     return trainer_class(ckpt["config"]["agent"]).evaluation_info(ckpt)
 

@@ -27,13 +27,13 @@ PRETRAIN_SEED_OFFSET = 1_000_003  # baseline episodes never share a seed with ev
 
 
 def pretrain_agent(agent):
-    """A protocol agent (:mod:`epistrap.agents.protocol`); the older argument, a runner factory
+    """A protocol agent (:mod:`epistrap.policy.protocol`); the older argument, a runner factory
     ``n -> PolicyRunner``, is wrapped into one."""
-    from epistrap.agents.protocol import is_agent
+    from epistrap.policy.protocol import is_agent
 
     if is_agent(agent):
         return agent
-    from epistrap.agents.adapters.checkpoint import RunnerAgent
+    from epistrap.policy.adapters.checkpoint import RunnerAgent
 
     return RunnerAgent(lambda n, **_: agent(n))
 
@@ -41,7 +41,7 @@ def pretrain_agent(agent):
 def pretrain_kappa(kappa_cfg, env_cfg, agent, obs_dim: int, act_dim: int, seed: int):
     """Fit and freeze the ensemble on T_pre nominal transitions of the agent being evaluated
     (``agent``: a protocol agent, rolled out in one env: ``reset(1)`` at each episode start)."""
-    from epistrap.agents.protocol import act_batch
+    from epistrap.policy.protocol import act_batch
 
     est = make_estimator(kappa_cfg, obs_dim, act_dim)
     if est is None:

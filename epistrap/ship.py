@@ -93,8 +93,8 @@ def score_checkpoint(
     overrides: Sequence[str] = (),
 ) -> dict:
     """One checkpoint's validation row: frames, R_C1..R_C3, losses vs C1, fall rates, score."""
-    from epistrap.agents.checkpoint import load_checkpoint
     from epistrap.evaluate import evaluate_frames
+    from epistrap.policy.checkpoint import load_checkpoint
 
     cfg = _compose("evaluate", Path(path), score_overrides(seed, episodes, overrides))
     with tempfile.TemporaryDirectory(prefix="epistrap-score-") as d:
@@ -172,7 +172,7 @@ def check_candidates(checkpoints: Sequence[Path], overrides: Sequence[str] = ())
     """Load each (one-line errors for a missing or unreadable file), refuse one trained on
     another env or observation size, drop byte-identical duplicates (``checkpoint.pt`` is a copy
     of the last ``frames_*.pt``). Returns {path: checkpoint dict} in the given order."""
-    from epistrap.agents.checkpoint import load_checkpoint
+    from epistrap.policy.checkpoint import load_checkpoint
 
     env_cfg, obs_dim = _expected_env(overrides)
     seen, out = set(), {}
@@ -185,7 +185,7 @@ def check_candidates(checkpoints: Sequence[Path], overrides: Sequence[str] = ())
                 f"checkpoint {str(p)!r} was trained on {trained}; shipped agents run on "
                 f"{env_cfg.gym_id} (env={env_cfg.name})"
             )
-        from epistrap.agents.rollout import input_extra
+        from epistrap.policy.runner import input_extra
 
         agent = cfg.get("agent") or {}
         prev = input_extra(agent, int(ckpt.get("action_dim", 0)), p, env_id=env_cfg.gym_id)

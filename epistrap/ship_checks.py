@@ -26,9 +26,9 @@ def find_candidates(run_dir: Path) -> list[Path]:
 
 def write_average(run_dir: Path, k: int) -> Path:
     """``RUN_DIR/checkpoints/average_last<K>_<frames>.pt``: the weight average of the last ``k``
-    kept checkpoints (:func:`epistrap.agents.checkpoint.average_checkpoints`), written
+    kept checkpoints (:func:`epistrap.policy.checkpoint.average_checkpoints`), written
     atomically; one-line errors for k < 2 or fewer kept checkpoints."""
-    from epistrap.agents.checkpoint import average_checkpoints, save_checkpoint
+    from epistrap.policy.checkpoint import average_checkpoints, save_checkpoint
 
     kept = sorted((Path(run_dir) / "checkpoints").glob("frames_*.pt"))
     if k < 2 or len(kept) < k:

@@ -1,6 +1,6 @@
 """``epistrap train``: build the trainer that ``agent.trainer`` names, resume it if asked, run it.
 
-The algorithm lives in :class:`epistrap.agents.trainer.PPOTrainer` (hooks for variants); this
+The algorithm lives in :class:`epistrap.rl.trainer.PPOTrainer` (hooks for variants); this
 module only checks the config for values ``train`` would otherwise accept and ignore.
 """
 
@@ -10,13 +10,13 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
-import epistrap.agents.maxinfo  # noqa: F401  (registers agent.trainer=maxinfo_ppo)
-import epistrap.agents.sac  # noqa: F401  (registers agent.trainer=sac)
-from epistrap.agents.checkpoint import load_checkpoint
-from epistrap.agents.trainer import PPOTrainer, trainer_class
+import epistrap.rl.maxinfo  # noqa: F401  (registers agent.trainer=maxinfo_ppo)
+import epistrap.rl.sac  # noqa: F401  (registers agent.trainer=sac)
 from epistrap.config import RegimeConfig
 from epistrap.envs import validate_stressor
+from epistrap.policy.checkpoint import load_checkpoint
 from epistrap.regime import validate_regime_config
+from epistrap.rl.trainer import PPOTrainer, trainer_class
 from epistrap.utils import EpistrapError
 
 
@@ -26,7 +26,7 @@ def check_train_config(cfg: DictConfig) -> None:
     if (
         cfg.agent.get("trainer") or "ppo"
     ) == "maxinfo_ppo":  # acts on κ, α(κ), δ(κ) while it learns
-        from epistrap.agents.maxinfo import validate_maxinfo
+        from epistrap.rl.maxinfo import validate_maxinfo
 
         validate_maxinfo(cfg)
     elif cfg.regime.name != "passive":

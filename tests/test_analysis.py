@@ -379,8 +379,8 @@ def test_analysis_imports_no_learner_stack(analysed, tmp_path):
     code = (
         "import sys; from epistrap.analysis import run_analyze; "
         f"run_analyze({str(sweep)!r}, out_dir={str(tmp_path / 'o')!r}, n_boot=50); "
-        "bad = [m for m in ('torch', 'torchrl', 'epistrap.agents', 'epistrap.train', "
-        "'epistrap.evaluate') if m in sys.modules]; print(bad)"
+        "bad = [m for m in ('torch', 'torchrl', 'epistrap.policy', 'epistrap.rl', "
+        "'epistrap.train', 'epistrap.evaluate') if m in sys.modules]; print(bad)"
     )
     root = Path(__file__).resolve().parents[1]
     res = subprocess.run(

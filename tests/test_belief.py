@@ -240,8 +240,8 @@ def test_bad_head_and_kind_names_are_one_line_errors():
 
 
 def test_bad_config_values_are_one_line_errors():
-    from epistrap.belief.train import check_config
     from epistrap.compose import compose_config
+    from epistrap.rl.belief_train import check_config
 
     ok = "belief.policies=[{name: 'robust_single@1', weight: 1}, {name: random, weight: 1}]"
     check_config(compose_config("train_belief", [ok]))  # another shipped seed by NAME@SEED
@@ -305,8 +305,8 @@ TINY = [
 def test_train_belief_writes_resumes_and_ships(tmp_path, monkeypatch):
     import pandas as pd
 
-    from epistrap.belief import train as T
     from epistrap.compose import compose_config
+    from epistrap.rl import belief_train as T
 
     first = T.train_belief(compose_config("train_belief", TINY), tmp_path / "a")
     assert "selected_step" in first  # belief=walker2d ships the best validation step
@@ -345,11 +345,11 @@ def test_train_belief_writes_resumes_and_ships(tmp_path, monkeypatch):
 def test_the_shipped_belief_streams_on_walker2d_and_refuses_hopper():
     """The shipped nominal agent under the representative C4 (1 masked angle, 1-step delay) from
     step 5: the belief names the mask within 5 steps and the delay by 50."""
-    from epistrap.agents.rollout import PolicyRunner, load_actor
     from epistrap.belief.api import belief_dir
     from epistrap.compose import compose_config
     from epistrap.envs import make_env
     from epistrap.paths import reference_checkpoint
+    from epistrap.policy.runner import PolicyRunner, load_actor
 
     if not (belief_dir("walker2d") / "belief.pt").is_file():
         pytest.skip("no shipped belief in this install")
@@ -385,9 +385,9 @@ def test_nominal_innovations_zero_the_dims_that_read_zero():
 def test_a_belief_reading_agent_and_another_training_seed_can_be_behaviour_policies():
     """A shipped agent that reads the belief's features (and one named NAME@SEED) drives the
     belief's data collection as the evaluator runs it (the belief checked against the gym id)."""
-    from epistrap.belief.collect import collect
-    from epistrap.belief.train import check_config, make_spec, prior_of
     from epistrap.compose import compose_config
+    from epistrap.rl.belief_data import collect
+    from epistrap.rl.belief_train import check_config, make_spec, prior_of
 
     mix = "belief.policies=[{name: belief_agent, weight: 1}, {name: 'robust_single@1', weight: 1}]"
     cfg = compose_config("train_belief", [*TINY, mix, "belief.data_steps=200"])

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 import torch
 
-from epistrap.agents.checkpoint import FORMAT, load_checkpoint, save_checkpoint
+from epistrap.policy.checkpoint import FORMAT, load_checkpoint, save_checkpoint
 from epistrap.utils import EpistrapError
 
 REQUIRED = {

@@ -83,10 +83,10 @@ PRIVILEGED_WORDS = ("privileged", "theta", "qpos", "qvel", "vx", "cost", "nomina
 def test_the_policy_reads_no_privileged_field(monkeypatch):
     """Its input keys name no privileged entry, and scrambling the privileged channel (the true
     state and θ) leaves the belief's features — the policy's extra input — unchanged."""
-    from epistrap.agents.rollout import load_actor
-    from epistrap.agents.torchrl_env import make_vector_env
     from epistrap.compose import compose_config
     from epistrap.envs import stressors
+    from epistrap.policy.runner import load_actor
+    from epistrap.rl.torchrl_env import make_vector_env
 
     actor, _, _ = load_actor("epistrap/assets/walker2d_belief_agent/checkpoint.pt", 17)
     keys = [str(k) for k in actor.in_keys]
@@ -133,8 +133,8 @@ def test_every_shipped_belief_agent_reads_the_belief_and_no_true_theta(family):
     import torch
 
     from epistrap import paths
-    from epistrap.agents.networks import feature_width
-    from epistrap.agents.rollout import load_actor
+    from epistrap.policy.networks import feature_width
+    from epistrap.policy.runner import load_actor
 
     seeds = paths.family_seeds(family)
     assert seeds, f"{family} has no shipped seed"

@@ -417,8 +417,8 @@ def test_every_repository_path_and_link_in_the_docs_exists(doc):
 
 
 def test_the_path_check_fails_on_what_is_missing():
-    assert _check_path("epistrap/agents/fused.py::FusedPPOLoss") is None
-    assert _check_path("epistrap/agents/fused.py::ClipPPOLoss") is not None
+    assert _check_path("epistrap/rl/fused.py::FusedPPOLoss") is None
+    assert _check_path("epistrap/rl/fused.py::ClipPPOLoss") is not None
     assert _check_path("conf/env/*.yaml") is None
     assert _check_path("conf/env/*.yml") is not None
     assert _check_path("benchmarks/nope.py") is not None

@@ -108,8 +108,8 @@ class StepCounter(Metric):
 
 
 def test_a_new_metric_is_one_class_and_sees_every_step():
-    from epistrap.agents.rollout import load_actor
     from epistrap.paths import reference_checkpoint
+    from epistrap.policy.runner import load_actor
 
     cfg = _cfg()
     actor, _, _ = load_actor(reference_checkpoint(), 17)

@@ -25,7 +25,7 @@ TINY = ["+stressor=combined", "stressor.onset=10", "episodes=2", "trace_episodes
 @pytest.fixture(scope="module")
 def belief_path(tmp_path_factory):
     from epistrap.belief.model import save_belief
-    from epistrap.belief.train import build_net, make_spec
+    from epistrap.rl.belief_train import build_net, make_spec
 
     cfg = compose_config("train_belief", ["belief.residuals=false"])
     torch.manual_seed(0)

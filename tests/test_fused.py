@@ -11,9 +11,9 @@ import torch
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.modules import set_recurrent_mode
 
-from epistrap.agents.fused import FusedPolicy, FusedPPOLoss, segments
-from epistrap.agents.trainer import PPOTrainer
 from epistrap.compose import compose_config
+from epistrap.rl.fused import FusedPolicy, FusedPPOLoss, segments
+from epistrap.rl.trainer import PPOTrainer
 from epistrap.utils import EpistrapError
 
 warnings.filterwarnings("ignore")
@@ -190,7 +190,7 @@ def test_decoupled_objective_clips_against_the_updates_start_not_the_stale_data(
     """Data collected by an older policy (behaviour log-probs off by ±0.5): the plain objective
     clips many samples from the first step, the decoupled one none (π = π_prox there), with each
     sample weighted by π_prox / π_behaviour truncated at BEHAVIOUR_WEIGHT_MAX."""
-    from epistrap.agents.fused import BEHAVIOUR_WEIGHT_MAX
+    from epistrap.rl.fused import BEHAVIOUR_WEIGHT_MAX
 
     tr = PPOTrainer(cfg_of(), tmp_path)
     mb = batch_after_gae(tr).reshape(-1, 16)

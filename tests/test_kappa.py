@@ -302,7 +302,11 @@ def test_module_boundaries():
                 elif isinstance(node, ast.Import):
                     yield from ((path.name, a.name) for a in node.names)
 
-    assert not [i for i in imports("kappa") if i[1].startswith(("epistrap.agents", "torchrl"))]
+    assert not [
+        i
+        for i in imports("kappa")
+        if i[1].startswith(("epistrap.policy", "epistrap.rl", "torchrl"))
+    ]
     assert not [i for i in imports("envs") if i[1].startswith("epistrap.kappa")]
 
 

@@ -11,10 +11,10 @@ from functools import partial
 import pytest
 import torch
 
-from epistrap.agents.lean_collector import LeanCollector, LeanRollout, batch_buffer
-from epistrap.agents.torchrl_env import vector_env_factory
-from epistrap.agents.trainer import PPOTrainer, trainer_class
 from epistrap.compose import compose_config
+from epistrap.rl.lean_collector import LeanCollector, LeanRollout, batch_buffer
+from epistrap.rl.torchrl_env import vector_env_factory
+from epistrap.rl.trainer import PPOTrainer, trainer_class
 from epistrap.utils import EpistrapError
 
 warnings.filterwarnings("ignore")
@@ -30,7 +30,7 @@ TINY = [
 
 
 def trainer(tmp_path, collector, *overrides) -> PPOTrainer:
-    import epistrap.agents.maxinfo  # noqa: F401  (registers maxinfo_ppo)
+    import epistrap.rl.maxinfo  # noqa: F401  (registers maxinfo_ppo)
 
     cfg = compose_config("train", [*TINY, f"agent.collector={collector}", *overrides])
     return trainer_class(cfg.agent)(cfg, tmp_path / collector)

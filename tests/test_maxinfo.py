@@ -13,7 +13,6 @@ import pandas as pd
 import pytest
 import torch
 
-from epistrap.agents.safety import InfoGainModel, PIDLagrangian, info_gain, masked_standardise
 from epistrap.analysis.probe import probe_gap, theta_matrix
 from epistrap.analysis.safety import BETA_INFO, BETA_RISK, info_score, safety_table
 from epistrap.compose import compose_config
@@ -21,6 +20,7 @@ from epistrap.config import RegimeConfig, RiskConfig
 from epistrap.envs.risk import RiskCost, margin_cost, step_cost
 from epistrap.regime import alpha, delta, select_regime, validate_regime_config
 from epistrap.regime.adaptive import DISController
+from epistrap.rl.safety import InfoGainModel, PIDLagrangian, info_gain, masked_standardise
 from epistrap.utils import EpistrapError
 
 warnings.filterwarnings("ignore")
@@ -189,8 +189,8 @@ def test_risk_cost_reads_the_true_state_not_the_observation():
 
 
 def test_policy_input_never_contains_cost_or_nominal():
-    from epistrap.agents.fused import FusedPolicy
-    from epistrap.agents.maxinfo import MaxInfoPPOTrainer
+    from epistrap.rl.fused import FusedPolicy
+    from epistrap.rl.maxinfo import MaxInfoPPOTrainer
 
     tr = MaxInfoPPOTrainer(cfg_of(), "/tmp/unused_maxinfo_run")
     probe = gym.make("Walker2d-v5")
@@ -271,7 +271,7 @@ def test_info_score_and_safety_table_by_hand():
 
 # ------------------------------------------------------------------------ run and resume
 def test_two_iteration_maxinfo_run_writes_its_columns_and_resumes(tmp_path):
-    from epistrap.agents.checkpoint import load_checkpoint
+    from epistrap.policy.checkpoint import load_checkpoint
     from epistrap.train import train
 
     run = tmp_path / "run"
@@ -372,8 +372,8 @@ def _eval_cfg(*overrides):
 def test_adaptive_evaluation_logs_regime_alpha_lambda_delta_and_dis_per_step(
     maxinfo_checkpoint, tmp_path
 ):
-    from epistrap.agents.checkpoint import load_checkpoint
     from epistrap.evaluate import evaluate
+    from epistrap.policy.checkpoint import load_checkpoint
 
     cfg = _eval_cfg(
         f"checkpoint={maxinfo_checkpoint}",
@@ -450,7 +450,7 @@ def test_adaptive_regime_without_an_online_ensemble_is_a_one_line_error(
 
 
 def test_auto_alpha_is_kappa_free_and_falls_while_realised_ig_exceeds_its_target(tmp_path):
-    from epistrap.agents.checkpoint import load_checkpoint
+    from epistrap.policy.checkpoint import load_checkpoint
     from epistrap.train import train
 
     train(

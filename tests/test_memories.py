@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import torch
 
-from epistrap.agents.lru import LRU, LRUModule, scan_linear
 from epistrap.compose import compose_config
+from epistrap.policy.lru import LRU, LRUModule, scan_linear
 from epistrap.utils import EpistrapError
 
 warnings.filterwarnings("ignore")

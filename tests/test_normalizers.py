@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-from epistrap.agents.normalizers import RunningObsNorm, RunningReturnScaler, merge_moments
+from epistrap.policy.normalizers import RunningObsNorm, RunningReturnScaler, merge_moments
 
 
 def test_merge_moments_equals_the_moments_of_all_the_data():
@@ -94,8 +94,8 @@ def test_raw_tail_columns_pass_unnormalised_and_the_rest_are_normalised():
 
 
 def test_norm_features_false_trains_and_leaves_the_teacher_columns_raw(tmp_path):
-    from epistrap.agents.checkpoint import load_checkpoint
     from epistrap.compose import compose_config
+    from epistrap.policy.checkpoint import load_checkpoint
     from epistrap.train import train
     from epistrap.utils import EpistrapError
 
@@ -108,7 +108,7 @@ def test_norm_features_false_trains_and_leaves_the_teacher_columns_raw(tmp_path)
         "train", [*base, "agent.belief_input=walker2d", "agent.belief_teacher=true"]
     )
     train(cfg, tmp_path / "run")
-    from epistrap.agents.rollout import load_actor
+    from epistrap.policy.runner import load_actor
 
     actor, _, _ = load_actor(tmp_path / "run" / "checkpoint.pt", 17, oracle_theta=True)
     norm = actor.module[0].module[0].module

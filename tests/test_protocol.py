@@ -18,10 +18,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from epistrap.agents.adapters import load_source
-from epistrap.agents.protocol import EnvInfo
 from epistrap.compose import compose_config
 from epistrap.evaluate import evaluate
+from epistrap.policy.adapters import load_source
+from epistrap.policy.protocol import EnvInfo
 from epistrap.utils import EpistrapError
 
 warnings.filterwarnings("ignore")

@@ -95,7 +95,7 @@ def test_same_seed_same_samples_other_seed_other_samples(single):
 def test_env_applies_its_draw_and_counts_played_episodes(single):
     """The TorchRL training env: each gym env's current stressor is the sampler's draw for the
     episodes it has finished so far, which is what the trainer records."""
-    from epistrap.agents.torchrl_env import make_train_env
+    from epistrap.rl.torchrl_env import make_train_env
 
     agent_cfg = OmegaConf.merge(single.agent, {"num_envs": 3})
     env = make_train_env(single.env, None, agent_cfg, seed=0, randomize=(single.randomize, 11))
@@ -235,7 +235,7 @@ def test_cli_stressor_with_randomize_is_a_one_line_error_and_writes_nothing(tmp_
 
 
 def test_randomized_training_works_for_every_env_option():
-    from epistrap.agents.torchrl_env import make_train_env
+    from epistrap.rl.torchrl_env import make_train_env
 
     for env_name in ("hopper", "halfcheetah", "ant"):
         cfg = cfg_of("+randomize=joint", f"env={env_name}")

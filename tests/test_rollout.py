@@ -12,9 +12,9 @@ from torchrl.data import Bounded
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.modules import set_recurrent_mode
 
-from epistrap.agents.networks import build_agent
-from epistrap.agents.rollout import GreedyLSTMActor, PolicyRunner, recurrent_state_spec
 from epistrap.compose import compose_config
+from epistrap.policy.networks import build_agent
+from epistrap.policy.runner import GreedyLSTMActor, PolicyRunner, recurrent_state_spec
 
 
 def _actor(memory: str, obs_dim=5, act_dim=3):

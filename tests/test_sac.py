@@ -1,4 +1,5 @@
-"""The off-policy learner (agent=sac, epistrap/agents/sac*.py, #36): its soft Bellman target on a
+"""The off-policy learner (agent=sac: epistrap/rl/sac*.py, epistrap/policy/sac_nets.py; #36): its
+soft Bellman target on a
 hand-computed two-state chain, the history window the same in training and evaluation, the
 replay buffer through a checkpoint, resume continuing the log, a short run that trains and
 evaluates, and one-line errors for what it does not do."""
@@ -14,10 +15,10 @@ import torch
 from hydra import compose, initialize_config_dir
 from tensordict import TensorDict
 
-from epistrap.agents.rollout import PolicyRunner, load_actor
-from epistrap.agents.sac import REPLAY_FILE, SACTrainer, load_replay, replay_state
 from epistrap.config import register_configs
 from epistrap.paths import conf_dir
+from epistrap.policy.runner import PolicyRunner, load_actor
+from epistrap.rl.sac import REPLAY_FILE, SACTrainer, load_replay, replay_state
 from epistrap.train import make_trainer, train
 from epistrap.utils import EpistrapError
 

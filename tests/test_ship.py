@@ -16,8 +16,8 @@ import pytest
 
 import epistrap.ship as ship_mod
 from epistrap import paths
-from epistrap.agents.checkpoint import load_checkpoint, save_checkpoint
 from epistrap.cli import main as cli
+from epistrap.policy.checkpoint import load_checkpoint, save_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 SOURCE = ROOT / "epistrap" / "assets" / "walker2d_lstm_ppo"  # a real walker2d checkpoint, seed 1
@@ -381,8 +381,8 @@ def test_select_checkpoint_script_keeps_its_cli_and_csv(run, tmp_path, monkeypat
 def test_average_checkpoints_means_the_weights_and_keeps_the_last_normaliser(tmp_path):
     import torch
 
-    from epistrap.agents.checkpoint import average_checkpoints, load_checkpoint, save_checkpoint
     from epistrap.paths import reference_checkpoint
+    from epistrap.policy.checkpoint import average_checkpoints, load_checkpoint, save_checkpoint
     from epistrap.ship import write_average
     from epistrap.utils import EpistrapError
 

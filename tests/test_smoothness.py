@@ -1,4 +1,4 @@
-"""agent.smooth_coeff: CAPS's temporal term (epistrap/agents/smoothness.py) and its wiring."""
+"""agent.smooth_coeff: CAPS's temporal term (epistrap/rl/smoothness.py) and its wiring."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import pytest
 import torch
 from torchrl.modules import set_recurrent_mode
 
-from epistrap.agents.smoothness import minibatch_loc, temporal_smoothness
-from epistrap.agents.trainer import PPOTrainer
+from epistrap.rl.smoothness import minibatch_loc, temporal_smoothness
+from epistrap.rl.trainer import PPOTrainer
 from epistrap.utils import EpistrapError
 from tests.test_fused import batch_after_gae, cfg_of
 

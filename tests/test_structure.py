@@ -11,9 +11,9 @@ import pandas as pd
 import pytest
 import torch
 
-from epistrap.agents.checkpoint import load_checkpoint
-from epistrap.agents.trainer import PPOTrainer, register_trainer
 from epistrap.compose import compose_config
+from epistrap.policy.checkpoint import load_checkpoint
+from epistrap.rl.trainer import PPOTrainer, register_trainer
 from epistrap.train import make_trainer, train
 from epistrap.utils import EpistrapError
 
@@ -314,8 +314,8 @@ def test_no_module_imports_another_that_imports_it_back():
 def test_policy_runner_takes_state_keys_from_primers_and_fast_path_equals_torchrl():
     import numpy as np
 
-    from epistrap.agents.rollout import GreedyLSTMActor, PolicyRunner, load_actor
     from epistrap.paths import reference_checkpoint
+    from epistrap.policy.runner import GreedyLSTMActor, PolicyRunner, load_actor
 
     actor, _, _ = load_actor(reference_checkpoint())
     fast, slow = PolicyRunner(actor, 4), PolicyRunner(actor, 4)
@@ -353,7 +353,7 @@ def test_policy_runner_takes_state_keys_from_primers_and_fast_path_equals_torchr
 def test_mlp_agent_runs_through_the_same_runner(tmp_path):
     import numpy as np
 
-    from epistrap.agents.rollout import PolicyRunner, load_actor
+    from epistrap.policy.runner import PolicyRunner, load_actor
 
     train(cfg_of("agent=mlp_ppo"), tmp_path)
     actor, agent_cfg, _ = load_actor(tmp_path / "checkpoint.pt")

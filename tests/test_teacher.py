@@ -1,6 +1,6 @@
 """RMA's phase 1 (epistrap/belief/teacher.py): the true θ in the belief's feature format, a
 training-only teacher that evaluate refuses (unless asked for the exact-θ upper bound,
-oracle_theta=true: epistrap/agents/oracle.py), and phase 2 resuming it onto the belief."""
+oracle_theta=true: epistrap/policy/oracle.py), and phase 2 resuming it onto the belief."""
 
 from __future__ import annotations
 
@@ -16,8 +16,8 @@ BASE = ["+randomize=grid_single", "agent.prev_action=true", "agent.belief_input=
 
 
 def _teacher_env(dyn: str, onset: int = 5):
-    from epistrap.agents.torchrl_env import make_vector_env
     from epistrap.compose import compose_config
+    from epistrap.rl.torchrl_env import make_vector_env
 
     cfg = compose_config("train", ["+stressor=combined", f"+dynamics={dyn}",
                                    f"stressor.onset={onset}"])  # fmt: skip
@@ -114,9 +114,9 @@ def test_oracle_theta_hands_the_teacher_the_true_theta_of_each_row(tmp_path, tea
                                                                    monkeypatch):  # fmt: skip
     import pandas as pd
 
-    from epistrap.agents.oracle import OracleRunner
     from epistrap.compose import compose_config
     from epistrap.evaluate import evaluate
+    from epistrap.policy.oracle import OracleRunner
 
     seen = []
     real = OracleRunner._belief_features

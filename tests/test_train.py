@@ -13,11 +13,11 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 
-from epistrap.agents.checkpoint import load_checkpoint, save_checkpoint
-from epistrap.agents.networks import build_agent
-from epistrap.agents.torchrl_env import make_train_env
 from epistrap.config import register_configs
 from epistrap.paths import conf_dir
+from epistrap.policy.checkpoint import load_checkpoint, save_checkpoint
+from epistrap.policy.networks import build_agent
+from epistrap.rl.torchrl_env import make_train_env
 from epistrap.train import train
 from epistrap.utils import EpistrapError
 
@@ -206,7 +206,7 @@ def test_async_collector_worker_uses_the_trainers_observation_normaliser():
 
     from torchrl.collectors import Collector
 
-    from epistrap.agents.torchrl_env import env_factory
+    from epistrap.rl.torchrl_env import env_factory
 
     cfg = cfg_of()
     probe = make_train_env(cfg.env, None, cfg.agent)
@@ -244,7 +244,7 @@ def test_async_training_run_completes(tmp_path):
 def test_previous_action_wrapper_appends_the_last_action_and_zeros_after_reset():
     import numpy as np
 
-    from epistrap.agents.torchrl_env import _make_agent_env
+    from epistrap.rl.torchrl_env import _make_agent_env
 
     cfg = cfg_of()
     env = _make_agent_env(dict(cfg.env), None, None, prev_action=True)
@@ -260,7 +260,7 @@ def test_previous_action_wrapper_appends_the_last_action_and_zeros_after_reset()
 def test_prev_action_agent_trains_and_evaluates_with_its_last_actions(tmp_path):
     import numpy as np
 
-    from epistrap.agents.rollout import PolicyRunner, load_actor
+    from epistrap.policy.runner import PolicyRunner, load_actor
 
     train(cfg_of("agent.prev_action=true"), tmp_path)
     ckpt = load_checkpoint(tmp_path / "checkpoint.pt")
@@ -285,7 +285,7 @@ def test_prev_action_agent_trains_and_evaluates_with_its_last_actions(tmp_path):
 
 @pytest.mark.parametrize("scale", [False, True])
 def test_fall_penalty_is_subtracted_at_terminations_only_before_scaling(tmp_path, scale):
-    from epistrap.agents.trainer import PPOTrainer
+    from epistrap.rl.trainer import PPOTrainer
 
     base = ["agent.collector=sync", f"agent.scale_rewards={str(scale).lower()}"]
     plain = PPOTrainer(cfg_of(*base), tmp_path / "plain")

@@ -1,4 +1,4 @@
-"""agent.widen_inputs (epistrap/agents/widen.py): a narrower checkpoint resumes into a run whose
+"""agent.widen_inputs (epistrap/policy/widen.py): a narrower checkpoint resumes into a run whose
 policy reads more inputs, and starts out acting as it did."""
 
 from __future__ import annotations
@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 import torch
 
-from epistrap.agents.rollout import PolicyRunner
-from epistrap.agents.widen import _widen_tensor
 from epistrap.compose import compose_config
+from epistrap.policy.runner import PolicyRunner
+from epistrap.policy.widen import _widen_tensor
 from epistrap.train import make_trainer, train
 from epistrap.utils import EpistrapError
 
@@ -44,7 +44,7 @@ def test_pad_keeps_old_columns_and_fills_new_ones():
 
 
 def test_widened_policy_acts_as_the_narrow_one_whatever_the_new_inputs(narrow, tmp_path):
-    from epistrap.agents.rollout import load_actor
+    from epistrap.policy.runner import load_actor
 
     old_actor = load_actor(narrow)[0]
     old_actor.prev_action_dim = 0  # both runners get their whole input, previous action too
@@ -69,7 +69,7 @@ def test_widened_run_trains_and_without_the_flag_the_width_is_a_one_line_error(n
 
 
 def test_widening_a_wider_or_different_checkpoint_is_a_one_line_error(narrow, tmp_path):
-    from epistrap.agents.widen import widen_checkpoint
+    from epistrap.policy.widen import widen_checkpoint
 
     trainer = _wide(narrow, tmp_path)  # a wide run: its modules are the targets
     ckpt = torch.load(narrow, weights_only=False)
@@ -104,7 +104,7 @@ def test_zero_features_starts_a_fresh_policy_blind_to_the_feature_columns(tmp_pa
 
 
 def test_zero_feature_inputs_touches_only_the_input_weights_feature_columns():
-    from epistrap.agents.widen import zero_feature_inputs
+    from epistrap.policy.widen import zero_feature_inputs
 
     lstm = torch.nn.LSTM(5, 5)  # hidden == input width: weight_hh must still be left alone
     hh = lstm.weight_hh_l0.detach().clone()

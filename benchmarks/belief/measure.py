@@ -107,8 +107,8 @@ def step_rows(belief: Belief, post, privileged: list, first: bool) -> dict[str, 
 def rollout(agent: str, belief: Belief, envs, seeds, max_t: int = 1000):
     """Lockstep greedy episodes; per step the rows of :func:`step_rows` and which envs had a
     row (``valid [T, N]``), and each env's return and length."""
-    from epistrap.agents.rollout import PolicyRunner, load_actor
     from epistrap.paths import resolve_checkpoint
+    from epistrap.policy.runner import PolicyRunner, load_actor
 
     n, spec = len(envs), belief.spec
     runner = PolicyRunner(load_actor(resolve_checkpoint(agent)[0], spec.obs_dim)[0], n)

@@ -1,5 +1,5 @@
 # SAC (TorchRL SACLoss, twin Q, automatic entropy) over a history window of the last
-# agent.sac.history agent inputs: the off-policy learner beside LSTM-PPO (epistrap/agents/sac.py).
+# agent.sac.history agent inputs: the off-policy learner beside LSTM-PPO (epistrap/rl/sac.py).
 # Fields not set here are AgentConfig's / SACConfig's defaults (epistrap/config/agent.py): SB3 /
 # RL Zoo's SAC for MuJoCo (256x256, batch 256, lr 3e-4, tau 0.005, 10k random frames, UTD 1).
 defaults: [schema, _self_]

@@ -6,8 +6,8 @@ frozen belief's features (phase 2: same columns, ``agent.belief_teacher=false``)
 belief's estimate of the same numbers.
 
 ``agent.belief_teacher=true`` is training-only: the features come from the privileged channel,
-so ``evaluate`` refuses a teacher checkpoint (:func:`epistrap.agents.rollout.load_actor`) unless
-asked for the upper bound it gives, ``oracle_theta=true`` (:mod:`epistrap.agents.oracle`: the
+so ``evaluate`` refuses a teacher checkpoint (:func:`epistrap.policy.runner.load_actor`) unless
+asked for the upper bound it gives, ``oracle_theta=true`` (:mod:`epistrap.policy.oracle`: the
 evaluator hands the same features to the policy, and ``+oracle_theta`` marks the agent id).
 In training the privileged dict is read on the trainer side only, before ``StripPrivileged``;
 the features travel in ``info["teacher_features"]`` and :class:`AppendTeacherFeatures` moves

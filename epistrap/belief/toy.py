@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from epistrap.belief.collect import pack
+from epistrap.belief.data import pack
 from epistrap.belief.spec import BeliefSpec
 
 TOY_SPEC = BeliefSpec(
@@ -22,7 +22,7 @@ TOY_SPEC = BeliefSpec(
 
 
 def toy_episode(theta: float, steps: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
-    """One episode in the row layout of ``epistrap/belief/collect.py`` (θ of row 0 nominal:
+    """One episode in the row layout of ``epistrap/rl/belief_data.py`` (θ of row 0 nominal:
     no transition yet)."""
     a = rng.uniform(0.5, 1.0, steps)
     x = rng.uniform(-1, 1) + np.concatenate([[0.0], np.cumsum(theta * a)])

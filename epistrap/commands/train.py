@@ -20,7 +20,7 @@ def task(cfg, run_dir):
 
     from hydra.core.hydra_config import HydraConfig
 
-    from epistrap.agents.signals import TrainingInterrupted
+    from epistrap.rl.signals import TrainingInterrupted
 
     warnings.filterwarnings("ignore")
     from epistrap.train import train

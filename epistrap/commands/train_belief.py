@@ -1,5 +1,5 @@
 """``epistrap train-belief [overrides]``: the Hydra app around
-:func:`epistrap.belief.train.train_belief` (docs/belief.md). Also runnable as
+:func:`epistrap.rl.belief_train.train_belief` (docs/belief.md). Also runnable as
 ``python -m epistrap.commands.train_belief [overrides]``."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ def task(cfg, run_dir):
     import warnings
 
     warnings.filterwarnings("ignore")
-    from epistrap.belief.train import train_belief
+    from epistrap.rl.belief_train import train_belief
 
     s = train_belief(cfg, run_dir)
     shipped = f", shipped to {s['shipped']}" if s.get("shipped") else ""

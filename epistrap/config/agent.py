@@ -46,7 +46,7 @@ class MaxInfoConfig:
 
 @dataclass
 class SACConfig:
-    """The off-policy learner (agent=sac, epistrap.agents.sac): SAC on TorchRL's SACLoss over a
+    """The off-policy learner (agent=sac, epistrap.rl.sac): SAC on TorchRL's SACLoss over a
     history window. Defaults: SB3 / RL Zoo's SAC for MuJoCo, but the buffer (300k, not 1M)."""
 
     #: the state: the last N agent inputs (observation, + previous action with
@@ -71,11 +71,11 @@ class AgentConfig:
     """PPO hyper-parameters (CleanRL-style names; TorchRL 0.14 ClipPPOLoss/GAE underneath)."""
 
     name: str = "lstm_ppo"
-    #: trainer class by registered name (epistrap.agents.trainer.TRAINERS); variants register theirs
+    #: trainer class by registered name (epistrap.rl.trainer.TRAINERS); variants register theirs
     trainer: str = "ppo"
     #: recurrent policy and critic, or plain MLPs
     recurrent: bool = True
-    #: recurrent memory by registered name (epistrap.agents.networks.MEMORIES)
+    #: recurrent memory by registered name (epistrap.policy.networks.MEMORIES)
     memory: str = "lstm"
     #: hidden size of the memory (LSTM, GRU or LRU; the name predates GRU and is kept for old
     #: checkpoints)
@@ -103,7 +103,7 @@ class AgentConfig:
     critic_coeff: float = 0.5
     max_grad_norm: float = 0.5
     #: fused: the update and the collection policy computed on the torch modules
-    #: (epistrap.agents.fused: ClipPPOLoss's and the TorchRL policy's numbers at a fraction of the
+    #: (epistrap.rl.fused: ClipPPOLoss's and the TorchRL policy's numbers at a fraction of the
     #: overhead) | torchrl: ClipPPOLoss and the TensorDictSequential policy themselves
     impl: str = "fused"
     #: append the previous action (zeros at an episode start) to the policy's and critic's input:
@@ -123,13 +123,13 @@ class AgentConfig:
     norm_features: bool = True
     #: from scratch: the weights that read the feature columns start at zero, so the fresh
     #: policy first learns as one without them (widen_inputs's start without a checkpoint;
-    #: epistrap.agents.widen.zero_feature_inputs); a resume keeps the checkpoint's weights
+    #: epistrap.policy.widen.zero_feature_inputs); a resume keeps the checkpoint's weights
     zero_features: bool = False
     #: with resume=: the checkpoint's policy may read fewer inputs (e.g. robust_single without
     #: the belief): its weights for them are kept, the new inputs (appended at the end) start at
-    #: zero weight, so the run starts from the old policy's behaviour (epistrap.agents.widen)
+    #: zero weight, so the run starts from the old policy's behaviour (epistrap.policy.widen)
     widen_inputs: bool = False
-    #: λ_T of CAPS's temporal smoothness term (epistrap.agents.smoothness): λ_T · mean squared
+    #: λ_T of CAPS's temporal smoothness term (epistrap.rl.smoothness): λ_T · mean squared
     #: step-to-step change of the policy's mean action, added to the PPO loss (recurrent agents;
     #: 0 = off, the paper's PPO). In robust_single's recipe it bought robustness to a masked angle
     smooth_coeff: float = 0.0

@@ -10,20 +10,20 @@ import numpy as np
 import pandas as pd
 import torch
 
-from epistrap.agents.adapters.checkpoint import RunnerAgent
-from epistrap.agents.protocol import (
+from epistrap.evaluation.components import DISStep, KappaTracker, RegimeTracker
+from epistrap.evaluation.envbatch import EnvBatch
+from epistrap.evaluation.metrics import METRICS, Metric
+from epistrap.evaluation.step import HalfStep, KappaOut, StepData
+from epistrap.evaluation.trace import TraceRecorder
+from epistrap.policy.adapters.checkpoint import RunnerAgent
+from epistrap.policy.protocol import (
     act_batch,
     agent_memory,
     check_agent,
     set_deterministic,
     start_batch,
 )
-from epistrap.agents.rollout import PolicyRunner
-from epistrap.evaluation.components import DISStep, KappaTracker, RegimeTracker
-from epistrap.evaluation.envbatch import EnvBatch
-from epistrap.evaluation.metrics import METRICS, Metric
-from epistrap.evaluation.step import HalfStep, KappaOut, StepData
-from epistrap.evaluation.trace import TraceRecorder
+from epistrap.policy.runner import PolicyRunner
 from epistrap.utils import EpistrapError
 from epistrap.utils.progress import progress_bar
 
@@ -235,13 +235,13 @@ class Evaluation:
 
 
 def policy_agent(actor, deterministic: bool):
-    """The protocol agent (:mod:`epistrap.agents.protocol`) the driver steps: ``actor`` itself
+    """The protocol agent (:mod:`epistrap.policy.protocol`) the driver steps: ``actor`` itself
     when it is one, else an epistrap actor module (``load_actor``) in a :class:`PolicyRunner`,
     whose ``memory()`` is its recurrent state."""
     if isinstance(actor, torch.nn.Module):
         runner_cls = PolicyRunner
         if getattr(actor, "oracle_theta", False):  # an RMA teacher: the true θ's features
-            from epistrap.agents.oracle import OracleRunner as runner_cls
+            from epistrap.policy.oracle import OracleRunner as runner_cls
         return RunnerAgent.of_actor(actor, deterministic, runner_cls=runner_cls)
     set_deterministic(check_agent(actor, "run_conditions"), deterministic)
     return actor

@@ -21,9 +21,9 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from epistrap.agents.protocol import act_batch, agent_memory, start_batch
 from epistrap.evaluation.components import RegimeTracker
 from epistrap.evaluation.step import HalfStep, KappaOut
+from epistrap.policy.protocol import act_batch, agent_memory, start_batch
 from epistrap.utils.progress import progress_bar
 
 

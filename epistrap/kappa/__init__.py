@@ -8,7 +8,7 @@
 - ``calibrate``: τ_low / τ_high from κ samples (App. B).
 - ``exact_mi``: exact I(s; θ | b) of a discrete joint belief (Eq. kappa_compound).
 
-Measured, never learned by the agent: nothing here imports ``epistrap.agents``.
+Measured, never learned by the agent: nothing here imports ``epistrap.policy`` or ``epistrap.rl``.
 """
 
 from epistrap.kappa.calibrate import (

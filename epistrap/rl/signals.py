@@ -65,7 +65,7 @@ def worker_env(make, run_dir=None):
     own logging), then ``make()``."""
     ignore_in_worker()
     if run_dir is not None:
-        from epistrap.agents.logging import library_chatter_to_file
+        from epistrap.rl.logging import library_chatter_to_file
 
         library_chatter_to_file(run_dir)
     return make()

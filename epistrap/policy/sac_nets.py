@@ -1,4 +1,4 @@
-"""Networks of the off-policy learner (``agent=sac``, :mod:`epistrap.agents.sac`): a history
+"""Networks of the off-policy learner (``agent=sac``, :mod:`epistrap.rl.sac`): a history
 window as the memory, a tanh-Gaussian actor and an ensemble of Q critics over it.
 
 Masks and delays make one observation an insufficient state; SAC's critic and actor read the
@@ -23,7 +23,7 @@ from tensordict.nn import NormalParamExtractor, TensorDictModule, TensorDictModu
 from torch import nn
 from torchrl.modules import MLP, ProbabilisticActor, TanhNormal, ValueOperator
 
-from epistrap.agents.normalizers import RunningObsNorm
+from epistrap.policy.normalizers import RunningObsNorm
 
 STATE_KEY = "recurrent_state_window"
 

@@ -31,7 +31,7 @@ from torch import nn
 from torchrl.modules import GRUModule, LSTMModule, TanhNormal, set_recurrent_mode
 from torchrl.modules.distributions.utils import sample_and_log_prob
 
-from epistrap.agents.networks import Agent
+from epistrap.policy.networks import Agent
 
 
 def segments(is_init: torch.Tensor):
@@ -244,7 +244,7 @@ class FusedPolicy(TensorDictModuleBase):
     """The collector's policy (actor then critic, one step per env) on plain torch: writes
     ``action``, ``action_log_prob`` (one reparameterised TanhNormal draw, as ProbabilisticActor
     samples), ``state_value`` and the memories' ``("next", state)``. For collection only: it
-    always samples (evaluation runs the actor through :mod:`epistrap.agents.rollout`)."""
+    always samples (evaluation runs the actor through :mod:`epistrap.policy.runner`)."""
 
     def __init__(self, agent: Agent):
         super().__init__()

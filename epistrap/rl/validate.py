@@ -1,4 +1,4 @@
-"""The checks an ``agent`` config passes before :class:`~epistrap.agents.trainer.PPOTrainer`
+"""The checks an ``agent`` config passes before :class:`~epistrap.rl.trainer.PPOTrainer`
 builds anything (each bad value a one-line :class:`~epistrap.utils.EpistrapError` naming it),
 and the seeding every run starts from."""
 

@@ -32,23 +32,23 @@ from torchrl.modules import set_recurrent_mode
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
-from epistrap.agents.episodes import EpisodeRecorder
-from epistrap.agents.fused import FusedPolicy, FusedPPOLoss
-from epistrap.agents.lean_collector import LeanCollector
-from epistrap.agents.logging import library_chatter_to_file, make_logger
-from epistrap.agents.networks import Agent, build_agent, feature_width, set_torch_threads
-from epistrap.agents.normalizers import RunningReturnScaler
-from epistrap.agents.signals import StopSignals, TrainingInterrupted, worker_env
-from epistrap.agents.smoothness import minibatch_loc, temporal_smoothness
-from epistrap.agents.torchrl_env import (
+from epistrap.envs import half_names
+from epistrap.policy.networks import Agent, build_agent, feature_width, set_torch_threads
+from epistrap.policy.normalizers import RunningReturnScaler
+from epistrap.rl.episodes import EpisodeRecorder
+from epistrap.rl.fused import FusedPolicy, FusedPPOLoss
+from epistrap.rl.lean_collector import LeanCollector
+from epistrap.rl.logging import library_chatter_to_file, make_logger
+from epistrap.rl.signals import StopSignals, TrainingInterrupted, worker_env
+from epistrap.rl.smoothness import minibatch_loc, temporal_smoothness
+from epistrap.rl.torchrl_env import (
     TRAINER_INFO_KEYS,
     env_factory,
     make_train_env,
     vector_env_factory,
 )
-from epistrap.agents.trainer_state import CheckpointMixin
-from epistrap.agents.validate import seed_everything, validate_agent
-from epistrap.envs import half_names
+from epistrap.rl.trainer_state import CheckpointMixin
+from epistrap.rl.validate import seed_everything, validate_agent
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
 from epistrap.utils.progress import progress_bar
 from epistrap.utils.versions import package_versions
@@ -132,7 +132,7 @@ class PPOTrainer(CheckpointMixin):
     def make_agent(self) -> Agent:
         agent = build_agent(self.a, self.obs_dim, self.action_spec)
         if self.a.get("zero_features", False):  # a resume loads its own weights over these
-            from epistrap.agents.widen import zero_feature_inputs
+            from epistrap.policy.widen import zero_feature_inputs
 
             zero_feature_inputs([agent.actor, agent.critic], self.obs_dim, feature_width(self.a))
         return agent

@@ -6,35 +6,19 @@ greedy) with Gaussian action noise of a few levels, and uniformly random actions
 belief is not tied to one gait. Every draw is a function of (seed, env index, episode index),
 and the policies are deterministic given their inputs: the same seed gives the same data.
 
-The data is one dict of arrays (rows of all episodes back to back; :data:`ROW_FIELDS`,
-:data:`EPISODE_FIELDS`), saved as ``data.npz``.
+The data is one dict of arrays in the format of :mod:`epistrap.belief.data`.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from epistrap.belief.data import RANDOM, Episode, pack
 from epistrap.belief.spec import BeliefSpec
-from epistrap.belief.targets import row_targets
 
-#: per row: o_t, a_t (sent after o_t; 0 on an episode's last row), θ of the transition into o_t,
-#: observation kind and hidden dims of o_t
-ROW_FIELDS = ("obs", "act", "theta", "obs_kind", "hidden")
-EPISODE_FIELDS = (
-    "ep_start",
-    "ep_len",
-    "ep_env",
-    "ep_episode",
-    "ep_policy",
-    "ep_noise",
-    "ep_onset",
-    "ep_observation",
-    "ep_dynamics",
-)
-RANDOM = "random"
+__all__ = ["collect", "draw_behaviour", "PolicyMixture"]
 
 
 class PolicyMixture:
@@ -42,8 +26,8 @@ class PolicyMixture:
     every env's observations; only the drawn one's action is sent)."""
 
     def __init__(self, names, n: int, obs_dim: int, env_name: str):
-        from epistrap.agents.rollout import PolicyRunner, load_actor
         from epistrap.paths import resolve_checkpoint
+        from epistrap.policy.runner import PolicyRunner, load_actor
 
         self.runners = {}
         for name in names:
@@ -74,60 +58,6 @@ def draw_behaviour(seed: int, env_index: int, episode: int, policies, noise_leve
     name = str(policies[int(rng.choice(len(policies), p=w / w.sum()))]["name"])
     noise = float(noise_levels[int(rng.integers(len(noise_levels)))]) if noise_levels else 0.0
     return name, (0.0 if name == RANDOM else noise), rng
-
-
-class _Episode:
-    def __init__(self, meta: dict):
-        self.meta = meta
-        self.rows: dict[str, list] = {k: [] for k in ROW_FIELDS}
-
-    def add(self, obs, privileged: dict, spec: BeliefSpec, first: bool) -> None:
-        tg = row_targets(privileged, spec, first)
-        self.rows["obs"].append(np.asarray(obs, dtype=np.float32))
-        self.rows["theta"].append(tg["theta"].astype(np.float32))
-        self.rows["obs_kind"].append(tg["obs_kind"])
-        self.rows["hidden"].append(tg["hidden"])
-
-    def arrays(self, act_dim: int) -> dict[str, np.ndarray]:
-        act = self.rows["act"] + [np.zeros(act_dim, dtype=np.float32)]
-        out = {k: np.stack(v) for k, v in self.rows.items() if k != "act"}
-        out["act"] = np.stack(act).astype(np.float32)
-        out["obs_kind"] = out["obs_kind"].astype(np.int8)
-        return out
-
-
-def pack(episodes: list[dict], metas: list[dict]) -> dict[str, np.ndarray]:
-    """Episodes (dicts of row arrays) and their metadata -> one data dict."""
-    lens = np.array([len(e["obs"]) for e in episodes], dtype=np.int64)
-    data = {k: np.concatenate([e[k] for e in episodes]) for k in ROW_FIELDS}
-    data["ep_len"] = lens
-    data["ep_start"] = np.concatenate([[0], np.cumsum(lens)[:-1]]).astype(np.int64)
-    for k in EPISODE_FIELDS[2:]:
-        data[k] = np.asarray([m[k[3:]] for m in metas])
-    return data
-
-
-def save_data(data: dict, path: Path, spec: BeliefSpec, key: str) -> None:
-    import json
-
-    from epistrap.utils.io import _atomic
-
-    extra = {"spec_json": np.asarray(json.dumps(spec.to_dict())), "key": np.asarray(key)}
-
-    def write(tmp: str) -> None:
-        with open(tmp, "wb") as f:  # a file object: numpy adds no .npz suffix
-            np.savez_compressed(f, **data, **extra)
-
-    _atomic(Path(path), write)
-
-
-def load_data(path: Path) -> tuple[dict[str, np.ndarray], dict, str]:
-    """(data, spec dict, key) of a ``data.npz``."""
-    import json
-
-    with np.load(path, allow_pickle=False) as z:
-        data = {k: z[k] for k in z.files if k not in ("spec_json", "key")}
-        return data, json.loads(str(z["spec_json"])), str(z["key"])
 
 
 def _meta(env, i: int, policy: str, noise: float) -> dict[str, Any]:
@@ -174,7 +104,7 @@ class _Collector:
         obs, info = self.envs[i].reset(seed=seed)
         ep = self.envs[i].episode
         policy, noise, rng = draw_behaviour(self.seed, i, ep, self.policies, self.noise)
-        self.cur[i] = _Episode(_meta(self.envs[i], i, policy, noise))
+        self.cur[i] = Episode(_meta(self.envs[i], i, policy, noise))
         self.rng[i] = rng
         self.cur[i].add(obs, info["privileged"], self.spec, first=True)
         self.mix.reset(i)
@@ -195,7 +125,7 @@ class _Collector:
         self.rows += len(ep.rows["obs"])
 
     def run(self, steps: int, bar) -> dict[str, np.ndarray]:
-        self.cur: list[_Episode | None] = [None] * self.n
+        self.cur: list[Episode | None] = [None] * self.n
         self.rng: list = [None] * self.n
         obs = np.stack([self.start(i, seed=self.seed * 1000 + i) for i in range(self.n)])
         active = np.ones(self.n, dtype=bool)

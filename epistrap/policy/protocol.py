@@ -19,7 +19,7 @@ and, optionally,
 - ``seed(seeds: list[int])``: called before ``reset(n_envs)`` with one int per env, equal for the
   envs of one episode under C1..C4, so a sampling agent can draw paired noise.
 
-Nothing here imports torch: adapters (:mod:`epistrap.agents.adapters`) wrap epistrap checkpoints,
+Nothing here imports torch: adapters (:mod:`epistrap.policy.adapters`) wrap epistrap checkpoints,
 Stable-Baselines3 models, TorchRL modules and Python callables into this protocol. The page
 ``docs/protocol.md`` says the same with examples.
 """

@@ -4,7 +4,7 @@ directly, writing each step into a preallocated batch (issue #24's collection bo
 TorchRL's ``Collector`` over ``GymWrapper`` + transforms spends 17–31 % of collection on its
 per-step plumbing (tensordict step/reset bookkeeping, transforms, ``step_mdp``), and the policy's
 tensordict handling costs several times the LSTM step itself. Here one step is: the policy on
-plain tensors (:func:`~epistrap.agents.fused.rnn_step`, :func:`~epistrap.agents.fused.sample_step`,
+plain tensors (:func:`~epistrap.rl.fused.rnn_step`, :func:`~epistrap.rl.fused.sample_step`,
 the same code the fused TorchRL policy runs), ``venv.step``, and slice writes into the batch.
 
 The batch has the keys, shapes, dtypes and semantics of the TorchRL batch the trainer reads
@@ -38,8 +38,8 @@ import torch
 from tensordict import TensorDict
 from torch import nn
 
-from epistrap.agents.fused import rnn_step, sample_step, state_keys
-from epistrap.agents.networks import Agent
+from epistrap.policy.networks import Agent
+from epistrap.rl.fused import rnn_step, sample_step, state_keys
 from epistrap.utils import EpistrapError
 
 #: how long the trainer waits for a worker message before checking the worker is alive (s)
@@ -250,7 +250,7 @@ class LeanCollector:
 def _worker_main(make_venv, agent, buf, cmd, out, rollout_len, seed, run_dir, info_keys):
     """The worker process: build the envs (signals left to the trainer, library chatter to
     ``run_dir``, as TorchRL's async worker), then one batch per "go" until "stop"."""
-    from epistrap.agents.signals import worker_env
+    from epistrap.rl.signals import worker_env
 
     torch.set_num_threads(1)
     torch.manual_seed(seed)

@@ -16,8 +16,8 @@ from tensordict import TensorDict
 from torchrl.data import Bounded
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from epistrap.agents.checkpoint import load_checkpoint
-from epistrap.agents.networks import build_agent, memory_of
+from epistrap.policy.checkpoint import load_checkpoint
+from epistrap.policy.networks import build_agent, memory_of
 from epistrap.utils import EpistrapError
 
 
@@ -185,7 +185,7 @@ def load_actor(path, obs_dim: int | None = None, env_name: str | None = None,
                oracle_theta: bool = False):  # fmt: skip
     """(actor, agent_cfg, checkpoint dict) from ``checkpoint.pt``. Names the mismatch if the
     checkpoint was trained on an env with another observation size. ``oracle_theta``: load an
-    RMA teacher (``agent.belief_teacher``) for :class:`~epistrap.agents.oracle.OracleRunner`;
+    RMA teacher (``agent.belief_teacher``) for :class:`~epistrap.policy.oracle.OracleRunner`;
     any other checkpoint is then a one-line error, as a teacher is without it."""
     ckpt = load_checkpoint(path)
     agent_cfg = OmegaConf.create(ckpt["config"]["agent"])

@@ -204,7 +204,7 @@ def make_train_env(
     risk: bool = False,
 ) -> TransformedEnv:
     """GymWrapper(vector env) + InitTracker (memory resets), float32, step/return counters and
-    the policy's recurrent-state ``primers`` (:meth:`~epistrap.agents.networks.Agent.primers`).
+    the policy's recurrent-state ``primers`` (:meth:`~epistrap.policy.networks.Agent.primers`).
     Observation normalisation lives in the policy, so it reaches collector workers with the weights.
     ``randomize`` = (RandomizeConfig, sampler seed): every env draws its stressor per episode.
     ``risk``: add the trainer-only ``cost`` / ``nominal`` entries (:mod:`epistrap.envs.risk`)."""

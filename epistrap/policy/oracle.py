@@ -14,14 +14,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from epistrap.agents.rollout import PolicyRunner
 from epistrap.belief.teacher import TeacherFeatures
+from epistrap.policy.runner import PolicyRunner
 
 ORACLE_SUFFIX = "+oracle_theta"
 
 
 class OracleRunner(PolicyRunner):
-    """A :class:`~epistrap.agents.rollout.PolicyRunner` whose belief columns are the true θ's."""
+    """A :class:`~epistrap.policy.runner.PolicyRunner` whose belief columns are the true θ's."""
 
     def __init__(self, actor, n_envs: int, deterministic: bool = True, seeds=None):
         super().__init__(actor, n_envs, deterministic, seeds)

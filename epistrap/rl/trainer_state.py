@@ -1,4 +1,4 @@
-"""The checkpoint half of :class:`epistrap.agents.trainer.PPOTrainer`: what a checkpoint holds,
+"""The checkpoint half of :class:`epistrap.rl.trainer.PPOTrainer`: what a checkpoint holds,
 how a run resumes from one (also onto a wider input, ``agent.widen_inputs``), the snapshots that
 ``agent.keep_checkpoints`` keeps, and the trainer hook ``evaluate`` reads."""
 
@@ -11,7 +11,7 @@ from typing import Any
 import torch
 from omegaconf import OmegaConf
 
-from epistrap.agents.checkpoint import save_checkpoint
+from epistrap.policy.checkpoint import save_checkpoint
 from epistrap.utils import EpistrapError
 
 
@@ -49,7 +49,7 @@ class CheckpointMixin:
 
     def load_state_dict(self, state: dict[str, Any], source: str = "checkpoint") -> None:
         if self.a.widen_inputs and state["obs_dim"] != self.obs_dim:
-            from epistrap.agents.widen import widen_checkpoint
+            from epistrap.policy.widen import widen_checkpoint
 
             try:
                 state = widen_checkpoint(state, self.agent.actor, self.agent.critic, self.optim,

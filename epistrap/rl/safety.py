@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 import torch
 
-from epistrap.agents.normalizers import merge_moments
 from epistrap.kappa.ensemble import BatchedEnsemble
+from epistrap.policy.normalizers import merge_moments
 
 
 class PIDLagrangian:

@@ -19,11 +19,12 @@ import torch
 from omegaconf import OmegaConf
 
 from epistrap.belief.api import BELIEFS, CHECKPOINT, belief_dir
-from epistrap.belief.collect import RANDOM, collect, load_data, save_data
+from epistrap.belief.data import RANDOM, load_data, save_data
 from epistrap.belief.features import FeatureSpec
 from epistrap.belief.fit import BeliefFitter
 from epistrap.belief.model import BeliefNet, save_belief
 from epistrap.belief.spec import BeliefSpec, check_heads, spec_from_prior
+from epistrap.rl.belief_data import collect
 from epistrap.utils import EpistrapError, atomic_torch_save, atomic_write_text
 
 POSITIVE = (

@@ -5,7 +5,7 @@ PPO on the reward ``R_task + α(κ_t)·IG_t`` under the constraint ``E[R_risk,t 
 
 1. ``process_batch`` (before GAE), per batch of N envs × T steps:
    - κ_t: the paper's frozen ensemble streamed over the batch
-     (:class:`~epistrap.agents.safety.TrainKappa`, re-fitted every
+     (:class:`~epistrap.rl.safety.TrainKappa`, re-fitted every
      ``maxinfo.kappa_refit_every`` batches on nominal transitions);
    - IG_t: MaxInfoRL's information gain of each transition under the online probabilistic
      ensemble *before* it learns from the batch, then standardised by its running mean/std
@@ -44,17 +44,17 @@ from torch import nn
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value.functional import generalized_advantage_estimate
 
-from epistrap.agents.fused import FusedPPOLoss
-from epistrap.agents.normalizers import RunningReturnScaler
-from epistrap.agents.safety import (
+from epistrap.policy.normalizers import RunningReturnScaler
+from epistrap.regime import resolve_thresholds, schedules, select_regime
+from epistrap.rl.fused import FusedPPOLoss
+from epistrap.rl.safety import (
     InfoGainModel,
     PIDLagrangian,
     RunningMoments,
     TrainKappa,
     masked_standardise,
 )
-from epistrap.agents.trainer import PPOTrainer, register_trainer
-from epistrap.regime import resolve_thresholds, schedules, select_regime
+from epistrap.rl.trainer import PPOTrainer, register_trainer
 from epistrap.utils import EpistrapError
 
 

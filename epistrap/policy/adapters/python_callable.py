@@ -3,7 +3,7 @@
 ``MODULE`` is imported (it must be on ``sys.path``), ``FUNCTION`` (dots reach into it:
 ``Class.build``) is called with those of ``observation_space``, ``action_space`` and
 ``gym_id`` that its signature names (all three if it takes ``**kwargs``), and must return an
-object of the protocol (:mod:`epistrap.agents.protocol`). Its id is ``callable-`` + 8 hex of
+object of the protocol (:mod:`epistrap.policy.protocol`). Its id is ``callable-`` + 8 hex of
 the sha1 of the spec and the module's source file; the κ cache key holds the full hash (a
 module without a source file is not cached).
 """
@@ -14,7 +14,7 @@ import hashlib
 import importlib
 import inspect
 
-from epistrap.agents.protocol import EnvInfo, LoadedAgent, check_agent
+from epistrap.policy.protocol import EnvInfo, LoadedAgent, check_agent
 from epistrap.utils import EpistrapError
 
 

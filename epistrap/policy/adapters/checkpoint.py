@@ -1,5 +1,5 @@
 """epistrap's own policies as protocol agents: :class:`RunnerAgent` wraps a
-:class:`~epistrap.agents.rollout.PolicyRunner` (its ``act``; its recurrent ``state`` for
+:class:`~epistrap.policy.runner.PolicyRunner` (its ``act``; its recurrent ``state`` for
 ``memory()``, concatenated exactly as the evaluator always did), and :func:`load` reads a
 ``checkpoint=`` value (a shipped name, ``NAME@SEED``, a ``.pt`` file or a run dir)."""
 
@@ -10,12 +10,12 @@ from functools import partial
 import numpy as np
 import torch
 
-from epistrap.agents.protocol import EnvInfo, LoadedAgent, restart_mask
+from epistrap.policy.protocol import EnvInfo, LoadedAgent, restart_mask
 
 
 class RunnerAgent:
     """A protocol agent over a runner: ``make_runner(n, deterministic=..., seeds=...)`` builds
-    a :class:`~epistrap.agents.rollout.PolicyRunner`-like object (``act``, ``reset(envs)``,
+    a :class:`~epistrap.policy.runner.PolicyRunner`-like object (``act``, ``reset(envs)``,
     ``state``, ``n``) for a batch of n envs; ``paired``: pass :meth:`seed`'s seeds on (the
     runner then samples each env's action noise from its own generator)."""
 
@@ -29,7 +29,7 @@ class RunnerAgent:
     def of_actor(cls, actor, deterministic: bool = True, runner_cls=None) -> RunnerAgent:
         """An epistrap actor module (``load_actor``) run by ``runner_cls`` (PolicyRunner)."""
         if runner_cls is None:
-            from epistrap.agents.rollout import PolicyRunner as runner_cls
+            from epistrap.policy.runner import PolicyRunner as runner_cls
         return cls(partial(runner_cls, actor), deterministic)
 
     @property
@@ -76,16 +76,16 @@ def load(
 ) -> tuple[LoadedAgent, object, dict]:
     """(the agent, its actor module, the checkpoint dict) of a ``checkpoint=`` value; the
     agent id is :func:`epistrap.paths.resolve_checkpoint`'s, the κ cache key the file's sha1;
-    ``runner_cls``: the runner (default :class:`~epistrap.agents.rollout.PolicyRunner`);
-    ``oracle_theta``: an RMA teacher read with the true θ (:mod:`epistrap.agents.oracle`)."""
-    from epistrap.agents.rollout import load_actor
+    ``runner_cls``: the runner (default :class:`~epistrap.policy.runner.PolicyRunner`);
+    ``oracle_theta``: an RMA teacher read with the true θ (:mod:`epistrap.policy.oracle`)."""
     from epistrap.paths import file_sha1, resolve_checkpoint
+    from epistrap.policy.runner import load_actor
 
     path, agent_id = resolve_checkpoint(value)
     actor, _, ckpt = load_actor(path, env.obs_shape[0], env.gym_id, oracle_theta=oracle_theta)
     key, source = file_sha1(path), str(path)
     if oracle_theta:
-        from epistrap.agents.oracle import ORACLE_SUFFIX, OracleRunner
+        from epistrap.policy.oracle import ORACLE_SUFFIX, OracleRunner
 
         runner_cls, agent_id, key = OracleRunner, agent_id + ORACLE_SUFFIX, key + ORACLE_SUFFIX
     agent = RunnerAgent.of_actor(actor, deterministic, runner_cls)

@@ -9,7 +9,7 @@ clipped double-Q soft Bellman target, automatic entropy temperature) with a Poly
 (``SoftUpdate``). A log row, the episode rows and the stop check come every ``rollout_len``
 vector steps (one "iteration" of ``num_envs · rollout_len`` frames, as PPO's batch).
 
-The state is the last ``sac.history`` agent inputs (:mod:`epistrap.agents.sac_nets`); the fall
+The state is the last ``sac.history`` agent inputs (:mod:`epistrap.policy.sac_nets`); the fall
 penalty (``agent.fall_penalty``) is subtracted at terminations as PPO's is; the logged returns
 are the env's own. ``checkpoint.pt`` holds the actor, the loss (Q ensemble, targets, log α), the
 optimiser and the RNGs; ``replay.pt`` beside it the replay buffer (written with it), so a resume
@@ -30,15 +30,15 @@ from torchrl.data import Bounded, LazyTensorStorage, ReplayBuffer
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.objectives import SACLoss, SoftUpdate
 
-from epistrap.agents.episodes import EpisodeRecorder
-from epistrap.agents.logging import library_chatter_to_file
-from epistrap.agents.networks import set_torch_threads
-from epistrap.agents.normalizers import RunningReturnScaler
-from epistrap.agents.sac_nets import SACAgent, build_sac_agent
-from epistrap.agents.signals import StopSignals
-from epistrap.agents.torchrl_env import vector_env_factory
-from epistrap.agents.trainer import PPOTrainer, register_trainer
-from epistrap.agents.validate import seed_everything
+from epistrap.policy.networks import set_torch_threads
+from epistrap.policy.normalizers import RunningReturnScaler
+from epistrap.policy.sac_nets import SACAgent, build_sac_agent
+from epistrap.rl.episodes import EpisodeRecorder
+from epistrap.rl.logging import library_chatter_to_file
+from epistrap.rl.signals import StopSignals
+from epistrap.rl.torchrl_env import vector_env_factory
+from epistrap.rl.trainer import PPOTrainer, register_trainer
+from epistrap.rl.validate import seed_everything
 from epistrap.utils import EpistrapError, atomic_torch_save
 
 REPLAY_FILE = "replay.pt"
@@ -195,7 +195,7 @@ class SACTrainer(PPOTrainer):
             ]
 
     def _loop(self, remaining: int, logger, bar, t_start: float, stop: StopSignals) -> None:
-        from epistrap.agents.sac_rollout import WindowedEnvs
+        from epistrap.rl.sac_rollout import WindowedEnvs
 
         interval = int(self.a.checkpoint_interval) or 10**18
         next_ckpt = self.frames + interval

@@ -1,6 +1,6 @@
-"""The envs of :class:`~epistrap.agents.sac.SACTrainer`: a gymnasium vector env stepped once
+"""The envs of :class:`~epistrap.rl.sac.SACTrainer`: a gymnasium vector env stepped once
 per call, each env's history window carried across steps (zeros before an episode's first
-step, as :class:`~epistrap.agents.sac_nets.WindowMemory` starts), every transition written to
+step, as :class:`~epistrap.policy.sac_nets.WindowMemory` starts), every transition written to
 the replay buffer, and the gradient steps interleaved (``num_envs · sac.utd`` per vector step).
 
 Autoreset is gymnasium's SAME_STEP: a finished env returns its reset observation and the final

@@ -2,7 +2,7 @@
 (``agent_source=torchrl:PATH``).
 
 The module reads ``"observation"`` (and, if it wants, ``"is_init"``) and writes ``"action"``;
-it runs in :class:`~epistrap.agents.rollout.PolicyRunner`, the engine that runs epistrap's own
+it runs in :class:`~epistrap.policy.runner.PolicyRunner`, the engine that runs epistrap's own
 actors, so a recurrent module (``LSTMModule`` / ``GRUModule`` or any module whose
 ``make_tensordict_primer()`` names its state) gets its state from its primers, zeroed where
 ``is_init`` is set, read back from ``("next", key)``, and is the agent's ``memory()``. The
@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from epistrap.agents.adapters.checkpoint import RunnerAgent
-from epistrap.agents.protocol import EnvInfo, LoadedAgent, shape_error
+from epistrap.policy.adapters.checkpoint import RunnerAgent
+from epistrap.policy.protocol import EnvInfo, LoadedAgent, shape_error
 from epistrap.utils import EpistrapError
 
 
@@ -37,7 +37,7 @@ def _expected_obs(module) -> tuple | str:
 
 def check_module(module, who: str) -> None:
     """A TensorDict module that reads ``observation`` (+ is_init, its state), writes action."""
-    from epistrap.agents.rollout import recurrent_state_spec
+    from epistrap.policy.runner import recurrent_state_spec
 
     if not all(hasattr(module, a) for a in ("in_keys", "out_keys", "forward")):
         raise EpistrapError(
@@ -74,8 +74,8 @@ def load(rest: str, env: EnvInfo, deterministic: bool = True) -> LoadedAgent:
     """``rest`` of ``torchrl:PATH`` -> the agent, ``torchrl-<sha1 prefix>``."""
     import torch
 
-    from epistrap.agents.rollout import PolicyRunner
     from epistrap.paths import file_sha1
+    from epistrap.policy.runner import PolicyRunner
 
     path, who = Path(rest).expanduser(), f"agent_source=torchrl:{rest}"
     if not path.is_file():

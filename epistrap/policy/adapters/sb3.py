@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from epistrap.agents.protocol import EnvInfo, LoadedAgent, restart_mask, shape_error
+from epistrap.policy.protocol import EnvInfo, LoadedAgent, restart_mask, shape_error
 from epistrap.utils import EpistrapError
 
 #: policy class module prefix -> (package, algorithm class)

@@ -5,7 +5,7 @@ Critic: the same normaliser -> its own memory -> MLP -> state_value.
 A memory (``agent.memory``, registered in :data:`MEMORIES`) keeps its state in the tensordict;
 the keys and shapes are whatever its ``make_tensordict_primer()`` declares, so no caller names
 them: the env gets :meth:`Agent.primers`, the evaluator's
-:class:`~epistrap.agents.rollout.PolicyRunner` reads the actor's primers, and losses run under
+:class:`~epistrap.policy.runner.PolicyRunner` reads the actor's primers, and losses run under
 ``set_recurrent_mode(True)`` over sequences.
 """
 
@@ -32,7 +32,7 @@ from torchrl.modules import (
     ValueOperator,
 )
 
-from epistrap.agents.normalizers import RunningObsNorm
+from epistrap.policy.normalizers import RunningObsNorm
 from epistrap.utils import EpistrapError
 
 
@@ -59,7 +59,7 @@ def _gru(obs_dim: int, hidden: int, tag: str) -> GRUModule:
 
 
 def _lru(obs_dim: int, hidden: int, tag: str):
-    from epistrap.agents.lru import LRUModule
+    from epistrap.policy.lru import LRUModule
 
     return LRUModule(
         obs_dim,
@@ -137,9 +137,9 @@ def _feature_width_of(name: str) -> int:
 
 def build_agent(agent_cfg: Any, obs_dim: int, action_spec) -> Agent:
     """Actor and critic for ``agent_cfg`` (recurrent with ``agent.memory`` or plain MLPs);
-    ``agent.trainer=sac``: the off-policy learner's (:mod:`epistrap.agents.sac_nets`)."""
+    ``agent.trainer=sac``: the off-policy learner's (:mod:`epistrap.policy.sac_nets`)."""
     if (agent_cfg.get("trainer") or "ppo") == "sac":
-        from epistrap.agents.sac_nets import build_sac_agent
+        from epistrap.policy.sac_nets import build_sac_agent
 
         return build_sac_agent(agent_cfg, obs_dim, action_spec)
     act_dim = action_spec.shape[-1]

@@ -1,4 +1,4 @@
-"""Adapters from other agents to the protocol (:mod:`epistrap.agents.protocol`), selected by
+"""Adapters from other agents to the protocol (:mod:`epistrap.policy.protocol`), selected by
 ``agent_source=KIND:SPEC`` (``epistrap evaluate`` / ``multirun``; docs/protocol.md):
 
 - ``sb3:MODEL.zip[+STATS.pkl|+none]`` (:mod:`.sb3`): a Stable-Baselines3 / sb3-contrib model,
@@ -17,15 +17,15 @@ from __future__ import annotations
 
 import importlib
 
-from epistrap.agents.protocol import EnvInfo, LoadedAgent
+from epistrap.policy.protocol import EnvInfo, LoadedAgent
 from epistrap.utils import EpistrapError
 
 #: KIND -> module with ``load(spec, env, deterministic) -> LoadedAgent``
 SOURCES = {
-    "sb3": "epistrap.agents.adapters.sb3",
-    "torchrl": "epistrap.agents.adapters.torchrl_module",
-    "callable": "epistrap.agents.adapters.python_callable",
-    "checkpoint": "epistrap.agents.adapters.checkpoint",  # read by evaluate, never load_source
+    "sb3": "epistrap.policy.adapters.sb3",
+    "torchrl": "epistrap.policy.adapters.torchrl_module",
+    "callable": "epistrap.policy.adapters.python_callable",
+    "checkpoint": "epistrap.policy.adapters.checkpoint",  # read by evaluate, never load_source
 }
 
 
