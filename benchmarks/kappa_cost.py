@@ -37,14 +37,14 @@ def main() -> None:
     from epistrap.compose import compose_config
     from epistrap.evaluate import pretrain_kappa, run_conditions
     from epistrap.paths import reference_checkpoint
-    from epistrap.policy.runner import PolicyRunner, load_actor
+    from epistrap.policy.load import load_policy
 
     over = ["+stressor=combined", f"episodes={args.episodes}", "progress=false"]
     cfg = compose_config("evaluate", over)
     ckpt = Path(args.checkpoint) if args.checkpoint else reference_checkpoint()
-    actor, _, _ = load_actor(ckpt, 17)
+    policy = load_policy(ckpt, 17)
     t0 = time.perf_counter()
-    est = pretrain_kappa(cfg.kappa, cfg.env, lambda n: PolicyRunner(actor, n), 17, 6, 0)
+    est = pretrain_kappa(cfg.kappa, cfg.env, policy.runner, 17, 6, 0)
     t_pretrain = time.perf_counter() - t0
     per_step = {"none": [], "ensemble": []}
     overhead_internal = []
@@ -53,7 +53,7 @@ def main() -> None:
             t0 = time.perf_counter()
             eps, _, timing = run_conditions(
                 cfg,
-                actor,
+                policy,
                 conditions=list(cfg.conditions),
                 episodes=args.episodes,
                 estimator=e,

@@ -46,10 +46,9 @@ def episodes_mean(act, make_env) -> float:
 
 class EpistrapPolicy:
     def __init__(self, path: Path):
-        from epistrap.policy.runner import PolicyRunner, load_actor
+        from epistrap.policy.load import load_policy
 
-        actor, _, _ = load_actor(path, obs_dim=17)
-        self.runner = PolicyRunner(actor, n_envs=1)
+        self.runner = load_policy(path, obs_dim=17).runner(n_envs=1)
 
     def reset(self):
         self.runner.reset()

@@ -37,9 +37,8 @@ from epistrap.kappa_pretrain import (  # noqa: F401 (re-exported)
 from epistrap.paths import resolve_checkpoint
 from epistrap.policy.adapters import checkpoint as checkpoint_adapter
 from epistrap.policy.adapters import load_source
-from epistrap.policy.oracle import ORACLE_SUFFIX
+from epistrap.policy.load import ORACLE_SUFFIX
 from epistrap.policy.protocol import EnvInfo, LoadedAgent, check_agent, set_deterministic
-from epistrap.policy.runner import PolicyRunner
 from epistrap.regime import resolve_thresholds, validate_regime_config
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
 from epistrap.utils.versions import package_versions
@@ -105,8 +104,9 @@ def agent_identity(cfg: DictConfig) -> tuple[Path, str]:
 
 @dataclass
 class EvaluatedAgent:
-    """The agent of one evaluation: ``policy`` is what the driver steps (a checkpoint's actor
-    module, else the protocol agent itself), ``loaded.agent`` what κ pre-training rolls out."""
+    """The agent of one evaluation: ``policy`` is what the driver steps (a checkpoint's
+    :class:`~epistrap.policy.load.Policy`, else the protocol agent itself), ``loaded.agent``
+    what κ pre-training rolls out."""
 
     policy: object
     loaded: LoadedAgent
@@ -151,9 +151,9 @@ def load_evaluated_agent(cfg: DictConfig, env: EnvInfo, agent=None) -> Evaluated
         ev = EvaluatedAgent(agent, loaded, None, {})
     elif source is None:
         oracle = bool(cfg.get("oracle_theta", False))
-        loaded, actor, ckpt = checkpoint_adapter.load(checkpoint, env, det, PolicyRunner,
-                                                      oracle_theta=oracle)  # fmt: skip
-        ev = EvaluatedAgent(actor, loaded, int(ckpt["frames"]), trainer_evaluation_info(ckpt))
+        loaded, policy = checkpoint_adapter.load(checkpoint, env, det, oracle_theta=oracle)
+        ckpt = policy.ckpt
+        ev = EvaluatedAgent(policy, loaded, int(ckpt["frames"]), trainer_evaluation_info(ckpt))
     else:
         loaded = load_source(str(source), env, det)
         ev = EvaluatedAgent(loaded.agent, loaded, None, {})

@@ -22,6 +22,7 @@ from epistrap.evaluate import PreparedJob, prepare_job, write_job
 from epistrap.evaluation import METRICS, Evaluation, run_conditions
 from epistrap.evaluation.driver import policy_agent
 from epistrap.evaluation.lockstep import SharedPolicy, run_lockstep
+from epistrap.policy.load import Policy
 
 Result = dict | BaseException
 
@@ -63,7 +64,7 @@ def _groups(prepared: list, fuse: bool) -> list[list]:
     for item in prepared:
         job: PreparedJob = item[1]
         loaded = job.agent.loaded
-        if not fuse or not isinstance(job.agent.policy, torch.nn.Module):
+        if not fuse or not isinstance(job.agent.policy, Policy):
             groups[("alone", item[0])].append(item)
         else:
             key = (str(loaded.source), str(loaded.cache_key), job.obs_dim,

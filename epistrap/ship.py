@@ -185,10 +185,9 @@ def check_candidates(checkpoints: Sequence[Path], overrides: Sequence[str] = ())
                 f"checkpoint {str(p)!r} was trained on {trained}; shipped agents run on "
                 f"{env_cfg.gym_id} (env={env_cfg.name})"
             )
-        from epistrap.policy.runner import input_extra
+        from epistrap.policy.load import input_spec_of
 
-        agent = cfg.get("agent") or {}
-        prev = input_extra(agent, int(ckpt.get("action_dim", 0)), p, env_id=env_cfg.gym_id)
+        prev = int(ckpt["obs_dim"]) - input_spec_of(ckpt, p, env_cfg.gym_id).ctx.obs_dim
         if int(ckpt["obs_dim"]) - prev != obs_dim:
             raise EpistrapError(
                 f"checkpoint {str(p)!r} has obs dim {int(ckpt['obs_dim']) - prev}; "

@@ -349,7 +349,7 @@ def test_the_shipped_belief_streams_on_walker2d_and_refuses_hopper():
     from epistrap.compose import compose_config
     from epistrap.envs import make_env
     from epistrap.paths import reference_checkpoint
-    from epistrap.policy.runner import PolicyRunner, load_actor
+    from epistrap.policy.load import load_policy
 
     if not (belief_dir("walker2d") / "belief.pt").is_file():
         pytest.skip("no shipped belief in this install")
@@ -358,7 +358,7 @@ def test_the_shipped_belief_streams_on_walker2d_and_refuses_hopper():
     b = Belief.load("walker2d", obs_dim=17, env_id="Walker2d-v5")
     cfg = compose_config("evaluate", ["+stressor=combined", "stressor.onset=5"])
     env = make_env(cfg.env, cfg.stressor, "C4")
-    runner = PolicyRunner(load_actor(reference_checkpoint("nominal"), 17)[0], 1)
+    runner = load_policy(reference_checkpoint("nominal"), 17).runner(1)
     obs, _ = env.reset(seed=0)
     b.reset(1)
     prev, cols = np.zeros((1, 6)), []

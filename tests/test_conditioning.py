@@ -1,5 +1,6 @@
-"""The belief-conditioned policy input (epistrap/belief/conditioning.py, agent.belief_input):
-training (vector wrapper) and evaluation (runner) feed the policy the same features."""
+"""The belief-conditioned policy input (agent.belief_input: the belief block of
+epistrap/policy/inputs.py over epistrap/belief/conditioning.py): training (vector wrapper) and
+evaluation (runner) feed the policy the same features."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from epistrap.belief.conditioning import BeliefFeatures, BeliefInput
+from epistrap.policy.inputs import InputContext, InputsWrapper, PolicyInputs
 
 warnings.filterwarnings("ignore")
 
@@ -21,15 +22,24 @@ def _venv(n=2):
     )
 
 
-def test_features_in_training_equal_those_the_runner_computes():
-    venv = BeliefFeatures(_venv(), "walker2d", 17, "Walker2d-v5")
+def _ctx():
+    return InputContext(17, -np.ones(6), np.ones(6), "walker2d", "Walker2d-v5")
+
+
+def _wrapped(n=2, names=("belief",)):
+    return InputsWrapper(_venv(n), PolicyInputs(list(names), _ctx(), n))
+
+
+@pytest.mark.parametrize("names", [("belief",), ("prev_action", "belief")])
+def test_inputs_in_training_equal_those_the_runner_computes(names):
+    venv = _wrapped(2, names)
     f = venv.single_observation_space.shape[0] - 17
-    runner_side = BeliefInput("walker2d", 17, 6, 2)
+    runner_side = PolicyInputs(list(names), _ctx(), 2)  # what PolicyRunner.act appends
     rng = np.random.default_rng(0)
     obs, _ = venv.reset(seed=0)
     ended = 0
     for _ in range(70):  # two autoresets per env (30-step episodes)
-        np.testing.assert_allclose(runner_side.features(obs[:, :17]), obs[:, 17:], atol=1e-6)
+        np.testing.assert_allclose(runner_side.observe(obs[:, :17]), obs, atol=1e-6)
         act = rng.uniform(-1, 1, size=(2, 6)).astype(np.float32)
         runner_side.record(act)
         obs, _, term, trunc, info = venv.step(act)
@@ -37,22 +47,25 @@ def test_features_in_training_equal_those_the_runner_computes():
         if done.any():  # the runner restarts those envs as the evaluator would
             runner_side.reset(np.flatnonzero(done))
             ended += int(done.sum())
-            final = info["final_obs"][np.flatnonzero(done)[0]]
+            i = np.flatnonzero(done)[0]
+            final = info["final_obs"][i]
             assert final.shape == (17 + f,)  # a truncation bootstraps from a full-size obs
+            if "prev_action" in names:  # the ended episode's last action, not the reset's zeros
+                np.testing.assert_allclose(final[17:23], act[i], atol=1e-6)
     assert ended >= 4 and obs.shape == (2, 17 + f)
 
 
 def test_a_fresh_episode_starts_the_belief_from_scratch():
-    venv = BeliefFeatures(_venv(1), "walker2d", 17, "Walker2d-v5")
+    venv = _wrapped(1)
     obs, _ = venv.reset(seed=1)
     first = obs[0, 17:].copy()
-    fresh = BeliefInput("walker2d", 17, 6, 1)
-    np.testing.assert_allclose(fresh.features(obs[:, :17])[0], first, atol=1e-6)
+    fresh = PolicyInputs(["belief"], _ctx(), 1)
+    np.testing.assert_allclose(fresh.observe(obs[:, :17])[0, 17:], first, atol=1e-6)
     for _ in range(30):
         obs, _, term, trunc, _ = venv.step(np.ones((1, 6), np.float32))
     assert (term | trunc).all()  # same-step autoreset: obs is the next episode's first
     fresh.reset()
-    np.testing.assert_allclose(fresh.features(obs[:, :17])[0], obs[0, 17:], atol=1e-6)
+    np.testing.assert_allclose(fresh.observe(obs[:, :17])[0, 17:], obs[0, 17:], atol=1e-6)
 
 
 def test_a_belief_agent_checkpoint_trains_evaluates_and_names_other_envs(tmp_path):
@@ -85,10 +98,10 @@ def test_the_policy_reads_no_privileged_field(monkeypatch):
     state and θ) leaves the belief's features — the policy's extra input — unchanged."""
     from epistrap.compose import compose_config
     from epistrap.envs import stressors
-    from epistrap.policy.runner import load_actor
+    from epistrap.policy.load import load_policy
     from epistrap.rl.torchrl_env import make_vector_env
 
-    actor, _, _ = load_actor("epistrap/assets/walker2d_belief_agent/checkpoint.pt", 17)
+    actor = load_policy("epistrap/assets/walker2d_belief_agent/checkpoint.pt", 17).actor
     keys = [str(k) for k in actor.in_keys]
     assert "observation" in keys
     assert not [k for k in keys if any(w in k for w in PRIVILEGED_WORDS)], keys
@@ -108,7 +121,7 @@ def test_the_policy_reads_no_privileged_field(monkeypatch):
                 return info
 
             monkeypatch.setattr(stressors.PrivilegedChannel, "_fill", fill)
-        venv = make_vector_env(cfg.env, cfg.stressor, 2, belief_input="walker2d")
+        venv = make_vector_env(cfg.env, cfg.stressor, 2, inputs=("belief",), belief="walker2d")
         out = [venv.reset(seed=4)[0]]
         rng = np.random.default_rng(0)
         for _ in range(25):
@@ -133,8 +146,8 @@ def test_every_shipped_belief_agent_reads_the_belief_and_no_true_theta(family):
     import torch
 
     from epistrap import paths
+    from epistrap.policy.load import load_policy
     from epistrap.policy.networks import feature_width
-    from epistrap.policy.runner import load_actor
 
     seeds = paths.family_seeds(family)
     assert seeds, f"{family} has no shipped seed"
@@ -143,7 +156,7 @@ def test_every_shipped_belief_agent_reads_the_belief_and_no_true_theta(family):
         ckpt = torch.load(path, weights_only=False)
         agent_cfg = ckpt["config"]["agent"]
         assert agent_cfg["belief_input"] == "walker2d" and not agent_cfg.get("belief_teacher")
-        actor, _, _ = load_actor(str(path), 17)
+        actor = load_policy(str(path), 17).actor
         keys = [str(k) for k in actor.in_keys]
         assert "observation" in keys
         assert not [k for k in keys if any(w in k for w in PRIVILEGED_WORDS)], (family, seed)

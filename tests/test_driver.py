@@ -109,10 +109,10 @@ class StepCounter(Metric):
 
 def test_a_new_metric_is_one_class_and_sees_every_step():
     from epistrap.paths import reference_checkpoint
-    from epistrap.policy.runner import load_actor
+    from epistrap.policy.load import load_policy
 
     cfg = _cfg()
-    actor, _, _ = load_actor(reference_checkpoint(), 17)
+    actor = load_policy(reference_checkpoint(), 17)
     eps, trace, timing = run_conditions(
         cfg, actor, conditions=["C1", "C4"], episodes=2, tau_low=0.2, tau_high=0.5,
         progress=False, trace_episodes=1, metrics=[*METRICS, StepCounter],

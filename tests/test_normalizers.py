@@ -108,9 +108,9 @@ def test_norm_features_false_trains_and_leaves_the_teacher_columns_raw(tmp_path)
         "train", [*base, "agent.belief_input=walker2d", "agent.belief_teacher=true"]
     )
     train(cfg, tmp_path / "run")
-    from epistrap.policy.runner import load_actor
+    from epistrap.policy.load import load_policy
 
-    actor, _, _ = load_actor(tmp_path / "run" / "checkpoint.pt", 17, oracle_theta=True)
+    actor = load_policy(tmp_path / "run" / "checkpoint.pt", 17, oracle_theta=True).actor
     norm = actor.module[0].module[0].module
     assert norm.raw_tail == 32 and load_checkpoint(tmp_path / "run" / "checkpoint.pt")
     ckpt = tmp_path / "run" / "checkpoint.pt"

@@ -17,7 +17,7 @@ from tensordict import TensorDict
 
 from epistrap.config import register_configs
 from epistrap.paths import conf_dir
-from epistrap.policy.runner import PolicyRunner, load_actor
+from epistrap.policy.load import load_policy
 from epistrap.rl.sac import REPLAY_FILE, SACTrainer, load_replay, replay_state
 from epistrap.train import make_trainer, train
 from epistrap.utils import EpistrapError
@@ -76,8 +76,7 @@ def test_evaluated_actor_carries_the_training_window(tmp_path):
     time; its greedy actions equal the head's on the windows training stores (zeros before the
     episode's first step, reset by is_init)."""
     train(cfg_of("agent.total_frames=100", "agent.sac.history=3"), tmp_path)
-    actor, _, _ = load_actor(tmp_path / "checkpoint.pt", obs_dim=17)
-    runner = PolicyRunner(actor, n_envs=2)
+    runner = load_policy(tmp_path / "checkpoint.pt", obs_dim=17).runner(n_envs=2)
     head = SACTrainer(cfg_of("agent.sac.history=3"), tmp_path / "fresh")
     head.load_state_dict(torch.load(tmp_path / "checkpoint.pt", weights_only=False),
                          source=str(tmp_path / "checkpoint.pt"))  # fmt: skip
@@ -100,7 +99,7 @@ def test_evaluated_actor_carries_the_training_window(tmp_path):
                                atol=1e-5)  # fmt: skip
     np.testing.assert_allclose(got[1], greedy(np.concatenate([zeros, zeros, obs[3]], 1))[1],
                                atol=1e-5)  # fmt: skip
-    assert not any(k in str(actor.in_keys) for k in ("theta", "privileged", "belief"))
+    assert not any(k in str(runner.actor.in_keys) for k in ("theta", "privileged", "belief"))
 
 
 def test_replay_buffer_round_trips_through_a_checkpoint_and_resume_continues_the_log(tmp_path):
@@ -133,10 +132,10 @@ def test_a_short_run_trains_and_its_checkpoint_evaluates(tmp_path):
     from epistrap.envs import make_env
     from epistrap.evaluation.driver import run_conditions
 
-    actor, _, _ = load_actor(tmp_path / "checkpoint.pt", obs_dim=17)
-    assert actor.prev_action_dim == 6
+    policy = load_policy(tmp_path / "checkpoint.pt", obs_dim=17)
+    assert policy.inputs.names == ("prev_action",) and policy.input_width == 6
     cfg = compose_eval()
-    episodes, _, _ = run_conditions(cfg, actor, conditions=["C1", "C4"], episodes=1,
+    episodes, _, _ = run_conditions(cfg, policy, conditions=["C1", "C4"], episodes=1,
                                     tau_low=0.2, tau_high=0.5, progress=False)  # fmt: skip
     assert len(episodes) == 2 and make_env is not None
 
@@ -152,7 +151,7 @@ def compose_eval():
     [("agent.normalize_obs=true", "agent=sac reads raw observations"),
      ("agent.sac.tau=0", "agent.sac.tau=0"),
      ("agent.collector=lean", "agent.collector='lean' is PPO's"),
-     ("agent.belief_input=walker2d", "belief_input / belief_teacher are PPO's")],
+     ("agent.belief_input=walker2d", "belief_input / belief_teacher / inputs are PPO's")],
 )  # fmt: skip
 def test_bad_sac_config_is_a_one_line_error(tmp_path, override, message):
     with pytest.raises(EpistrapError, match=message.replace("(", r"\(")):

@@ -181,7 +181,7 @@ def test_perturbation_registry_owns_every_kind_and_a_new_kind_needs_no_other_edi
         register_perturbation,
         stressor_summary,
     )
-    from epistrap.envs.perturbations import get
+    from epistrap.utils.config import get
 
     assert {k for k, v in PERTURBATIONS.items() if v.half == "dynamics"} >= {
         "action_delay",
@@ -315,9 +315,10 @@ def test_policy_runner_takes_state_keys_from_primers_and_fast_path_equals_torchr
     import numpy as np
 
     from epistrap.paths import reference_checkpoint
-    from epistrap.policy.runner import GreedyLSTMActor, PolicyRunner, load_actor
+    from epistrap.policy.load import load_policy
+    from epistrap.policy.runner import GreedyLSTMActor, PolicyRunner
 
-    actor, _, _ = load_actor(reference_checkpoint())
+    actor = load_policy(reference_checkpoint()).actor
     fast, slow = PolicyRunner(actor, 4), PolicyRunner(actor, 4)
     slow.fast = None
     assert isinstance(fast.fast, GreedyLSTMActor)
@@ -353,10 +354,10 @@ def test_policy_runner_takes_state_keys_from_primers_and_fast_path_equals_torchr
 def test_mlp_agent_runs_through_the_same_runner(tmp_path):
     import numpy as np
 
-    from epistrap.policy.runner import PolicyRunner, load_actor
+    from epistrap.policy.load import load_policy
 
     train(cfg_of("agent=mlp_ppo"), tmp_path)
-    actor, agent_cfg, _ = load_actor(tmp_path / "checkpoint.pt")
-    runner = PolicyRunner(actor, 3)
+    policy = load_policy(tmp_path / "checkpoint.pt")
+    runner, agent_cfg = policy.runner(3), policy.agent_cfg
     assert runner.state == {} and runner.fast is None and not agent_cfg.recurrent
     assert runner.act(np.zeros((3, 17), np.float32)).shape == (3, 6)

@@ -1,13 +1,14 @@
 """RMA's phase 1 (epistrap/belief/teacher.py): the true θ in the belief's feature format, a
 training-only teacher that evaluate refuses (unless asked for the exact-θ upper bound,
-oracle_theta=true: epistrap/policy/oracle.py), and phase 2 resuming it onto the belief."""
+oracle_theta=true: the teacher_theta block of epistrap/policy/inputs.py), and phase 2 resuming
+it onto the belief."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from epistrap.belief.conditioning import BeliefInput, blank_posterior, load, policy_features
+from epistrap.belief.conditioning import blank_posterior, load, n_features, policy_features
 from epistrap.belief.teacher import oracle_posterior
 
 BASE = ["+randomize=grid_single", "agent.prev_action=true", "agent.belief_input=walker2d",
@@ -21,8 +22,8 @@ def _teacher_env(dyn: str, onset: int = 5):
 
     cfg = compose_config("train", ["+stressor=combined", f"+dynamics={dyn}",
                                    f"stressor.onset={onset}"])  # fmt: skip
-    return make_vector_env(cfg.env, cfg.stressor, 1, "C4", "sync", None, True, False,
-                           "walker2d", True)  # fmt: skip
+    return make_vector_env(cfg.env, cfg.stressor, 1, "C4", "sync", None, False,
+                           ("prev_action", "teacher_theta"), "walker2d")  # fmt: skip
 
 
 @pytest.mark.parametrize(("dyn", "kind", "column"), [("mass1_5", "mass", "mass"),
@@ -32,7 +33,7 @@ def test_teacher_features_are_the_true_theta_in_the_belief_format(dyn, kind, col
     spec = belief.spec
     venv = _teacher_env(dyn)
     obs, _ = venv.reset(seed=0)
-    width = BeliefInput("walker2d", 17, 6, 1).features(obs[:, :17]).shape[1]
+    width = n_features(belief)
     assert obs.shape[1] == 17 + 6 + width  # o_t, a_{t-1}, then the features where the belief's go
     p_kind = obs[0, 23 : 23 + len(spec.dyn_kinds)]
     assert p_kind.tolist() == [1.0] + [0.0] * (len(spec.dyn_kinds) - 1)  # nominal before onset
@@ -116,17 +117,17 @@ def test_oracle_theta_hands_the_teacher_the_true_theta_of_each_row(tmp_path, tea
 
     from epistrap.compose import compose_config
     from epistrap.evaluate import evaluate
-    from epistrap.policy.oracle import OracleRunner
+    from epistrap.policy.inputs import TeacherTheta
 
     seen = []
-    real = OracleRunner._belief_features
+    real = TeacherTheta.features
 
-    def spy(self, obs):
-        out = real(self, obs)
+    def spy(self, *args):
+        out = real(self, *args)
         seen.append(out.copy())
         return out
 
-    monkeypatch.setattr(OracleRunner, "_belief_features", spy)
+    monkeypatch.setattr(TeacherTheta, "features", spy)
     summary = evaluate(compose_config("evaluate", [f"checkpoint={teacher_ckpt}", *ORACLE]),
                        tmp_path / "eval")  # fmt: skip
     spec = load("walker2d", obs_dim=17).spec

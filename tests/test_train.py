@@ -241,46 +241,49 @@ def test_async_training_run_completes(tmp_path):
 
 
 # ---- agent.prev_action: the policy reads its own previous action (delay-aware input) ----
-def test_previous_action_wrapper_appends_the_last_action_and_zeros_after_reset():
+def test_previous_action_input_appends_the_last_action_and_zeros_after_reset():
     import numpy as np
 
-    from epistrap.rl.torchrl_env import _make_agent_env
+    from epistrap.rl.torchrl_env import make_vector_env
 
     cfg = cfg_of()
-    env = _make_agent_env(dict(cfg.env), None, None, prev_action=True)
+    env = make_vector_env(dict(cfg.env), None, 1, inputs=("prev_action",))
     obs, _ = env.reset(seed=0)
-    assert obs.shape == (17 + 6,) and env.observation_space.shape == (23,) and not obs[17:].any()
-    a = np.linspace(-0.5, 0.5, 6)
+    assert obs.shape == (1, 17 + 6) and env.single_observation_space.shape == (23,)
+    assert not obs[0, 17:].any()
+    a = np.linspace(-0.5, 0.5, 6)[None]
     obs2, *_ = env.step(a)
-    assert np.allclose(obs2[17:], a)
+    assert np.allclose(obs2[0, 17:], a[0])
     obs3, _ = env.reset(seed=1)
-    assert not obs3[17:].any()
+    assert not obs3[0, 17:].any()
 
 
 def test_prev_action_agent_trains_and_evaluates_with_its_last_actions(tmp_path):
     import numpy as np
 
-    from epistrap.policy.runner import PolicyRunner, load_actor
+    from epistrap.policy.load import load_policy
+    from epistrap.policy.runner import PolicyRunner
 
     train(cfg_of("agent.prev_action=true"), tmp_path)
     ckpt = load_checkpoint(tmp_path / "checkpoint.pt")
     assert ckpt["obs_dim"] == 23
-    actor, _, _ = load_actor(tmp_path / "checkpoint.pt", 17, "Walker2d-v5")  # env obs 17: accepted
-    assert actor.prev_action_dim == 6
+    assert ckpt["policy_inputs"] == {"names": ["prev_action"], "widths": [6], "belief": "",
+                                     "env_obs_dim": 17}  # fmt: skip
+    policy = load_policy(tmp_path / "checkpoint.pt", 17, "Walker2d-v5")  # env obs 17: accepted
+    assert policy.input_width == 6
     obs = np.random.default_rng(0).normal(size=(2, 17)).astype(np.float32)
-    runner = PolicyRunner(actor, 2)
+    runner = policy.runner(2)
     first = runner.act(obs)
-    assert torch.equal(runner.last_action, torch.as_tensor(first))
+    assert np.array_equal(runner.inputs.prev, first)
     # what the runner fed: obs + previous action, checked against the actor run by hand
     second = runner.act(obs)
-    ref = PolicyRunner(actor, 2)
-    ref.prev_action_dim = 0  # bypass: feed the 23-dim input directly
+    ref = PolicyRunner(policy.actor, 2)  # no inputs: feed the 23-dim input directly
     ref.act(np.concatenate([obs, np.zeros((2, 6), np.float32)], 1))
     assert np.allclose(ref.act(np.concatenate([obs, first], 1)), second, atol=1e-6)
     runner.reset(np.array([1]))
-    assert not runner.last_action[1].any() and runner.last_action[0].any()
+    assert not runner.inputs.prev[1].any() and runner.inputs.prev[0].any()
     with pytest.raises(EpistrapError, match="obs dim 17"):
-        load_actor(tmp_path / "checkpoint.pt", 11, "Hopper-v5")
+        load_policy(tmp_path / "checkpoint.pt", 11, "Hopper-v5")
 
 
 @pytest.mark.parametrize("scale", [False, True])

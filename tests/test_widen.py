@@ -44,10 +44,9 @@ def test_pad_keeps_old_columns_and_fills_new_ones():
 
 
 def test_widened_policy_acts_as_the_narrow_one_whatever_the_new_inputs(narrow, tmp_path):
-    from epistrap.policy.runner import load_actor
+    from epistrap.policy.load import load_policy
 
-    old_actor = load_actor(narrow)[0]
-    old_actor.prev_action_dim = 0  # both runners get their whole input, previous action too
+    old_actor = load_policy(narrow).actor  # both runners get their whole input, previous action too
     trainer = _wide(narrow, tmp_path)
     assert trainer.obs_dim > 23 and trainer.frames == 256  # resumed: frames go on
     rng = np.random.default_rng(0)

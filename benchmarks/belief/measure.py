@@ -108,10 +108,10 @@ def rollout(agent: str, belief: Belief, envs, seeds, max_t: int = 1000):
     """Lockstep greedy episodes; per step the rows of :func:`step_rows` and which envs had a
     row (``valid [T, N]``), and each env's return and length."""
     from epistrap.paths import resolve_checkpoint
-    from epistrap.policy.runner import PolicyRunner, load_actor
+    from epistrap.policy.load import load_policy
 
     n, spec = len(envs), belief.spec
-    runner = PolicyRunner(load_actor(resolve_checkpoint(agent)[0], spec.obs_dim)[0], n)
+    runner = load_policy(resolve_checkpoint(agent)[0], spec.obs_dim).runner(n)
     first = [env.reset(seed=int(s)) for env, s in zip(envs, seeds, strict=True)]
     obs = np.stack([o for o, _ in first])
     priv = [info["privileged"] for _, info in first]

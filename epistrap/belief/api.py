@@ -124,7 +124,7 @@ class Belief:
 
 def load_belief(belief_cfg, env_cfg=None, obs_dim: int | None = None) -> Belief | None:
     """The belief a ``belief`` config group names (``belief=none``: None)."""
-    from epistrap.envs.perturbations import get
+    from epistrap.utils.config import get
 
     ref = get(belief_cfg, "checkpoint")
     if ref in (None, "", "none"):

@@ -107,7 +107,7 @@ def _observation_kind(kind: str, key: str) -> None:
 
 
 def _max_delay(prior: Any) -> int:
-    from epistrap.envs.perturbations import get
+    from epistrap.utils.config import get
 
     k = 0
     for c in get(prior, "dynamics") or []:
@@ -133,7 +133,7 @@ def spec_from_prior(
 ) -> BeliefSpec:
     """The spec of a belief trained under the randomize distribution ``prior`` (its p(θ), paper
     Sec. 5.3): one-line errors for kinds the registry or the belief does not know."""
-    from epistrap.envs.perturbations import get
+    from epistrap.utils.config import get
 
     dyn, obs = [NOMINAL], [NO_OBS]
     for half, names, check in (

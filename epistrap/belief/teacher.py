@@ -6,24 +6,20 @@ frozen belief's features (phase 2: same columns, ``agent.belief_teacher=false``)
 belief's estimate of the same numbers.
 
 ``agent.belief_teacher=true`` is training-only: the features come from the privileged channel,
-so ``evaluate`` refuses a teacher checkpoint (:func:`epistrap.policy.runner.load_actor`) unless
-asked for the upper bound it gives, ``oracle_theta=true`` (:mod:`epistrap.policy.oracle`: the
-evaluator hands the same features to the policy, and ``+oracle_theta`` marks the agent id).
-In training the privileged dict is read on the trainer side only, before ``StripPrivileged``;
-the features travel in ``info["teacher_features"]`` and :class:`AppendTeacherFeatures` moves
-them onto the observation after the previous action, where the belief's features go.
+so ``evaluate`` refuses a teacher checkpoint (:func:`epistrap.policy.load.load_policy`) unless
+asked for the upper bound it gives, ``oracle_theta=true`` (the evaluator hands each row's
+privileged dict to the runner, and ``+oracle_theta`` marks the agent id). The policy reads
+:class:`TeacherFeatures` through the ``teacher_theta`` block of :mod:`epistrap.policy.inputs`,
+after the previous action, where the belief's features go.
 """
 
 from __future__ import annotations
 
-import gymnasium as gym
 import numpy as np
 
 from epistrap.belief.conditioning import policy_features
 from epistrap.belief.posterior import Posterior
 from epistrap.belief.targets import kind_index, row_targets
-
-TEACHER_KEY = "teacher_features"
 
 
 def oracle_posterior(template: Posterior, spec, privileged: dict, first: bool) -> Posterior:
@@ -74,48 +70,3 @@ class TeacherFeatures:
         """``[F]`` from one env's ``info["privileged"]`` (``first``: at a reset: nominal)."""
         post = oracle_posterior(self.template, self.belief_spec, privileged or {}, first)
         return policy_features(post)[0]
-
-
-class TeacherTheta(gym.Wrapper):
-    """Trainer side, inside ``StripPrivileged``: ``info["teacher_features"]`` = the true θ's
-    features of this step (nominal at a reset, as the belief's targets)."""
-
-    def __init__(self, env: gym.Env, belief_name: str, env_id: str | None = None):
-        super().__init__(env)
-        self.features = TeacherFeatures(belief_name, env_id)
-        self.width = self.features.width
-
-    def reset(self, **kwargs):
-        obs, info = self.env.reset(**kwargs)
-        info[TEACHER_KEY] = self.features(info.get("privileged"), first=True)
-        return obs, info
-
-    def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        info[TEACHER_KEY] = self.features(info.get("privileged"), first=False)
-        return obs, reward, terminated, truncated, info
-
-
-class AppendTeacherFeatures(gym.Wrapper):
-    """Agent side: ``info["teacher_features"]`` moves onto the end of the observation (where
-    :class:`~epistrap.belief.conditioning.BeliefFeatures` puts the belief's)."""
-
-    def __init__(self, env: gym.Env, width: int):
-        super().__init__(env)
-        o = env.observation_space
-        self.observation_space = gym.spaces.Box(
-            np.concatenate([o.low, np.full(width, -np.inf)]),
-            np.concatenate([o.high, np.full(width, np.inf)]),
-            dtype=np.float64,
-        )
-
-    def _with(self, obs, info: dict) -> np.ndarray:
-        return np.concatenate([obs, np.asarray(info.pop(TEACHER_KEY), dtype=np.float64)])
-
-    def reset(self, **kwargs):
-        obs, info = self.env.reset(**kwargs)
-        return self._with(obs, info), info
-
-    def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        return self._with(obs, info), reward, terminated, truncated, info

@@ -117,6 +117,9 @@ class AgentConfig:
     #: belief_input's feature format instead of the belief's posterior; a teacher checkpoint
     #: cannot be evaluated: resume it with belief_teacher=false to fine-tune onto the belief
     belief_teacher: bool = False
+    #: more blocks the policy reads after the observation, previous action and belief, in
+    #: order: names registered with epistrap.policy.inputs.register_input (issue #39)
+    inputs: list[str] = field(default_factory=list)
     #: the belief's (or teacher's) feature columns through the running observation normaliser
     #: (true, as before) or as they are (false: they are already O(1); a column that is rarely
     #: non-zero gets a tiny running std, so its rare value lands on the ±10 clip)

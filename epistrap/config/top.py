@@ -48,7 +48,8 @@ class EvaluateConfig:
     agent_source: str | None = None
     #: evaluator-only upper bound (#21): run an RMA teacher checkpoint (trained with
     #: agent.belief_teacher=true) with the true θ's features, from the privileged channel, where
-    #: a student reads the belief's; the agent id gets +oracle_theta (epistrap/policy/oracle.py)
+    #: a student reads the belief's; the agent id gets +oracle_theta (the teacher_theta block
+    #: of epistrap/policy/inputs.py)
     oracle_theta: bool = False
     #: a belief over θ run beside the agent (belief=walker2d: the shipped one; none: off): its
     #: posterior summary goes to trace.csv, its gap / identification to episodes.csv (#20)

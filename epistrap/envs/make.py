@@ -16,9 +16,10 @@ import gymnasium as gym
 
 from epistrap.contracts import CONDITIONS
 from epistrap.envs import stressors as S
-from epistrap.envs.perturbations import HALVES, entry_of, get, lookup
+from epistrap.envs.perturbations import HALVES, entry_of, lookup
 from epistrap.envs.schedules import make_schedule, validate_schedule
 from epistrap.utils import EpistrapError
+from epistrap.utils.config import get
 
 
 def _items(stressor: Any, half: str):

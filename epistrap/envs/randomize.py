@@ -22,8 +22,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from epistrap.envs.perturbations import HALVES, get, lookup
+from epistrap.envs.perturbations import HALVES, lookup
 from epistrap.utils import EpistrapError
+from epistrap.utils.config import get
 
 MODES = ("single", "joint")
 INT_PARAMS = ("n", "steps")  # sampled as integers, both ends included

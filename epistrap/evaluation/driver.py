@@ -23,7 +23,6 @@ from epistrap.policy.protocol import (
     set_deterministic,
     start_batch,
 )
-from epistrap.policy.runner import PolicyRunner
 from epistrap.utils import EpistrapError
 from epistrap.utils.progress import progress_bar
 
@@ -236,13 +235,14 @@ class Evaluation:
 
 def policy_agent(actor, deterministic: bool):
     """The protocol agent (:mod:`epistrap.policy.protocol`) the driver steps: ``actor`` itself
-    when it is one, else an epistrap actor module (``load_actor``) in a :class:`PolicyRunner`,
-    whose ``memory()`` is its recurrent state."""
+    when it is one, else a loaded checkpoint (:class:`~epistrap.policy.load.Policy`) or a bare
+    actor module in a :class:`PolicyRunner`, whose ``memory()`` is its recurrent state."""
+    from epistrap.policy.load import Policy
+
+    if isinstance(actor, Policy):
+        return RunnerAgent.of_policy(actor, deterministic)
     if isinstance(actor, torch.nn.Module):
-        runner_cls = PolicyRunner
-        if getattr(actor, "oracle_theta", False):  # an RMA teacher: the true θ's features
-            from epistrap.policy.oracle import OracleRunner as runner_cls
-        return RunnerAgent.of_actor(actor, deterministic, runner_cls=runner_cls)
+        return RunnerAgent.of_actor(actor, deterministic)
     set_deterministic(check_agent(actor, "run_conditions"), deterministic)
     return actor
 

@@ -123,7 +123,9 @@ class Agent:
 
 def feature_width(agent_cfg: Any) -> int:
     """The number of belief (or teacher) feature columns at the end of the policy's input."""
-    name = str(agent_cfg.get("belief_input", "") or "")
+    from epistrap.policy.inputs import belief_of
+
+    name = belief_of(agent_cfg)
     return _feature_width_of(name) if name else 0
 
 

@@ -4,21 +4,19 @@ TorchRL's ``Collector``, which reads the same primers).
 
 Recurrent state keys and shapes come from the module's own primers
 (``get_primers_from_module``), never from names written here, so any registered memory works.
-Observation normalisation is inside the actor: raw (agent-facing) observations go in.
+Observation normalisation is inside the actor: raw (agent-facing) observations go in. What the
+policy reads beyond them (its previous action, the belief's features, the true θ) is its
+:class:`~epistrap.policy.inputs.InputSpec`, the same blocks the training env appended.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import torch
-from omegaconf import OmegaConf
 from tensordict import TensorDict
-from torchrl.data import Bounded
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from epistrap.policy.checkpoint import load_checkpoint
-from epistrap.policy.networks import build_agent, memory_of
-from epistrap.utils import EpistrapError
+from epistrap.policy.inputs import InputSpec
 
 
 def recurrent_state_spec(module):
@@ -93,9 +91,12 @@ class PolicyRunner:
     ``seeds`` (one int per env; stochastic runs only): each env samples its action noise from its
     own generator, so envs given the same seed (one episode under C1..C4) draw the same noise
     at every step and stay paired until their observations differ. Without seeds the whole
-    batch samples from torch's global RNG."""
+    batch samples from torch's global RNG. ``inputs``: the blocks the policy reads after the
+    observation (:func:`epistrap.policy.load.load_policy` gives them); a block that reads the
+    true θ (an RMA teacher under ``oracle_theta=true``) gets it from :meth:`see_privileged`."""
 
-    def __init__(self, actor, n_envs: int, deterministic: bool = True, seeds=None):
+    def __init__(self, actor, n_envs: int, deterministic: bool = True, seeds=None,
+                 inputs: InputSpec | None = None):  # fmt: skip
         self.actor, self.n = actor, int(n_envs)
         self.generators = (
             None
@@ -105,12 +106,7 @@ class PolicyRunner:
                 for s in np.broadcast_to(np.asarray(seeds), (self.n,))
             ]
         )
-        # agent.prev_action: the policy also reads its previous action (set by load_actor)
-        self.prev_action_dim = int(getattr(actor, "prev_action_dim", 0))
-        self.last_action = torch.zeros(self.n, self.prev_action_dim)
-        # agent.belief_input: the policy also reads the frozen belief's features (#21)
-        self.belief_name = str(getattr(actor, "belief_input", "") or "")
-        self.belief_in = None
+        self.inputs = inputs.build(self.n) if inputs is not None and inputs.names else None
         self.spec = recurrent_state_spec(actor)
         self.mode = ExplorationType.DETERMINISTIC if deterministic else ExplorationType.RANDOM
         self.fast = GreedyLSTMActor.of(actor) if deterministic and not actor.training else None
@@ -118,27 +114,38 @@ class PolicyRunner:
         self.is_init = torch.ones(self.n, 1, dtype=torch.bool)
         self.reset()
 
+    @property
+    def needs_privileged(self) -> bool:
+        return bool(self.inputs is not None and self.inputs.privileged)
+
     def reset(self, envs: np.ndarray | None = None) -> None:
-        if self.belief_in is not None:
-            self.belief_in.reset(envs)
+        if self.inputs is not None:
+            self.inputs.reset(envs)
         if envs is None:
             self.is_init[:] = True
-            self.last_action.zero_()
             self.state = {
                 k: self.spec[k].zero().expand(self.n, *self.spec[k].shape).clone()
                 for k in self.spec.keys(True, True)
             }
         else:
             self.is_init[torch.as_tensor(envs)] = True
-            self.last_action[torch.as_tensor(envs)] = 0.0
+
+    def see_privileged(self, privileged: list[dict], first: np.ndarray) -> None:
+        """Each row's ``info["privileged"]`` for the next ``act`` (``first``: row at a reset);
+        evaluator-only, for a policy whose inputs read the true θ."""
+        if self.needs_privileged:
+            self.inputs.see_privileged(privileged, first)
+
+    def sent(self, envs, actions) -> None:
+        """The actions these envs really sent (noise added outside): the next previous action."""
+        if self.inputs is not None:
+            self.inputs.prev[np.asarray(envs)] = np.asarray(actions, dtype=np.float32)
 
     @torch.no_grad()
     def act(self, obs: np.ndarray) -> np.ndarray:
+        if self.inputs is not None:
+            obs = self.inputs.observe(obs)
         obs_t = torch.as_tensor(np.asarray(obs), dtype=torch.float32)
-        if self.prev_action_dim:
-            obs_t = torch.cat([obs_t, self.last_action], -1)
-        if self.belief_name:
-            obs_t = torch.cat([obs_t, torch.as_tensor(self._belief_features(obs))], -1)
         if self.fast is not None and set(self.state) == set(self.fast.keys):
             action, self.state = self.fast(obs_t, self.is_init, self.state)
         else:
@@ -153,20 +160,9 @@ class PolicyRunner:
             self.state = {k: td["next", k] for k in self.state}
             action = td["action"] if self.generators is None else self._paired_sample(td)
         self.is_init[:] = False
-        if self.prev_action_dim:
-            self.last_action = action.clone()
-        if self.belief_in is not None:
-            self.belief_in.record(action.numpy())
+        if self.inputs is not None:
+            self.inputs.record(action.numpy())
         return action.numpy()
-
-    def _belief_features(self, obs: np.ndarray) -> np.ndarray:
-        if self.belief_in is None:  # built at the first step: the env's obs size is known there
-            from epistrap.belief.conditioning import BeliefInput
-
-            obs = np.asarray(obs)
-            act_dim = int(self.actor.belief_act_dim)  # set by load_actor
-            self.belief_in = BeliefInput(self.belief_name, obs.shape[1], act_dim, self.n)
-        return self.belief_in.features(obs)
 
     def _paired_sample(self, td) -> torch.Tensor:
         """The actor's distribution sampled with each env's own standard-normal draw (what
@@ -179,75 +175,3 @@ class PolicyRunner:
         for transform in dist.transforms:
             x = transform(x)
         return x
-
-
-def load_actor(path, obs_dim: int | None = None, env_name: str | None = None,
-               oracle_theta: bool = False):  # fmt: skip
-    """(actor, agent_cfg, checkpoint dict) from ``checkpoint.pt``. Names the mismatch if the
-    checkpoint was trained on an env with another observation size. ``oracle_theta``: load an
-    RMA teacher (``agent.belief_teacher``) for :class:`~epistrap.policy.oracle.OracleRunner`;
-    any other checkpoint is then a one-line error, as a teacher is without it."""
-    ckpt = load_checkpoint(path)
-    agent_cfg = OmegaConf.create(ckpt["config"]["agent"])
-    act_dim = int(ckpt.get("action_dim", 0))
-    prev = act_dim if agent_cfg.get("prev_action", False) else 0
-    belief = str(agent_cfg.get("belief_input", "") or "")
-    teacher = bool(agent_cfg.get("belief_teacher", False))
-    if teacher and not oracle_theta:
-        raise EpistrapError(
-            f"checkpoint {str(path)!r} reads the privileged θ (agent.belief_teacher, RMA phase "
-            "1): fine-tune it onto the belief first (resume= it with experiment=belief_rma), "
-            "or evaluate it as the exact-θ upper bound with oracle_theta=true"
-        )
-    if oracle_theta and not teacher:
-        raise EpistrapError(
-            f"oracle_theta=true: checkpoint {str(path)!r} was not trained on the true θ "
-            "(agent.belief_teacher=false); only an RMA teacher reads it"
-        )
-    trained_env = ckpt["config"].get("env", {}).get("gym_id")
-    extra = input_extra(agent_cfg, act_dim, path, env_id=env_name or trained_env)
-    if obs_dim is not None and int(ckpt["obs_dim"]) != int(obs_dim) + extra:
-        raise EpistrapError(
-            f"checkpoint {str(path)!r} was trained on {trained_env or '?'} "
-            f"(obs dim {int(ckpt['obs_dim']) - extra}), but env {env_name} has obs dim {obs_dim}"
-        )
-    low = torch.tensor(ckpt.get("action_low", [-1.0] * act_dim), dtype=torch.float32).reshape(-1)[
-        -act_dim:
-    ]
-    high = torch.tensor(ckpt.get("action_high", [1.0] * act_dim), dtype=torch.float32).reshape(-1)[
-        -act_dim:
-    ]
-    spec = Bounded(low=low, high=high, shape=(act_dim,))
-    agent = build_agent(agent_cfg, int(ckpt["obs_dim"]), spec)
-    try:
-        agent.actor.load_state_dict(ckpt["actor"])
-    except RuntimeError as e:
-        raise EpistrapError(
-            f"checkpoint {str(path)!r}: actor weights do not fit its config "
-            f"(memory {memory_of(agent_cfg)}: {str(e).splitlines()[0][:160]})"
-        ) from None
-    agent.actor.eval()
-    agent.actor.prev_action_dim = prev
-    agent.actor.belief_input, agent.actor.belief_act_dim = belief, act_dim
-    agent.actor.oracle_theta = teacher  # the driver runs it in an OracleRunner
-    return agent.actor, agent_cfg, ckpt
-
-
-def input_extra(agent_cfg, act_dim: int, path, env_id: str | None = None) -> int:
-    """What the policy reads beyond the env's observation: its last action
-    (``agent.prev_action``) and the belief's features (``agent.belief_input``; with ``env_id``
-    a belief trained on another env is a one-line error)."""
-    prev = int(act_dim) if agent_cfg.get("prev_action", False) else 0
-    belief = str(agent_cfg.get("belief_input", "") or "")
-    return prev + (_belief_width(belief, path, env_id) if belief else 0)
-
-
-def _belief_width(name: str, path, env_id: str | None) -> int:
-    """F of the belief's policy features (one-line error for a belief that does not load)."""
-    from epistrap.belief.conditioning import load, n_features
-
-    try:
-        belief = load(name, obs_dim=None, env_id=env_id)
-    except EpistrapError as e:
-        raise EpistrapError(f"checkpoint {str(path)!r} reads agent.belief_input: {e}") from None
-    return n_features(belief)

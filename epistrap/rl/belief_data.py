@@ -1,7 +1,7 @@
 """Training data for the belief (paper Sec. 5.3: the prior p(θ) of randomised training): N envs
 in lockstep, each episode's stressor drawn by :class:`~epistrap.envs.randomize.StressorSampler`
 from the prior (so θ comes from the privileged channel of the real wrappers), each episode's
-behaviour drawn from a policy mixture — the shipped agents (``load_actor`` + ``PolicyRunner``,
+behaviour drawn from a policy mixture — the shipped agents (``load_policy`` and its runner,
 greedy) with Gaussian action noise of a few levels, and uniformly random actions — so the
 belief is not tied to one gait. Every draw is a function of (seed, env index, episode index),
 and the policies are deterministic given their inputs: the same seed gives the same data.
@@ -27,24 +27,21 @@ class PolicyMixture:
 
     def __init__(self, names, n: int, obs_dim: int, env_name: str):
         from epistrap.paths import resolve_checkpoint
-        from epistrap.policy.runner import PolicyRunner, load_actor
+        from epistrap.policy.load import load_policy
 
         self.runners = {}
         for name in names:
             if name != RANDOM:
-                actor = load_actor(resolve_checkpoint(name)[0], obs_dim, env_name)[0]
-                self.runners[name] = PolicyRunner(actor, n)
+                policy = load_policy(resolve_checkpoint(name)[0], obs_dim, env_name)
+                self.runners[name] = policy.runner(n)
 
     def act(self, obs: np.ndarray) -> dict[str, np.ndarray]:
         return {name: r.act(obs) for name, r in self.runners.items()}
 
     def sent(self, i: int, action: np.ndarray) -> None:
         """The action env i really sent (noise included) is each agent's previous action."""
-        import torch
-
         for r in self.runners.values():
-            if r.prev_action_dim:
-                r.last_action[i] = torch.as_tensor(action, dtype=torch.float32)
+            r.sent([i], action)
 
     def reset(self, i: int) -> None:
         for r in self.runners.values():

@@ -14,8 +14,8 @@ import pandas as pd
 import torch
 
 from epistrap.envs import condition_halves, describe_half
-from epistrap.envs.perturbations import get
 from epistrap.utils import atomic_write_csv
+from epistrap.utils.config import get
 
 COLUMNS = [
     "frames",

@@ -30,6 +30,7 @@ from torchrl.data import Bounded, LazyTensorStorage, ReplayBuffer
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 from torchrl.objectives import SACLoss, SoftUpdate
 
+from epistrap.policy.inputs import input_names
 from epistrap.policy.networks import set_torch_threads
 from epistrap.policy.normalizers import RunningReturnScaler
 from epistrap.policy.sac_nets import SACAgent, build_sac_agent
@@ -68,8 +69,11 @@ def validate_sac(a: DictConfig, seed: int) -> None:
             "agent=sac reads raw observations and rewards (its replay buffer holds them): "
             "set agent.normalize_obs=false agent.scale_rewards=false"
         )
-    if str(a.get("belief_input", "") or "") or a.get("belief_teacher", False):
-        raise EpistrapError("agent=sac: agent.belief_input / belief_teacher are PPO's (#21) only")
+    if extra := [x for x in input_names(a) if x != "prev_action"]:
+        raise EpistrapError(
+            f"agent=sac reads the observation and its previous action only, not {extra[0]!r} "
+            "(agent.belief_input / belief_teacher / inputs are PPO's, #21)"
+        )
     if a.collector not in ("sync",) or a.vector not in ("sync", "async"):
         raise EpistrapError(f"agent=sac steps its envs itself: agent.collector={a.collector!r} "
                             "is PPO's; leave it sync")  # fmt: skip

@@ -10,7 +10,6 @@ from functools import partial
 from typing import Any
 
 import gymnasium as gym
-import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 from torchrl.envs import (
@@ -24,6 +23,15 @@ from torchrl.envs import (
 )
 
 from epistrap.envs import make_env
+from epistrap.policy.inputs import (
+    INPUTS,
+    InputContext,
+    InputsWrapper,
+    PolicyInputs,
+    PrivilegedRow,
+    belief_of,
+    input_names,
+)
 
 #: trainer-only scalars a :class:`~epistrap.envs.risk.RiskCost` adds (the safety-constrained agent)
 TRAINER_INFO_KEYS = ("cost", "nominal")
@@ -33,14 +41,20 @@ class StripPrivileged(gym.Wrapper):
     """Drop ``info`` on the agent side: the evaluator-only channel (and the base env's
     ground-truth extras such as x_velocity) never enter the agent's tensordict. ``keep`` lets
     trainer-only scalars through (``cost``, ``nominal``): they land next to the reward as
-    training signals and are never policy inputs (the policy reads ``observation`` only)."""
+    training signals and are never policy inputs (the policy reads ``observation`` only).
+    ``privileged_inputs``: the policy has a block that reads the true θ (an RMA teacher): the
+    privileged dict travels on, unopened, to :class:`~epistrap.policy.inputs.InputsWrapper`,
+    which turns it into that block's columns and removes it."""
 
-    def __init__(self, env: gym.Env, keep: tuple = ()):
+    def __init__(self, env: gym.Env, keep: tuple = (), privileged_inputs: bool = False):
         super().__init__(env)
-        self.keep = tuple(keep)
+        self.keep, self.privileged_inputs = tuple(keep), bool(privileged_inputs)
 
     def _kept(self, info: dict) -> dict:
-        return {k: info[k] for k in self.keep}
+        kept = {k: info[k] for k in self.keep}
+        if self.privileged_inputs:
+            kept[PrivilegedRow.KEY] = PrivilegedRow(info.get("privileged"))
+        return kept
 
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
@@ -49,37 +63,6 @@ class StripPrivileged(gym.Wrapper):
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
         return obs, reward, terminated, truncated, self._kept(info)
-
-
-class PreviousAction(gym.Wrapper):
-    """Agent side (``agent.prev_action=true``): the observation gets the action the policy sent
-    at the previous step appended (zeros after a reset). Under an action delay the Markov state
-    is (s_t, a_{t-1}, ..., a_{t-d}); a sampling policy cannot recover its own noisy past actions
-    from observations alone, so RMA and RL²-style agents feed them back."""
-
-    def __init__(self, env: gym.Env):
-        super().__init__(env)
-        o, a = env.observation_space, env.action_space
-        self.observation_space = gym.spaces.Box(
-            np.concatenate([o.low, a.low]).astype(np.float64),
-            np.concatenate([o.high, a.high]).astype(np.float64),
-            dtype=np.float64,
-        )
-        self._zeros = np.zeros(a.shape[0])
-
-    def reset(self, **kwargs):
-        obs, info = self.env.reset(**kwargs)
-        return np.concatenate([obs, self._zeros]), info
-
-    def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        return (
-            np.concatenate([obs, np.asarray(action, dtype=np.float64)]),
-            reward,
-            terminated,
-            truncated,
-            info,
-        )
 
 
 def _plain(cfg: Any) -> Any:
@@ -97,15 +80,13 @@ def _make_agent_env(
     condition,
     randomize=None,
     env_index: int = 0,
-    prev_action: bool = False,
     risk: bool = False,
-    teacher: str = "",
+    privileged_inputs: bool = False,
 ):
     """One agent-side env: a fixed stressor, or (``randomize`` = (config, sampler seed)) one
-    redrawn per episode for env ``env_index``; ``prev_action`` appends the last action;
-    ``risk`` adds the trainer-only ``cost`` / ``nominal`` info (:mod:`epistrap.envs.risk`);
-    ``teacher`` (a belief name) appends the true θ's features in that belief's format
-    (training-only, RMA phase 1: :mod:`epistrap.belief.teacher`)."""
+    redrawn per episode for env ``env_index``; ``risk`` adds the trainer-only ``cost`` /
+    ``nominal`` info (:mod:`epistrap.envs.risk`); ``privileged_inputs``: hand the privileged
+    dict on to a policy block that reads it (training-only, RMA phase 1)."""
     if randomize is None:
         env = make_env(env_cfg, stressor_cfg, condition)
     else:
@@ -120,16 +101,7 @@ def _make_agent_env(
         from epistrap.envs.risk import RiskCost
 
         env = RiskCost(env, env_cfg["risk"])
-    keep = TRAINER_INFO_KEYS if risk else ()
-    if teacher:
-        from epistrap.belief.teacher import TEACHER_KEY, AppendTeacherFeatures, TeacherTheta
-        from epistrap.envs.perturbations import get
-
-        env = TeacherTheta(env, teacher, get(env_cfg, "gym_id"))
-        width, keep = env.width, (*keep, TEACHER_KEY)
-    env = StripPrivileged(env, keep)
-    env = PreviousAction(env) if prev_action else env
-    return AppendTeacherFeatures(env, width) if teacher else env
+    return StripPrivileged(env, TRAINER_INFO_KEYS if risk else (), privileged_inputs)
 
 
 def make_vector_env(
@@ -139,11 +111,13 @@ def make_vector_env(
     condition=None,
     vector: str = "sync",
     randomize=None,
-    prev_action: bool = False,
     risk: bool = False,
-    belief_input: str = "",
-    belief_teacher: bool = False,
+    inputs: tuple[str, ...] = (),
+    belief: str = "",
 ) -> gym.vector.VectorEnv:
+    """The agent-side vector env; ``inputs`` (:func:`epistrap.policy.inputs.input_names`) and
+    ``belief``: the blocks the policy reads after the observation (:class:`InputsWrapper`)."""
+    privileged = any(INPUTS[x].privileged for x in inputs)
     fns = [
         partial(
             _make_agent_env,
@@ -152,23 +126,23 @@ def make_vector_env(
             condition,
             _plain_randomize(randomize),
             i,
-            bool(prev_action),
             bool(risk),
-            str(belief_input) if belief_teacher else "",
+            privileged,
         )
         for i in range(int(num_envs))
     ]
     cls = gym.vector.AsyncVectorEnv if vector == "async" else gym.vector.SyncVectorEnv
     venv = cls(fns, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
-    if belief_input and not belief_teacher:  # a batched belief step per vector step (conditioning)
-        from epistrap.belief.conditioning import BeliefFeatures
-        from epistrap.envs.perturbations import get
+    if not inputs:
+        return venv
+    from epistrap.utils.config import get
 
-        obs_dim = venv.single_observation_space.shape[0] - (
-            venv.single_action_space.shape[0] if prev_action else 0
-        )
-        venv = BeliefFeatures(venv, str(belief_input), obs_dim, get(env_cfg, "gym_id"))
-    return venv
+    act = venv.single_action_space
+    ctx = InputContext(
+        obs_dim=int(venv.single_observation_space.shape[0]), act_low=act.low, act_high=act.high,
+        belief=str(belief), env_id=get(env_cfg, "gym_id"),
+    )  # fmt: skip
+    return InputsWrapper(venv, PolicyInputs(list(inputs), ctx, int(num_envs)))
 
 
 def vector_env_factory(
@@ -186,10 +160,9 @@ def vector_env_factory(
         condition,
         str(a.vector),
         randomize,
-        bool(a.get("prev_action", False)),
         bool(risk),
-        str(a.get("belief_input", "") or ""),
-        bool(a.get("belief_teacher", False)),
+        tuple(input_names(a)),
+        belief_of(a),
     )
 
 

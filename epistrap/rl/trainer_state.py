@@ -12,6 +12,7 @@ import torch
 from omegaconf import OmegaConf
 
 from epistrap.policy.checkpoint import save_checkpoint
+from epistrap.policy.inputs import SPEC_KEY, recorded_spec
 from epistrap.utils import EpistrapError
 
 
@@ -45,7 +46,20 @@ class CheckpointMixin:
             "action_low": space.low.reshape(-1, dim)[0].tolist(),
             "action_high": space.high.reshape(-1, dim)[0].tolist(),
             "config": OmegaConf.to_container(self.cfg, resolve=True),
+            SPEC_KEY: self.input_spec(),
         }
+
+    def input_spec(self) -> dict:
+        """The policy's blocks after the observation, as the checkpoint records them
+        (:func:`epistrap.policy.inputs.recorded_spec`); computed once per run."""
+        if getattr(self, "_input_spec", None) is None:
+            space = self.action_spec.space
+            dim = int(self.action_spec.shape[-1])
+            self._input_spec = recorded_spec(
+                self.a, self.obs_dim, space.low.reshape(-1, dim)[0].numpy(),
+                space.high.reshape(-1, dim)[0].numpy(), self.cfg.env.get("gym_id"),
+            )  # fmt: skip
+        return self._input_spec
 
     def load_state_dict(self, state: dict[str, Any], source: str = "checkpoint") -> None:
         if self.a.widen_inputs and state["obs_dim"] != self.obs_dim:

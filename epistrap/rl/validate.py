@@ -10,6 +10,7 @@ import numpy as np
 import torch
 from omegaconf import DictConfig
 
+from epistrap.policy.inputs import validate_inputs
 from epistrap.utils import EpistrapError
 
 
@@ -67,7 +68,7 @@ def validate_agent(a: DictConfig, seed: int = 0) -> None:
     _validate_lean(a)
     if a.lr <= 0:
         raise EpistrapError(f"agent.lr={a.lr}: must be > 0")
-    _validate_belief_inputs(a)
+    validate_inputs(a)
     if not float(a.get("fall_penalty", 0.0)) >= 0:
         raise EpistrapError(f"agent.fall_penalty={a.get('fall_penalty')}: must be >= 0")
     if not 0.0 < float(a.gamma) < 1.0:
@@ -90,24 +91,3 @@ def _validate_lag_correction(a: DictConfig) -> None:
         raise EpistrapError(f"agent.lag_correction={lag!r}: expected none or decoupled")
     if lag == "decoupled" and a.get("impl", "fused") != "fused":
         raise EpistrapError("agent.lag_correction=decoupled: needs agent.impl=fused")
-
-
-def _validate_belief_inputs(a: DictConfig) -> None:
-    """Options that act on the belief's feature columns need ``agent.belief_input``."""
-    if a.get("belief_input", ""):
-        return
-    if a.get("belief_teacher", False):
-        raise EpistrapError(
-            "agent.belief_teacher=true: needs agent.belief_input (the belief whose feature "
-            "columns the true θ is written in)"
-        )
-    if not a.get("norm_features", True):
-        raise EpistrapError(
-            "agent.norm_features=false: needs agent.belief_input (the feature columns it leaves "
-            "unnormalised)"
-        )
-    if a.get("zero_features", False):
-        raise EpistrapError(
-            "agent.zero_features=true: needs agent.belief_input (the feature columns whose "
-            "weights it zeroes)"
-        )

@@ -26,11 +26,16 @@ class RunnerAgent:
         self.runner = None
 
     @classmethod
-    def of_actor(cls, actor, deterministic: bool = True, runner_cls=None) -> RunnerAgent:
-        """An epistrap actor module (``load_actor``) run by ``runner_cls`` (PolicyRunner)."""
-        if runner_cls is None:
-            from epistrap.policy.runner import PolicyRunner as runner_cls
-        return cls(partial(runner_cls, actor), deterministic)
+    def of_policy(cls, policy, deterministic: bool = True) -> RunnerAgent:
+        """A loaded checkpoint (:class:`~epistrap.policy.load.Policy`) run by its own runner."""
+        return cls(policy.runner, deterministic)
+
+    @classmethod
+    def of_actor(cls, actor, deterministic: bool = True) -> RunnerAgent:
+        """A bare actor module that reads the observation alone (a TorchRL module file)."""
+        from epistrap.policy.runner import PolicyRunner
+
+        return cls(partial(PolicyRunner, actor), deterministic)
 
     @property
     def deterministic(self) -> bool:
@@ -61,7 +66,7 @@ class RunnerAgent:
         return self.runner.act(obs)
 
     def see_privileged(self, privileged: list[dict], first: np.ndarray) -> None:
-        """The true θ of each row for the next ``act`` (an OracleRunner's; evaluator-only)."""
+        """The true θ of each row for the next ``act`` (a teacher's runner; evaluator-only)."""
         self.runner.see_privileged(privileged, first)
 
     def memory(self) -> np.ndarray | None:
@@ -71,22 +76,17 @@ class RunnerAgent:
         return torch.cat([v.reshape(self.runner.n, -1) for v in state.values()], -1).numpy()
 
 
-def load(
-    value, env: EnvInfo, deterministic: bool = True, runner_cls=None, oracle_theta: bool = False
-) -> tuple[LoadedAgent, object, dict]:
-    """(the agent, its actor module, the checkpoint dict) of a ``checkpoint=`` value; the
+def load(value, env: EnvInfo, deterministic: bool = True, oracle_theta: bool = False):
+    """(the agent, its :class:`~epistrap.policy.load.Policy`) of a ``checkpoint=`` value; the
     agent id is :func:`epistrap.paths.resolve_checkpoint`'s, the κ cache key the file's sha1;
-    ``runner_cls``: the runner (default :class:`~epistrap.policy.runner.PolicyRunner`);
-    ``oracle_theta``: an RMA teacher read with the true θ (:mod:`epistrap.policy.oracle`)."""
+    ``oracle_theta``: an RMA teacher, whose runner reads the true θ (its id and key marked)."""
     from epistrap.paths import file_sha1, resolve_checkpoint
-    from epistrap.policy.runner import load_actor
+    from epistrap.policy.load import ORACLE_SUFFIX, load_policy
 
     path, agent_id = resolve_checkpoint(value)
-    actor, _, ckpt = load_actor(path, env.obs_shape[0], env.gym_id, oracle_theta=oracle_theta)
+    policy = load_policy(path, env.obs_shape[0], env.gym_id, oracle_theta=oracle_theta)
     key, source = file_sha1(path), str(path)
-    if oracle_theta:
-        from epistrap.policy.oracle import ORACLE_SUFFIX, OracleRunner
-
-        runner_cls, agent_id, key = OracleRunner, agent_id + ORACLE_SUFFIX, key + ORACLE_SUFFIX
-    agent = RunnerAgent.of_actor(actor, deterministic, runner_cls)
-    return LoadedAgent(agent, agent_id, key, source), actor, ckpt
+    if policy.reads_true_theta:
+        agent_id, key = agent_id + ORACLE_SUFFIX, key + ORACLE_SUFFIX
+    agent = RunnerAgent.of_policy(policy, deterministic)
+    return LoadedAgent(agent, agent_id, key, source), policy
