@@ -522,18 +522,50 @@ def _diff(code: dict, doc: dict) -> list[str]:
 
 def test_the_import_table_of_architecture_md_is_the_code():
     code, doc = code_imports(), doc_imports()
-    assert {"agents", "envs", "kappa", "analysis", "commands"} <= set(code)
+    assert {"policy", "rl", "envs", "kappa", "analysis", "commands"} <= set(code)
     problems = _diff(code, doc)
     assert not problems, "docs/architecture.md, 'Imports between subpackages':\n" + "\n".join(
         problems
     )
 
 
+def package_cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """A cycle of the subpackage graph (its path), or None: the allowed direction is the
+    table's, which must be a partial order (a package never imports one that imports it)."""
+    state: dict[str, int] = {}
+
+    def visit(m, path):
+        state[m] = 1
+        for t in sorted(graph.get(m, ())):
+            if state.get(t) == 1:
+                return [*path[path.index(t) :], t] if t in path else [m, t]
+            if t not in state and (found := visit(t, [*path, t])):
+                return found
+        state[m] = 2
+        return None
+
+    for m in sorted(graph):
+        if m not in state and (found := visit(m, [m])):
+            return found
+    return None
+
+
+def test_no_subpackage_imports_one_that_imports_it_back():
+    code = code_imports()
+    assert {"policy", "rl", "belief", "sweep", "commands"} <= set(code)
+    cycle = package_cycle(code)
+    assert cycle is None, " -> ".join(cycle)
+    assert "rl" not in code["policy"] and "policy" not in code["belief"]  # the direction itself
+    planted = {k: set(v) for k, v in code.items()}
+    planted["belief"].add("policy")  # belief -> policy -> belief
+    assert package_cycle(planted) is not None
+
+
 def test_the_import_comparison_fails_both_ways():
     code = code_imports()
     doc = {k: set(v) for k, v in code.items()}
-    doc["agents"].discard("kappa")
-    doc["analysis"].add("agents")
+    doc["rl"].discard("kappa")
+    doc["analysis"].add("policy")
     del doc["utils"]
     problems = _diff(code, doc)
     assert len(problems) == 3 and "utils" in problems[-1]

@@ -20,7 +20,7 @@ from hydra.types import RunMode
 from omegaconf import open_dict
 
 from epistrap import sweep
-from epistrap.commands import evaluate as commands
+from epistrap.sweep import task as commands
 from epistrap.config import register_configs
 from epistrap.envs import describe_half
 from epistrap.paths import conf_dir

@@ -101,6 +101,8 @@ def compare(a: Path, b: Path) -> int:
             bad += 1
         elif filecmp.cmp(fa, fb, shallow=False):
             print(f"same    {rel}")
+        elif TIMING.search(rel.stem):  # a logger's file of one timing scalar
+            print(f"same    {rel} (a timing column, left out)")
         elif cols := _differing_columns(fa, fb):
             print(f"DIFFERS {rel}: {', '.join(cols[:8])}")
             bad += 1

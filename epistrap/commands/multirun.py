@@ -9,7 +9,7 @@ import textwrap
 import time
 from pathlib import Path
 
-from epistrap.commands.evaluate import run_evaluate
+from epistrap.sweep.task import run_evaluate
 from epistrap.hydra_app import run_hydra
 
 MULTIRUN_HELP = textwrap.dedent(

@@ -130,7 +130,7 @@ class MaxInfoPPOTrainer(PPOTrainer):
         super().__init__(cfg, run_dir)
         m, n = self.a.maxinfo, int(self.a.num_envs)
         act_dim = int(self.action_spec.shape[-1])
-        self.env_obs_dim = self.obs_dim - (act_dim if self.a.get("prev_action", False) else 0)
+        self.env_obs_dim = int(self.input_spec()["env_obs_dim"])  # κ reads the env's own obs
         self.tau_low, self.tau_high = resolve_thresholds(cfg.regime, cfg.env)
         self.kappa = TrainKappa(
             training_kappa_config(cfg), self.env_obs_dim, act_dim, n, int(m.kappa_refit_every)

@@ -9,7 +9,7 @@ workers finish together: :func:`chunks`), and each chunk goes to a long-lived wo
 loky pool: the imports are paid once per worker). A worker passes each job of its chunk through
 Hydra's ``run_job`` as usual — the same job dir, ``.hydra/`` files, skip-if-complete and per-job
 lock — but the evaluate task only *collects* it
-(:func:`epistrap.commands.evaluate.deferred_jobs`); the chunk is then evaluated by
+(:func:`epistrap.sweep.task.deferred_jobs`); the chunk is then evaluated by
 :func:`epistrap.evaluate_batch.evaluate_batch` (jobs of one checkpoint stepped in lockstep: one
 policy call per step, one κ and regime call for those that share a pre-trained estimator;
 episodes several jobs simulate alike, such as C1 in every job of one seed, simulated once:
@@ -144,7 +144,7 @@ def run_chunk(jobs, hydra_context, config, task_function, singleton_state, fuse,
               share_rows=True) -> list:  # fmt: skip
     """In a worker: each job through ``run_job`` (the evaluate task collects it), then the
     collected ones evaluated together."""
-    from epistrap.commands.evaluate import deferred_jobs, run_pending
+    from epistrap.sweep.task import deferred_jobs, run_pending
 
     setup_globals()
     Singleton.set_state(singleton_state)
