@@ -20,10 +20,10 @@ from hydra.types import RunMode
 from omegaconf import open_dict
 
 from epistrap import sweep
-from epistrap.sweep import task as commands
 from epistrap.config import register_configs
 from epistrap.envs import describe_half
 from epistrap.paths import conf_dir
+from epistrap.sweep import task as commands
 from epistrap.utils import EpistrapError
 
 warnings.filterwarnings("ignore")

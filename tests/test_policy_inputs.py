@@ -147,4 +147,5 @@ def test_the_field_scan_sees_a_read_and_skips_prose(tmp_path):
     )
     (tmp_path / "b.py").write_text('# a.belief_teacher\nraise E("agent.prev_action=true")\n')
     (tmp_path / "c.py").write_text("y = a.prev_action\n")
-    assert [bool(READ.search(_code_of(tmp_path / f))) for f in ("a.py", "b.py", "c.py")] == [True, False, True]
+    found = [bool(READ.search(_code_of(tmp_path / f))) for f in ("a.py", "b.py", "c.py")]
+    assert found == [True, False, True]

@@ -9,8 +9,8 @@ import textwrap
 import time
 from pathlib import Path
 
-from epistrap.sweep.task import run_evaluate
 from epistrap.hydra_app import run_hydra
+from epistrap.sweep.task import run_evaluate
 
 MULTIRUN_HELP = textwrap.dedent(
     """\

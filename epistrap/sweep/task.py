@@ -11,7 +11,6 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-
 #: the jobs a ``hydra/launcher=batched`` worker collects instead of running (None: run them)
 _DEFERRED: list | None = None
 
