@@ -16,6 +16,9 @@ from epistrap.paths import conf_dir
 GROUPS = ["env", "stressor", "randomize", "kappa", "regime", "agent", "experiment"]
 TRAIN_PRESETS = (
     "walker2d_base",
+    "rma_student",
+    "widen_robust_single",
+    "raw_features",
     "learning_curve",
     "robust_single",
     "robust_joint",
@@ -236,3 +239,18 @@ def test_presets_inherit_and_compose_to_what_they_composed_to_before():
     assert joint.randomize.name == "grid_joint" and joint.resume == "belief_rma"
     adaptive = _compose("train", ["experiment=adaptive"])
     assert adaptive.agent.trainer == "maxinfo_ppo" and adaptive.agent.num_envs == 32
+    assert adaptive.agent.total_frames == 3_000_000 and adaptive.randomize.name == "single"
+    v1 = _compose("train", ["experiment=robust_joint_v1"])  # robust_single_v1 with randomize=joint
+    assert v1.randomize.name == "joint" and v1.agent.total_frames == 3_000_000
+    for name, parent_resume in (("belief_finetune", "robust_single"),
+                                ("belief_rma_teacher", "robust_single")):  # fmt: skip
+        c = _compose("train", [f"experiment={name}"])  # the widen_robust_single mixin
+        assert c.resume == parent_resume and c.agent.widen_inputs, name
+    for name, frames in (("belief_rma", 5_900_000), ("belief_rma_raw", 5_000_000),
+                         ("belief_rma_scratch", 5_000_000)):  # fmt: skip
+        c = _compose("train", [f"experiment={name}"])  # on rma_student
+        assert c.resume == "TEACHER_RUN/checkpoint.pt" and c.agent.total_frames == frames, name
+        assert c.agent.belief_input == "walker2d" and c.experiment.name == name
+        assert c.agent.norm_features == (name != "belief_rma_raw"), name
+    nominal = _compose("train", ["experiment=learning_curve"])  # walker2d_base's own parent
+    assert (nominal.agent.num_envs, nominal.seed, nominal.agent.total_frames) == (32, 1, 1_000_000)

@@ -4,8 +4,7 @@
 # (randomize=single, 3M frames, 32 envs x 64 steps, seed 0: benchmarks/results/memories/lstm_robust_single).
 # Without the warm-up (OmniSafe's behaviour) the agent learned to stand: benchmarks/results/adaptive/no_warmup.
 defaults:
-  - walker2d_base
-  - /randomize: single
+  - robust_single_v1
   - override /agent: maxinfo_ppo
   - override /regime: adaptive
   - _self_
@@ -14,6 +13,5 @@ experiment:
 agent:
   maxinfo:
     constraint_warmup_frames: 500000   # lambda held at lambda_init for the first 0.5M frames (README)
-  total_frames: 3000000
   num_envs: 32
   rollout_len: 64

@@ -8,10 +8,9 @@
 #   epistrap train experiment=belief_finetune
 defaults:
   - belief_agent
+  - widen_robust_single
   - _self_
 experiment:
   name: belief_finetune
-resume: robust_single
 agent:
   total_frames: 5400000
-  widen_inputs: true

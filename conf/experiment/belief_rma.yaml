@@ -5,10 +5,9 @@
 # checkpoints kept for `epistrap ship ... --select`.
 #   epistrap train experiment=belief_rma resume=RUN_OF_THE_TEACHER/checkpoint.pt
 defaults:
-  - belief_agent
+  - rma_student
   - _self_
 experiment:
   name: belief_rma
-resume: TEACHER_RUN/checkpoint.pt  # replace: the belief_rma_teacher run this continues
 agent:
   total_frames: 5900000

@@ -5,11 +5,8 @@
 # resume that changes it is refused), 1M frames more; checkpoints kept for `epistrap ship`.
 #   epistrap train experiment=belief_rma_raw resume=RUN_OF_THE_TEACHER/checkpoint.pt
 defaults:
-  - belief_agent
+  - rma_student
+  - raw_features
   - _self_
 experiment:
   name: belief_rma_raw
-resume: TEACHER_RUN/checkpoint.pt  # replace: the belief_rma_teacher_raw run this continues
-agent:
-  total_frames: 5000000
-  norm_features: false

@@ -5,10 +5,7 @@
 # checkpoints kept for `epistrap ship ... --select`.
 #   epistrap train experiment=belief_rma_scratch resume=RUN_OF_THE_TEACHER/checkpoint.pt
 defaults:
-  - belief_agent
+  - rma_student
   - _self_
 experiment:
   name: belief_rma_scratch
-resume: TEACHER_RUN/checkpoint.pt  # replace: the belief_rma_teacher_scratch run this continues
-agent:
-  total_frames: 5000000

@@ -8,10 +8,9 @@
 #   epistrap train experiment=belief_rma_teacher
 defaults:
   - belief_rma_teacher_scratch
+  - widen_robust_single
   - _self_
 experiment:
   name: belief_rma_teacher
-resume: robust_single
 agent:
   total_frames: 4900000
-  widen_inputs: true

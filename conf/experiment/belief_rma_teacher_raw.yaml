@@ -12,8 +12,7 @@
 #   epistrap train experiment=belief_rma_teacher_raw
 defaults:
   - belief_rma_teacher_scratch
+  - raw_features
   - _self_
 experiment:
   name: belief_rma_teacher_raw
-agent:
-  norm_features: false
