@@ -519,10 +519,8 @@ def test_action_roughness_is_the_mean_squared_step_change_of_the_sent_actions(
     checkpoint, tmp_path, monkeypatch, amplitude
 ):
     """A policy that alternates +a, −a on every dim changes by 2a per step: roughness (2a)²."""
-    import epistrap.evaluate as ev
-
     class Alternating:
-        def __init__(self, actor, n, **kw):
+        def __init__(self, actor, n, *args, **kw):
             self.n, self.t, self.state = n, 0, {}
 
         def reset(self, envs=None):
@@ -532,10 +530,10 @@ def test_action_roughness_is_the_mean_squared_step_change_of_the_sent_actions(
             self.t += 1
             return np.full((self.n, 6), amplitude * (-1) ** self.t)
 
-    import epistrap.evaluation.driver as driver
+    import epistrap.policy.load as load
 
-    monkeypatch.setattr(ev, "PolicyRunner", Alternating)  # κ pre-training's rollouts
-    monkeypatch.setattr(driver, "PolicyRunner", Alternating)  # the evaluation itself
+    # every runner of a loaded checkpoint (κ pre-training's rollouts and the evaluation itself)
+    monkeypatch.setattr(load, "PolicyRunner", Alternating)
     cfg = _compose(
         "evaluate",
         [f"checkpoint={checkpoint}", "+stressor=combined", "stressor.onset=20", *TINY_EVAL],
