@@ -24,7 +24,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from epistrap.analysis.report import md_table
+from epistrap.api import md_table
 
 matplotlib.use("Agg")  # no display; pyplot switches to it
 

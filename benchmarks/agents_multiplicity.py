@@ -19,7 +19,7 @@ from pathlib import Path
 import pandas as pd
 from statsmodels.stats.multitest import multipletests
 
-from epistrap.analysis.report import md_table
+from epistrap.api import md_table
 
 
 def table(effects: pd.DataFrame) -> pd.DataFrame:

@@ -14,9 +14,8 @@ from pathlib import Path
 from hydra import compose, initialize_config_dir
 
 import epistrap
-from epistrap.config import register_configs
-from epistrap.evaluate import evaluate
-from epistrap.paths import conf_dir
+from epistrap.api import conf_dir, register_configs
+from epistrap.api import evaluate_config as evaluate
 
 warnings.filterwarnings("ignore")
 register_configs()

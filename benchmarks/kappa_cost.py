@@ -34,10 +34,13 @@ def main() -> None:
     args = ap.parse_args()
     warnings.filterwarnings("ignore")
     torch.set_num_threads(1)
-    from epistrap.compose import compose_config
-    from epistrap.evaluate import pretrain_kappa, run_conditions
-    from epistrap.paths import reference_checkpoint
-    from epistrap.policy.load import load_policy
+    from epistrap.api import (
+        compose_config,
+        load_policy,
+        pretrain_kappa,
+        reference_checkpoint,
+        run_conditions,
+    )
 
     over = ["+stressor=combined", f"episodes={args.episodes}", "progress=false"]
     cfg = compose_config("evaluate", over)

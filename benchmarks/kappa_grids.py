@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from epistrap.analysis.report import md_table
+from epistrap.api import md_table
 
 GRIDS = {"paper": [], "mild": ["sweep=mild"]}
 

@@ -21,9 +21,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from epistrap.analysis.collect import collect_sweep
-from epistrap.analysis.report import md_table
-from epistrap.analysis.validity import auroc, detection_delay
+from epistrap.api import auroc, collect_sweep, detection_delay, md_table
 
 
 def _post(trace: pd.DataFrame, meta: pd.DataFrame) -> pd.DataFrame:

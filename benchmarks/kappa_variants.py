@@ -27,8 +27,7 @@ import pandas as pd
 from kappa_grids import overrides  # beside this script: SIGMA[+STANDARDISE][@FLOOR] -> overrides
 from machine_info import machine
 
-from epistrap.analysis.report import md_table
-from epistrap.compose import compose_config
+from epistrap.api import compose_config, md_table
 
 CONFIGS = {
     "combined (mask 1 + delay 1)": [],
@@ -39,7 +38,7 @@ CONFIGS = {
 
 
 def run(overrides: list, episodes: int) -> list:
-    from epistrap.evaluate import evaluate
+    from epistrap.api import evaluate_config as evaluate
 
     cfg = compose_config(
         "evaluate",

@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 import torch
 
-from epistrap.analysis.report import md_table
+from epistrap.api import md_table
 
 matplotlib.use("Agg")  # no display; pyplot switches to it
 

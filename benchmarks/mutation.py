@@ -27,7 +27,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from epistrap.analysis.report import md_table
+from epistrap.api import md_table
 
 ROOT = Path(__file__).resolve().parents[1]
 #: triaged survivors kept on purpose: {module: {"-old | +new": one-line reason}}

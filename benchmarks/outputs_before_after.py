@@ -44,9 +44,8 @@ RUNS = {
 def write(out: Path) -> None:
     from hydra import compose, initialize_config_dir
 
-    from epistrap.config import register_configs
-    from epistrap.evaluate import evaluate
-    from epistrap.paths import conf_dir
+    from epistrap.api import conf_dir, register_configs
+    from epistrap.api import evaluate_config as evaluate
 
     register_configs()
     for name, overrides in RUNS.items():

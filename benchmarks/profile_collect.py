@@ -25,8 +25,7 @@ from pathlib import Path
 
 from throughput import gym_step_rate, machine  # beside this script
 
-from epistrap.analysis.report import md_table
-from epistrap.compose import compose_config
+from epistrap.api import compose_config, md_table
 
 #: what the time outside the simulator, the vector env and the policy is, per collector
 REST = {
@@ -63,9 +62,7 @@ def collect(batches: int, checkpoint: str | None, kind: str = "sync") -> dict:
     import torch
     from gymnasium.envs.mujoco.walker2d_v5 import Walker2dEnv
 
-    from epistrap.rl.fused import FusedPolicy
-    from epistrap.rl.lean_collector import LeanRollout
-    from epistrap.train import make_trainer
+    from epistrap.api import FusedPolicy, LeanRollout, make_trainer
 
     torch.set_num_threads(1)
     cfg = compose_config(
@@ -73,8 +70,7 @@ def collect(batches: int, checkpoint: str | None, kind: str = "sync") -> dict:
     )
     trainer = make_trainer(cfg, Path(tempfile.mkdtemp()))
     if checkpoint:
-        from epistrap.paths import resolve_checkpoint
-        from epistrap.policy.checkpoint import load_checkpoint
+        from epistrap.api import load_checkpoint, resolve_checkpoint
 
         trainer.agent.actor.load_state_dict(
             load_checkpoint(resolve_checkpoint(checkpoint)[0])["actor"]

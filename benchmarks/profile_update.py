@@ -17,7 +17,7 @@ from pathlib import Path
 
 from throughput import machine  # beside this script
 
-from epistrap.compose import compose_config
+from epistrap.api import compose_config
 
 
 def collected_batch(trainer):
@@ -38,7 +38,7 @@ def main(argv=None) -> None:
     args = ap.parse_args(argv)
     from pyinstrument import Profiler
 
-    from epistrap.rl.trainer import PPOTrainer
+    from epistrap.api import PPOTrainer
 
     trainers = {
         impl: PPOTrainer(

@@ -27,8 +27,7 @@ from pathlib import Path
 
 from throughput import machine, train_rate  # beside this script
 
-from epistrap.analysis.report import md_table
-from epistrap.compose import compose_config
+from epistrap.api import compose_config, md_table
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -54,7 +53,7 @@ def sweep_wall(overrides: list, cache: Path) -> dict:
 
 
 def evaluate_cost(overrides: list) -> dict:
-    from epistrap.evaluate import evaluate
+    from epistrap.api import evaluate_config as evaluate
 
     cfg = compose_config(
         "evaluate", ["+stressor=combined", "progress=false", "kappa_cache=none", *overrides]
@@ -79,7 +78,7 @@ def param_count(agent: str) -> int:
     import torch
     from torchrl.data import Bounded
 
-    from epistrap.policy.networks import build_agent
+    from epistrap.api import build_agent
 
     cfg = compose_config("train", [f"agent={agent}"])
     spec = Bounded(-torch.ones(6), torch.ones(6), shape=(6,))

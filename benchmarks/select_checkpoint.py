@@ -29,14 +29,13 @@ warnings.filterwarnings("ignore")
 
 def score_checkpoint(path: Path, seed: int, episodes: int) -> dict:
     """:func:`epistrap.ship.score_checkpoint` (``epistrap ship --select`` uses it too)."""
-    from epistrap.ship import score_checkpoint as score
+    from epistrap.api import score_checkpoint as score
 
     return score(path, seed, episodes)
 
 
 def main(argv=None) -> int:
-    from epistrap.ship import score_candidates
-    from epistrap.utils import EpistrapError, atomic_write_csv
+    from epistrap.api import EpistrapError, atomic_write_csv, score_candidates
 
     ap = argparse.ArgumentParser(
         description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from machine_info import gym_step_rate, machine  # noqa: F401  (machine: re-exported)
 
-from epistrap.analysis.report import md_table
+from epistrap.api import md_table
 
 warnings.filterwarnings("ignore")
 ROOT = Path(__file__).resolve().parents[1]
@@ -62,8 +62,8 @@ def median_round(rounds: list) -> dict:
 
 
 def evaluate_rate(kappa: str, episodes: int) -> dict:
-    from epistrap.compose import compose_config
-    from epistrap.evaluate import evaluate
+    from epistrap.api import compose_config
+    from epistrap.api import evaluate_config as evaluate
 
     cfg = compose_config(
         "evaluate",
@@ -94,8 +94,8 @@ def evaluate_rate(kappa: str, episodes: int) -> dict:
 def train_rate(collector: str, batches: int, warmup: int, extra: list) -> dict:
     import pandas as pd
 
-    from epistrap.compose import compose_config
-    from epistrap.train import train
+    from epistrap.api import compose_config
+    from epistrap.api import train_config as train
 
     fpb = 16 * 128
     cfg = compose_config(

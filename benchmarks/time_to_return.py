@@ -46,7 +46,7 @@ def episodes_mean(act, make_env) -> float:
 
 class EpistrapPolicy:
     def __init__(self, path: Path):
-        from epistrap.policy.load import load_policy
+        from epistrap.api import load_policy
 
         self.runner = load_policy(path, obs_dim=17).runner(n_envs=1)
 

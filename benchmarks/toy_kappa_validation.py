@@ -24,12 +24,16 @@ import pandas as pd
 import torch
 from scipy.stats import spearmanr
 
-from epistrap.analysis.report import md_table
-from epistrap.config import KappaConfig
-from epistrap.envs.toy_belief import truth_nll
-from epistrap.envs.toy_robot import ToyRobotEnv
-from epistrap.kappa import KappaEstimator, entropies
-from epistrap.utils import atomic_write_csv, atomic_write_text
+from epistrap.api import (
+    KappaConfig,
+    KappaEstimator,
+    ToyRobotEnv,
+    atomic_write_csv,
+    atomic_write_text,
+    entropies,
+    md_table,
+    truth_nll,
+)
 
 #: open-loop square-ish wave of commanded velocities (cells/step), period 20, net displacement 0
 PATTERN = [1] * 5 + [2] * 5 + [-1] * 5 + [-2] * 5

@@ -31,8 +31,7 @@ from machine_info import gym_step_rate, machine
 from profile_update import collected_batch  # beside this script
 from torch import nn
 
-from epistrap.analysis.report import md_table
-from epistrap.compose import compose_config
+from epistrap.api import compose_config, md_table
 
 
 def best_of(fns: dict, repeats: int) -> dict[str, float]:
@@ -77,7 +76,7 @@ def arithmetic_only(tr, batch):
 
 
 def update_rows(repeats: int, gym_rate: float) -> list[list[str]]:
-    from epistrap.rl.trainer import PPOTrainer
+    from epistrap.api import PPOTrainer
 
     cfg = compose_config("train", ["progress=false", "agent.checkpoint_interval=0"])
     tr = PPOTrainer(cfg, Path(tempfile.mkdtemp()))

@@ -13,6 +13,17 @@ Hydra overrides as a list) and runs :func:`epistrap.evaluate.evaluate_frames`; :
 runs :func:`epistrap.analysis.run_analyze` and reads its outputs back with
 :func:`~epistrap.analysis.load_analysis` / :func:`~epistrap.analysis.figure_paths`. Also
 exported as ``epistrap.evaluate_agent`` and ``epistrap.analyze_sweep``.
+
+For scripts (the benchmarks are its users, issue #39) the module also names the library's
+building blocks in one place, :data:`SCRIPTING`, each imported on first use (``import
+epistrap`` stays free of torch and MuJoCo): composing and running a config
+(``compose_config``, ``evaluate_config``, ``train_config``, ``make_trainer``), loading a policy
+(``load_policy``, ``load_checkpoint``, ``resolve_checkpoint``), the analysis' readers and tables
+(``collect_sweep``, ``md_table``, ``bootstrap_mean_ci``, ``auroc`` …), the belief's and κ's
+pieces, checkpoint selection (``score_checkpoint`` …) and, for profiling, the trainer's parts.
+
+    from epistrap.api import compose_config, evaluate_config
+    evaluate_config(compose_config("evaluate", ["+stressor=combined"]), "outputs/run")
 """
 
 from __future__ import annotations
@@ -156,3 +167,77 @@ def analyze(
 
     out = Path(run_analyze(sweep_dir, out_dir, n_boot=n_boot, seed=seed, k=k))
     return Analysis(out, load_analysis(out), figure_paths(out))
+
+
+#: the scripting surface: name -> (module, attribute), imported on first use
+SCRIPTING: dict[str, tuple[str, str]] = {
+    # configs and runs
+    "compose_config": ("epistrap.compose", "compose_config"),
+    "register_configs": ("epistrap.config", "register_configs"),
+    "KappaConfig": ("epistrap.config", "KappaConfig"),
+    "conf_dir": ("epistrap.paths", "conf_dir"),
+    "evaluate_config": ("epistrap.evaluate", "evaluate"),
+    "run_conditions": ("epistrap.evaluate", "run_conditions"),
+    "pretrain_kappa": ("epistrap.evaluate", "pretrain_kappa"),
+    "train_config": ("epistrap.train", "train"),
+    "make_trainer": ("epistrap.train", "make_trainer"),
+    "make_env": ("epistrap.envs", "make_env"),
+    "EnvBatch": ("epistrap.evaluation.envbatch", "EnvBatch"),
+    "ToyRobotEnv": ("epistrap.envs.toy_robot", "ToyRobotEnv"),
+    "truth_nll": ("epistrap.envs.toy_belief", "truth_nll"),
+    # policies and checkpoints
+    "load_policy": ("epistrap.policy.load", "load_policy"),
+    "load_checkpoint": ("epistrap.policy.checkpoint", "load_checkpoint"),
+    "build_agent": ("epistrap.policy.networks", "build_agent"),
+    "resolve_checkpoint": ("epistrap.paths", "resolve_checkpoint"),
+    "reference_checkpoint": ("epistrap.paths", "reference_checkpoint"),
+    "score_checkpoint": ("epistrap.ship", "score_checkpoint"),
+    "score_candidates": ("epistrap.ship", "score_candidates"),
+    "find_candidates": ("epistrap.ship", "find_candidates"),
+    "choose": ("epistrap.ship", "choose"),
+    "write_average": ("epistrap.ship", "write_average"),
+    # training internals, for profiling
+    "PPOTrainer": ("epistrap.rl.trainer", "PPOTrainer"),
+    "FusedPolicy": ("epistrap.rl.fused", "FusedPolicy"),
+    "LeanRollout": ("epistrap.rl.lean_collector", "LeanRollout"),
+    # κ and the belief
+    "KappaEstimator": ("epistrap.kappa", "KappaEstimator"),
+    "entropies": ("epistrap.kappa", "entropies"),
+    "Belief": ("epistrap.belief", "Belief"),
+    "credible_coverage": ("epistrap.belief", "credible_coverage"),
+    "theta_mean": ("epistrap.belief", "theta_mean"),
+    "time_to_identify": ("epistrap.belief", "time_to_identify"),
+    "kind_index": ("epistrap.belief.targets", "kind_index"),
+    "observation_targets": ("epistrap.belief.targets", "observation_targets"),
+    "theta_vector": ("epistrap.belief.targets", "theta_vector"),
+    "TeacherFeatures": ("epistrap.belief.teacher", "TeacherFeatures"),
+    "theta_predictive": ("epistrap.belief.predictive", ""),  # the module (fit, nll, save …)
+    # reading results
+    "collect_sweep": ("epistrap.analysis.collect", "collect_sweep"),
+    "md_table": ("epistrap.analysis.report_format", "md_table"),
+    "bootstrap_mean_ci": ("epistrap.analysis.stats", "bootstrap_mean_ci"),
+    "auroc": ("epistrap.analysis.validity", "auroc"),
+    "detection_delay": ("epistrap.analysis.validity", "detection_delay"),
+    "probe_did": ("epistrap.analysis.leaderboard", "probe_did"),
+    # files and errors
+    "EpistrapError": ("epistrap.utils", "EpistrapError"),
+    "atomic_write_csv": ("epistrap.utils", "atomic_write_csv"),
+    "atomic_write_text": ("epistrap.utils", "atomic_write_text"),
+}
+
+
+def __getattr__(name: str):
+    """A :data:`SCRIPTING` name, imported on first use (PEP 562)."""
+    if name not in SCRIPTING:
+        raise AttributeError(f"module 'epistrap.api' has no attribute {name!r}")
+    import importlib
+
+    module, attr = SCRIPTING[name]
+    value = importlib.import_module(module)
+    value = getattr(value, attr) if attr else value
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(SCRIPTING))

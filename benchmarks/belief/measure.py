@@ -36,9 +36,14 @@ import numpy as np
 import pandas as pd
 import torch
 
-from epistrap.belief import Belief, credible_coverage, theta_mean, time_to_identify
-from epistrap.belief.targets import theta_vector
-from epistrap.compose import compose_config
+from epistrap.api import (
+    Belief,
+    compose_config,
+    credible_coverage,
+    theta_mean,
+    theta_vector,
+    time_to_identify,
+)
 
 ONSET = 50
 DYNAMICS = [
@@ -70,7 +75,7 @@ def stressor(dyn: str, obs: str | None):
 
 def build(dynamics, observations, episodes):
     """Envs of every configuration x episode, with their labels."""
-    from epistrap.envs import make_env
+    from epistrap.api import make_env
 
     envs, labels = [], []
     for dyn in dynamics:
@@ -87,7 +92,7 @@ def build(dynamics, observations, episodes):
 def step_rows(belief: Belief, post, privileged: list, first: bool) -> dict[str, np.ndarray]:
     """What one step contributes per env: predicted / true kind, E_q[θ] and θ, 90 % coverage,
     observation kind and hidden dims right."""
-    from epistrap.belief.targets import kind_index, observation_targets
+    from epistrap.api import kind_index, observation_targets
 
     spec = belief.spec
     theta = np.stack([theta_vector({} if first else p.get("theta", {}), spec) for p in privileged])
@@ -107,8 +112,7 @@ def step_rows(belief: Belief, post, privileged: list, first: bool) -> dict[str, 
 def rollout(agent: str, belief: Belief, envs, seeds, max_t: int = 1000):
     """Lockstep greedy episodes; per step the rows of :func:`step_rows` and which envs had a
     row (``valid [T, N]``), and each env's return and length."""
-    from epistrap.paths import resolve_checkpoint
-    from epistrap.policy.load import load_policy
+    from epistrap.api import load_policy, resolve_checkpoint
 
     n, spec = len(envs), belief.spec
     runner = load_policy(resolve_checkpoint(agent)[0], spec.obs_dim).runner(n)

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from epistrap.belief.predictive import HISTORY, fit, nll, save, theta_features, transitions
+from epistrap.api import theta_predictive as predictive
 
 
 def main() -> None:
@@ -34,24 +34,26 @@ def main() -> None:
     data = dict(np.load(a.data))
     spec = json.loads(str(data["spec_json"]))
     t0 = time.time()
-    model, val = fit(data, int(spec["max_delay"]), epochs=a.epochs)
+    model, val = predictive.fit(data, int(spec["max_delay"]), epochs=a.epochs)
     wall = time.time() - t0
-    x, y = transitions(data, int(spec["max_delay"]))
+    x, y = predictive.transitions(data, int(spec["max_delay"]))
     n_val = max(1, len(x) // 10)
     x, y = x[-n_val:], y[-n_val:]
-    k0 = model.obs_dim + HISTORY * model.act_dim
-    nominal = theta_features(np.array([[0.0, 1.0, 1.0, 1.0]]), int(spec["max_delay"]))
+    k0 = model.obs_dim + predictive.HISTORY * model.act_dim
+    nominal = predictive.theta_features(np.array([[0.0, 1.0, 1.0, 1.0]]), int(spec["max_delay"]))
     shifted = ~np.all(np.isclose(x[:, k0:], nominal), axis=1)
     x_nom = x.copy()
     x_nom[:, k0:] = nominal
     with torch.no_grad():
         rows = {
-            "true θ": float(nll(model, torch.as_tensor(x[shifted]), torch.as_tensor(y[shifted]))),
+            "true θ": float(
+                predictive.nll(model, torch.as_tensor(x[shifted]), torch.as_tensor(y[shifted]))
+            ),
             "θ := nominal": float(
-                nll(model, torch.as_tensor(x_nom[shifted]), torch.as_tensor(y[shifted]))
+                predictive.nll(model, torch.as_tensor(x_nom[shifted]), torch.as_tensor(y[shifted]))
             ),
         }
-    save(model, a.out, {"spec": spec, "val_nll": val, "data": str(a.data)})
+    predictive.save(model, a.out, {"spec": spec, "val_nll": val, "data": str(a.data)})
     cmd = (
         f"python benchmarks/belief/theta_model.py --data {a.data} --out {a.out} --report {a.report}"
     )

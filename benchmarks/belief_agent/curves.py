@@ -19,7 +19,7 @@ from pathlib import Path
 import matplotlib
 import pandas as pd
 
-from epistrap.analysis.report_format import md_table
+from epistrap.api import md_table
 
 matplotlib.use("Agg")  # no display
 RETURN = "episode_return_mean"  # the default column, shown as whole numbers

@@ -17,10 +17,7 @@ import argparse
 import numpy as np
 import torch
 
-from epistrap.belief.teacher import TeacherFeatures
-from epistrap.compose import compose_config
-from epistrap.evaluation.envbatch import EnvBatch
-from epistrap.policy.checkpoint import load_checkpoint
+from epistrap.api import EnvBatch, TeacherFeatures, compose_config, load_checkpoint
 
 DEFAULT = ["mask3:mass1_5", "mask1:gear0_6", "noise0_1:friction0_5"]
 

@@ -15,9 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from epistrap.analysis.collect import collect_sweep
-from epistrap.analysis.report_format import md_table
-from epistrap.analysis.stats import bootstrap_mean_ci
+from epistrap.api import bootstrap_mean_ci, collect_sweep, md_table
 
 
 def table(episodes: pd.DataFrame) -> pd.DataFrame:

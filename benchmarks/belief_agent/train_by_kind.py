@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from epistrap.analysis.report_format import md_table
+from epistrap.api import md_table
 
 
 def episodes(run: Path) -> pd.DataFrame:

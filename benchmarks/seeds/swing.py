@@ -19,8 +19,14 @@ from pathlib import Path
 
 import pandas as pd
 
-from epistrap.analysis.report import md_table
-from epistrap.ship import choose, find_candidates, score_candidates, score_checkpoint, write_average
+from epistrap.api import (
+    choose,
+    find_candidates,
+    md_table,
+    score_candidates,
+    score_checkpoint,
+    write_average,
+)
 
 REPORT_SEED = 0
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from epistrap.analysis.report_format import md_table
+from epistrap.api import md_table
 
 
 def rank_pairs(metrics: pd.DataFrame) -> pd.DataFrame:

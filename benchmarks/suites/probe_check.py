@@ -14,8 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 import epistrap.api as ea
-from epistrap.analysis.leaderboard import probe_did
-from epistrap.analysis.report_format import md_table
+from epistrap.api import md_table, probe_did
 
 RUNS = {
     "ensemble": {

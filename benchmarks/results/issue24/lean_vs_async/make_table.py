@@ -11,7 +11,7 @@ from pathlib import Path
 import pandas as pd
 from scipy import stats
 
-from epistrap.analysis.report import md_table
+from epistrap.api import md_table
 
 HERE = Path(__file__).parent
 #: the windows of mean training return (frames): early, and the continuation to 1.5M
