@@ -71,7 +71,7 @@ class AgentConfig:
     """PPO hyper-parameters (CleanRL-style names; TorchRL 0.14 ClipPPOLoss/GAE underneath)."""
 
     name: str = "lstm_ppo"
-    #: trainer class by registered name (epistrap.rl.trainer.TRAINERS); variants register theirs
+    #: trainer class by registered name (epistrap.rl.registry.TRAINERS); variants register theirs
     trainer: str = "ppo"
     #: recurrent policy and critic, or plain MLPs
     recurrent: bool = True

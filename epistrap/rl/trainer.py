@@ -32,13 +32,14 @@ from torchrl.modules import set_recurrent_mode
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
-from epistrap.envs import half_names
 from epistrap.policy.networks import Agent, build_agent, feature_width, set_torch_threads
 from epistrap.policy.normalizers import RunningReturnScaler
 from epistrap.rl.episodes import EpisodeRecorder
 from epistrap.rl.fused import FusedPolicy, FusedPPOLoss
 from epistrap.rl.lean_collector import LeanCollector
 from epistrap.rl.logging import library_chatter_to_file, make_logger
+from epistrap.rl.registry import TRAINERS, register_trainer, trainer_class
+from epistrap.rl.run_summary import run_summary
 from epistrap.rl.signals import StopSignals, TrainingInterrupted, worker_env
 from epistrap.rl.smoothness import minibatch_loc, temporal_smoothness
 from epistrap.rl.torchrl_env import (
@@ -51,29 +52,11 @@ from epistrap.rl.trainer_state import CheckpointMixin
 from epistrap.rl.validate import seed_everything, validate_agent
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
 from epistrap.utils.progress import progress_bar
-from epistrap.utils.versions import package_versions
-
-TRAINERS: dict[str, type] = {}
 
 #: ClipPPOLoss outputs averaged over minibatches into each train_log row
+__all__ = ["LOSS_METRICS", "PPOTrainer", "TRAINERS", "register_trainer", "trainer_class"]
+
 LOSS_METRICS = ("loss_objective", "loss_critic", "kl_approx", "clip_fraction", "explained_variance")
-
-
-def register_trainer(name: str):
-    """Class decorator: ``agent.trainer=name`` selects this trainer."""
-
-    def deco(cls):
-        TRAINERS[name] = cls
-        return cls
-
-    return deco
-
-
-def trainer_class(agent_cfg: Any) -> type:
-    name = agent_cfg.get("trainer") or "ppo"
-    if name not in TRAINERS:
-        raise EpistrapError(f"agent.trainer={name!r}: expected one of {', '.join(TRAINERS)}")
-    return TRAINERS[name]
 
 
 @register_trainer("ppo")
@@ -417,33 +400,4 @@ class PPOTrainer(CheckpointMixin):
         self.episodes.write(self.run_dir)
 
     def summary(self, wall: float, start_frames: int) -> dict:
-        cfg, last = self.cfg, [r for r in self.log_rows[-10:] if r["episodes"] > 0]
-        obs_name, dyn_name = half_names(cfg.stressor, cfg.env)
-        return {
-            "status": "ok",
-            "env": cfg.env.name,
-            "gym_id": cfg.env.gym_id,
-            "agent": self.a.name,
-            "trainer": self.a.get("trainer") or "ppo",
-            "stressor": cfg.stressor.name if cfg.stressor is not None else None,
-            "randomize": cfg.randomize.name if cfg.get("randomize") is not None else None,
-            "condition": (
-                cfg.stressor.condition
-                if cfg.stressor is not None
-                else "randomized"
-                if cfg.get("randomize") is not None
-                else "C1"
-            ),
-            "observation_stressor": obs_name,
-            "dynamics_stressor": dyn_name,
-            "seed": self.seed,
-            "frames": self.frames,
-            "wall_s_this_run": wall,
-            "fps_this_run": (self.frames - start_frames) / max(wall, 1e-9),
-            "final_return_mean_last10": float(np.mean([r["episode_return_mean"] for r in last]))
-            if last
-            else None,
-            "checkpoint": str(self.run_dir / "checkpoint.pt"),
-            "resumed_from": str(cfg.resume) if cfg.resume else None,
-            "versions": package_versions(),
-        }
+        return run_summary(self, wall, start_frames)
