@@ -35,8 +35,11 @@ def _import_from(node: ast.ImportFrom, allowed: set[str]) -> list[str]:
 def _edits_sys_path(node: ast.Attribute) -> bool:
     """``sys.path.insert`` / ``sys.path.append`` / ``sys.path.extend`` …"""
     inner = node.value
-    return (isinstance(inner, ast.Attribute) and isinstance(inner.value, ast.Name)
-            and (inner.value.id, inner.attr) == ("sys", "path"))
+    return (
+        isinstance(inner, ast.Attribute)
+        and isinstance(inner.value, ast.Name)
+        and (inner.value.id, inner.attr) == ("sys", "path")
+    )
 
 
 def _alias_use(node: ast.Attribute, aliases: dict[str, str], allowed: set[str]) -> str | None:
@@ -75,8 +78,9 @@ def surface_problems(source: str, name: str = "<script>") -> list[str]:
 def test_every_benchmark_imports_the_library_only_through_epistrap_api():
     scripts = sorted((ROOT / "benchmarks").rglob("*.py"))
     assert len(scripts) > 20
-    problems = [p for s in scripts
-                for p in surface_problems(s.read_text(), str(s.relative_to(ROOT)))]
+    problems = [
+        p for s in scripts for p in surface_problems(s.read_text(), str(s.relative_to(ROOT)))
+    ]
     assert problems == []
 
 

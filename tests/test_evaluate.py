@@ -519,6 +519,7 @@ def test_action_roughness_is_the_mean_squared_step_change_of_the_sent_actions(
     checkpoint, tmp_path, monkeypatch, amplitude
 ):
     """A policy that alternates +a, −a on every dim changes by 2a per step: roughness (2a)²."""
+
     class Alternating:
         def __init__(self, actor, n, *args, **kw):
             self.n, self.t, self.state = n, 0, {}
