@@ -53,9 +53,9 @@ from epistrap.rl.validate import seed_everything, validate_agent
 from epistrap.utils import EpistrapError, atomic_write_csv, atomic_write_text
 from epistrap.utils.progress import progress_bar
 
-#: ClipPPOLoss outputs averaged over minibatches into each train_log row
 __all__ = ["LOSS_METRICS", "PPOTrainer", "TRAINERS", "register_trainer", "trainer_class"]
 
+#: ClipPPOLoss outputs averaged over minibatches into each train_log row
 LOSS_METRICS = ("loss_objective", "loss_critic", "kl_approx", "clip_fraction", "explained_variance")
 
 

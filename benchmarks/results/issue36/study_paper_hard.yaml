@@ -1,9 +1,9 @@
 # #36 design 4 on the paper grid: randomize=paper_hard (bash /work/runs/paper_hard.sh, the
-# command in README.md here) beside the shipped robust_single, one study, same machine.
+# command in README.md here); the shipped robust_single on the same grid and machine is
+# `epistrap study families`' sweep of it (the same jobs).
 #   epistrap study benchmarks/results/issue36/study_paper_hard.yaml
 name: issue36_paper_hard
 dir: /work/runs/study_paper_hard
-shipped: [robust_single]
 checkpoints:
   ppo_paper_hard@0: /work/runs/paper_hard_s0/checkpoint.pt
 sweeps:
