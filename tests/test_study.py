@@ -177,7 +177,8 @@ def test_two_studies_into_one_directory_do_each_job_once(tmp_path):
       "recipes.0.select='best': expected one of last, rule"),
      ({"name": "x", "launcher": "ray"}, "launcher='ray': expected one of local"),
      ({"name": "x", "shipped": ["nosuch"], "sweeps": [{"name": "g"}]},
-      "'nosuch' is not a shipped agent")],
+      "'nosuch' is not a shipped agent"),
+     ({"name": "x", "sweeps": [{"name": "g"}]}, "sweeps but no agents")],
 )  # fmt: skip
 def test_a_bad_study_file_is_a_one_line_error(tmp_path, body, message):
     path = tmp_path / "bad.yaml"
@@ -185,6 +186,14 @@ def test_a_bad_study_file_is_a_one_line_error(tmp_path, body, message):
     r = _cli(path, timeout=60)
     assert r.returncode == 2 and message in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+
+
+def test_a_study_of_checkpoints_alone_sweeps_each_by_its_label(tmp_path):
+    ckpt = tmp_path / "c.pt"
+    path = _study(tmp_path, recipes=[], checkpoints={"mine@0": str(ckpt), "other@1": str(ckpt)},
+                  sweeps=[{"name": "g", "overrides": SWEEP}])  # fmt: skip
+    jobs = expand(load_study(str(path)), tmp_path / "out")
+    assert [j.name for j in jobs] == ["g/mine@0", "g/other@1", "g"]
 
 
 def test_unknown_override_key_and_study_name_are_one_line_errors(tmp_path):

@@ -129,8 +129,8 @@ def _validate(s: StudyConfig, path: Path) -> None:
             bad(f"sweeps.{i}.name={w.name!r}: a name without '/'")
     if not s.sweeps and not s.recipes:
         bad("nothing to do: no recipes and no sweeps")
-    if s.sweeps and not (s.shipped or s.recipes or s.sources):
-        bad("sweeps but no agents (shipped, recipes or sources)")
+    if s.sweeps and not (s.shipped or s.recipes or s.sources or s.checkpoints):
+        bad("sweeps but no agents (shipped, recipes, sources or checkpoints)")
 
 
 def shipped_agents(refs: list[str]) -> list[str]:

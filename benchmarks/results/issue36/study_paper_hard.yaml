@@ -6,6 +6,7 @@ name: issue36_paper_hard
 dir: /work/runs/study_paper_hard
 checkpoints:
   ppo_paper_hard@0: /work/runs/paper_hard_s0/checkpoint.pt
+  ppo_paper_hard_8M@0: /work/runs/paper_hard_s0/checkpoints/frames_08003584.pt
 sweeps:
   - name: paper
     overrides: [sweep=paper]
