@@ -5,9 +5,9 @@
 name: issue36_paper_hard
 dir: /work/runs/study_paper_hard
 checkpoints:
-  # the run's checkpoints, kept here (the run dir is /work/runs/paper_hard_s0); run from the repo root
+  # the 12M checkpoint is kept here (run from the repo root); the 8M snapshot only in the run dir
   ppo_paper_hard@0: benchmarks/results/issue36/paper_hard/checkpoint.pt
-  ppo_paper_hard_8M@0: benchmarks/results/issue36/paper_hard/frames_08003584.pt
+  ppo_paper_hard_8M@0: /work/runs/paper_hard_s0/checkpoints/frames_08003584.pt
 sweeps:
   - name: paper
     overrides: [sweep=paper]
