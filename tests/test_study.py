@@ -273,17 +273,21 @@ def test_an_output_dir_that_cannot_be_created_is_one_line(tmp_path, argv, messag
 
 
 def test_progress_off_a_terminal_is_plain_lines_at_a_modest_rate(tmp_path):
-    """`epistrap train` writing to a file (not a terminal): no carriage returns, one line per
-    EPISTRAP_PROGRESS_S seconds with frames, rate and ETA, and a last line at the end."""
-    env = {**os.environ, "EPISTRAP_PROGRESS_S": "0.5"}
+    """`epistrap train` writing to a file (not a terminal): no carriage returns, at most one line
+    per EPISTRAP_PROGRESS_S seconds with frames, rate and ETA (not one per batch, however fast
+    or slow this machine is), and a last line at the end."""
+    env = {**os.environ, "EPISTRAP_PROGRESS_S": "1.0"}
+    t0 = time.perf_counter()
     with open(tmp_path / "log", "w") as log:
         subprocess.run([sys.executable, "-m", "epistrap.cli", "train", "agent.total_frames=4096",
-                        "agent.num_envs=4", "agent.rollout_len=64",
+                        "agent.num_envs=4", "agent.rollout_len=16", "agent.num_minibatches=2",
                         f"hydra.run.dir={tmp_path / 'run'}"], stdout=log, stderr=log, env=env,
                        check=True, timeout=300)  # fmt: skip
+    wall = time.perf_counter() - t0
     text = (tmp_path / "log").read_text()
     assert "\r" not in text
     lines = [ln for ln in text.splitlines() if " f/s" in ln]
     assert lines and lines[-1].startswith("4,096/4,096 f (100 %)")
     assert any("ETA" in ln for ln in lines[:-1]) or len(lines) == 1
-    assert len(lines) < 4096 // 256  # not one line per batch
+    assert len(lines) <= wall / 1.0 + 2  # the rate: one line a second at most, plus the last
+    assert len(lines) < 4096 // 64  # not one line per batch (64 batches of 64 frames)
