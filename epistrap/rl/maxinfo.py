@@ -41,12 +41,10 @@ import torch
 from omegaconf import DictConfig
 from tensordict import TensorDictBase
 from torch import nn
-from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value.functional import generalized_advantage_estimate
 
 from epistrap.policy.normalizers import RunningReturnScaler
 from epistrap.regime import resolve_thresholds, schedules, select_regime
-from epistrap.rl.fused import FusedPPOLoss
 from epistrap.rl.safety import (
     InfoGainModel,
     PIDLagrangian,
@@ -124,6 +122,7 @@ class MaxInfoPPOTrainer(PPOTrainer):
     """PPO-Lagrangian with a κ-weighted information-gain bonus (module doc)."""
 
     uses_risk_cost = True
+    normalize_advantage = False  # estimate_advantages standardises both before mixing them
 
     def __init__(self, cfg: DictConfig, run_dir):
         validate_maxinfo(cfg)
@@ -167,30 +166,6 @@ class MaxInfoPPOTrainer(PPOTrainer):
             width = c
         self.cost_critic = nn.Sequential(*layers, nn.Linear(width, 1))
         return agent
-
-    def make_loss(self) -> ClipPPOLoss:
-        a = self.a
-        return ClipPPOLoss(
-            self.agent.actor,
-            self.agent.critic,
-            clip_epsilon=a.clip_epsilon,
-            entropy_bonus=a.entropy_coeff > 0,
-            entropy_coeff=a.entropy_coeff,
-            critic_coeff=a.critic_coeff,
-            loss_critic_type="l2",
-            normalize_advantage=False,
-        )
-
-    def make_fused_loss(self):
-        if self.a.get("impl", "fused") != "fused" or self.agent.loc_net is None:
-            return None
-        return FusedPPOLoss(
-            self.agent,
-            self.a.clip_epsilon,
-            self.a.critic_coeff,
-            self.a.entropy_coeff,
-            normalize_advantage=False,
-        )
 
     def parameters(self) -> list[torch.nn.Parameter]:
         return super().parameters() + list(self.cost_critic.parameters())

@@ -63,6 +63,10 @@ LOSS_METRICS = ("loss_objective", "loss_critic", "kl_approx", "clip_fraction", "
 class PPOTrainer(CheckpointMixin):
     """Base case: LSTM-PPO (``agent=lstm_ppo``) and its MLP ablation (``agent=mlp_ppo``)."""
 
+    #: the loss standardises each minibatch's advantages; a variant that standardises its own
+    #: (MaxInfo-PPO's reward and cost advantages, before mixing them) sets False
+    normalize_advantage: bool = True
+
     #: True: the env pipeline adds the trainer-only risk cost (``next/cost``, ``next/nominal``)
     uses_risk_cost = False
 
@@ -130,7 +134,7 @@ class PPOTrainer(CheckpointMixin):
             entropy_coeff=a.entropy_coeff,
             critic_coeff=a.critic_coeff,
             loss_critic_type="l2",
-            normalize_advantage=True,
+            normalize_advantage=self.normalize_advantage,
         )
 
     def make_fused_loss(self) -> FusedPPOLoss | None:
@@ -143,7 +147,8 @@ class PPOTrainer(CheckpointMixin):
             or self.agent.loc_net is None
         ):  # a custom loss, or an agent built without the plain pieces
             return None
-        return FusedPPOLoss(self.agent, a.clip_epsilon, a.critic_coeff, a.entropy_coeff)
+        return FusedPPOLoss(self.agent, a.clip_epsilon, a.critic_coeff, a.entropy_coeff,
+                            normalize_advantage=self.normalize_advantage)  # fmt: skip
 
     def parameters(self) -> list[torch.nn.Parameter]:
         """What the optimiser trains (and gradient clipping covers); variants append theirs
