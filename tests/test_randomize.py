@@ -83,6 +83,20 @@ def test_sampled_parameters_stay_in_their_ranges_and_onset_is_sampled(single):
     assert len({d["onset"] for d in got}) > 150
 
 
+def test_p_onset_zero_puts_that_share_of_onsets_at_zero_and_leaves_the_rest(single):
+    """p_onset_zero=0.5: about half the episodes' stressors start at step 0; the others keep the
+    uniform onset, and the halves drawn are those of the same seed without it."""
+    base = draws(single.randomize, single.env, n=2000)
+    rcfg = OmegaConf.merge(single.randomize, {"p_onset_zero": 0.5})
+    got = draws(rcfg, single.env, n=2000)
+    zero = np.array([d["onset"] == 0 for d in got])
+    assert abs(zero.mean() - 0.5) < 0.05 and np.mean([d["onset"] == 0 for d in base]) < 0.02
+    assert len({d["onset"] for d, z in zip(got, zero, strict=True) if not z}) > 150
+    assert [d["condition"] for d in got] == [d["condition"] for d in base]
+    all_zero = draws(OmegaConf.merge(single.randomize, {"p_onset_zero": 1.0}), single.env, n=200)
+    assert {d["onset"] for d in all_zero} == {0}
+
+
 def test_same_seed_same_samples_other_seed_other_samples(single):
     assert draws(single.randomize, single.env, seed=5) == draws(
         single.randomize, single.env, seed=5
@@ -173,6 +187,7 @@ def test_two_iteration_randomized_train_writes_train_episodes(tmp_path):
     [
         ("randomize.onset=[300,0]", "randomize.onset=[300, 0]"),
         ("randomize.p_observation=1.5", "randomize.p_observation=1.5"),
+        ("randomize.p_onset_zero=-0.1", "randomize.p_onset_zero=-0.1"),
         ("randomize.p_dynamics=0.9", "p_observation + p_dynamics"),
         ("randomize.dynamics.0.kind=wobble", "randomize.dynamics.0.kind='wobble'"),
         (

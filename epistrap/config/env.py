@@ -132,5 +132,9 @@ class RandomizeConfig:
     p_dynamics: float = 0.3333
     #: onset step index, uniform in [low, high]
     onset: list[int] = field(default_factory=lambda: [0, 300])
+    #: P(the episode's stressor is in force from its first step, onset 0), else the onset is
+    #: uniform in ``onset``: a policy that first meets a hard half from the start learns its gait
+    #: there, not only as a mid-episode switch (#36). 0 keeps the draws of older runs.
+    p_onset_zero: float = 0.0
     observation: list[RandomPerturbationConfig] = field(default_factory=list)
     dynamics: list[RandomPerturbationConfig] = field(default_factory=list)

@@ -66,6 +66,9 @@ def validate_randomize(rcfg: Any, env_cfg: Any) -> None:
     onset = list(get(rcfg, "onset"))
     if len(onset) != 2 or int(onset[0]) > int(onset[1]) or int(onset[0]) < 0:
         raise EpistrapError(f"randomize.onset={onset}: need [low, high] with 0 <= low <= high")
+    p_zero = float(get(rcfg, "p_onset_zero"))
+    if not 0.0 <= p_zero <= 1.0:
+        raise EpistrapError(f"randomize.p_onset_zero={p_zero}: probability must be in [0, 1]")
     for half in HALVES:
         choices = list(get(rcfg, half) or [])
         p_half = p_obs if half == "observation" else p_dyn
@@ -167,6 +170,9 @@ class StressorSampler:
             obs_on, dyn_on = rng.random() < p_obs, rng.random() < p_dyn
         lo, hi = (int(x) for x in self.cfg["onset"])
         onset = int(rng.integers(lo, hi + 1))
+        p_zero = float(self.cfg["p_onset_zero"])
+        if p_zero > 0 and rng.random() < p_zero:  # no extra draw at 0: older runs' draws stay
+            onset = 0
         from epistrap.envs.make import condition_of
 
         condition = condition_of(obs_on, dyn_on)
