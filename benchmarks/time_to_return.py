@@ -1,8 +1,10 @@
 """Time to a good agent (#36, item 5): wall-clock until a 10-episode deterministic evaluation of
 nominal Walker2d-v5 first reaches a mean return of --target (4,000), for epistrap's fastest
-recipe and for Stable-Baselines3's SAC with its RL-Zoo hyper-parameters, one after the other on
-this machine, each evaluated every --every frames; beside each, its training frames/s as a
-ratio to one core's gymnasium step rate measured in the same run.
+recipe and for Stable-Baselines3 with its RL-Zoo hyper-parameters (TD3 by default: the highest
+of SB3's Walker2d scores in RL Zoo's benchmark.md after 1M steps, 4,718 against TQC 4,381, SAC
+3,863 and PPO 3,479; `--learners epistrap,sb3_td3,sb3_sac` adds SAC), one after the other on
+this machine, each with the whole machine and evaluated every --every frames; beside each, its
+training frames/s as a ratio to one core's gymnasium step rate measured in the same run.
 
 Training and evaluation alternate by phase, not in parallel: each learner trains for at most
 --budget-s seconds of wall-clock, keeping a checkpoint every --every frames with its wall-clock
@@ -11,6 +13,8 @@ either). A learner that does not reach the target within its budget is reported 
 
     python benchmarks/time_to_return.py --out benchmarks/results/time_to_return \
         --budget-s 7200 --every 50000
+    python benchmarks/time_to_return.py --out /work/runs/ttr --budget-s 2700 \
+        --budget-epistrap-s 900 --every 50000   # the shorter run in benchmarks/results
     python benchmarks/time_to_return.py --out /tmp/ttr --budget-s 60 --every 10000   # smoke
 """
 
@@ -18,6 +22,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import subprocess
 import sys
 import time
@@ -57,6 +63,19 @@ class EpistrapPolicy:
         return self.runner.act(np.asarray(obs, dtype=np.float32)[None])[0]
 
 
+def stop_group(proc: subprocess.Popen) -> None:
+    """SIGTERM to the trainer's process group (it stops its collector worker and exits; a
+    SIGKILL of the trainer alone would orphan the worker), SIGKILL after a minute."""
+    if proc.poll() is not None:
+        return
+    os.killpg(proc.pid, signal.SIGTERM)
+    try:
+        proc.wait(timeout=60)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
 def train_epistrap(out: Path, every: int, budget_s: float, frames: int) -> list[dict]:
     """The fastest recipe: LSTM-PPO, 32 x 64, the lean collector (both cores)."""
     run = out / "epistrap"
@@ -64,10 +83,15 @@ def train_epistrap(out: Path, every: int, budget_s: float, frames: int) -> list[
            "agent.collector=lean", f"agent.total_frames={frames}",
            f"agent.checkpoint_interval={every}", "agent.keep_checkpoints=true",
            "progress=false", f"hydra.run.dir={run}"]  # fmt: skip
+    log = open(out / "epistrap_train.log", "w")
+    proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
     try:
-        subprocess.run(cmd, timeout=budget_s, check=False, capture_output=True)
+        proc.wait(timeout=budget_s)
     except subprocess.TimeoutExpired:
         pass  # the budget is spent; the checkpoints kept so far are the curve
+    finally:  # also on Ctrl-C / SIGTERM of this script: never leave the trainer behind
+        stop_group(proc)
+        log.close()
     import pandas as pd
 
     log = pd.read_csv(run / "train_log.csv")
@@ -79,16 +103,26 @@ def train_epistrap(out: Path, every: int, budget_s: float, frames: int) -> list[
     return rows
 
 
-def train_sb3(out: Path, every: int, budget_s: float, frames: int) -> list[dict]:
-    """SB3 SAC, RL Zoo's Walker2d-v3 hyper-parameters (MlpPolicy 256x256, learning_starts
-    10,000, the rest SAC's defaults), one thread."""
+def sb3_model(algo: str):
+    """RL Zoo's Walker2d hyper-parameters (its MuJoCo defaults): TD3 MlpPolicy 400x300,
+    learning_starts 10,000, Gaussian action noise std 0.1; SAC MlpPolicy 256x256,
+    learning_starts 10,000; the rest each algorithm's defaults. Torch's default threads (what
+    a user gets)."""
     import gymnasium as gym
-    import torch
-    from stable_baselines3 import SAC
+    from stable_baselines3 import SAC, TD3
+    from stable_baselines3.common.noise import NormalActionNoise
+
+    env = gym.make("Walker2d-v5")
+    if algo == "td3":
+        noise = NormalActionNoise(np.zeros(6), 0.1 * np.ones(6))
+        return TD3("MlpPolicy", env, learning_starts=10_000, action_noise=noise, seed=0)
+    return SAC("MlpPolicy", env, learning_starts=10_000, seed=0, verbose=0)
+
+
+def train_sb3(out: Path, every: int, budget_s: float, frames: int, algo: str) -> list[dict]:
     from stable_baselines3.common.callbacks import BaseCallback
 
-    torch.set_num_threads(1)
-    run = out / "sb3_sac"
+    run = out / f"sb3_{algo}"
     run.mkdir(parents=True, exist_ok=True)
     rows: list[dict] = []
     t0 = time.perf_counter()
@@ -109,7 +143,7 @@ def train_sb3(out: Path, every: int, budget_s: float, frames: int) -> list[dict]
                 self.keep()  # where the budget ended
             return False
 
-    model = SAC("MlpPolicy", gym.make("Walker2d-v5"), learning_starts=10_000, seed=0, verbose=0)
+    model = sb3_model(algo)
     model.learn(frames, callback=Keep())
     return rows
 
@@ -122,9 +156,9 @@ def evaluate(rows: list[dict], kind: str, target: float) -> dict:
         if kind == "epistrap":
             act = EpistrapPolicy(Path(row["checkpoint"]))
         else:
-            from stable_baselines3 import SAC
+            import stable_baselines3
 
-            model = SAC.load(row["checkpoint"])
+            model = getattr(stable_baselines3, kind.upper()).load(row["checkpoint"])
             act = lambda o, m=model: m.predict(o, deterministic=True)[0]  # noqa: E731
         row["eval_return"] = episodes_mean(act, make)
         print(f"{kind} {row['frames']:>9,} frames {row['wall_s']:7.0f} s: {row['eval_return']:.0f}",
@@ -146,21 +180,36 @@ def main() -> None:
     p.add_argument("--every", type=int, default=50_000)
     p.add_argument("--budget-s", type=float, default=7200.0)
     p.add_argument("--frames", type=int, default=10_000_000, help="cap on each learner's frames")
-    p.add_argument("--learners", default="epistrap,sb3_sac")
+    p.add_argument("--budget-epistrap-s", type=float, default=None,
+                   help="epistrap's own budget (default --budget-s)")  # fmt: skip
+    p.add_argument("--learners", default="epistrap,sb3_td3")
     args = p.parse_args()
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # so `finally` stops the trainer
     args.out.mkdir(parents=True, exist_ok=True)
     gym_before = gym_step_rate(10.0)
     result = {"command": " ".join(["python", *sys.argv]), "machine": machine(),
               "target": args.target, "every": args.every, "budget_s": args.budget_s}  # fmt: skip
-    for name in args.learners.split(","):
-        train = train_epistrap if name == "epistrap" else train_sb3
-        rows = train(args.out, args.every, args.budget_s, args.frames)
-        result[name] = evaluate(rows, "epistrap" if name == "epistrap" else "sb3", args.target)
+    learners = args.learners.split(",")
+    for name in learners:
+        if name not in ("epistrap", "sb3_td3", "sb3_sac"):
+            sys.exit(f"time_to_return: --learners {name!r}: expected epistrap, sb3_td3 or sb3_sac")
+    budgets = {n: args.budget_s for n in learners}
+    if args.budget_epistrap_s is not None:
+        budgets["epistrap"] = args.budget_epistrap_s
+    result["budget_s"] = budgets
+    for name in learners:
+        if name == "epistrap":
+            rows = train_epistrap(args.out, args.every, budgets[name], args.frames)
+            result[name] = evaluate(rows, "epistrap", args.target)
+        else:
+            algo = name.split("_", 1)[1]
+            rows = train_sb3(args.out, args.every, budgets[name], args.frames, algo)
+            result[name] = evaluate(rows, algo, args.target)
     result["gym_step_rate"] = (gym_before + gym_step_rate(10.0)) / 2
-    for name in args.learners.split(","):
+    for name in learners:
         r = result[name]
         r["frames_per_s_over_gym"] = r["frames_per_s"] / result["gym_step_rate"]
-        when = f"{r['wall_s_to_target']:.0f} s" if r["reached"] else f"> {args.budget_s:.0f} s"
+        when = f"{r['wall_s_to_target']:.0f} s" if r["reached"] else f"> {budgets[name]:.0f} s"
         print(f"{name}: {args.target:.0f} reached at {when}; {r['frames_per_s']:.0f} frames/s = "
               f"{r['frames_per_s_over_gym']:.2f}x one core's gymnasium rate")  # fmt: skip
     (args.out / "time_to_return.json").write_text(json.dumps(result, indent=2, default=str))
