@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 import torch
 
-from epistrap.api import md_table
+from epistrap.api import md_table, read_run_csv
 
 matplotlib.use("Agg")  # no display; pyplot switches to it
 
@@ -56,7 +56,7 @@ def run_facts(run_dir: Path) -> dict:
         and "obs_norm" not in k
         and not k.endswith(("mean", "var", "count"))
     )
-    log = pd.read_csv(run_dir / "train_log.csv")
+    log = read_run_csv(run_dir, "train_log.csv")
     return {
         "frames": int(s["frames"]),
         "train_fps": float(log.frames.iloc[-1] / log.wall_s.iloc[-1]),

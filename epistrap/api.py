@@ -223,6 +223,7 @@ SCRIPTING: dict[str, tuple[str, str]] = {
     "EpistrapError": ("epistrap.utils", "EpistrapError"),
     "atomic_write_csv": ("epistrap.utils", "atomic_write_csv"),
     "atomic_write_text": ("epistrap.utils", "atomic_write_text"),
+    "read_run_csv": ("epistrap.utils", "read_run_csv"),
 }
 
 

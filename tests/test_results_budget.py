@@ -57,3 +57,30 @@ def test_every_kept_checkpoint_is_read_by_a_documented_command():
     unread = [str(p.relative_to(ROOT)) for p in checkpoints
               if not any(str(p.relative_to(ROOT)) in t for t in texts)]  # fmt: skip
     assert not unread, f"checkpoints no doc, config or script reads (remove them): {unread}"
+
+
+def test_a_run_csv_reads_plain_or_gzipped_and_a_missing_one_names_both(tmp_path):
+    """Kept results gzip their train logs to fit the budget; every reader goes through
+    read_run_csv, which prefers the plain file and names both when neither is there."""
+    import pandas as pd
+
+    from epistrap.utils import read_run_csv
+
+    pd.DataFrame({"frames": [1, 2]}).to_csv(tmp_path / "train_log.csv.gz", index=False)
+    assert read_run_csv(tmp_path).frames.tolist() == [1, 2]
+    pd.DataFrame({"frames": [3]}).to_csv(tmp_path / "train_log.csv", index=False)
+    assert read_run_csv(tmp_path).frames.tolist() == [3]
+    with pytest.raises(
+        FileNotFoundError, match=r"no train_episodes\.csv or train_episodes\.csv\.gz"
+    ):
+        read_run_csv(tmp_path, "train_episodes.csv")
+
+
+def test_every_kept_train_log_is_readable_with_its_frames():
+    logs = [p for p in _tracked(RESULTS) if p.name in ("train_log.csv", "train_log.csv.gz")]
+    assert logs, "no kept train logs found"
+    from epistrap.utils import read_run_csv
+
+    for p in logs:
+        log = read_run_csv(p.parent, "train_log.csv")
+        assert "frames" in log and log.frames.is_monotonic_increasing, p

@@ -19,7 +19,7 @@ from pathlib import Path
 import matplotlib
 import pandas as pd
 
-from epistrap.api import md_table
+from epistrap.api import md_table, read_run_csv
 
 matplotlib.use("Agg")  # no display
 RETURN = "episode_return_mean"  # the default column, shown as whole numbers
@@ -28,10 +28,10 @@ RETURN = "episode_return_mean"  # the default column, shown as whole numbers
 def window_means(run: Path, window: int, upto: float, column: str = RETURN) -> pd.Series:
     """Mean of a train_log column (default the training return) per ``window`` frames (labelled
     by the window's end), up to ``upto`` frames; NaN where a run's log lacks the column."""
-    path = Path(run) / "train_log.csv"
-    if not path.is_file():
-        raise SystemExit(f"curves: no train_log.csv in {run}")
-    log = pd.read_csv(path)
+    try:
+        log = read_run_csv(run, "train_log.csv")  # or train_log.csv.gz (kept results)
+    except FileNotFoundError as err:
+        raise SystemExit(f"curves: {err}") from None
     log = log[log.frames <= upto]
     end = ((log.frames - 1) // window + 1) * window
     if column not in log:

@@ -13,9 +13,11 @@ from pathlib import Path
 
 import pandas as pd
 
+from epistrap.api import read_run_csv
+
 
 def load(run_dir: Path) -> pd.DataFrame:
-    log = pd.read_csv(Path(run_dir) / "train_log.csv")
+    log = read_run_csv(run_dir, "train_log.csv")  # or train_log.csv.gz (kept results)
     return log.dropna(subset=["episode_return_mean"])
 
 
@@ -56,9 +58,10 @@ def main() -> None:
     runs = {}
     for item in args.runs:
         name, _, d = item.partition("=")
-        if not (Path(d) / "train_log.csv").is_file():
-            raise SystemExit(f"curves.py: {d} has no train_log.csv")
-        runs[name] = load(Path(d))
+        try:
+            runs[name] = load(Path(d))
+        except FileNotFoundError as err:
+            raise SystemExit(f"curves.py: {err}") from None
     args.out.mkdir(parents=True, exist_ok=True)
     table = pd.DataFrame([summary(n, log) for n, log in runs.items()])
     table.to_csv(args.out / "learners.csv", index=False)

@@ -6,6 +6,7 @@ from epistrap.utils.io import (
     atomic_write_bytes,
     atomic_write_csv,
     atomic_write_text,
+    read_run_csv,
 )
 
 __all__ = [
@@ -14,4 +15,5 @@ __all__ = [
     "atomic_write_text",
     "atomic_torch_save",
     "atomic_write_csv",
+    "read_run_csv",
 ]

@@ -54,3 +54,15 @@ def atomic_write_csv(df, path: Path, **kwargs) -> Path:
     """Write a pandas DataFrame atomically (index=False unless given)."""
     kwargs.setdefault("index", False)
     return _atomic(path, lambda tmp: df.to_csv(tmp, **kwargs))
+
+
+def read_run_csv(run_dir: Path, name: str = "train_log.csv"):
+    """A run dir's CSV as a DataFrame: ``name`` or, where a kept result was gzipped to save
+    space, ``name + ".gz"``. A FileNotFoundError names both."""
+    import pandas as pd
+
+    run_dir = Path(run_dir)
+    for path in (run_dir / name, run_dir / f"{name}.gz"):
+        if path.is_file():
+            return pd.read_csv(path)
+    raise FileNotFoundError(f"{run_dir}: no {name} or {name}.gz")
