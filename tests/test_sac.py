@@ -116,6 +116,7 @@ def test_replay_buffer_round_trips_through_a_checkpoint_and_resume_continues_the
     resumed.train()
     log = pd.read_csv(first / "train_log.csv")
     assert log.frames.tolist() == [100, 200, 300]  # the uninterrupted run's frames column
+    assert log.wall_s.is_monotonic_increasing  # and its wall-clock goes on, not from 0
     assert log.loc[2, "replay_size"] == 300 and np.isfinite(log.loc[2, "loss_qvalue"])
 
 

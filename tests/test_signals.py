@@ -57,6 +57,7 @@ def test_signal_checkpoints_the_last_batch_and_resume_completes_the_log(tmp_path
     done = subprocess.run([*_cmd(run)[:3], *resume[1:]], capture_output=True, text=True,
                           env=env, timeout=300)  # fmt: skip
     assert done.returncode == 0, done.stderr[-2000:]
-    frames = pd.read_csv(run / "train_log.csv").frames.tolist()
-    assert frames == list(range(64, 1281, 64))  # the uninterrupted run's frame column
+    log = pd.read_csv(run / "train_log.csv")
+    assert log.frames.tolist() == list(range(64, 1281, 64))  # the uninterrupted run's frames
+    assert log.wall_s.is_monotonic_increasing  # wall-clock goes on from the checkpoint's row
     assert json.loads((run / "summary.json").read_text())["status"] == "ok"

@@ -305,7 +305,10 @@ class PPOTrainer(CheckpointMixin):
         start_frames = self.frames
         remaining = max(0, self.total_iters * self.frames_per_batch - self.frames)
         logger = make_logger(self.cfg.logger, self.run_dir)
-        t_start = time.perf_counter()
+        t_session = time.perf_counter()
+        # a resumed run's wall_s goes on from its checkpoint's last row, as frames does: the
+        # log reads as one run's (its lineage's) training wall-clock
+        t_start = t_session - (float(self.log_rows[-1]["wall_s"]) if self.log_rows else 0.0)
         bar = progress_bar(total=self.total_iters * self.frames_per_batch, initial=self.frames,
                            unit="f", disable=not self.cfg.progress, dynamic_ncols=True)  # fmt: skip
         with StopSignals() as stop:
@@ -314,7 +317,7 @@ class PPOTrainer(CheckpointMixin):
             bar.close()
             self.save(self.run_dir / "checkpoint.pt")
             self.write_log()
-            summary = self.summary(time.perf_counter() - t_start, start_frames)
+            summary = self.summary(time.perf_counter() - t_session, start_frames)
             if stop.signum:
                 summary.update(status="interrupted", signal=signal.Signals(stop.signum).name)
             atomic_write_text(self.run_dir / "summary.json", json.dumps(summary, indent=2))
