@@ -173,6 +173,29 @@ def evaluate(rows: list[dict], kind: str, target: float) -> dict:
             "frames_per_s": last["frames"] / max(last["wall_s"], 1e-9)}  # fmt: skip
 
 
+def plot(result: dict, path: Path) -> None:
+    """Evaluation return against training wall-clock, one line per learner, the target dashed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    names = result.get("learners") or [n for n in ("epistrap", "sb3_td3", "sb3_sac") if n in result]
+    for name in names:
+        curve = [r for r in result[name]["curve"] if "eval_return" in r]
+        ax.plot([r["wall_s"] / 60 for r in curve], [r["eval_return"] for r in curve], ".-",
+                label=f"{name} ({result[name]['frames_per_s']:.0f} frames/s)")  # fmt: skip
+    ax.axhline(result["target"], ls="--", c="grey", lw=1)
+    ax.set_xlabel("training wall-clock (min)")
+    ax.set_ylabel("10-episode deterministic return")
+    ax.set_title("nominal Walker2d-v5: time to a good agent")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", type=Path, required=True)
@@ -183,7 +206,12 @@ def main() -> None:
     p.add_argument("--budget-epistrap-s", type=float, default=None,
                    help="epistrap's own budget (default --budget-s)")  # fmt: skip
     p.add_argument("--learners", default="epistrap,sb3_td3")
+    p.add_argument("--plot-only", action="store_true", help="redraw OUT's figure from its JSON")
     args = p.parse_args()
+    if args.plot_only:
+        plot(json.loads((args.out / "time_to_return.json").read_text()),
+             args.out / "time_to_return.png")  # fmt: skip
+        return
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # so `finally` stops the trainer
     args.out.mkdir(parents=True, exist_ok=True)
     gym_before = gym_step_rate(10.0)
@@ -196,7 +224,7 @@ def main() -> None:
     budgets = {n: args.budget_s for n in learners}
     if args.budget_epistrap_s is not None:
         budgets["epistrap"] = args.budget_epistrap_s
-    result["budget_s"] = budgets
+    result["budget_s"], result["learners"] = budgets, learners
     for name in learners:
         if name == "epistrap":
             rows = train_epistrap(args.out, args.every, budgets[name], args.frames)
@@ -213,6 +241,7 @@ def main() -> None:
         print(f"{name}: {args.target:.0f} reached at {when}; {r['frames_per_s']:.0f} frames/s = "
               f"{r['frames_per_s_over_gym']:.2f}x one core's gymnasium rate")  # fmt: skip
     (args.out / "time_to_return.json").write_text(json.dumps(result, indent=2, default=str))
+    plot(result, args.out / "time_to_return.png")
 
 
 if __name__ == "__main__":
