@@ -291,3 +291,18 @@ def test_noise_draws_are_reproducible_across_redrawn_episodes(single):
     a, b = run(), run()
     # exact: the same seeds, env and steps twice in one process (one env, no batching)
     np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("name", ["train_episodes.csv", "train_episodes.csv.gz"])
+def test_a_resume_carries_the_episodes_up_to_the_checkpoint_plain_or_gzipped(tmp_path, name):
+    """A shipped agent or kept result has its train_episodes gzipped: a run resumed from its
+    checkpoint still starts with the rows up to the checkpoint's frames, and none after."""
+    from epistrap.rl.episodes import EpisodeRecorder
+
+    pd.DataFrame({"frames": [64, 128, 192], "env": [0, 1, 0]}).to_csv(tmp_path / name, index=False)
+    rec = EpisodeRecorder(OmegaConf.create({}), num_envs=2)
+    rec.carry_from(str(tmp_path / "checkpoint.pt"), frames=128)
+    assert [r["frames"] for r in rec.rows] == [64, 128]
+    empty = EpisodeRecorder(OmegaConf.create({}), num_envs=2)
+    empty.carry_from(str(tmp_path / "elsewhere" / "checkpoint.pt"), frames=128)
+    assert empty.rows == []

@@ -14,7 +14,7 @@ import pandas as pd
 import torch
 
 from epistrap.envs import condition_halves, describe_half
-from epistrap.utils import atomic_write_csv
+from epistrap.utils import atomic_write_csv, read_run_csv
 from epistrap.utils.config import get
 
 COLUMNS = [
@@ -93,16 +93,12 @@ class EpisodeRecorder:
 
     def carry_from(self, resume_path: str, frames: int) -> None:
         """On resume: the rows the checkpoint's run wrote up to its frame count (if its file is
-        there)."""
-        for name in (
-            "train_episodes.csv",
-            "train_episodes.csv.gz",
-        ):  # shipped agents keep it gzipped
-            old = Path(resume_path).expanduser().parent / name
-            if old.is_file():
-                df = pd.read_csv(old)
-                self.rows = df[df.frames <= frames].to_dict("records")
-                return
+        there; shipped agents and kept results have it gzipped)."""
+        try:
+            df = read_run_csv(Path(resume_path).expanduser().parent, "train_episodes.csv")
+        except FileNotFoundError:
+            return
+        self.rows = df[df.frames <= frames].to_dict("records")
 
     def write(self, run_dir: Path) -> None:
         atomic_write_csv(
