@@ -166,6 +166,7 @@ def load_evaluated_agent(cfg: DictConfig, env: EnvInfo, agent=None) -> Evaluated
 
 def trainer_evaluation_info(ckpt: dict) -> dict:
     """The checkpoint's trainer hook (``evaluation_info``): λ, tuned α, ... for the logs."""
+    import epistrap.rl.distil  # noqa: F401 (registers its trainer)
     import epistrap.rl.maxinfo  # noqa: F401 (registers its trainer)
     import epistrap.rl.sac  # noqa: F401 (registers its trainer)
     from epistrap.rl.trainer import trainer_class

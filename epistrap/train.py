@@ -10,6 +10,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig
 
+import epistrap.rl.distil  # noqa: F401  (registers agent.trainer=ppo_distil)
 import epistrap.rl.maxinfo  # noqa: F401  (registers agent.trainer=maxinfo_ppo)
 import epistrap.rl.sac  # noqa: F401  (registers agent.trainer=sac)
 from epistrap.config import RegimeConfig

@@ -36,6 +36,7 @@ TRAIN_PRESETS = (
     "belief_rma_teacher_raw",
     "belief_rma_teacher_zero",
     "belief_rma_raw",
+    "distil_gear",
 )
 
 

@@ -17,6 +17,7 @@ from hydra.core.config_store import ConfigStore
 
 from epistrap.config.agent import (
     AgentConfig,
+    DistilConfig,
     ExperimentConfig,
     LoggerConfig,
     MaxInfoConfig,
@@ -42,6 +43,7 @@ __all__ = [
     "StudyConfig",
     "SweepConfig",
     "AgentConfig",
+    "DistilConfig",
     "BeliefConfig",
     "BeliefPolicyConfig",
     "CalibrateConfig",

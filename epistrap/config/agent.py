@@ -67,6 +67,21 @@ class SACConfig:
 
 
 @dataclass
+class DistilConfig:
+    """Distilling a specialist into the randomised policy (agent.trainer=ppo_distil,
+    epistrap.rl.distil, #36): beside the PPO loss, coeff x the mean squared gap between the
+    policy's greedy action and the expert's on the steps the expert is for."""
+
+    #: the expert's checkpoint.pt (a PPO policy on the same observation, e.g. one trained on
+    #: gear x0.6 alone); required with trainer=ppo_distil
+    expert: str = ""
+    #: weight of the behaviour-cloning term beside the PPO loss
+    coeff: float = 1.0
+    #: the expert's steps: some actuator's gear at most this ratio of nominal (in force)
+    gear_below: float = 0.75
+
+
+@dataclass
 class AgentConfig:
     """PPO hyper-parameters (CleanRL-style names; TorchRL 0.14 ClipPPOLoss/GAE underneath)."""
 
@@ -169,6 +184,8 @@ class AgentConfig:
     maxinfo: MaxInfoConfig = field(default_factory=lambda: MaxInfoConfig())
     #: the off-policy learner only (agent=sac)
     sac: SACConfig = field(default_factory=lambda: SACConfig())
+    #: the distilling trainer only (agent.trainer=ppo_distil)
+    distil: DistilConfig = field(default_factory=lambda: DistilConfig())
 
 
 @dataclass

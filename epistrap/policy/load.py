@@ -26,7 +26,7 @@ from epistrap.policy.inputs import (
     belief_of,
     input_names,
 )
-from epistrap.policy.networks import build_agent, memory_of
+from epistrap.policy.networks import Agent, build_agent, memory_of
 from epistrap.policy.runner import PolicyRunner
 from epistrap.utils import EpistrapError
 
@@ -111,8 +111,6 @@ def load_policy(path, obs_dim: int | None = None, env_name: str | None = None,
     then a one-line error, as a teacher is without it."""
     ckpt = load_checkpoint(path)
     agent_cfg = OmegaConf.create(ckpt["config"]["agent"])
-    act_dim = int(ckpt.get("action_dim", 0))
-    low, high = _bounds(ckpt, act_dim)
     trained_env = ckpt["config"].get("env", {}).get("gym_id")
     spec = input_spec_of(ckpt, path, env_name)
     _check_oracle(path, spec.privileged, oracle_theta)
@@ -122,6 +120,17 @@ def load_policy(path, obs_dim: int | None = None, env_name: str | None = None,
             f"checkpoint {str(path)!r} was trained on {trained_env or '?'} "
             f"(obs dim {env_obs}), but env {env_name} has obs dim {obs_dim}"
         )
+    agent = agent_of(ckpt, path)
+    return Policy(agent.actor, agent_cfg, ckpt, spec)
+
+
+def agent_of(ckpt: dict, path) -> Agent:
+    """The checkpoint's :class:`~epistrap.policy.networks.Agent` with its actor's weights (the
+    observation normaliser, memory and heads it shares with the actor), in eval mode; the
+    critic stays untrained (a checkpoint's evaluation never reads it)."""
+    agent_cfg = OmegaConf.create(ckpt["config"]["agent"])
+    act_dim = int(ckpt.get("action_dim", 0))
+    low, high = _bounds(ckpt, act_dim)
     agent = build_agent(
         agent_cfg, int(ckpt["obs_dim"]), Bounded(low=low, high=high, shape=(act_dim,))
     )
@@ -133,7 +142,7 @@ def load_policy(path, obs_dim: int | None = None, env_name: str | None = None,
             f"(memory {memory_of(agent_cfg)}: {str(e).splitlines()[0][:160]})"
         ) from None
     agent.actor.eval()
-    return Policy(agent.actor, agent_cfg, ckpt, spec)
+    return agent
 
 
 def input_spec_of(ckpt: dict, path, env_id: str | None = None) -> InputSpec:

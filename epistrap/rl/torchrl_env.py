@@ -35,6 +35,8 @@ from epistrap.policy.inputs import (
 
 #: trainer-only scalars a :class:`~epistrap.envs.risk.RiskCost` adds (the safety-constrained agent)
 TRAINER_INFO_KEYS = ("cost", "nominal")
+#: the trainer-only scalar :class:`~epistrap.envs.teaching.GearShifted` adds (ppo_distil)
+GEAR_SHIFTED_KEY = "gear_shifted"
 
 
 class StripPrivileged(gym.Wrapper):
@@ -82,11 +84,13 @@ def _make_agent_env(
     env_index: int = 0,
     risk: bool = False,
     privileged_inputs: bool = False,
+    gear_below: float = 0.0,
 ):
     """One agent-side env: a fixed stressor, or (``randomize`` = (config, sampler seed)) one
     redrawn per episode for env ``env_index``; ``risk`` adds the trainer-only ``cost`` /
     ``nominal`` info (:mod:`epistrap.envs.risk`); ``privileged_inputs``: hand the privileged
-    dict on to a policy block that reads it (training-only, RMA phase 1)."""
+    dict on to a policy block that reads it (training-only, RMA phase 1); ``gear_below`` > 0 adds
+    the trainer-only ``gear_shifted`` info (:mod:`epistrap.envs.teaching`)."""
     if randomize is None:
         env = make_env(env_cfg, stressor_cfg, condition)
     else:
@@ -101,7 +105,12 @@ def _make_agent_env(
         from epistrap.envs.risk import RiskCost
 
         env = RiskCost(env, env_cfg["risk"])
-    return StripPrivileged(env, TRAINER_INFO_KEYS if risk else (), privileged_inputs)
+    keep = TRAINER_INFO_KEYS if risk else ()
+    if gear_below > 0:
+        from epistrap.envs.teaching import GearShifted
+
+        env, keep = GearShifted(env, gear_below), (*keep, GEAR_SHIFTED_KEY)
+    return StripPrivileged(env, keep, privileged_inputs)
 
 
 def make_vector_env(
@@ -114,9 +123,11 @@ def make_vector_env(
     risk: bool = False,
     inputs: tuple[str, ...] = (),
     belief: str = "",
+    gear_below: float = 0.0,
 ) -> gym.vector.VectorEnv:
     """The agent-side vector env; ``inputs`` (:func:`epistrap.policy.inputs.input_names`) and
-    ``belief``: the blocks the policy reads after the observation (:class:`InputsWrapper`)."""
+    ``belief``: the blocks the policy reads after the observation (:class:`InputsWrapper`);
+    ``gear_below``: :func:`_make_agent_env`'s."""
     privileged = any(INPUTS[x].privileged for x in inputs)
     fns = [
         partial(
@@ -128,6 +139,7 @@ def make_vector_env(
             i,
             bool(risk),
             privileged,
+            float(gear_below),
         )
         for i in range(int(num_envs))
     ]
@@ -146,8 +158,9 @@ def make_vector_env(
 
 
 def vector_env_factory(
-    env_cfg, stressor_cfg, agent_cfg, condition=None, randomize=None, risk: bool = False
-):
+    env_cfg, stressor_cfg, agent_cfg, condition=None, randomize=None, risk: bool = False,
+    gear_below: float = 0.0,
+):  # fmt: skip
     """A picklable constructor of the trainer's gymnasium vector env (what :func:`make_train_env`
     wraps for TorchRL; ``agent.collector=lean`` steps it directly)."""
     a = OmegaConf.create(agent_cfg) if isinstance(agent_cfg, dict) else agent_cfg
@@ -163,6 +176,7 @@ def vector_env_factory(
         bool(risk),
         tuple(input_names(a)),
         belief_of(a),
+        float(gear_below),
     )
 
 

@@ -191,17 +191,25 @@ class PPOTrainer(CheckpointMixin):
                 f"agent.collector={self.a.collector}: trainer {self.a.get('trainer') or 'ppo'!r} "
                 "brings its own loss or policy; use sync or async"
             )
-        risk = self.uses_risk_cost
         make = vector_env_factory(
-            self.cfg.env, self.cfg.stressor, self.a, randomize=randomize, risk=risk
+            self.cfg.env, self.cfg.stressor, self.a, randomize=randomize, **self.signal_options()
         )
         return LeanCollector(
             make, self.agent, obs_dim=self.obs_dim, act_dim=int(self.action_spec.shape[-1]),
             num_envs=int(self.a.num_envs), rollout_len=int(self.a.rollout_len),
             total_frames=remaining, seed=seed, worker=self.a.collector == "lean",
             run_dir=self.run_dir, env_processes=self.a.vector == "async",
-            info_keys=TRAINER_INFO_KEYS if risk else (),
+            info_keys=self.signal_keys(),
         )  # fmt: skip
+
+    def signal_options(self) -> dict[str, Any]:
+        """The trainer-only signals the lean collector's envs add to their info
+        (:func:`~epistrap.rl.torchrl_env.vector_env_factory`'s keywords); variants add theirs."""
+        return {"risk": self.uses_risk_cost}
+
+    def signal_keys(self) -> tuple[str, ...]:
+        """The info keys those signals land under, read into ``("next", key)`` of each batch."""
+        return TRAINER_INFO_KEYS if self.uses_risk_cost else ()
 
     # --------------------------------------------------------------------- hooks
     def process_batch(self, batch: TensorDictBase) -> TensorDictBase:

@@ -20,6 +20,9 @@ class CheckpointMixin:
     """Needs the trainer's ``agent``, ``optim``, ``reward_scaler``, ``generator``, ``frames``,
     ``log_rows``, ``obs_dim``, ``action_spec``, ``cfg`` / ``a``, ``episodes`` and ``run_dir``."""
 
+    #: other trainers whose checkpoints this one resumes from (same state, e.g. PPO's)
+    resumes_from: tuple[str, ...] = ()
+
     # ---------------------------------------------------------------- resume
     @staticmethod
     def evaluation_info(ckpt: dict) -> dict:
@@ -76,7 +79,8 @@ class CheckpointMixin:
                 f"!= env obs dim {self.obs_dim}"
             )
         trainer = state.get("config", {}).get("agent", {}).get("trainer") or "ppo"
-        if trainer != (self.a.get("trainer") or "ppo"):
+        # a variant whose state is PPO's (a loss term more) may start from a PPO checkpoint
+        if trainer != (self.a.get("trainer") or "ppo") and trainer not in self.resumes_from:
             raise EpistrapError(
                 f"resume={source}: checkpoint was written by trainer {trainer!r}, "
                 f"this run uses {self.a.get('trainer') or 'ppo'!r}"

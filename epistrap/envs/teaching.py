@@ -1,0 +1,52 @@
+"""Trainer-side teaching signals: which steps an expert's actions are a target for (#36).
+
+:class:`GearShifted` marks the steps whose actuators run at a weakened gear, the half that a
+policy trained on it alone walks in (3,326 on the paper grid's gear x0.6) while every randomised
+PPO recipe fell there in every episode. The distilling trainer (:mod:`epistrap.rl.distil`)
+clones that specialist's actions on exactly these steps. Like :class:`~epistrap.envs.risk.RiskCost`
+it is a training signal next to the reward, never a policy input: ``StripPrivileged`` lets the
+one scalar through, the policy reads ``observation`` only.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from epistrap.utils import EpistrapError
+
+
+class GearShifted(gym.Wrapper):
+    """``info["gear_shifted"]`` = 1.0 where the step ran with some actuator's gear at most
+    ``gear_below`` x its nominal value (read from the model, as the dynamics stressor wrote it
+    before the step: 0 before onset), else 0.0.
+
+    With gymnasium's same-step autoreset a finished episode's info is replaced by the reset's,
+    so ``reset`` reports the value of the step that ended the previous episode (as RiskCost)."""
+
+    KEY = "gear_shifted"
+
+    def __init__(self, env: gym.Env, gear_below: float):
+        super().__init__(env)
+        if not 0.0 < float(gear_below) <= 1.0:
+            raise EpistrapError(f"gear_below={gear_below!r}: expected a ratio in (0, 1]")
+        self.gear_below = float(gear_below)
+        # nominal, as built: the stressors write the model only once an episode runs
+        self._gear0 = np.array(self.env.unwrapped.model.actuator_gear[:, 0], copy=True)
+        self._last = 0.0
+
+    def _shifted(self) -> float:
+        ratio = self.env.unwrapped.model.actuator_gear[:, 0] / self._gear0
+        return float(ratio.min() <= self.gear_below + 1e-9)
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        info = dict(info)
+        info[self.KEY] = self._last
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info = dict(info)
+        info[self.KEY] = self._last = self._shifted()
+        return obs, reward, terminated, truncated, info

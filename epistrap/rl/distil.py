@@ -1,0 +1,152 @@
+"""``agent.trainer=ppo_distil``: PPO with a specialist's actions as a behaviour-cloning target on
+the steps it is for (#36, design 6).
+
+Why: on the paper grid every randomised PPO recipe fell in every gear x0.6 episode — with 2-3x
+the draws, with the exact θ as input, with the shift on from step 0 — while one policy trained
+on gear x0.6 alone walks there at 3,326 without falling. The randomised policy never finds the
+low-gear gait by its own exploration; here it is shown it. Per minibatch the loss is
+
+    L = L_PPO + coeff · mean over expert steps of ||tanh(μ_θ(h_t)) − tanh(μ_E(h^E_t))||² / d
+
+with μ the actors' TanhNormal ``loc`` (tanh of it: the greedy action, as
+:func:`~epistrap.rl.smoothness.mean_action`), d the action dimension, h^E_t the expert's own
+memory run over the same observations (reset at every episode start, carried across batches),
+and the expert steps those the env marks as gear-shifted (:class:`~epistrap.envs.teaching.
+GearShifted`: some actuator at most ``distil.gear_below`` of its nominal gear, in force). The
+expert is queried on the states the learner visits (DAgger's choice: the learner is taught
+where it goes, not where the expert would have gone), after collection, on plain tensors.
+
+The gear signal is training-only, next to the reward: the policy reads ``observation`` only, so
+a distilled checkpoint is evaluated, shipped and compared as any PPO policy. It resumes from a
+PPO checkpoint (same state: a loss term more).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+from omegaconf import DictConfig
+from tensordict import TensorDictBase
+from torchrl.modules import GRUModule, LSTMModule
+
+from epistrap.policy.checkpoint import load_checkpoint
+from epistrap.policy.load import agent_of, input_spec_of
+from epistrap.policy.networks import Agent
+from epistrap.rl.fused import rnn_step, state_keys
+from epistrap.rl.smoothness import mean_action
+from epistrap.rl.torchrl_env import GEAR_SHIFTED_KEY
+from epistrap.rl.trainer import PPOTrainer, register_trainer
+from epistrap.utils import EpistrapError
+
+#: root keys the distilling trainer adds to each batch (trainer-side; never policy inputs)
+EXPERT_ACTION, EXPERT_STEP = "expert_action", "expert_step"
+
+
+def validate_distil(agent_cfg) -> None:
+    """One-line errors for a distil config the trainer cannot run."""
+    d = agent_cfg.distil
+    if not str(d.expert):
+        raise EpistrapError("agent.trainer=ppo_distil: set agent.distil.expert=<checkpoint.pt>")
+    if agent_cfg.collector not in ("lean", "lean_sync"):
+        raise EpistrapError(
+            f"agent.collector={agent_cfg.collector}: agent.trainer=ppo_distil reads the env's "
+            "gear signal through the lean collector; use agent.collector=lean or lean_sync"
+        )
+    if not float(d.coeff) >= 0:
+        raise EpistrapError(f"agent.distil.coeff={d.coeff!r}: expected a weight >= 0")
+    if not 0.0 < float(d.gear_below) <= 1.0:
+        raise EpistrapError(f"agent.distil.gear_below={d.gear_below!r}: expected a ratio in (0, 1]")
+
+
+def load_expert(path: str | Path, obs_dim: int, act_dim: int) -> Agent:
+    """The expert's agent (frozen), checked to read what the learner reads."""
+    ckpt = load_checkpoint(path)
+    name = f"agent.distil.expert={str(path)!r}"
+    if input_spec_of(ckpt, path).privileged:
+        raise EpistrapError(f"{name} reads the true θ (an RMA teacher): use a policy on inputs")
+    if int(ckpt["obs_dim"]) != obs_dim or int(ckpt.get("action_dim", act_dim)) != act_dim:
+        raise EpistrapError(
+            f"{name}: its policy reads {ckpt['obs_dim']} inputs and acts in "
+            f"{ckpt.get('action_dim')} dims, this run's {obs_dim} and {act_dim} "
+            "(train the expert with the learner's agent.prev_action / inputs)"
+        )
+    agent = agent_of(ckpt, path)
+    mem = agent.actor_memory
+    if mem is not None and not isinstance(mem, (LSTMModule, GRUModule)):
+        raise EpistrapError(f"{name}: its memory {type(mem).__name__} is not an LSTM or GRU")
+    for p in agent.actor.parameters():
+        p.requires_grad_(False)
+    return agent
+
+
+class ExpertRunner:
+    """The expert's greedy actions ``[N, T, d]`` for each batch, its memory carried per env from
+    one batch to the next (the lean collector's rows continue their envs' episodes)."""
+
+    def __init__(self, expert: Agent):
+        self.expert, self.states = expert, None
+
+    def restart(self) -> None:
+        """Fresh envs (a new collector): the memory restarts with them."""
+        self.states = None
+
+    @torch.no_grad()
+    def __call__(self, observation: torch.Tensor, is_init: torch.Tensor) -> torch.Tensor:
+        e = self.expert
+        x = e.obs_norm(observation)
+        if e.actor_memory is None:
+            return mean_action(e.loc_net(x)[0])
+        n, t = is_init.shape
+        if self.states is None:
+            rnn = getattr(e.actor_memory, "lstm", None) or e.actor_memory.gru
+            shape = (n, rnn.num_layers, rnn.hidden_size)
+            self.states = tuple(torch.zeros(shape) for _ in state_keys(e.actor_memory))
+        outs = []
+        for k in range(t):
+            y, self.states = rnn_step(e.actor_memory, x[:, k], self.states, is_init[:, k])
+            outs.append(y)
+        return mean_action(e.loc_net(torch.stack(outs, 1))[0])
+
+
+@register_trainer("ppo_distil")
+class DistilPPOTrainer(PPOTrainer):
+    """PPO + behaviour cloning toward ``agent.distil.expert`` on gear-shifted steps."""
+
+    resumes_from = ("ppo",)
+
+    def __init__(self, cfg: DictConfig, run_dir: Path):
+        validate_distil(cfg.agent)
+        super().__init__(cfg, run_dir)
+        d = self.a.distil
+        self.distil_coeff = float(d.coeff)
+        expert = load_expert(d.expert, self.obs_dim, int(self.action_spec.shape[-1]))
+        self.expert = ExpertRunner(expert)
+        self.fused_loss.keep_loc = True  # the BC term reads the actor's loc
+
+    def signal_options(self) -> dict:
+        return {**super().signal_options(), "gear_below": float(self.a.distil.gear_below)}
+
+    def signal_keys(self) -> tuple[str, ...]:
+        return (*super().signal_keys(), GEAR_SHIFTED_KEY)
+
+    def make_collector(self, remaining: int):
+        self.expert.restart()
+        return super().make_collector(remaining)
+
+    def process_batch(self, batch: TensorDictBase) -> TensorDictBase:
+        """The expert's actions and the expert steps into the batch's root (``items`` keeps
+        root entries only), then PPO's reward processing."""
+        batch.set(EXPERT_ACTION, self.expert(batch["observation"], batch["is_init"].squeeze(-1)))
+        # next/gear_shifted: what was in force for the step taken from this row's observation
+        batch.set(EXPERT_STEP, batch["next", GEAR_SHIFTED_KEY].reshape(batch.shape) > 0.5)
+        return super().process_batch(batch)
+
+    def extra_losses(self, minibatch: TensorDictBase, loss_td) -> dict[str, torch.Tensor]:
+        gap = (mean_action(loss_td["loc"]) - minibatch[EXPERT_ACTION]).pow(2).mean(-1)
+        mask = minibatch[EXPERT_STEP].reshape(gap.shape)
+        bc = torch.where(mask, gap, torch.zeros_like(gap)).sum() / mask.sum().clamp_min(1)
+        return {"distil": self.distil_coeff * bc}
+
+    def on_iteration_end(self, batch: TensorDictBase, row: dict) -> None:
+        row["expert_share"] = float(batch[EXPERT_STEP].float().mean())

@@ -1,0 +1,192 @@
+"""agent.trainer=ppo_distil (epistrap/rl/distil.py): the gear signal the env marks, the expert's
+actions the trainer computes, the behaviour-cloning term by hand, a short run that pulls the
+policy toward its expert, resume from a PPO checkpoint, and one-line errors."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+from tensordict import TensorDict
+
+from epistrap.compose import compose_config
+from epistrap.policy.checkpoint import load_checkpoint, save_checkpoint
+from epistrap.policy.load import agent_of, load_policy
+from epistrap.rl.distil import EXPERT_ACTION, EXPERT_STEP, DistilPPOTrainer, ExpertRunner
+from epistrap.rl.torchrl_env import _make_agent_env
+from epistrap.rl.trainer import PPOTrainer, trainer_class
+from epistrap.utils import EpistrapError
+
+warnings.filterwarnings("ignore")
+TINY = [
+    "agent.num_envs=2",
+    "agent.rollout_len=32",
+    "agent.seq_len=16",
+    "agent.num_minibatches=2",
+    "agent.epochs=2",
+    "agent.checkpoint_interval=0",
+    "agent.prev_action=true",
+    "agent.collector=lean_sync",
+    "progress=false",
+    "+stressor=gear",
+]
+
+
+def cfg_of(*overrides):
+    return compose_config("train", [*TINY, *overrides])
+
+
+@pytest.fixture(scope="module")
+def expert(tmp_path_factory) -> str:
+    """A PPO policy on gear x0.6 from step 0 with the learner's inputs (barely trained), its
+    action head's bias set so its greedy actions sit far from a fresh policy's (near 0)."""
+    run = tmp_path_factory.mktemp("expert")
+    PPOTrainer(cfg_of("stressor.onset=0", "agent.total_frames=128", "seed=3"), run).train()
+    ckpt = load_checkpoint(run / "checkpoint.pt")
+    (bias,) = [k for k in ckpt["actor"] if k.endswith(".bias") and ckpt["actor"][k].shape == (6,)]
+    ckpt["actor"][bias] = torch.tensor([0.8, -0.8, 0.6, -0.6, 0.4, -0.4])
+    save_checkpoint(run / "checkpoint.pt", **ckpt)
+    return str(run / "checkpoint.pt")
+
+
+def distil_cfg(expert: str, *overrides):
+    return cfg_of("agent.trainer=ppo_distil", f"agent.distil.expert={expert}", *overrides)
+
+
+@pytest.mark.parametrize("gear_below, want", [(0.75, 1.0), (0.5, 0.0)])
+def test_gear_shifted_marks_the_steps_after_onset_and_reset_reports_the_last(gear_below, want):
+    cfg = compose_config("train", ["+stressor=gear", "stressor.onset=3"])
+    env = _make_agent_env(cfg.env, cfg.stressor, "C3", gear_below=gear_below)
+    obs, info = env.reset(seed=0)
+    assert info["gear_shifted"] == 0.0 and "privileged" not in info
+    marks = [env.step(np.zeros(6))[4]["gear_shifted"] for _ in range(6)]
+    assert marks == [0.0, 0.0, 0.0, want, want, want]  # steps 0-2 at nominal gear, x0.6 from 3
+    _, info = env.reset(seed=1)  # same-step autoreset: the reset carries the last step's mark
+    assert info["gear_shifted"] == want
+    env.close()
+
+
+def test_no_gear_signal_without_the_option():
+    cfg = compose_config("train", ["+stressor=gear"])
+    env = _make_agent_env(cfg.env, cfg.stressor, "C3")
+    env.reset(seed=0)
+    assert "gear_shifted" not in env.step(np.zeros(6))[4]
+    env.close()
+
+
+def test_the_expert_runner_carries_its_memory_across_batches_and_acts_as_the_policy(expert):
+    """Greedy actions over 2 x 5 steps equal one pass over the 10 and the evaluator's runner
+    (load_policy, which appends the previous action itself) on the same observations; an
+    episode start restarts the memory."""
+    ckpt = load_checkpoint(expert)
+    agent = agent_of(ckpt, expert)
+    gen = torch.Generator().manual_seed(0)
+    env_obs = torch.randn(3, 10, int(ckpt["obs_dim"]) - 6, generator=gen)
+    is_init = torch.zeros(3, 10, dtype=torch.bool)
+    is_init[:, 0] = True
+    is_init[1, 6] = True
+    runner = load_policy(expert).runner(3)
+    acts, prev = [], torch.zeros(3, 6)
+    inputs = torch.zeros(3, 10, int(ckpt["obs_dim"]))
+    for t in range(10):
+        if t == 6:
+            runner.reset([1])
+            prev = prev.clone()
+            prev[1] = 0.0  # the previous action is zeros at an episode start
+        inputs[:, t] = torch.cat([env_obs[:, t], prev], -1)
+        prev = torch.as_tensor(runner.act(env_obs[:, t].numpy()), dtype=torch.float32)
+        acts.append(prev)
+    whole = ExpertRunner(agent)(inputs, is_init)
+    torch.testing.assert_close(torch.stack(acts, 1), whole, rtol=1e-5, atol=1e-5)
+    halves = ExpertRunner(agent)
+    split = [halves(inputs[:, :5], is_init[:, :5]), halves(inputs[:, 5:], is_init[:, 5:])]
+    torch.testing.assert_close(torch.cat(split, 1), whole)
+    carried = ExpertRunner(agent)(inputs[1:2, 6:], torch.zeros(1, 4, dtype=torch.bool))
+    torch.testing.assert_close(carried, whole[1:2, 6:], rtol=1e-5, atol=1e-6)  # a fresh memory
+
+
+def test_the_bc_term_by_hand_counts_expert_steps_only(tmp_path, expert):
+    tr = DistilPPOTrainer(distil_cfg(expert, "agent.distil.coeff=2.0"), tmp_path)
+    act = torch.tensor([[[0.5, -0.5], [0.1, 0.2], [0.0, 0.0]]])  # learner's greedy, [1, 3, 2]
+    target = torch.tensor([[[0.0, 0.0], [0.3, 0.2], [0.9, 0.9]]])
+    mask = torch.tensor([[True, True, False]])
+    mb = TensorDict({EXPERT_ACTION: target, EXPERT_STEP: mask}, [1, 3])
+    got = tr.extra_losses(mb, {"loc": torch.atanh(act)})["distil"]
+    by_hand = 2.0 * ((0.25 + 0.25) / 2 + (0.04 + 0.0) / 2) / 2  # step 2 is not the expert's
+    assert got.item() == pytest.approx(by_hand, rel=1e-5)
+    none = TensorDict({EXPERT_ACTION: target, EXPERT_STEP: torch.zeros_like(mask)}, [1, 3])
+    assert tr.extra_losses(none, {"loc": torch.atanh(act)})["distil"].item() == 0.0
+
+
+def _gap(tr: DistilPPOTrainer, batch) -> float:
+    """Mean squared gap of the learner's greedy action to the batch's expert actions."""
+    from torchrl.modules import set_recurrent_mode
+
+    with torch.no_grad(), set_recurrent_mode(True):
+        out = tr.fused_loss(tr.items(batch))
+    return float((torch.tanh(out["loc"]) - tr.items(batch)[EXPERT_ACTION]).pow(2).mean())
+
+
+def _gap_after_updates(tmp_path, expert, coeff: float, updates: int = 5) -> tuple[float, float]:
+    cfg = distil_cfg(expert, "stressor.onset=0", f"agent.distil.coeff={coeff}")
+    tr = DistilPPOTrainer(cfg, tmp_path / f"c{coeff}")
+    col = tr.make_collector(tr.frames_per_batch)
+    batch = tr.process_batch(next(iter(col)))
+    col.shutdown()
+    tr.estimate_advantages(batch)
+    before = _gap(tr, batch)
+    for _ in range(updates):
+        tr.update(batch)
+    return before, _gap(tr, batch)
+
+
+def test_the_term_pulls_the_policy_toward_its_expert(tmp_path, expert):
+    """Onset 0: every step is the expert's. Same seed, same first batch: with the term the gap
+    to the expert's greedy actions shrinks; PPO alone (coeff 0) leaves it where it was."""
+    before, pulled = _gap_after_updates(tmp_path, expert, 50.0)
+    before0, alone = _gap_after_updates(tmp_path, expert, 0.0)
+    assert before == pytest.approx(before0, rel=1e-4)
+    assert pulled < 0.6 * before and alone > 0.8 * before
+
+
+def test_a_short_run_logs_the_term_and_the_expert_share(tmp_path, expert):
+    cfg = distil_cfg(expert, "stressor.onset=0", "agent.total_frames=192")
+    trainer_class(cfg.agent)(cfg, tmp_path / "run").train()
+    log = pd.read_csv(tmp_path / "run" / "train_log.csv")
+    assert len(log) == 3 and (log.expert_share > 0.9).all() and (log.loss_distil > 0).all()
+    assert not load_policy(tmp_path / "run" / "checkpoint.pt").reads_true_theta
+
+
+def test_onset_splits_the_expert_steps_and_resume_starts_from_a_ppo_checkpoint(tmp_path, expert):
+    cfg = distil_cfg(expert, "stressor.onset=20", "agent.total_frames=128")
+    tr = DistilPPOTrainer(cfg, tmp_path / "a")
+    col = tr.make_collector(tr.frames_per_batch)
+    batch = tr.process_batch(next(iter(col)))
+    col.shutdown()
+    steps = batch[EXPERT_STEP]
+    count = batch["step_count"].squeeze(-1)
+    assert bool(steps[count >= 20].all()) and not bool(steps[count < 20].any())
+    resumed = DistilPPOTrainer(cfg, tmp_path / "b")
+    resumed.load_state_dict(load_checkpoint(expert), source=expert)  # written by trainer ppo
+    assert resumed.frames == load_checkpoint(expert)["frames"]
+
+
+@pytest.mark.parametrize(
+    "overrides, needle",
+    [
+        (["agent.distil.expert="], "agent.distil.expert"),
+        (["agent.collector=sync"], "agent.collector=sync"),
+        (["agent.distil.coeff=-1"], "agent.distil.coeff=-1"),
+        (["agent.distil.gear_below=1.5"], "agent.distil.gear_below=1.5"),
+        (["agent.prev_action=false"], "reads 23 inputs"),
+        (["agent.distil.expert=/nope/checkpoint.pt"], "/nope/checkpoint.pt"),
+    ],
+)
+def test_bad_distil_config_is_a_one_line_error(tmp_path, expert, overrides, needle):
+    cfg = distil_cfg(expert, *overrides)
+    with pytest.raises(EpistrapError) as err:
+        DistilPPOTrainer(cfg, tmp_path)
+    assert needle in str(err.value) and "\n" not in str(err.value)
