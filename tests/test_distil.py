@@ -15,7 +15,13 @@ from tensordict import TensorDict
 from epistrap.compose import compose_config
 from epistrap.policy.checkpoint import load_checkpoint, save_checkpoint
 from epistrap.policy.load import agent_of, load_policy
-from epistrap.rl.distil import EXPERT_ACTION, EXPERT_STEP, DistilPPOTrainer, ExpertRunner
+from epistrap.rl.distil import (
+    EXPERT_ACTION,
+    EXPERT_STEP,
+    DistilPPOTrainer,
+    ExpertRunner,
+    load_expert,
+)
 from epistrap.rl.torchrl_env import _make_agent_env
 from epistrap.rl.trainer import PPOTrainer, trainer_class
 from epistrap.utils import EpistrapError
@@ -56,16 +62,17 @@ def distil_cfg(expert: str, *overrides):
     return cfg_of("agent.trainer=ppo_distil", f"agent.distil.expert={expert}", *overrides)
 
 
-@pytest.mark.parametrize("gear_below, want", [(0.75, 1.0), (0.5, 0.0)])
-def test_gear_shifted_marks_the_steps_after_onset_and_reset_reports_the_last(gear_below, want):
+@pytest.mark.parametrize("gear_below, on", [(0.75, 1.0), (0.5, 0.0)])
+def test_gear_shifted_counts_the_steps_since_onset_and_reset_reports_the_last(gear_below, on):
     cfg = compose_config("train", ["+stressor=gear", "stressor.onset=3"])
     env = _make_agent_env(cfg.env, cfg.stressor, "C3", gear_below=gear_below)
     obs, info = env.reset(seed=0)
     assert info["gear_shifted"] == 0.0 and "privileged" not in info
     marks = [env.step(np.zeros(6))[4]["gear_shifted"] for _ in range(6)]
-    assert marks == [0.0, 0.0, 0.0, want, want, want]  # steps 0-2 at nominal gear, x0.6 from 3
-    _, info = env.reset(seed=1)  # same-step autoreset: the reset carries the last step's mark
-    assert info["gear_shifted"] == want
+    assert marks == [0.0, 0.0, 0.0, on, 2 * on, 3 * on]  # nominal gear at steps 0-2, x0.6 from 3
+    _, info = env.reset(seed=1)  # same-step autoreset: the reset carries the last step's count
+    assert info["gear_shifted"] == 3 * on
+    assert env.step(np.zeros(6))[4]["gear_shifted"] == 0.0  # the new episode starts unshifted
     env.close()
 
 
@@ -106,6 +113,27 @@ def test_the_expert_runner_carries_its_memory_across_batches_and_acts_as_the_pol
     torch.testing.assert_close(torch.cat(split, 1), whole)
     carried = ExpertRunner(agent)(inputs[1:2, 6:], torch.zeros(1, 4, dtype=torch.bool))
     torch.testing.assert_close(carried, whole[1:2, 6:], rtol=1e-5, atol=1e-6)  # a fresh memory
+
+
+def test_an_expert_may_read_a_leading_part_of_the_learners_inputs(expert):
+    """An RMA teacher (observation + previous action + θ block) taught by a policy on
+    observation + previous action: the expert reads the first columns, the rest is ignored."""
+    ckpt = load_checkpoint(expert)
+    wide = {"names": ["prev_action", "belief"], "env_obs_dim": 17}
+    agent, width = load_expert(expert, wide, 6)
+    assert width == int(ckpt["obs_dim"]) == 23
+    gen = torch.Generator().manual_seed(1)
+    inputs = torch.randn(2, 4, 23, generator=gen)
+    is_init = torch.zeros(2, 4, dtype=torch.bool)
+    is_init[:, 0] = True
+    extra = torch.cat([inputs, torch.randn(2, 4, 9, generator=gen)], -1)
+    torch.testing.assert_close(ExpertRunner(agent, width)(extra, is_init),
+                               ExpertRunner(agent)(inputs, is_init))  # fmt: skip
+    for names in ([], ["belief", "prev_action"]):
+        with pytest.raises(EpistrapError, match="a leading part"):
+            load_expert(expert, {"names": names, "env_obs_dim": 17}, 6)
+    with pytest.raises(EpistrapError, match="observation 17"):
+        load_expert(expert, {"names": ["prev_action"], "env_obs_dim": 11}, 6)
 
 
 def test_the_bc_term_by_hand_counts_expert_steps_only(tmp_path, expert):
@@ -160,18 +188,28 @@ def test_a_short_run_logs_the_term_and_the_expert_share(tmp_path, expert):
     assert not load_policy(tmp_path / "run" / "checkpoint.pt").reads_true_theta
 
 
-def test_onset_splits_the_expert_steps_and_resume_starts_from_a_ppo_checkpoint(tmp_path, expert):
-    cfg = distil_cfg(expert, "stressor.onset=20", "agent.total_frames=128")
+@pytest.mark.parametrize("after_steps", [0, 3])
+def test_onset_and_after_steps_split_the_expert_steps(tmp_path, expert, after_steps):
+    cfg = distil_cfg(expert, "stressor.onset=5", f"agent.distil.after_steps={after_steps}")
     tr = DistilPPOTrainer(cfg, tmp_path / "a")
     col = tr.make_collector(tr.frames_per_batch)
     batch = tr.process_batch(next(iter(col)))
     col.shutdown()
-    steps = batch[EXPERT_STEP]
-    count = batch["step_count"].squeeze(-1)
-    assert bool(steps[count >= 20].all()) and not bool(steps[count < 20].any())
+    steps, count = batch[EXPERT_STEP], batch["step_count"].squeeze(-1)  # steps before this one
+    first = 5 + after_steps  # a fresh policy falls within ~15 steps
+    assert bool(steps[count >= first].all()) and not bool(steps[count < first].any())
+    assert bool((count >= first).any())
+
+
+def test_resume_starts_from_a_ppo_checkpoint(tmp_path, expert):
+    cfg = distil_cfg(expert, "agent.total_frames=128")
     resumed = DistilPPOTrainer(cfg, tmp_path / "b")
     resumed.load_state_dict(load_checkpoint(expert), source=expert)  # written by trainer ppo
     assert resumed.frames == load_checkpoint(expert)["frames"]
+    other = load_checkpoint(expert)
+    other["config"]["agent"]["trainer"] = "maxinfo_ppo"  # not PPO's state: refused
+    with pytest.raises(EpistrapError, match="trainer 'maxinfo_ppo'"):
+        DistilPPOTrainer(cfg, tmp_path / "c").load_state_dict(other, source=expert)
 
 
 @pytest.mark.parametrize(
@@ -181,6 +219,7 @@ def test_onset_splits_the_expert_steps_and_resume_starts_from_a_ppo_checkpoint(t
         (["agent.collector=sync"], "agent.collector=sync"),
         (["agent.distil.coeff=-1"], "agent.distil.coeff=-1"),
         (["agent.distil.gear_below=1.5"], "agent.distil.gear_below=1.5"),
+        (["agent.distil.after_steps=-2"], "agent.distil.after_steps=-2"),
         (["agent.prev_action=false"], "reads 23 inputs"),
         (["agent.distil.expert=/nope/checkpoint.pt"], "/nope/checkpoint.pt"),
     ],

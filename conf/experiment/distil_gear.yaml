@@ -17,8 +17,4 @@ experiment:
   name: distil_gear
 agent:
   trainer: ppo_distil
-  collector: lean
-  num_envs: 32
-  distil:
-    coeff: 1.0
-    gear_below: 0.75
+  collector: lean  # the gear signal reaches the trainer through the lean collector

@@ -72,13 +72,15 @@ class DistilConfig:
     epistrap.rl.distil, #36): beside the PPO loss, coeff x the mean squared gap between the
     policy's greedy action and the expert's on the steps the expert is for."""
 
-    #: the expert's checkpoint.pt (a PPO policy on the same observation, e.g. one trained on
-    #: gear x0.6 alone); required with trainer=ppo_distil
+    #: the expert's checkpoint.pt (a PPO policy on the learner's inputs or a leading part of
+    #: them, e.g. one trained on gear x0.6 alone); required with trainer=ppo_distil
     expert: str = ""
     #: weight of the behaviour-cloning term beside the PPO loss
     coeff: float = 1.0
-    #: the expert's steps: some actuator's gear at most this ratio of nominal (in force)
+    #: the expert's steps: some actuator's gear at most this ratio of nominal (in force) ...
     gear_below: float = 0.75
+    #: ... past the shift's first after_steps steps (0: from its first step)
+    after_steps: int = 0
 
 
 @dataclass

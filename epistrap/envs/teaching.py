@@ -17,9 +17,11 @@ from epistrap.utils import EpistrapError
 
 
 class GearShifted(gym.Wrapper):
-    """``info["gear_shifted"]`` = 1.0 where the step ran with some actuator's gear at most
-    ``gear_below`` x its nominal value (read from the model, as the dynamics stressor wrote it
-    before the step: 0 before onset), else 0.0.
+    """``info["gear_shifted"]`` = how many steps in a row, this one included, ran with some
+    actuator's gear at most ``gear_below`` x its nominal value (read from the model, as the
+    dynamics stressor wrote it before the step): 0 before onset and in unshifted episodes, 1 at
+    the first shifted step. A count rather than a flag: a trainer may skip the first steps of a
+    shift, where no policy on observations can know of it yet.
 
     With gymnasium's same-step autoreset a finished episode's info is replaced by the reset's,
     so ``reset`` reports the value of the step that ended the previous episode (as RiskCost)."""
@@ -33,20 +35,21 @@ class GearShifted(gym.Wrapper):
         self.gear_below = float(gear_below)
         # nominal, as built: the stressors write the model only once an episode runs
         self._gear0 = np.array(self.env.unwrapped.model.actuator_gear[:, 0], copy=True)
-        self._last = 0.0
+        self._count = 0.0
 
-    def _shifted(self) -> float:
+    def _shifted(self) -> bool:
         ratio = self.env.unwrapped.model.actuator_gear[:, 0] / self._gear0
-        return float(ratio.min() <= self.gear_below + 1e-9)
+        return bool(ratio.min() <= self.gear_below + 1e-9)
 
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
         info = dict(info)
-        info[self.KEY] = self._last
+        info[self.KEY], self._count = self._count, 0.0
         return obs, info
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
         info = dict(info)
-        info[self.KEY] = self._last = self._shifted()
+        self._count = self._count + 1.0 if self._shifted() else 0.0
+        info[self.KEY] = self._count
         return obs, reward, terminated, truncated, info

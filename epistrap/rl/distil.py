@@ -12,7 +12,8 @@ with μ the actors' TanhNormal ``loc`` (tanh of it: the greedy action, as
 :func:`~epistrap.rl.smoothness.mean_action`), d the action dimension, h^E_t the expert's own
 memory run over the same observations (reset at every episode start, carried across batches),
 and the expert steps those the env marks as gear-shifted (:class:`~epistrap.envs.teaching.
-GearShifted`: some actuator at most ``distil.gear_below`` of its nominal gear, in force). The
+GearShifted`: some actuator at most ``distil.gear_below`` of its nominal gear, in force) past
+the shift's first ``distil.after_steps`` (which no policy on observations can tell apart). The
 expert is queried on the states the learner visits (DAgger's choice: the learner is taught
 where it goes, not where the expert would have gone), after collection, on plain tensors.
 
@@ -57,19 +58,31 @@ def validate_distil(agent_cfg) -> None:
         raise EpistrapError(f"agent.distil.coeff={d.coeff!r}: expected a weight >= 0")
     if not 0.0 < float(d.gear_below) <= 1.0:
         raise EpistrapError(f"agent.distil.gear_below={d.gear_below!r}: expected a ratio in (0, 1]")
+    if int(d.after_steps) < 0:
+        raise EpistrapError(f"agent.distil.after_steps={d.after_steps!r}: expected steps >= 0")
 
 
-def load_expert(path: str | Path, obs_dim: int, act_dim: int) -> Agent:
-    """The expert's agent (frozen), checked to read what the learner reads."""
+def load_expert(path: str | Path, learner_spec: dict, act_dim: int) -> tuple[Agent, int]:
+    """The expert's agent (frozen) and its input width: it must read what the learner reads, or
+    a leading part of it (the same env observation and the first of the learner's blocks, e.g.
+    an RMA teacher taught by a policy on observation + previous action)."""
     ckpt = load_checkpoint(path)
     name = f"agent.distil.expert={str(path)!r}"
-    if input_spec_of(ckpt, path).privileged:
+    spec = input_spec_of(ckpt, path)
+    if spec.privileged:
         raise EpistrapError(f"{name} reads the true θ (an RMA teacher): use a policy on inputs")
-    if int(ckpt["obs_dim"]) != obs_dim or int(ckpt.get("action_dim", act_dim)) != act_dim:
+    names, env_obs = tuple(learner_spec["names"]), int(learner_spec["env_obs_dim"])
+    width = int(ckpt["obs_dim"])
+    if (
+        int(spec.ctx.obs_dim) != env_obs
+        or tuple(spec.names) != names[: len(spec.names)]
+        or int(ckpt.get("action_dim", act_dim)) != act_dim
+    ):
         raise EpistrapError(
-            f"{name}: its policy reads {ckpt['obs_dim']} inputs and acts in "
-            f"{ckpt.get('action_dim')} dims, this run's {obs_dim} and {act_dim} "
-            "(train the expert with the learner's agent.prev_action / inputs)"
+            f"{name}: its policy reads {width} inputs (observation {spec.ctx.obs_dim} + "
+            f"{list(spec.names)}) and acts in {ckpt.get('action_dim')} dims; this run reads "
+            f"observation {env_obs} + {list(names)} and acts in {act_dim} (train the expert "
+            "with the learner's agent.prev_action / inputs, or a leading part of them)"
         )
     agent = agent_of(ckpt, path)
     mem = agent.actor_memory
@@ -77,15 +90,16 @@ def load_expert(path: str | Path, obs_dim: int, act_dim: int) -> Agent:
         raise EpistrapError(f"{name}: its memory {type(mem).__name__} is not an LSTM or GRU")
     for p in agent.actor.parameters():
         p.requires_grad_(False)
-    return agent
+    return agent, width
 
 
 class ExpertRunner:
     """The expert's greedy actions ``[N, T, d]`` for each batch, its memory carried per env from
     one batch to the next (the lean collector's rows continue their envs' episodes)."""
 
-    def __init__(self, expert: Agent):
-        self.expert, self.states = expert, None
+    def __init__(self, expert: Agent, width: int | None = None):
+        #: the expert reads the first ``width`` columns of the learner's input (None: all)
+        self.expert, self.width, self.states = expert, width, None
 
     def restart(self) -> None:
         """Fresh envs (a new collector): the memory restarts with them."""
@@ -94,7 +108,7 @@ class ExpertRunner:
     @torch.no_grad()
     def __call__(self, observation: torch.Tensor, is_init: torch.Tensor) -> torch.Tensor:
         e = self.expert
-        x = e.obs_norm(observation)
+        x = e.obs_norm(observation if self.width is None else observation[..., : self.width])
         if e.actor_memory is None:
             return mean_action(e.loc_net(x)[0])
         n, t = is_init.shape
@@ -120,8 +134,9 @@ class DistilPPOTrainer(PPOTrainer):
         super().__init__(cfg, run_dir)
         d = self.a.distil
         self.distil_coeff = float(d.coeff)
-        expert = load_expert(d.expert, self.obs_dim, int(self.action_spec.shape[-1]))
-        self.expert = ExpertRunner(expert)
+        expert, width = load_expert(d.expert, self.input_spec(), int(self.action_spec.shape[-1]))
+        self.expert = ExpertRunner(expert, width)
+        self.after_steps = int(d.after_steps)
         self.fused_loss.keep_loc = True  # the BC term reads the actor's loc
 
     def signal_options(self) -> dict:
@@ -138,8 +153,10 @@ class DistilPPOTrainer(PPOTrainer):
         """The expert's actions and the expert steps into the batch's root (``items`` keeps
         root entries only), then PPO's reward processing."""
         batch.set(EXPERT_ACTION, self.expert(batch["observation"], batch["is_init"].squeeze(-1)))
-        # next/gear_shifted: what was in force for the step taken from this row's observation
-        batch.set(EXPERT_STEP, batch["next", GEAR_SHIFTED_KEY].reshape(batch.shape) > 0.5)
+        # next/gear_shifted: the shifted steps in a row up to the one taken from this row's
+        # observation; the first after_steps of a shift are left to PPO
+        shifted = batch["next", GEAR_SHIFTED_KEY].reshape(batch.shape)
+        batch.set(EXPERT_STEP, shifted > self.after_steps + 0.5)
         return super().process_batch(batch)
 
     def extra_losses(self, minibatch: TensorDictBase, loss_td) -> dict[str, torch.Tensor]:
