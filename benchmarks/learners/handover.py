@@ -7,8 +7,9 @@ onset, three greedy controllers on one fixed stressor (default ``+stressor=gear`
 policy alone, the expert alone, and the base until the onset then the expert (both memories fed
 every observation and the previous action really sent), and prints return and falls.
 
-    python benchmarks/learners/handover.py --base benchmarks/results/issue36/paper_hard/checkpoint.pt \
-        --expert benchmarks/results/issue36/gear06_cap/checkpoint.pt --onsets 50 200 --out handover.csv
+    R=benchmarks/results/issue36
+    python benchmarks/learners/handover.py --base $R/paper_hard/checkpoint.pt \
+        --expert $R/gear06_cap/checkpoint.pt --onsets 0 50 100 200 --out handover.csv
 """
 
 from __future__ import annotations
@@ -17,7 +18,6 @@ import argparse
 import sys
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import torch
 
