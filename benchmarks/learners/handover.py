@@ -21,10 +21,7 @@ from pathlib import Path
 import pandas as pd
 import torch
 
-from epistrap.compose import compose_config
-from epistrap.envs import make_env
-from epistrap.policy.load import load_policy
-from epistrap.utils import EpistrapError, atomic_write_csv
+from epistrap.api import EpistrapError, atomic_write_csv, compose_config, load_policy, make_env
 
 MODES = ("base", "expert", "handover")
 
