@@ -15,6 +15,7 @@ every observation and the previous action really sent), and prints return and fa
 from __future__ import annotations
 
 import argparse
+import itertools
 import sys
 from pathlib import Path
 
@@ -31,16 +32,15 @@ def episode(env, base, expert, mode: str, onset: int, seed: int) -> tuple[float,
     obs, _ = env.reset(seed=seed)
     rb, re_ = base.runner(1), expert.runner(1)
     ret = 0.0
-    for t in range(10**6):
+    for t in itertools.count():
         a_base, a_expert = rb.act(obs[None]), re_.act(obs[None])
         a = a_base if mode == "base" or (mode == "handover" and t < onset) else a_expert
         rb.sent([0], a)
         re_.sent([0], a)
         obs, r, terminated, truncated, _ = env.step(a[0])
         ret += float(r)
-        if terminated or truncated:
+        if terminated or truncated:  # the env's time limit ends every episode
             return ret, bool(terminated)
-    raise AssertionError("unreachable: the env truncates")
 
 
 def run(args) -> pd.DataFrame:

@@ -23,6 +23,7 @@ from torchrl.envs import (
 )
 
 from epistrap.envs import make_env
+from epistrap.envs.teaching import GearShifted
 from epistrap.policy.inputs import (
     INPUTS,
     InputContext,
@@ -36,7 +37,7 @@ from epistrap.policy.inputs import (
 #: trainer-only scalars a :class:`~epistrap.envs.risk.RiskCost` adds (the safety-constrained agent)
 TRAINER_INFO_KEYS = ("cost", "nominal")
 #: the trainer-only scalar :class:`~epistrap.envs.teaching.GearShifted` adds (ppo_distil)
-GEAR_SHIFTED_KEY = "gear_shifted"
+GEAR_SHIFTED_KEY = GearShifted.KEY
 
 
 class StripPrivileged(gym.Wrapper):
@@ -107,8 +108,6 @@ def _make_agent_env(
         env = RiskCost(env, env_cfg["risk"])
     keep = TRAINER_INFO_KEYS if risk else ()
     if gear_below > 0:
-        from epistrap.envs.teaching import GearShifted
-
         env, keep = GearShifted(env, gear_below), (*keep, GEAR_SHIFTED_KEY)
     return StripPrivileged(env, keep, privileged_inputs)
 
