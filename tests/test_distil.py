@@ -18,6 +18,8 @@ from epistrap.policy.load import agent_of, load_policy
 from epistrap.rl.distil import (
     EXPERT_ACTION,
     EXPERT_STEP,
+    OTHER_ACTION,
+    OTHER_STEP,
     DistilPPOTrainer,
     ExpertRunner,
     load_expert,
@@ -149,6 +151,53 @@ def test_the_bc_term_by_hand_counts_expert_steps_only(tmp_path, expert):
     assert tr.extra_losses(none, {"loc": torch.atanh(act)})["distil"].item() == 0.0
 
 
+def test_a_second_expert_adds_its_own_term_on_its_own_steps(tmp_path, expert):
+    """other_expert: a second term, weighted other_coeff, over the steps it marks only."""
+    cfg = distil_cfg(expert, "agent.distil.coeff=2.0", f"agent.distil.other_expert={expert}",
+                     "agent.distil.other_coeff=0.5")  # fmt: skip
+    tr = DistilPPOTrainer(cfg, tmp_path)
+    act = torch.tensor([[[0.5, -0.5], [0.1, 0.2], [0.0, 0.0]]])
+    target = torch.tensor([[[0.0, 0.0], [0.3, 0.2], [0.9, 0.9]]])
+    other = torch.tensor([[[0.5, 0.5], [0.1, 0.2], [0.0, 0.4]]])
+    mb = TensorDict(
+        {
+            EXPERT_ACTION: target,
+            EXPERT_STEP: torch.tensor([[False, True, False]]),
+            OTHER_ACTION: other,
+            OTHER_STEP: torch.tensor([[True, False, True]]),
+        },
+        [1, 3],
+    )
+    got = tr.extra_losses(mb, {"loc": torch.atanh(act)})
+    assert got["distil"].item() == pytest.approx(2.0 * (0.04 + 0.0) / 2, rel=1e-5)
+    by_hand = 0.5 * ((0.0 + 1.0) / 2 + (0.0 + 0.16) / 2) / 2  # step 1 is not the second's
+    assert got["distil_other"].item() == pytest.approx(by_hand, rel=1e-5)
+
+
+def test_the_two_experts_split_the_steps_around_the_shift(tmp_path, expert):
+    """Onset 5, after_steps 3: the second expert's steps are those before the shift, the
+    first's from its fourth step on, the three between belong to neither."""
+    cfg = distil_cfg(expert, "stressor.onset=5", "agent.distil.after_steps=3",
+                     f"agent.distil.other_expert={expert}")  # fmt: skip
+    tr = DistilPPOTrainer(cfg, tmp_path / "a")
+    col = tr.make_collector(tr.frames_per_batch)
+    batch = tr.process_batch(next(iter(col)))
+    col.shutdown()
+    count = batch["step_count"].squeeze(-1)
+    assert torch.equal(batch[OTHER_STEP], count < 5)
+    assert torch.equal(batch[EXPERT_STEP], count >= 8)
+    torch.testing.assert_close(batch[OTHER_ACTION], batch[EXPERT_ACTION])  # the same policy
+
+
+def test_a_short_run_with_two_experts_logs_both_terms(tmp_path, expert):
+    cfg = distil_cfg(expert, "stressor.onset=10", "agent.total_frames=128",
+                     f"agent.distil.other_expert={expert}")  # fmt: skip
+    trainer_class(cfg.agent)(cfg, tmp_path / "run").train()
+    log = pd.read_csv(tmp_path / "run" / "train_log.csv")
+    assert (log.other_share > 0).all() and (log.loss_distil_other > 0).all()
+    assert (log.other_share + log.expert_share <= 1.0).all()
+
+
 def _gap(tr: DistilPPOTrainer, batch) -> float:
     """Mean squared gap of the learner's greedy action to the batch's expert actions."""
     from torchrl.modules import set_recurrent_mode
@@ -222,6 +271,8 @@ def test_resume_starts_from_a_ppo_checkpoint(tmp_path, expert):
         (["agent.distil.after_steps=-2"], "agent.distil.after_steps=-2"),
         (["agent.prev_action=false"], "reads 23 inputs"),
         (["agent.distil.expert=/nope/checkpoint.pt"], "/nope/checkpoint.pt"),
+        (["agent.distil.other_coeff=-1"], "agent.distil.other_coeff=-1"),
+        (["agent.distil.other_expert=/nope/other.pt"], "/nope/other.pt"),
     ],
 )
 def test_bad_distil_config_is_a_one_line_error(tmp_path, expert, overrides, needle):

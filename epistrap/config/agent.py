@@ -81,6 +81,12 @@ class DistilConfig:
     gear_below: float = 0.75
     #: ... past the shift's first after_steps steps (0: from its first step)
     after_steps: int = 0
+    #: a second expert for the steps with no gear shift in force (e.g. a randomised policy that
+    #: walks the masks and delays, or the starting policy itself: an anchor against forgetting);
+    #: empty: PPO alone there
+    other_expert: str = ""
+    #: weight of the second expert's cloning term
+    other_coeff: float = 1.0
 
 
 @dataclass

@@ -20,6 +20,11 @@ where it goes, not where the expert would have gone), after collection, on plain
 The gear signal is training-only, next to the reward: the policy reads ``observation`` only, so
 a distilled checkpoint is evaluated, shipped and compared as any PPO policy. It resumes from a
 PPO checkpoint (same state: a loss term more).
+
+``distil.other_expert`` adds a second term of the same form (weight ``distil.other_coeff``) on
+the steps with no gear shift in force (count 0; the first ``after_steps`` of a shift belong to
+neither): two gaits held at once while PPO widens the policy, e.g. the switch specialist's on
+low gear and a randomised policy's, or the starting policy's own, everywhere else (#36 6g).
 """
 
 from __future__ import annotations
@@ -42,6 +47,8 @@ from epistrap.utils import EpistrapError
 
 #: root keys the distilling trainer adds to each batch (trainer-side; never policy inputs)
 EXPERT_ACTION, EXPERT_STEP = "expert_action", "expert_step"
+#: the same for the second expert (distil.other_expert), on the unshifted steps
+OTHER_ACTION, OTHER_STEP = "other_action", "other_step"
 
 
 def validate_distil(agent_cfg) -> None:
@@ -54,20 +61,24 @@ def validate_distil(agent_cfg) -> None:
             f"agent.collector={agent_cfg.collector}: agent.trainer=ppo_distil reads the env's "
             "gear signal through the lean collector; use agent.collector=lean or lean_sync"
         )
-    if not float(d.coeff) >= 0:
-        raise EpistrapError(f"agent.distil.coeff={d.coeff!r}: expected a weight >= 0")
+    for key in ("coeff", "other_coeff"):
+        if not float(d[key]) >= 0:
+            raise EpistrapError(f"agent.distil.{key}={d[key]!r}: expected a weight >= 0")
     if not 0.0 < float(d.gear_below) <= 1.0:
         raise EpistrapError(f"agent.distil.gear_below={d.gear_below!r}: expected a ratio in (0, 1]")
     if int(d.after_steps) < 0:
         raise EpistrapError(f"agent.distil.after_steps={d.after_steps!r}: expected steps >= 0")
 
 
-def load_expert(path: str | Path, learner_spec: dict, act_dim: int) -> tuple[Agent, int]:
+def load_expert(
+    path: str | Path, learner_spec: dict, act_dim: int, key: str = "expert"
+) -> tuple[Agent, int]:
     """The expert's agent (frozen) and its input width: it must read what the learner reads, or
     a leading part of it (the same env observation and the first of the learner's blocks, e.g.
-    an RMA teacher taught by a policy on observation + previous action)."""
+    an RMA teacher taught by a policy on observation + previous action). ``key``: the config
+    entry the path came from (``expert`` or ``other_expert``), named in errors."""
     ckpt = load_checkpoint(path)
-    name = f"agent.distil.expert={str(path)!r}"
+    name = f"agent.distil.{key}={str(path)!r}"
     spec = input_spec_of(ckpt, path)
     if spec.privileged:
         raise EpistrapError(f"{name} reads the true θ (an RMA teacher): use a policy on inputs")
@@ -125,7 +136,8 @@ class ExpertRunner:
 
 @register_trainer("ppo_distil")
 class DistilPPOTrainer(PPOTrainer):
-    """PPO + behaviour cloning toward ``agent.distil.expert`` on gear-shifted steps."""
+    """PPO + behaviour cloning toward ``agent.distil.expert`` on gear-shifted steps (and toward
+    ``agent.distil.other_expert``, if set, on the unshifted ones)."""
 
     resumes_from = ("ppo",)
 
@@ -133,9 +145,12 @@ class DistilPPOTrainer(PPOTrainer):
         validate_distil(cfg.agent)
         super().__init__(cfg, run_dir)
         d = self.a.distil
-        self.distil_coeff = float(d.coeff)
-        expert, width = load_expert(d.expert, self.input_spec(), int(self.action_spec.shape[-1]))
-        self.expert = ExpertRunner(expert, width)
+        self.distil_coeff, self.other_coeff = float(d.coeff), float(d.other_coeff)
+        spec, act_dim = self.input_spec(), int(self.action_spec.shape[-1])
+        self.expert = ExpertRunner(*load_expert(d.expert, spec, act_dim))
+        self.other = None
+        if str(d.other_expert):
+            self.other = ExpertRunner(*load_expert(d.other_expert, spec, act_dim, "other_expert"))
         self.after_steps = int(d.after_steps)
         self.fused_loss.keep_loc = True  # the BC term reads the actor's loc
 
@@ -146,24 +161,42 @@ class DistilPPOTrainer(PPOTrainer):
         return (*super().signal_keys(), GEAR_SHIFTED_KEY)
 
     def make_collector(self, remaining: int):
-        self.expert.restart()
+        for runner in (self.expert, self.other):
+            if runner is not None:
+                runner.restart()
         return super().make_collector(remaining)
 
     def process_batch(self, batch: TensorDictBase) -> TensorDictBase:
         """The expert's actions and the expert steps into the batch's root (``items`` keeps
         root entries only), then PPO's reward processing."""
-        batch.set(EXPERT_ACTION, self.expert(batch["observation"], batch["is_init"].squeeze(-1)))
+        obs, is_init = batch["observation"], batch["is_init"].squeeze(-1)
+        batch.set(EXPERT_ACTION, self.expert(obs, is_init))
         # next/gear_shifted: the shifted steps in a row up to the one taken from this row's
         # observation; the first after_steps of a shift are left to PPO
         shifted = batch["next", GEAR_SHIFTED_KEY].reshape(batch.shape)
         batch.set(EXPERT_STEP, shifted > self.after_steps + 0.5)
+        if self.other is not None:
+            batch.set(OTHER_ACTION, self.other(obs, is_init))
+            batch.set(OTHER_STEP, shifted < 0.5)
         return super().process_batch(batch)
 
     def extra_losses(self, minibatch: TensorDictBase, loss_td) -> dict[str, torch.Tensor]:
-        gap = (mean_action(loss_td["loc"]) - minibatch[EXPERT_ACTION]).pow(2).mean(-1)
-        mask = minibatch[EXPERT_STEP].reshape(gap.shape)
-        bc = torch.where(mask, gap, torch.zeros_like(gap)).sum() / mask.sum().clamp_min(1)
-        return {"distil": self.distil_coeff * bc}
+        act = mean_action(loss_td["loc"])
+        terms = {"distil": self.distil_coeff * _cloning(act, minibatch, EXPERT_ACTION, EXPERT_STEP)}
+        if self.other is not None:
+            terms["distil_other"] = self.other_coeff * _cloning(
+                act, minibatch, OTHER_ACTION, OTHER_STEP
+            )
+        return terms
 
     def on_iteration_end(self, batch: TensorDictBase, row: dict) -> None:
         row["expert_share"] = float(batch[EXPERT_STEP].float().mean())
+        if self.other is not None:
+            row["other_share"] = float(batch[OTHER_STEP].float().mean())
+
+
+def _cloning(act: torch.Tensor, minibatch: TensorDictBase, target: str, step: str) -> torch.Tensor:
+    """mean over the marked steps of ||act − target||² / d (0 when none is marked)."""
+    gap = (act - minibatch[target]).pow(2).mean(-1)
+    mask = minibatch[step].reshape(gap.shape)
+    return torch.where(mask, gap, torch.zeros_like(gap)).sum() / mask.sum().clamp_min(1)
