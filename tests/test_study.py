@@ -196,6 +196,30 @@ def test_a_study_of_checkpoints_alone_sweeps_each_by_its_label(tmp_path):
     assert [j.name for j in jobs] == ["g/mine@0", "g/other@1", "g"]
 
 
+def test_a_checkpoint_of_a_run_still_training_is_named_before_the_study_runs(tmp_path):
+    from epistrap.study.state import unfinished_run
+
+    run = tmp_path / "run"
+    run.mkdir()
+    ckpt, summary = run / "checkpoint.pt", run / "summary.json"
+    ckpt.write_bytes(b"x")
+    assert unfinished_run(ckpt) == ""  # not a training run's dir: nothing to say
+    (run / "train_log.csv").write_text("frames\n1\n")
+    assert "no summary.json" in unfinished_run(ckpt)
+    summary.write_text(json.dumps({"status": "ok"}))
+    os.utime(ckpt, (time.time() - 60, time.time() - 60))
+    assert unfinished_run(ckpt) == ""  # finished: the summary came after the checkpoint
+    os.utime(ckpt, None)
+    os.utime(summary, (time.time() - 60, time.time() - 60))
+    assert "newer than" in unfinished_run(ckpt)  # a resumed run checkpointed since
+    summary.write_text(json.dumps({"status": "interrupted"}))
+    assert "'interrupted'" in unfinished_run(ckpt)
+    path = _study(tmp_path, recipes=[], checkpoints={"mine@0": str(ckpt)},
+                  sweeps=[{"name": "g", "overrides": SWEEP}])  # fmt: skip
+    r = _cli(path, timeout=120)  # the sweep fails (not a checkpoint); the warning came first
+    assert f"warning: checkpoints.mine@0={ckpt}: its run's summary.json says" in r.stdout
+
+
 def test_unknown_override_key_and_study_name_are_one_line_errors(tmp_path):
     path = _study(tmp_path)
     with pytest.raises(EpistrapError, match="no key 'recipes.0.sedes'"):

@@ -32,6 +32,12 @@ def main(argv):
     resume = shlex.join(["epistrap", "study", args.study, *args.rest,
                          *(["--dir", args.dir] if args.dir else [])])  # fmt: skip
     print(f"epistrap study {study.name}: {len(jobs)} jobs -> {root}", flush=True)
+    from epistrap.study.state import unfinished_run
+
+    for label, path in study.checkpoints.items():
+        if why := unfinished_run(path):
+            print(f"  warning: checkpoints.{label}={path}: {why}; sweeps evaluate it as it is "
+                  "now and are not redone when it changes", flush=True)  # fmt: skip
     code = StudyRunner(study, jobs, resume).run()
     print(f"  status: epistrap study {args.study} status"
           + (f" --dir {args.dir}" if args.dir else ""), flush=True)  # fmt: skip

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import time
+from pathlib import Path
 
 from epistrap.study.spec import Job
 from epistrap.sweep.lock import JobLock
@@ -68,3 +69,23 @@ def status(job: Job) -> tuple[str, str]:
         ok, why = outputs_ok(job)
         return ("done", "") if ok else ("failed", f"recorded done, but {why}")
     return st.get("status", "pending"), st.get("reason", "")
+
+
+def unfinished_run(checkpoint: str | Path) -> str:
+    """Why a study's ``checkpoints`` entry may not be its run's last word ("" when it is, or when
+    it is no training run's: a file without train_log.csv beside it). A run still training (or
+    killed) has written checkpoint.pt after its last summary.json: a sweep of it evaluates the
+    frames it holds now, and a rerun of the study will not redo the sweep when it moves on."""
+    ckpt = Path(checkpoint)
+    run, summary = ckpt.parent, ckpt.parent / "summary.json"
+    if not ckpt.is_file() or not (run / "train_log.csv").is_file():
+        return ""
+    if not summary.is_file():
+        return "its run has written no summary.json (still training, or stopped)"
+    if summary.stat().st_mtime < ckpt.stat().st_mtime:
+        return "checkpoint.pt is newer than its run's summary.json (still training, or stopped)"
+    try:
+        st = json.loads(summary.read_text()).get("status")
+    except (OSError, ValueError):
+        return "its run's summary.json is unreadable"
+    return "" if st == "ok" else f"its run's summary.json says {st!r}"
