@@ -78,6 +78,29 @@ def test_gear_shifted_counts_the_steps_since_onset_and_reset_reports_the_last(ge
     env.close()
 
 
+@pytest.mark.parametrize(
+    "condition, counts",
+    [
+        ("C1", [0, 0, 0, 0, 0, 0]),
+        ("C2", [0, 0, 1, 2, 3, 4]),  # the 3rd step returns o_3, the first masked observation
+        ("C3", [0, 0, 0, 1, 2, 3]),  # the 4th applies a_3, the first delayed action
+        ("C4", [0, 0, 1, 2, 3, 4]),  # either half counts
+    ],
+)
+def test_sensing_shifted_counts_masked_or_delayed_steps(condition, counts):
+    """combined: one masked angle (C2) and a 1-step action delay (C3) from onset 3."""
+    cfg = compose_config("train", ["+stressor=combined", "stressor.onset=3"])
+    env = _make_agent_env(cfg.env, cfg.stressor, condition, gear_below=0.75)
+    _, info = env.reset(seed=0)
+    assert info["sensing_shifted"] == 0.0
+    marks = [env.step(np.zeros(6))[4] for _ in range(6)]
+    assert [m["sensing_shifted"] for m in marks] == [float(c) for c in counts]
+    assert all(m["gear_shifted"] == 0.0 for m in marks)  # no gear in this stressor
+    _, info = env.reset(seed=1)  # same-step autoreset: the last step's count
+    assert info["sensing_shifted"] == float(counts[-1])
+    env.close()
+
+
 def test_no_gear_signal_without_the_option():
     cfg = compose_config("train", ["+stressor=gear"])
     env = _make_agent_env(cfg.env, cfg.stressor, "C3")
@@ -189,6 +212,24 @@ def test_the_two_experts_split_the_steps_around_the_shift(tmp_path, expert):
     torch.testing.assert_close(batch[OTHER_ACTION], batch[EXPERT_ACTION])  # the same policy
 
 
+def test_the_sensing_expert_takes_the_masked_or_delayed_steps_only(tmp_path, expert):
+    """other_on=sensing under the combined stressor's C4 from onset 5 (no gear shift), after 2
+    steps: the step from o_4 returns the first masked observation (count 1), so the second
+    expert's steps are those taken from o_6 on; the gear expert has none."""
+    tiny = [o for o in TINY if o != "+stressor=gear"]
+    distil = [f"agent.distil.expert={expert}", f"agent.distil.other_expert={expert}",
+              "agent.distil.other_on=sensing", "agent.distil.after_steps=2"]  # fmt: skip
+    cfg = compose_config("train", [*tiny, "+stressor=combined", "stressor.onset=5",
+                                   "agent.trainer=ppo_distil", *distil])  # fmt: skip
+    tr = DistilPPOTrainer(cfg, tmp_path / "s")
+    col = tr.make_collector(tr.frames_per_batch)
+    batch = tr.process_batch(next(iter(col)))
+    col.shutdown()
+    count = batch["step_count"].squeeze(-1)
+    assert torch.equal(batch[OTHER_STEP], count >= 6) and bool((count >= 6).any())
+    assert not bool(batch[EXPERT_STEP].any())
+
+
 def test_a_short_run_with_two_experts_logs_both_terms(tmp_path, expert):
     cfg = distil_cfg(expert, "stressor.onset=10", "agent.total_frames=128",
                      f"agent.distil.other_expert={expert}")  # fmt: skip
@@ -273,6 +314,7 @@ def test_resume_starts_from_a_ppo_checkpoint(tmp_path, expert):
         (["agent.distil.expert=/nope/checkpoint.pt"], "/nope/checkpoint.pt"),
         (["agent.distil.other_coeff=-1"], "agent.distil.other_coeff=-1"),
         (["agent.distil.other_expert=/nope/other.pt"], "/nope/other.pt"),
+        (["agent.distil.other_on=masks"], "agent.distil.other_on='masks'"),
     ],
 )
 def test_bad_distil_config_is_a_one_line_error(tmp_path, expert, overrides, needle):

@@ -87,6 +87,9 @@ class DistilConfig:
     other_expert: str = ""
     #: weight of the second expert's cloning term
     other_coeff: float = 1.0
+    #: the second expert's steps: unshifted (no gear shift in force) | sensing (those of them
+    #: with an observation stressor or an action delay in force, past the first after_steps)
+    other_on: str = "unshifted"
 
 
 @dataclass

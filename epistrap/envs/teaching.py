@@ -6,6 +6,11 @@ PPO recipe fell there in every episode. The distilling trainer (:mod:`epistrap.r
 clones that specialist's actions on exactly these steps. Like :class:`~epistrap.envs.risk.RiskCost`
 it is a training signal next to the reward, never a policy input: ``StripPrivileged`` lets the
 one scalar through, the policy reads ``observation`` only.
+
+:class:`SensingShifted` marks the steps where what the policy sees is missing or stale — an
+observation stressor in force, or actions applied with a delay — the halves (masks, 2-3-step
+delays) a gear specialist widened by PPO had not learnt, where an earlier randomised policy walks
+(the distilling trainer's second expert, ``distil.other_on=sensing``).
 """
 
 from __future__ import annotations
@@ -51,5 +56,37 @@ class GearShifted(gym.Wrapper):
         obs, reward, terminated, truncated, info = self.env.step(action)
         info = dict(info)
         self._count = self._count + 1.0 if self._shifted() else 0.0
+        info[self.KEY] = self._count
+        return obs, reward, terminated, truncated, info
+
+
+class SensingShifted(gym.Wrapper):
+    """``info["sensing_shifted"]`` = how many steps in a row, this one included, ran with an
+    observation stressor in force (level > 0) or an action delay of at least one step, read from
+    ``info["privileged"]`` as the stressors filled it (so it must wrap them, inside
+    ``StripPrivileged``). Same-step autoreset: ``reset`` reports the last step's count."""
+
+    KEY = "sensing_shifted"
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        self._count = 0.0
+
+    @staticmethod
+    def _shifted(privileged: dict) -> bool:
+        seen = privileged.get("observation", {}).values()
+        hidden = any(bool(v.get("active")) and float(v.get("level", 1.0)) > 0 for v in seen)
+        return hidden or int(privileged.get("theta", {}).get("action_delay", 0)) > 0
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        info = dict(info)
+        info[self.KEY], self._count = self._count, 0.0
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info = dict(info)
+        self._count = self._count + 1.0 if self._shifted(info["privileged"]) else 0.0
         info[self.KEY] = self._count
         return obs, reward, terminated, truncated, info

@@ -23,8 +23,11 @@ PPO checkpoint (same state: a loss term more).
 
 ``distil.other_expert`` adds a second term of the same form (weight ``distil.other_coeff``) on
 the steps with no gear shift in force (count 0; the first ``after_steps`` of a shift belong to
-neither): two gaits held at once while PPO widens the policy, e.g. the switch specialist's on
-low gear and a randomised policy's, or the starting policy's own, everywhere else (#36 6g).
+neither), or with ``distil.other_on=sensing`` on those of them where an observation stressor or
+an action delay is in force past its first ``after_steps``
+(:class:`~epistrap.envs.teaching.SensingShifted`): two gaits held at once while PPO widens the
+policy, e.g. the switch specialist's on low gear and a randomised policy's on masks and delays
+(#36 6g).
 """
 
 from __future__ import annotations
@@ -41,7 +44,7 @@ from epistrap.policy.load import agent_of, input_spec_of
 from epistrap.policy.networks import Agent
 from epistrap.rl.fused import rnn_step, state_keys
 from epistrap.rl.smoothness import mean_action
-from epistrap.rl.torchrl_env import GEAR_SHIFTED_KEY
+from epistrap.rl.torchrl_env import GEAR_SHIFTED_KEY, SENSING_SHIFTED_KEY
 from epistrap.rl.trainer import PPOTrainer, register_trainer
 from epistrap.utils import EpistrapError
 
@@ -49,6 +52,8 @@ from epistrap.utils import EpistrapError
 EXPERT_ACTION, EXPERT_STEP = "expert_action", "expert_step"
 #: the same for the second expert (distil.other_expert), on the unshifted steps
 OTHER_ACTION, OTHER_STEP = "other_action", "other_step"
+#: the second expert's steps (distil.other_on)
+OTHER_ON = ("unshifted", "sensing")
 
 
 def validate_distil(agent_cfg) -> None:
@@ -66,6 +71,8 @@ def validate_distil(agent_cfg) -> None:
             raise EpistrapError(f"agent.distil.{key}={d[key]!r}: expected a weight >= 0")
     if not 0.0 < float(d.gear_below) <= 1.0:
         raise EpistrapError(f"agent.distil.gear_below={d.gear_below!r}: expected a ratio in (0, 1]")
+    if str(d.other_on) not in OTHER_ON:
+        raise EpistrapError(f"agent.distil.other_on={d.other_on!r}: expected one of {OTHER_ON}")
     if int(d.after_steps) < 0:
         raise EpistrapError(f"agent.distil.after_steps={d.after_steps!r}: expected steps >= 0")
 
@@ -158,7 +165,7 @@ class DistilPPOTrainer(PPOTrainer):
         return {**super().signal_options(), "gear_below": float(self.a.distil.gear_below)}
 
     def signal_keys(self) -> tuple[str, ...]:
-        return (*super().signal_keys(), GEAR_SHIFTED_KEY)
+        return (*super().signal_keys(), GEAR_SHIFTED_KEY, SENSING_SHIFTED_KEY)
 
     def make_collector(self, remaining: int):
         for runner in (self.expert, self.other):
@@ -177,7 +184,11 @@ class DistilPPOTrainer(PPOTrainer):
         batch.set(EXPERT_STEP, shifted > self.after_steps + 0.5)
         if self.other is not None:
             batch.set(OTHER_ACTION, self.other(obs, is_init))
-            batch.set(OTHER_STEP, shifted < 0.5)
+            other = shifted < 0.5
+            if str(self.a.distil.other_on) == "sensing":
+                sensing = batch["next", SENSING_SHIFTED_KEY].reshape(batch.shape)
+                other = other & (sensing > self.after_steps + 0.5)
+            batch.set(OTHER_STEP, other)
         return super().process_batch(batch)
 
     def extra_losses(self, minibatch: TensorDictBase, loss_td) -> dict[str, torch.Tensor]:

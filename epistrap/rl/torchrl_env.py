@@ -23,7 +23,7 @@ from torchrl.envs import (
 )
 
 from epistrap.envs import make_env
-from epistrap.envs.teaching import GearShifted
+from epistrap.envs.teaching import GearShifted, SensingShifted
 from epistrap.policy.inputs import (
     INPUTS,
     InputContext,
@@ -36,8 +36,8 @@ from epistrap.policy.inputs import (
 
 #: trainer-only scalars a :class:`~epistrap.envs.risk.RiskCost` adds (the safety-constrained agent)
 TRAINER_INFO_KEYS = ("cost", "nominal")
-#: the trainer-only scalar :class:`~epistrap.envs.teaching.GearShifted` adds (ppo_distil)
-GEAR_SHIFTED_KEY = GearShifted.KEY
+#: the trainer-only scalars :mod:`epistrap.envs.teaching` adds (ppo_distil)
+GEAR_SHIFTED_KEY, SENSING_SHIFTED_KEY = GearShifted.KEY, SensingShifted.KEY
 
 
 class StripPrivileged(gym.Wrapper):
@@ -91,7 +91,8 @@ def _make_agent_env(
     redrawn per episode for env ``env_index``; ``risk`` adds the trainer-only ``cost`` /
     ``nominal`` info (:mod:`epistrap.envs.risk`); ``privileged_inputs``: hand the privileged
     dict on to a policy block that reads it (training-only, RMA phase 1); ``gear_below`` > 0 adds
-    the trainer-only ``gear_shifted`` info (:mod:`epistrap.envs.teaching`)."""
+    the trainer-only ``gear_shifted`` and ``sensing_shifted`` info
+    (:mod:`epistrap.envs.teaching`)."""
     if randomize is None:
         env = make_env(env_cfg, stressor_cfg, condition)
     else:
@@ -107,8 +108,9 @@ def _make_agent_env(
 
         env = RiskCost(env, env_cfg["risk"])
     keep = TRAINER_INFO_KEYS if risk else ()
-    if gear_below > 0:
-        env, keep = GearShifted(env, gear_below), (*keep, GEAR_SHIFTED_KEY)
+    if gear_below > 0:  # the distilling trainer's signals (both cheap: read, never change)
+        env = SensingShifted(GearShifted(env, gear_below))
+        keep = (*keep, GEAR_SHIFTED_KEY, SENSING_SHIFTED_KEY)
     return StripPrivileged(env, keep, privileged_inputs)
 
 
