@@ -49,12 +49,13 @@ def table(name: str, run_dir: Path, window: int, full_length: int) -> pd.DataFra
     return out.reset_index().assign(run=name)
 
 
-def plot(rows: pd.DataFrame, path: Path) -> None:
+def plot(rows: pd.DataFrame, path: Path, min_episodes: int) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    rows = rows[rows.episodes >= min_episodes]  # a window's last few episodes are noise
     halves = [h for h in HALVES if h in set(rows.half)]
     cols, nrows = 3, -(-len(halves) // 3)
     fig, axes = plt.subplots(nrows, cols, figsize=(12, 2.6 * nrows), sharex=True, sharey=True,
@@ -81,6 +82,7 @@ def main() -> None:
     p.add_argument("--out", type=Path, required=True, help="folder for halves_in_training.csv/.png")
     p.add_argument("--window", type=int, default=1_000_000, help="frames per point")
     p.add_argument("--full-length", type=int, default=1000, help="steps of an episode with no fall")
+    p.add_argument("--min-episodes", type=int, default=20, help="fewer in a window: not plotted")
     args = p.parse_args()
     bad = [r for r in args.runs if "=" not in r]
     if bad:
@@ -89,7 +91,7 @@ def main() -> None:
                            args.full_length) for r in args.runs)  # fmt: skip
     args.out.mkdir(parents=True, exist_ok=True)
     rows.to_csv(args.out / "halves_in_training.csv", index=False, float_format="%.4g")
-    plot(rows, args.out / "halves_in_training.png")
+    plot(rows, args.out / "halves_in_training.png", args.min_episodes)
     print(f"wrote {args.out / 'halves_in_training.csv'} and .png ({len(rows)} rows)")
 
 
