@@ -178,7 +178,13 @@ def test_two_studies_into_one_directory_do_each_job_once(tmp_path):
      ({"name": "x", "launcher": "ray"}, "launcher='ray': expected one of local"),
      ({"name": "x", "shipped": ["nosuch"], "sweeps": [{"name": "g"}]},
       "'nosuch' is not a shipped agent"),
-     ({"name": "x", "sweeps": [{"name": "g"}]}, "sweeps but no agents")],
+     ({"name": "x", "sweeps": [{"name": "g"}]}, "sweeps but no agents"),
+     ({"name": "x", "recipes": [{"name": "a"}, {"name": "b", "after": "c"}]},
+      "recipes.1.after='c': not an earlier recipe (a)"),
+     ({"name": "x", "recipes": [{"name": "a"}, {"name": "b", "after": "a", "seeds": [0, 4]}]},
+      "recipes.1.after='a': it has no seed 4"),
+     ({"name": "x", "recipes": [{"name": "a", "overrides": ["agent.distil.expert={after}"]}]},
+      "recipes.0.overrides: {after} without recipes.0.after")],
 )  # fmt: skip
 def test_a_bad_study_file_is_a_one_line_error(tmp_path, body, message):
     path = tmp_path / "bad.yaml"
@@ -186,6 +192,49 @@ def test_a_bad_study_file_is_a_one_line_error(tmp_path, body, message):
     r = _cli(path, timeout=60)
     assert r.returncode == 2 and message in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+
+
+def test_a_stage_continues_its_parents_run_and_is_keyed_by_it(tmp_path):
+    """after: the child's train job depends on the parent's of the same seed, starts from its
+    checkpoint (resume=, and {after} in an override), and changes key when the parent does."""
+    recipes = [{"name": "spec", "overrides": TRAIN, "seeds": [0, 1]},
+               {"name": "wide", "after": "spec", "seeds": [1],
+                "overrides": [*TRAIN[1:], "agent.total_frames=1024", "+x={after}"]}]  # fmt: skip
+    path = _study(tmp_path, recipes=recipes)
+    jobs = {j.id: j for j in expand(load_study(str(path)), tmp_path / "out")}
+    child, parent = jobs["train/wide_s1"], jobs["train/spec_s1"]
+    assert child.deps == [parent]
+    argv = job_argv(child, None)
+    ckpt = str(parent.dir / "checkpoint.pt")
+    assert f"resume={ckpt}" in argv and f"+x={ckpt}" in argv
+    changed = {j.id: j.key for j in expand(load_study(str(path), ["recipes.0.seeds=[1]"]),
+                                           tmp_path / "out")}  # fmt: skip
+    assert changed["train/wide_s1"] == child.key  # the seed-1 parent did not change
+    more = {j.id: j.key for j in expand(load_study(str(path), [
+        "recipes.0.overrides=[agent.total_frames=256,agent.num_envs=4,agent.rollout_len=64]"]),
+        tmp_path / "out")}  # fmt: skip
+    assert more["train/wide_s1"] != child.key and more["train/spec_s1"] != parent.key
+    (child.dir).mkdir(parents=True)
+    (child.dir / "checkpoint.pt").write_bytes(b"")  # interrupted: it continues from its own
+    assert f"resume={child.dir / 'checkpoint.pt'}" in job_argv(child, None)
+    assert f"resume={ckpt}" not in job_argv(child, None)
+
+
+def test_a_two_stage_study_trains_the_second_on_from_the_first(tmp_path):
+    recipes = [{"name": "spec", "overrides": TRAIN},
+               {"name": "wide", "after": "spec",
+                "overrides": [*TRAIN[1:], "agent.total_frames=1024"]}]  # fmt: skip
+    path = _study(tmp_path, recipes=recipes)
+    r = _cli(path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    train = tmp_path / "out" / "train"
+    first = json.loads((train / "spec_s0" / "summary.json").read_text())
+    second = json.loads((train / "wide_s0" / "summary.json").read_text())
+    assert first["frames"] == 512 and second["frames"] == 1024
+    assert second["resumed_from"] == str(train / "spec_s0" / "checkpoint.pt")
+    log = (train / "wide_s0" / "train_log.csv").read_text().splitlines()
+    assert log[1].startswith("256,")  # the parent's rows, then this stage's from 768 on
+    assert [ln.split(",")[0] for ln in log[1:]] == ["256", "512", "768", "1024"]
 
 
 def test_a_study_of_checkpoints_alone_sweeps_each_by_its_label(tmp_path):

@@ -16,6 +16,11 @@ class RecipeConfig:
     #: which checkpoint of a run is evaluated: last (its final checkpoint.pt) | rule (epistrap
     #: ship's selection rule over the checkpoints it kept, every agent.checkpoint_interval)
     select: str = "last"
+    #: an earlier recipe this one continues, seed by seed: each seed's run starts from that
+    #: recipe's final checkpoint.pt of the same seed (resume=), and ``{after}`` in overrides
+    #: reads its path (agent.distil.expert={after}); "" = from scratch. A staged recipe — a
+    #: specialist, then widened — is one study, its stages chained by key
+    after: str = ""
 
 
 @dataclass

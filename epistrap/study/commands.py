@@ -13,9 +13,13 @@ from epistrap.utils import EpistrapError
 def job_argv(job: Job, study) -> list[str]:
     """``epistrap.cli`` arguments of ``job`` (select: its own module, see :mod:`.select`)."""
     if job.stage == "train":
-        argv = [*job.argv, f"hydra.run.dir={job.dir}"]
+        after = job.extra.get("after")  # a continued stage: its parent's checkpoint
+        argv = [a.replace("{after}", after) if after else a for a in job.argv]
+        argv.append(f"hydra.run.dir={job.dir}")
         if (job.dir / "checkpoint.pt").is_file():  # interrupted or failed: continue from it
             argv.append(f"resume={job.dir / 'checkpoint.pt'}")
+        elif after:
+            argv.append(f"resume={after}")
         return argv
     if job.stage == "select":
         return ["__select__", job.extra["run_dir"], str(job.dir), job.extra["rule"]]

@@ -155,10 +155,19 @@ class StudyRunner:
 
     # ----------------------------------------------------------------- submitit
     def _submit_trains(self) -> None:
-        """Every runnable training seed as one submitit job, all at once; wait for them."""
+        """Every runnable training seed as one submitit job, all at once, and wait for them;
+        then the stages that continue them (``after``), wave by wave."""
+        while not self.signum and self._submit_wave():
+            pass
+
+    def _submit_wave(self) -> bool:
+        """One wave of :meth:`_submit_trains`; False when none was runnable."""
         from epistrap.study.commands import job_argv, submitit_executor
 
-        pending = [j for j in self.jobs if j.stage == "train" and self._ready(j)[0]]
+        pending = [j for j in self.jobs if j.stage == "train" and j.id not in self.attempted
+                   and self._ready(j)[0]]  # fmt: skip
+        if not pending:
+            return False
         locks = [(j, JobLock(j.dir)) for j in pending]
         held = [(j, lk) for j, lk in locks if lk.__enter__()]
         try:
@@ -179,6 +188,7 @@ class StudyRunner:
         finally:
             for _, lk in held:
                 lk.__exit__(None, None, None)
+        return bool(runs)
 
     def _wait_submitted(self, runs) -> None:
         t0 = time.perf_counter()

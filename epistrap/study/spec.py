@@ -122,6 +122,7 @@ def _validate(s: StudyConfig, path: Path) -> None:
             bad(f"recipes.{i}.select={r.select!r}: expected one of {', '.join(SELECT_RULES)}")
         if not r.seeds or len(set(r.seeds)) != len(r.seeds) or min(r.seeds) < 0:
             bad(f"recipes.{i}.seeds={r.seeds}: distinct non-negative seeds")
+        _validate_after(s, i, bad)
     if len(set(names)) != len(names):
         bad(f"recipes: a name twice ({', '.join(names)})")
     for i, w in enumerate(s.sweeps):
@@ -131,6 +132,22 @@ def _validate(s: StudyConfig, path: Path) -> None:
         bad("nothing to do: no recipes and no sweeps")
     if s.sweeps and not (s.shipped or s.recipes or s.sources or s.checkpoints):
         bad("sweeps but no agents (shipped, recipes, sources or checkpoints)")
+
+
+def _validate_after(s: StudyConfig, i: int, bad) -> None:
+    """recipes.i.after names an earlier recipe with every seed of this one."""
+    r = s.recipes[i]
+    if not r.after:
+        if any("{after}" in o for o in r.overrides):
+            bad(f"recipes.{i}.overrides: {{after}} without recipes.{i}.after")
+        return
+    parent = next((q for q in s.recipes[:i] if q.name == r.after), None)
+    if parent is None:
+        earlier = ", ".join(q.name for q in s.recipes[:i]) or "none before it"
+        bad(f"recipes.{i}.after={r.after!r}: not an earlier recipe ({earlier})")
+    missing = sorted(set(r.seeds) - set(parent.seeds))
+    if missing:
+        bad(f"recipes.{i}.after={r.after!r}: it has no seed {missing[0]}")
 
 
 def shipped_agents(refs: list[str]) -> list[str]:
@@ -162,6 +179,7 @@ def expand(s: StudyConfig, root: Path) -> list[Job]:
     """The stage graph of study ``s`` writing under ``root``, in execution order."""
     jobs: list[Job] = []
     agents: list[tuple[str, dict, list[Job]]] = []  # (label, sweep argument, deps)
+    trains: dict[tuple[str, int], Job] = {}  # (recipe, seed): its train job, for ``after``
     for r in s.recipes:
         for seed in r.seeds:
             name = f"{r.name}_s{seed}"
@@ -169,7 +187,13 @@ def expand(s: StudyConfig, root: Path) -> list[Job]:
             if r.select == "rule":
                 argv.append("agent.keep_checkpoints=true")
             inputs = {"overrides": list(r.overrides), "seed": seed, "select": r.select}
-            train = Job("train", name, root / "train" / name, argv, inputs)
+            parent = trains.get((r.after, seed)) if r.after else None
+            if parent is not None:  # a continued stage: keyed by its parent's run too
+                inputs["after"] = r.after
+            train = Job("train", name, root / "train" / name, argv, inputs,
+                        [parent] if parent else [],
+                        {"after": str(parent.dir / "checkpoint.pt")} if parent else {})  # fmt: skip
+            trains[(r.name, seed)] = train
             select = Job("select", name, root / "select" / name, None, {"rule": r.select},
                          [train], {"rule": r.select, "run_dir": str(train.dir)})  # fmt: skip
             jobs += [train, select]
