@@ -144,7 +144,8 @@ class ExpertRunner:
 @register_trainer("ppo_distil")
 class DistilPPOTrainer(PPOTrainer):
     """PPO + behaviour cloning toward ``agent.distil.expert`` on gear-shifted steps (and toward
-    ``agent.distil.other_expert``, if set, on the unshifted ones)."""
+    ``agent.distil.other_expert``, if set, on the unshifted ones: all, or with ``other_on=sensing``
+    those with a mask or delay in force)."""
 
     resumes_from = ("ppo",)
 
