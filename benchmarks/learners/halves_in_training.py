@@ -87,8 +87,13 @@ def main() -> None:
     bad = [r for r in args.runs if "=" not in r]
     if bad:
         raise SystemExit(f"halves_in_training.py: {bad[0]!r} is not NAME=RUN_DIR")
-    rows = pd.concat(table(*r.split("=", 1)[:1], Path(r.split("=", 1)[1]), args.window,
-                           args.full_length) for r in args.runs)  # fmt: skip
+    try:
+        rows = pd.concat(
+            table(name, Path(run), args.window, args.full_length)
+            for name, run in (r.split("=", 1) for r in args.runs)
+        )
+    except FileNotFoundError as e:  # a run that has not written its episodes yet
+        raise SystemExit(f"halves_in_training.py: {e}") from None
     args.out.mkdir(parents=True, exist_ok=True)
     rows.to_csv(args.out / "halves_in_training.csv", index=False, float_format="%.4g")
     plot(rows, args.out / "halves_in_training.png", args.min_episodes)
