@@ -16,17 +16,20 @@ import pandas as pd
 
 from epistrap.api import read_run_csv
 
-#: the halves plotted, in order (an episode's class: its observation half if any, else its
-#: dynamics half; C1 and pre-onset-only episodes are "nominal")
+#: the halves plotted, in order (an episode's class: its observation half, its dynamics half,
+#: or both; C1 episodes are "nominal")
 HALVES = ["nominal", "mask", "delay 1", "delay 2-3", "gear <= 0.7", "gear > 0.7", "mass >= 1.6",
-          "mass < 1.6", "friction"]  # fmt: skip
+          "mass < 1.6", "friction", "mask + gear", "mask + delay"]  # fmt: skip
 
 
 def half_of(observation: str, dynamics: str) -> str:
-    """The class of one episode's draw (names as train_episodes.csv writes them)."""
-    if observation.startswith("mask"):
-        return "mask"
+    """The class of one episode's draw (names as train_episodes.csv writes them); a mask with a
+    dynamics half (randomize mode joint) is its own class, named by the dynamics kind."""
     kind, _, level = dynamics.partition(":")
+    if observation.startswith("mask"):
+        if kind == "none":
+            return "mask"
+        return "mask + " + {"action_delay": "delay"}.get(kind, kind)
     if kind == "action_delay":
         return "delay 1" if int(float(level)) <= 1 else "delay 2-3"
     if kind == "gear":
