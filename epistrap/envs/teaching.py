@@ -21,15 +21,42 @@ import numpy as np
 from epistrap.utils import EpistrapError
 
 
-class GearShifted(gym.Wrapper):
-    """``info["gear_shifted"]`` = how many steps in a row, this one included, ran with some
-    actuator's gear at most ``gear_below`` x its nominal value (read from the model, as the
-    dynamics stressor wrote it before the step): 0 before onset and in unshifted episodes, 1 at
-    the first shifted step. A count rather than a flag: a trainer may skip the first steps of a
-    shift, where no policy on observations can know of it yet.
+class _ShiftCount(gym.Wrapper):
+    """``info[KEY]`` = how many steps in a row, this one included, :meth:`_shifted` held: 0
+    before onset and in unshifted episodes, 1 at the first shifted step. A count rather than a
+    flag: a trainer may skip the first steps of a shift, where no policy on observations can know
+    of it yet.
 
     With gymnasium's same-step autoreset a finished episode's info is replaced by the reset's,
     so ``reset`` reports the value of the step that ended the previous episode (as RiskCost)."""
+
+    KEY = ""
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        self._count = 0.0
+
+    def _shifted(self, info: dict) -> bool:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        info = dict(info)
+        info[self.KEY], self._count = self._count, 0.0
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info = dict(info)
+        self._count = self._count + 1.0 if self._shifted(info) else 0.0
+        info[self.KEY] = self._count
+        return obs, reward, terminated, truncated, info
+
+
+class GearShifted(_ShiftCount):
+    """``info["gear_shifted"]``: the steps in a row that ran with some actuator's gear at most
+    ``gear_below`` x its nominal value (read from the model, as the dynamics stressor wrote it
+    before the step)."""
 
     KEY = "gear_shifted"
 
@@ -40,53 +67,21 @@ class GearShifted(gym.Wrapper):
         self.gear_below = float(gear_below)
         # nominal, as built: the stressors write the model only once an episode runs
         self._gear0 = np.array(self.env.unwrapped.model.actuator_gear[:, 0], copy=True)
-        self._count = 0.0
 
-    def _shifted(self) -> bool:
+    def _shifted(self, info: dict) -> bool:
         ratio = self.env.unwrapped.model.actuator_gear[:, 0] / self._gear0
         return bool(ratio.min() <= self.gear_below + 1e-9)
 
-    def reset(self, **kwargs):
-        obs, info = self.env.reset(**kwargs)
-        info = dict(info)
-        info[self.KEY], self._count = self._count, 0.0
-        return obs, info
 
-    def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        info = dict(info)
-        self._count = self._count + 1.0 if self._shifted() else 0.0
-        info[self.KEY] = self._count
-        return obs, reward, terminated, truncated, info
-
-
-class SensingShifted(gym.Wrapper):
-    """``info["sensing_shifted"]`` = how many steps in a row, this one included, ran with an
-    observation stressor in force (level > 0) or an action delay of at least one step, read from
-    ``info["privileged"]`` as the stressors filled it (so it must wrap them, inside
-    ``StripPrivileged``). Same-step autoreset: ``reset`` reports the last step's count."""
+class SensingShifted(_ShiftCount):
+    """``info["sensing_shifted"]``: the steps in a row that ran with an observation stressor in
+    force (level > 0) or an action delay of at least one step, read from ``info["privileged"]``
+    as the stressors filled it (so it must wrap them, inside ``StripPrivileged``)."""
 
     KEY = "sensing_shifted"
 
-    def __init__(self, env: gym.Env):
-        super().__init__(env)
-        self._count = 0.0
-
-    @staticmethod
-    def _shifted(privileged: dict) -> bool:
+    def _shifted(self, info: dict) -> bool:
+        privileged = info["privileged"]
         seen = privileged.get("observation", {}).values()
         hidden = any(bool(v.get("active")) and float(v.get("level", 1.0)) > 0 for v in seen)
         return hidden or int(privileged.get("theta", {}).get("action_delay", 0)) > 0
-
-    def reset(self, **kwargs):
-        obs, info = self.env.reset(**kwargs)
-        info = dict(info)
-        info[self.KEY], self._count = self._count, 0.0
-        return obs, info
-
-    def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        info = dict(info)
-        self._count = self._count + 1.0 if self._shifted(info["privileged"]) else 0.0
-        info[self.KEY] = self._count
-        return obs, reward, terminated, truncated, info
