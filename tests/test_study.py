@@ -47,8 +47,8 @@ def test_a_changed_override_changes_only_its_dependants_keys(tmp_path):
     path = _study(tmp_path, recipes=[{"name": "a", "overrides": TRAIN, "seeds": [0, 1]}],
                   shipped=["nominal"], sweeps=[{"name": "g", "overrides": SWEEP}])  # fmt: skip
     keys = {j.id: j.key for j in expand(load_study(str(path)), tmp_path)}
-    assert list(keys) == ["train/a_s0", "select/a_s0", "train/a_s1", "select/a_s1",
-                          "sweep/g/a@0", "sweep/g/a@1", "sweep/g/nominal", "analyse/g"]  # fmt: skip
+    assert list(keys) == ["sweep/g/nominal", "train/a_s0", "select/a_s0", "sweep/g/a@0",
+                          "train/a_s1", "select/a_s1", "sweep/g/a@1", "analyse/g"]  # fmt: skip
     changed = {j.id: j.key for j in expand(load_study(str(path), ["recipes.0.seeds=[0,2]"]),
                                            tmp_path)}  # fmt: skip
     same = {k for k in keys if changed.get(k) == keys[k]}
@@ -218,6 +218,21 @@ def test_a_stage_continues_its_parents_run_and_is_keyed_by_it(tmp_path):
     (child.dir / "checkpoint.pt").write_bytes(b"")  # interrupted: it continues from its own
     assert f"resume={child.dir / 'checkpoint.pt'}" in job_argv(child, None)
     assert f"resume={ckpt}" not in job_argv(child, None)
+
+
+def test_a_study_runs_seed_by_seed_each_agent_swept_once_trained(tmp_path):
+    """A chain of stages runs seed-major (spec_s0, wide_s0, then seed 1), each agent's sweep right
+    after its select, a fixed checkpoint's first: a long study's first seed is complete first."""
+    recipes = [{"name": "spec", "overrides": TRAIN, "seeds": [0, 1]},
+               {"name": "wide", "after": "spec", "overrides": TRAIN, "seeds": [0, 1]}]  # fmt: skip
+    path = _study(tmp_path, recipes=recipes, checkpoints={"old@0": str(tmp_path / "c.pt")},
+                  sweeps=[{"name": "g", "overrides": SWEEP}])  # fmt: skip
+    ids = [j.id for j in expand(load_study(str(path)), tmp_path / "out")]
+    assert ids == ["sweep/g/old@0",
+                   "train/spec_s0", "select/spec_s0", "sweep/g/spec@0",
+                   "train/wide_s0", "select/wide_s0", "sweep/g/wide@0",
+                   "train/spec_s1", "select/spec_s1", "sweep/g/spec@1",
+                   "train/wide_s1", "select/wide_s1", "sweep/g/wide@1", "analyse/g"]  # fmt: skip
 
 
 def test_a_two_stage_study_trains_the_second_on_from_the_first(tmp_path):

@@ -175,11 +175,11 @@ def _family_seed(label: str, arg: dict) -> tuple[str, int | None]:
     return family_of(label) if arg.get("checkpoint") == label else split_agent(label)
 
 
-def expand(s: StudyConfig, root: Path) -> list[Job]:
-    """The stage graph of study ``s`` writing under ``root``, in execution order."""
-    jobs: list[Job] = []
-    agents: list[tuple[str, dict, list[Job]]] = []  # (label, sweep argument, deps)
-    trains: dict[tuple[str, int], Job] = {}  # (recipe, seed): its train job, for ``after``
+def _recipe_jobs(s: StudyConfig, root: Path) -> list[tuple[str, dict, list[Job]]]:
+    """(agent label, sweep argument, [train, select]) of every recipe seed, seed by seed: each
+    seed's recipes in file order (a chained stage right after its parent), so a long study has a
+    complete first seed of every recipe before any second seed starts."""
+    units: dict[tuple[str, int], tuple[str, dict, list[Job]]] = {}
     for r in s.recipes:
         for seed in r.seeds:
             name = f"{r.name}_s{seed}"
@@ -187,47 +187,65 @@ def expand(s: StudyConfig, root: Path) -> list[Job]:
             if r.select == "rule":
                 argv.append("agent.keep_checkpoints=true")
             inputs = {"overrides": list(r.overrides), "seed": seed, "select": r.select}
-            parent = trains.get((r.after, seed)) if r.after else None
+            parent = units[(r.after, seed)][2][0] if r.after else None
             if parent is not None:  # a continued stage: keyed by its parent's run too
                 inputs["after"] = r.after
             train = Job("train", name, root / "train" / name, argv, inputs,
                         [parent] if parent else [],
                         {"after": str(parent.dir / "checkpoint.pt")} if parent else {})  # fmt: skip
-            trains[(r.name, seed)] = train
             select = Job("select", name, root / "select" / name, None, {"rule": r.select},
                          [train], {"rule": r.select, "run_dir": str(train.dir)})  # fmt: skip
-            jobs += [train, select]
-            agents.append((f"{r.name}@{seed}", {"select": select}, [select]))
+            units[(r.name, seed)] = (f"{r.name}@{seed}", {"select": select}, [train, select])
+    seeds = list(dict.fromkeys(seed for r in s.recipes for seed in r.seeds))
+    return [units[(r.name, seed)] for seed in seeds for r in s.recipes if (r.name, seed) in units]
+
+
+def expand(s: StudyConfig, root: Path) -> list[Job]:
+    """The stage graph of study ``s`` writing under ``root``, in execution order: the sweeps of
+    agents that need no training first, then seed by seed each recipe's train, select and its
+    sweeps (a result per agent as soon as it is trained), the analyses last."""
+    fixed: list[tuple[str, dict, list[Job]]] = []  # (label, sweep argument, deps)
     for aid in shipped_agents(s.shipped):
-        agents.append((aid, {"checkpoint": aid}, []))
+        fixed.append((aid, {"checkpoint": aid}, []))
     for label, path in s.checkpoints.items():
-        agents.append((label, {"checkpoint": path}, []))
+        fixed.append((label, {"checkpoint": path}, []))
     for src in s.sources:
         label = "src-" + hashlib.sha1(src.encode()).hexdigest()[:8]
-        agents.append((label, {"agent_source": src}, []))
+        fixed.append((label, {"agent_source": src}, []))
+    jobs: list[Job] = []
     groups: dict[str, list[Job]] = {}
-    for w in s.sweeps:
-        group = w.analysis or w.name
-        for label, arg, deps in agents:
-            family, seed = _family_seed(label, arg)
-            if w.agents and label not in w.agents and family not in w.agents:
-                continue
-            shown = label
-            if w.label_suffix:  # adaptive (seed 0) -> adaptive.dis@0, a family of its own
-                shown = f"{family}{w.label_suffix}" + (f"@{seed}" if seed is not None else "")
-            inputs = {"overrides": list(w.overrides), "agent": {k: v for k, v in arg.items()
-                      if k != "select"}, "label": shown, "launcher": s.launcher,
-                      "launcher_overrides": list(s.launcher_overrides)}  # fmt: skip
-            job = Job("sweep", f"{w.name}/{shown}", root / "sweeps" / group / shown, None,
-                      inputs, list(deps), {**arg, "label": shown})  # fmt: skip
-            if any(j.dir == job.dir for j in groups.get(group, [])):
-                raise EpistrapError(f"study: agent {shown!r} twice in analysis {group!r} "
-                                    "(give the sweeps different label_suffix)")  # fmt: skip
-            groups.setdefault(group, []).append(job)
-            jobs.append(job)
+    for label, arg, deps in fixed:
+        jobs += _sweep_jobs(s, root, label, arg, deps, groups)
+    for label, arg, own in _recipe_jobs(s, root):
+        jobs += own + _sweep_jobs(s, root, label, arg, own[-1:], groups)
     for group, sweeps in groups.items():
         out = root / "analysis" / group
         argv = ["analyze", str(root / "sweeps" / group), "--out", str(out), "--n-boot",
                 str(s.n_boot)]  # fmt: skip
         jobs.append(Job("analyse", group, out, argv, {"n_boot": s.n_boot}, sweeps))
     return jobs
+
+
+def _sweep_jobs(s: StudyConfig, root: Path, label: str, arg: dict, deps: list[Job],
+                groups: dict[str, list[Job]]) -> list[Job]:  # fmt: skip
+    """One agent's sweep jobs, one per sweep it is in; each also joins its analysis group."""
+    out = []
+    family, seed = _family_seed(label, arg)
+    for w in s.sweeps:
+        group = w.analysis or w.name
+        if w.agents and label not in w.agents and family not in w.agents:
+            continue
+        shown = label
+        if w.label_suffix:  # adaptive (seed 0) -> adaptive.dis@0, a family of its own
+            shown = f"{family}{w.label_suffix}" + (f"@{seed}" if seed is not None else "")
+        inputs = {"overrides": list(w.overrides), "agent": {k: v for k, v in arg.items()
+                  if k != "select"}, "label": shown, "launcher": s.launcher,
+                  "launcher_overrides": list(s.launcher_overrides)}  # fmt: skip
+        job = Job("sweep", f"{w.name}/{shown}", root / "sweeps" / group / shown, None,
+                  inputs, list(deps), {**arg, "label": shown})  # fmt: skip
+        if any(j.dir == job.dir for j in groups.get(group, [])):
+            raise EpistrapError(f"study: agent {shown!r} twice in analysis {group!r} "
+                                "(give the sweeps different label_suffix)")  # fmt: skip
+        groups.setdefault(group, []).append(job)
+        out.append(job)
+    return out
