@@ -14,7 +14,8 @@ class RecipeConfig:
     overrides: list[str] = field(default_factory=list)
     seeds: list[int] = field(default_factory=lambda: [0])
     #: which checkpoint of a run is evaluated: last (its final checkpoint.pt) | rule (epistrap
-    #: ship's selection rule over the checkpoints it kept, every agent.checkpoint_interval)
+    #: ship's selection rule over the checkpoints it kept, every agent.checkpoint_interval) |
+    #: halves (the same choice by each checkpoint's worst single half of the paper grid)
     select: str = "last"
     #: an earlier recipe this one continues, seed by seed: each seed's run starts from that
     #: recipe's final checkpoint.pt of the same seed (resume=), and ``{after}`` in overrides

@@ -3,7 +3,8 @@
 
 ``last``: the run's final ``checkpoint.pt``. ``rule``: ``epistrap ship``'s committed selection
 rule (:func:`epistrap.ship.choose`) over the checkpoints the run kept, scored on validation seeds;
-the scored table goes to ``selection.csv``.
+``halves``: the same choice by each checkpoint's worst single half of the paper grid
+(:mod:`epistrap.select_halves`). The scored table goes to ``selection.csv``.
 """
 
 from __future__ import annotations
@@ -25,11 +26,16 @@ def select(run_dir: Path, out: Path, rule: str) -> dict:
     else:
         from epistrap.ship import choose, find_candidates, score_candidates
 
-        table = score_candidates(find_candidates(run_dir), progress=False)
+        if rule == "halves":
+            from epistrap.select_halves import score_candidates_halves
+
+            table = score_candidates_halves(find_candidates(run_dir))
+        else:
+            table = score_candidates(find_candidates(run_dir), progress=False)
         table, row = choose(table)
         out.mkdir(parents=True, exist_ok=True)
         atomic_write_csv(table, out / "selection.csv")
-        chosen = {"checkpoint": str(Path(row.checkpoint).resolve()), "rule": "rule",
+        chosen = {"checkpoint": str(Path(row.checkpoint).resolve()), "rule": rule,
                   "frames": int(row.frames), "score": float(row.score)}  # fmt: skip
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "selected.json", json.dumps(chosen, indent=2) + "\n")

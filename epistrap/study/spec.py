@@ -29,7 +29,7 @@ from epistrap.config.study import StudyConfig
 from epistrap.utils import EpistrapError
 
 STAGES = ("train", "select", "sweep", "analyse")
-SELECT_RULES = ("last", "rule")
+SELECT_RULES = ("last", "rule", "halves")
 LAUNCHERS = ("local", "submitit_local", "submitit_slurm")
 
 
@@ -184,7 +184,7 @@ def _recipe_jobs(s: StudyConfig, root: Path) -> list[tuple[str, dict, list[Job]]
         for seed in r.seeds:
             name = f"{r.name}_s{seed}"
             argv = ["train", *r.overrides, f"seed={seed}", "progress=false"]
-            if r.select == "rule":
+            if r.select != "last":  # the rules choose among the checkpoints it keeps
                 argv.append("agent.keep_checkpoints=true")
             inputs = {"overrides": list(r.overrides), "seed": seed, "select": r.select}
             parent = units[(r.after, seed)][2][0] if r.after else None
