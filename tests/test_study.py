@@ -174,7 +174,7 @@ def test_two_studies_into_one_directory_do_each_job_once(tmp_path):
       "key 'overides': Key 'overides' not in 'RecipeConfig' (valid: name, overrides, seeds"),
      ({"name": "x", "sweeps": [{"name": "g", "episodes": 3}]}, "key 'episodes'"),
      ({"name": "x", "recipes": [{"name": "a", "select": "best"}]},
-      "recipes.0.select='best': expected one of last, rule"),
+      "recipes.0.select='best': expected one of last, rule, halves"),
      ({"name": "x", "launcher": "ray"}, "launcher='ray': expected one of local"),
      ({"name": "x", "shipped": ["nosuch"], "sweeps": [{"name": "g"}]},
       "'nosuch' is not a shipped agent"),
