@@ -284,6 +284,19 @@ def test_a_checkpoint_of_a_run_still_training_is_named_before_the_study_runs(tmp
     assert f"warning: checkpoints.mine@0={ckpt}: its run's summary.json says" in r.stdout
 
 
+def test_a_missing_checkpoint_fails_its_sweep_at_once_and_the_study_goes_on(tmp_path):
+    path = _study(tmp_path, checkpoints={"gone@0": str(tmp_path / "no.pt")},
+                  sweeps=[{"name": "g", "overrides": SWEEP}])  # fmt: skip
+    r = _cli(path, timeout=300)
+    assert r.returncode != 0
+    missing = f"checkpoint {tmp_path / 'no.pt'} does not exist"
+    assert f"sweep/g/gone@0 failed in 0m00s: {missing}" in r.stdout  # before any shard ran
+    rows = _rows(path)
+    assert rows["sweep/g/gone@0"]["status"] == "failed"
+    assert rows["train/tiny_s0"]["status"] == rows["sweep/g/tiny@0"]["status"] == "done"
+    assert rows["sweep/g/gone@0"]["reason"] == missing
+
+
 def test_unknown_override_key_and_study_name_are_one_line_errors(tmp_path):
     path = _study(tmp_path)
     with pytest.raises(EpistrapError, match="no key 'recipes.0.sedes'"):

@@ -97,9 +97,19 @@ class StudyRunner:
                 return
             if st == "stale":
                 _move_aside(job)
+            if missing := self._missing_checkpoint(job):  # fail at once, not in each of its shards
+                self._record(job, False, missing, 0.0, time.perf_counter() - t0)
+                return
             start = time.perf_counter()
             ok, reason = self._execute(job)
             self._record(job, ok, reason, time.perf_counter() - start, time.perf_counter() - t0)
+
+    def _missing_checkpoint(self, job: Job) -> str:
+        """Why a sweep of a ``checkpoints`` entry cannot start: its file is not there."""
+        path = job.extra.get("checkpoint")
+        if job.stage != "sweep" or path not in self.study.checkpoints.values():
+            return ""
+        return "" if Path(path).is_file() else f"checkpoint {path} does not exist"
 
     def _record(self, job: Job, ok: bool, reason: str, seconds: float, elapsed: float,
                 **extra) -> None:  # fmt: skip
