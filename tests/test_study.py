@@ -233,6 +233,11 @@ def test_a_study_runs_seed_by_seed_each_agent_swept_once_trained(tmp_path):
                    "train/wide_s0", "select/wide_s0", "sweep/g/wide@0",
                    "train/spec_s1", "select/spec_s1", "sweep/g/spec@1",
                    "train/wide_s1", "select/wide_s1", "sweep/g/wide@1", "analyse/g"]  # fmt: skip
+    # the analysis lists its sweeps as studies did before they ran seed by seed (recipe-major,
+    # fixed agents last), so an analysis done then keeps its key
+    analysis = expand(load_study(str(path)), tmp_path / "out")[-1]
+    assert [d.name for d in analysis.deps] == ["g/spec@0", "g/spec@1", "g/wide@0", "g/wide@1",
+                                               "g/old@0"]  # fmt: skip
 
 
 def test_a_two_stage_study_trains_the_second_on_from_the_first(tmp_path):

@@ -219,6 +219,7 @@ def expand(s: StudyConfig, root: Path) -> list[Job]:
     for label, arg, own in _recipe_jobs(s, root):
         jobs += own + _sweep_jobs(s, root, label, arg, own[-1:], groups)
     for group, sweeps in groups.items():
+        sweeps = sorted(sweeps, key=_listing_order(s, fixed))
         out = root / "analysis" / group
         argv = ["analyze", str(root / "sweeps" / group), "--out", str(out), "--n-boot",
                 str(s.n_boot)]  # fmt: skip
@@ -226,12 +227,21 @@ def expand(s: StudyConfig, root: Path) -> list[Job]:
     return jobs
 
 
+def _listing_order(s: StudyConfig, fixed: list):
+    """Sort key of an analysis's sweeps: by sweep, then recipe by recipe and seed by seed, then
+    the fixed agents — the order they were run in before studies ran seed by seed, kept so an
+    analysis done then keeps its key (the key lists its deps in order)."""
+    agents = [f"{r.name}@{seed}" for r in s.recipes for seed in r.seeds] + [f[0] for f in fixed]
+    rank = {label: i for i, label in enumerate(agents)}
+    return lambda job: (job.extra["listed"][0], rank[job.extra["listed"][1]])
+
+
 def _sweep_jobs(s: StudyConfig, root: Path, label: str, arg: dict, deps: list[Job],
                 groups: dict[str, list[Job]]) -> list[Job]:  # fmt: skip
     """One agent's sweep jobs, one per sweep it is in; each also joins its analysis group."""
     out = []
     family, seed = _family_seed(label, arg)
-    for w in s.sweeps:
+    for i, w in enumerate(s.sweeps):
         group = w.analysis or w.name
         if w.agents and label not in w.agents and family not in w.agents:
             continue
@@ -242,7 +252,7 @@ def _sweep_jobs(s: StudyConfig, root: Path, label: str, arg: dict, deps: list[Jo
                   if k != "select"}, "label": shown, "launcher": s.launcher,
                   "launcher_overrides": list(s.launcher_overrides)}  # fmt: skip
         job = Job("sweep", f"{w.name}/{shown}", root / "sweeps" / group / shown, None,
-                  inputs, list(deps), {**arg, "label": shown})  # fmt: skip
+                  inputs, list(deps), {**arg, "label": shown, "listed": (i, label)})  # fmt: skip
         if any(j.dir == job.dir for j in groups.get(group, [])):
             raise EpistrapError(f"study: agent {shown!r} twice in analysis {group!r} "
                                 "(give the sweeps different label_suffix)")  # fmt: skip
