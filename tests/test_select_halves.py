@@ -84,3 +84,23 @@ def test_the_study_select_stage_picks_the_best_worst_half(tmp_path, monkeypatch)
     assert "worst_half" in table.columns
     saved = json.loads((tmp_path / "out" / "selected.json").read_text())
     assert saved["checkpoint"].endswith("frames_00003000.pt")
+
+
+def test_a_run_with_no_eligible_checkpoint_keeps_its_scored_table(tmp_path, monkeypatch):
+    from epistrap.utils import EpistrapError
+
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "checkpoints" / "frames_00001000.pt").write_bytes(b"")
+    (run / "checkpoint.pt").write_bytes(b"")
+
+    def fake(path, seed, episodes, overrides, pairs):
+        f = 1000 if Path(path).name.startswith("frames_") else 2000
+        return {"checkpoint": str(path), "frames": f, "R_C1": 2800.0, "score": 100.0}
+
+    monkeypatch.setattr(sh, "score_halves", fake)
+    with pytest.raises(EpistrapError, match="no candidate reaches validation R_C1 >= 3000"):
+        select(run, tmp_path / "out", "halves")
+    kept = pd.read_csv(tmp_path / "out" / "selection.csv")  # minutes of scoring not lost
+    assert kept.frames.tolist() == [1000, 2000] and kept.R_C1.tolist() == [2800.0, 2800.0]
+    assert not (tmp_path / "out" / "selected.json").exists()

@@ -32,8 +32,9 @@ def select(run_dir: Path, out: Path, rule: str) -> dict:
             table = score_candidates_halves(find_candidates(run_dir))
         else:
             table = score_candidates(find_candidates(run_dir), progress=False)
-        table, row = choose(table)
         out.mkdir(parents=True, exist_ok=True)
+        atomic_write_csv(table, out / "selection.csv")  # kept when no candidate is eligible
+        table, row = choose(table)
         atomic_write_csv(table, out / "selection.csv")
         chosen = {"checkpoint": str(Path(row.checkpoint).resolve()), "rule": rule,
                   "frames": int(row.frames), "score": float(row.score)}  # fmt: skip
