@@ -21,7 +21,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from epistrap.ship import VALIDATION_SEED, _compose
+from epistrap.ship import VALIDATION_SEED, _compose, score_overrides
 
 #: (observation half, dynamics half) per validation configuration: every mask of the paper grid
 #: once in C2 and every dynamics half once in C3 (conf/sweep/paper.yaml), in six evaluations
@@ -38,11 +38,11 @@ def _episodes(path: Path, seed: int, episodes: int, overrides: Sequence[str],
 
     frames = []
     with tempfile.TemporaryDirectory(prefix="epistrap-halves-") as d:
-        items = [(_compose("evaluate", Path(path), [
-            "+stressor=combined", f"+observation={o}", f"+dynamics={dy}",
-            "conditions=[C1,C2,C3]", "kappa=none", f"seed={seed}", f"episodes={episodes}",
-            "trace_episodes=0", "progress=false", *overrides]), Path(d) / str(i))
-            for i, (o, dy) in enumerate(pairs)]  # fmt: skip
+        # ship's validation overrides (+stressor=combined, C1-C3, seed, episodes), one pair's halves
+        configs = [_compose("evaluate", Path(path), score_overrides(
+            seed, episodes, [f"+observation={o}", f"+dynamics={dy}", *overrides]))
+            for o, dy in pairs]  # fmt: skip
+        items = [(cfg, Path(d) / str(i)) for i, cfg in enumerate(configs)]
         for (_, run_dir), result, (o, dy) in zip(items, evaluate_batch(items), pairs, strict=True):
             if isinstance(result, BaseException):
                 raise result
