@@ -83,7 +83,11 @@ def test_the_study_select_stage_picks_the_best_worst_half(tmp_path, monkeypatch)
     assert table.eligible.tolist() == [True, False, True, True]
     assert "worst_half" in table.columns
     saved = json.loads((tmp_path / "out" / "selected.json").read_text())
-    assert saved["checkpoint"].endswith("frames_00003000.pt")
+    assert saved["checkpoint"].endswith("frames_00003000.pt") and saved["min_r_c1"] == 3000.0
+    # a recipe's lower bar (min_r_c1) lets 2000's better worst half win
+    lower = select(run, tmp_path / "low", "halves", 2400.0)
+    assert lower["frames"] == 2000 and lower["min_r_c1"] == 2400.0
+    assert pd.read_csv(tmp_path / "low" / "selection.csv").eligible.tolist() == [True] * 4
 
 
 def test_a_run_with_no_eligible_checkpoint_keeps_its_scored_table(tmp_path, monkeypatch):

@@ -59,6 +59,19 @@ def test_a_changed_override_changes_only_its_dependants_keys(tmp_path):
                                                        "train/a_s1", "select/a_s1"}  # fmt: skip
 
 
+def test_a_recipes_r_c1_bar_keys_only_its_selects_and_reaches_the_command(tmp_path):
+    recipe = {"name": "a", "overrides": TRAIN, "seeds": [0], "select": "halves"}
+    path = _study(tmp_path, recipes=[recipe], sweeps=[{"name": "g", "overrides": SWEEP}])
+    jobs = {j.id: j for j in expand(load_study(str(path)), tmp_path)}
+    barred = {j.id: j for j in expand(load_study(str(path), ["recipes.0.min_r_c1=2500"]),
+                                      tmp_path)}  # fmt: skip
+    assert barred["train/a_s0"].key == jobs["train/a_s0"].key
+    assert barred["select/a_s0"].key != jobs["select/a_s0"].key
+    assert barred["sweep/g/a@0"].key != jobs["sweep/g/a@0"].key  # it evaluates another pick
+    assert job_argv(jobs["select/a_s0"], None)[-1] == "halves"
+    assert job_argv(barred["select/a_s0"], None)[-2:] == ["halves", "2500"]
+
+
 def test_study_runs_skips_what_is_done_and_redoes_only_what_changed(tmp_path):
     path = _study(tmp_path, sweeps=[{"name": "g", "overrides": SWEEP}])
     r = _cli(path)
@@ -175,6 +188,8 @@ def test_two_studies_into_one_directory_do_each_job_once(tmp_path):
      ({"name": "x", "sweeps": [{"name": "g", "episodes": 3}]}, "key 'episodes'"),
      ({"name": "x", "recipes": [{"name": "a", "select": "best"}]},
       "recipes.0.select='best': expected one of last, rule, halves"),
+     ({"name": "x", "recipes": [{"name": "a", "min_r_c1": 2500}]},
+      "recipes.0.min_r_c1=2500: only with select: rule or halves"),
      ({"name": "x", "launcher": "ray"}, "launcher='ray': expected one of local"),
      ({"name": "x", "shipped": ["nosuch"], "sweeps": [{"name": "g"}]},
       "'nosuch' is not a shipped agent"),

@@ -17,6 +17,9 @@ class RecipeConfig:
     #: ship's selection rule over the checkpoints it kept, every agent.checkpoint_interval) |
     #: halves (the same choice by each checkpoint's worst single half of the paper grid)
     select: str = "last"
+    #: the rules' bar on validation R_C1 (a checkpoint below it is not eligible); None = epistrap
+    #: ship's 3,000. Only with select: rule | halves
+    min_r_c1: float | None = None
     #: an earlier recipe this one continues, seed by seed: each seed's run starts from that
     #: recipe's final checkpoint.pt of the same seed (resume=), and ``{after}`` in overrides
     #: reads its path (agent.distil.expert={after}); "" = from scratch. A staged recipe — a

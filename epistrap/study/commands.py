@@ -22,7 +22,8 @@ def job_argv(job: Job, study) -> list[str]:
             argv.append(f"resume={after}")
         return argv
     if job.stage == "select":
-        return ["__select__", job.extra["run_dir"], str(job.dir), job.extra["rule"]]
+        argv = ["__select__", job.extra["run_dir"], str(job.dir), job.extra["rule"]]
+        return argv + ([f"{job.extra['min_r_c1']:g}"] if "min_r_c1" in job.extra else [])
     if job.stage == "sweep":
         return _sweep_argv(job, study)
     return list(job.argv)

@@ -120,6 +120,8 @@ def _validate(s: StudyConfig, path: Path) -> None:
             bad(f"recipes.{i}.name={r.name!r}: a name without '@' or '/'")
         if r.select not in SELECT_RULES:
             bad(f"recipes.{i}.select={r.select!r}: expected one of {', '.join(SELECT_RULES)}")
+        if r.min_r_c1 is not None and r.select == "last":
+            bad(f"recipes.{i}.min_r_c1={r.min_r_c1:g}: only with select: rule or halves")
         if not r.seeds or len(set(r.seeds)) != len(r.seeds) or min(r.seeds) < 0:
             bad(f"recipes.{i}.seeds={r.seeds}: distinct non-negative seeds")
         _validate_after(s, i, bad)
@@ -193,8 +195,11 @@ def _recipe_jobs(s: StudyConfig, root: Path) -> list[tuple[str, dict, list[Job]]
             train = Job("train", name, root / "train" / name, argv, inputs,
                         [parent] if parent else [],
                         {"after": str(parent.dir / "checkpoint.pt")} if parent else {})  # fmt: skip
-            select = Job("select", name, root / "select" / name, None, {"rule": r.select},
-                         [train], {"rule": r.select, "run_dir": str(train.dir)})  # fmt: skip
+            rule = {"rule": r.select}
+            if r.min_r_c1 is not None:  # keyed only when set: the default keeps existing keys
+                rule["min_r_c1"] = float(r.min_r_c1)
+            select = Job("select", name, root / "select" / name, None, rule, [train],
+                         {**rule, "run_dir": str(train.dir)})  # fmt: skip
             units[(r.name, seed)] = (f"{r.name}@{seed}", {"select": select}, [train, select])
     seeds = list(dict.fromkeys(seed for r in s.recipes for seed in r.seeds))
     return [units[(r.name, seed)] for seed in seeds for r in s.recipes if (r.name, seed) in units]
