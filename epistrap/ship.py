@@ -39,9 +39,11 @@ import pandas as pd
 from epistrap import paths
 from epistrap.ship_checks import (  # noqa: F401  (re-exported)
     RUN_FILES,
+    candidate_pool,
     check_run_dir,
     check_seed,
     find_candidates,
+    read_selected,
     resolve_target,
     write_average,
 )
@@ -273,7 +275,7 @@ def _build(tmp: Path, final: Path, run_dir: Path, ckpt: Path, frames: int, table
     extra = {"source_checkpoint": str(Path(ckpt).resolve())}
     if table is not None:
         atomic_write_csv(table, tmp / "selection.csv")
-        extra["selection"] = opts.get("selection")
+    extra["selection"] = opts.get("selection")  # dropped below when there is none
     if opts.get("overrides"):
         extra["ship_overrides"] = list(opts["overrides"])  # a smoke ship, not the real rule
     _summary(run_dir, tmp, final, frames, last10, {k: v for k, v in extra.items() if v})
@@ -306,6 +308,7 @@ def ship(
     select: bool = False,
     candidates: Sequence[str | Path] | None = None,
     checkpoint: str | Path | None = None,
+    selected: str | Path | None = None,
     seed_of_family: int | None = None,
     validation_seed: int = VALIDATION_SEED,
     episodes: int = EPISODES,
@@ -317,7 +320,8 @@ def ship(
     average_last: int = 0,
 ) -> ShipResult:
     """Ship ``run_dir`` as agent ``name`` (module docstring). ``select`` or ``candidates``:
-    score the candidates and ship the rule's pick; ``checkpoint``: ship that file; else
+    score the candidates and ship the rule's pick; ``checkpoint``: ship that file; ``selected``:
+    the pick of a study's select stage in that dir, with its table and rule (unscored here); else
     ``RUN_DIR/checkpoint.pt``; ``average_last`` K: the weight average of the run's last K kept
     checkpoints (:func:`write_average`) is shipped, or with ``select`` scored beside the
     others. ``dry_run``: score and print, write nothing. ``overrides``:
@@ -325,7 +329,13 @@ def ship(
     run_dir = Path(run_dir).expanduser()
     family, seed, aid = resolve_target(name, seed_of_family)
     check_run_dir(run_dir)
-    pool = _pool(run_dir, select, candidates, checkpoint)
+    chosen = None
+    if selected is not None:  # a study chose it: ship that file with its table and record
+        if select or candidates or checkpoint is not None or average_last:
+            raise EpistrapError("--selected ships a study's pick; it does not go with "
+                                "--select/--candidates/--checkpoint/--average-last")  # fmt: skip
+        checkpoint, *chosen = read_selected(Path(selected))
+    pool = candidate_pool(run_dir, select, candidates, checkpoint)
     if average_last:  # the average joins the candidates (--select) or is what ships
         avg = write_average(run_dir, average_last)
         pool = [*pool, avg] if (select or candidates) else [avg]
@@ -333,7 +343,7 @@ def ship(
     for ckpt in ckpts.values():
         check_seed(family, seed, name, (ckpt.get("config") or {}).get("seed"))
     dest = paths.agent_dir(aid)
-    table, pick = None, next(iter(ckpts))
+    table, pick = (chosen[0] if chosen else None), next(iter(ckpts))
     if select or candidates or dry_run:
         table = score_candidates(list(ckpts), validation_seed, episodes, overrides, progress)
         if select or candidates:
@@ -345,8 +355,8 @@ def ship(
     if dry_run:
         echo(f"dry run: would ship {pick} (frames {frames}) as {aid} -> {dest}")
         return result
-    selection = None
-    if table is not None:
+    selection = chosen[1] if chosen else None
+    if table is not None and not chosen:
         selection = _selection_record(validation_seed, episodes, min_r_c1, len(ckpts))
     opts = {"overrides": list(overrides), "selection": selection}
     dest.parent.mkdir(parents=True, exist_ok=True)
@@ -370,35 +380,6 @@ def _selection_record(validation_seed: int, episodes: int, min_r_c1: float, n: i
         "min_r_c1": min_r_c1,
         "candidates": n,
     }
-
-
-def _pool(run_dir: Path, select: bool, candidates, checkpoint) -> list[Path]:
-    """The checkpoints to consider, existing files only (one-line errors otherwise)."""
-    if checkpoint is not None and (select or candidates):
-        raise EpistrapError(
-            "--checkpoint ships one file; it does not go with --select/--candidates"
-        )
-    if candidates:
-        pool = [Path(p).expanduser() for p in candidates]
-    elif checkpoint is not None:
-        pool = [Path(checkpoint).expanduser()]
-    elif select:
-        pool = find_candidates(run_dir)
-    else:
-        pool = [run_dir / "checkpoint.pt"]
-    if not pool:
-        raise EpistrapError(
-            f"no checkpoint in {str(run_dir)!r} (neither checkpoint.pt nor checkpoints/frames_*.pt)"
-        )
-    missing = [str(p) for p in pool if not p.is_file()]
-    if missing and pool == [run_dir / "checkpoint.pt"]:
-        raise EpistrapError(
-            f"no checkpoint in {str(run_dir)!r}: no checkpoint.pt (--select scores "
-            "checkpoints/frames_*.pt)"
-        )
-    if missing:
-        raise EpistrapError(f"no such checkpoint: {missing[0]}")
-    return pool
 
 
 def format_table(table: pd.DataFrame) -> str:

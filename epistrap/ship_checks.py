@@ -103,3 +103,56 @@ def check_seed(family: str, seed: int | None, name: str, trained_seed) -> None:
             f"{trained_seed}: ship it as {family}{paths.SEED_SEP}{trained_seed} "
             f"(or --seed-of-family {trained_seed})"
         )
+
+
+def read_selected(selected: Path) -> tuple[Path, pd.DataFrame | None, dict]:
+    """A study select stage's pick (``DIR/selected.json``, :mod:`epistrap.study.select`): the
+    checkpoint, its scored table (``DIR/selection.csv``; None for ``last``) and the selection
+    record summary.json keeps (the rule, its R_C1 bar, where it came from)."""
+    import json
+
+    import pandas as pd
+
+    path = Path(selected).expanduser() / "selected.json"
+    try:
+        chosen = json.loads(path.read_text())
+        ckpt = Path(chosen["checkpoint"])
+    except FileNotFoundError:
+        raise EpistrapError(f"--selected {selected}: no selected.json there") from None
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise EpistrapError(f"--selected {selected}: unreadable selected.json ({e})") from None
+    csv = path.parent / "selection.csv"
+    table = pd.read_csv(csv) if csv.is_file() else None
+    record = {"rule": chosen.get("rule"), "min_r_c1": chosen.get("min_r_c1"),
+              "selected": str(path.parent.resolve()),
+              "candidates": None if table is None else len(table)}  # fmt: skip
+    return ckpt, table, record
+
+
+def candidate_pool(run_dir: Path, select: bool, candidates, checkpoint) -> list[Path]:
+    """The checkpoints to consider, existing files only (one-line errors otherwise)."""
+    if checkpoint is not None and (select or candidates):
+        raise EpistrapError(
+            "--checkpoint ships one file; it does not go with --select/--candidates"
+        )
+    if candidates:
+        pool = [Path(p).expanduser() for p in candidates]
+    elif checkpoint is not None:
+        pool = [Path(checkpoint).expanduser()]
+    elif select:
+        pool = find_candidates(run_dir)
+    else:
+        pool = [run_dir / "checkpoint.pt"]
+    if not pool:
+        raise EpistrapError(
+            f"no checkpoint in {str(run_dir)!r} (neither checkpoint.pt nor checkpoints/frames_*.pt)"
+        )
+    missing = [str(p) for p in pool if not p.is_file()]
+    if missing and pool == [run_dir / "checkpoint.pt"]:
+        raise EpistrapError(
+            f"no checkpoint in {str(run_dir)!r}: no checkpoint.pt (--select scores "
+            "checkpoints/frames_*.pt)"
+        )
+    if missing:
+        raise EpistrapError(f"no such checkpoint: {missing[0]}")
+    return pool

@@ -195,6 +195,31 @@ def test_without_select_the_runs_last_checkpoint_ships_unscored(run, assets, mon
     assert pd.read_csv(dest / "train_log.csv").frames.max() == 3000
 
 
+def test_selected_ships_a_study_selects_pick_with_its_table_and_rule(
+    run, assets, monkeypatch, capsys, tmp_path
+):
+    calls = fake_scores(monkeypatch, {})
+    fake_calibration(monkeypatch)
+    chosen = tmp_path / "select"
+    chosen.mkdir()
+    pick = run / "checkpoints" / "frames_00002000.pt"
+    table = pd.DataFrame({"checkpoint": [str(pick)], "frames": [2000], "R_C1": [2600.0],
+                          "score": [2100.0], "eligible": [True], "chosen": [True]})  # fmt: skip
+    table.to_csv(chosen / "selection.csv", index=False)
+    record = {"checkpoint": str(pick), "rule": "halves", "min_r_c1": 2500.0, "frames": 2000}
+    (chosen / "selected.json").write_text(json.dumps(record))
+    code, _, err = run_cli(capsys, run, "robust_single@1", "--selected", chosen)
+    assert code == 0, err
+    assert calls == []  # the study scored it; ship does not again
+    dest = assets / "walker2d_robust_single_s1"
+    assert load_checkpoint(dest / "checkpoint.pt")["frames"] == 2000
+    assert pd.read_csv(dest / "selection.csv").R_C1.tolist() == [2600.0]
+    record = json.loads((dest / "summary.json").read_text())["selection"]
+    assert record["rule"] == "halves" and record["min_r_c1"] == 2500.0
+    assert record["candidates"] == 1 and record["selected"] == str(chosen.resolve())
+    assert pd.read_csv(dest / "train_log.csv").frames.max() == 2000
+
+
 def test_explicit_candidates_and_dry_run_write_nothing(run, assets, monkeypatch, capsys):
     fake_scores(monkeypatch, {1000: (3100, 2500, 2600), 2000: (3300, 2700, 2800)})
     fake_calibration(monkeypatch)
@@ -330,6 +355,23 @@ def test_bad_input_is_one_line_exit_2_and_nothing_written(
     if case == "bar":
         assert "best R_C1 2500" in lines[0]
     assert sorted(str(p) for p in assets.rglob("*")) == before
+
+
+@pytest.mark.parametrize(
+    "text, extra, needle",
+    [(None, [], "no selected.json there"), ("{not json", [], "unreadable selected.json"),
+     ('{"rule": "halves"}', [], "unreadable selected.json"),
+     ("{}", ["--select"], "does not go with --select")],
+)  # fmt: skip
+def test_a_bad_selected_dir_is_one_line_exit_2(run, assets, capsys, text, extra, needle):
+    sel = run.parent / "sel"
+    sel.mkdir()
+    if text is not None:
+        (sel / "selected.json").write_text(text)
+    code, _, err = run_cli(capsys, run, "nominal", "--selected", sel, *extra)
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert code == 2 and len(lines) == 1 and needle in lines[0], err
+    assert list(assets.iterdir()) == []
 
 
 # ------------------------------------------------------------------- end to end, tiny

@@ -51,6 +51,9 @@ def _add_arguments(p) -> None:
         ("--checkpoint", dict(metavar="PATH", default=None,
                               help="ship this checkpoint, unscored, instead of "
                               "RUN_DIR/checkpoint.pt")),
+        ("--selected", dict(metavar="DIR", default=None,
+                            help="ship the checkpoint a study's select stage chose "
+                            "(DIR/selected.json), with its selection.csv and rule")),
         ("--seed-of-family", dict(metavar="S", type=int, default=None,
                                   help="the run is training seed S of the family "
                                   "(same as NAME@S)")),
@@ -99,6 +102,7 @@ def main(argv):
         select=args.select,
         candidates=args.candidates,
         checkpoint=args.checkpoint,
+        selected=args.selected,
         seed_of_family=args.seed_of_family,
         validation_seed=args.validation_seed,
         episodes=args.episodes,
