@@ -334,7 +334,7 @@ def ship(
         if select or candidates or checkpoint is not None or average_last:
             raise EpistrapError("--selected ships a study's pick; it does not go with "
                                 "--select/--candidates/--checkpoint/--average-last")  # fmt: skip
-        checkpoint, *chosen = read_selected(Path(selected))
+        checkpoint, *chosen = read_selected(Path(selected), MIN_R_C1)
     pool = candidate_pool(run_dir, select, candidates, checkpoint)
     if average_last:  # the average joins the candidates (--select) or is what ships
         avg = write_average(run_dir, average_last)

@@ -105,7 +105,7 @@ def check_seed(family: str, seed: int | None, name: str, trained_seed) -> None:
         )
 
 
-def read_selected(selected: Path) -> tuple[Path, pd.DataFrame | None, dict]:
+def read_selected(selected: Path, default_bar: float) -> tuple[Path, pd.DataFrame | None, dict]:
     """A study select stage's pick (``DIR/selected.json``, :mod:`epistrap.study.select`): the
     checkpoint, its scored table (``DIR/selection.csv``; None for ``last``) and the selection
     record summary.json keeps (the rule, its R_C1 bar, where it came from)."""
@@ -123,7 +123,8 @@ def read_selected(selected: Path) -> tuple[Path, pd.DataFrame | None, dict]:
         raise EpistrapError(f"--selected {selected}: unreadable selected.json ({e})") from None
     csv = path.parent / "selection.csv"
     table = pd.read_csv(csv) if csv.is_file() else None
-    record = {"rule": chosen.get("rule"), "min_r_c1": chosen.get("min_r_c1"),
+    bar = None if chosen.get("rule") == "last" else chosen.get("min_r_c1", default_bar)
+    record = {"rule": chosen.get("rule"), "min_r_c1": bar,
               "selected": str(path.parent.resolve()),
               "candidates": None if table is None else len(table)}  # fmt: skip
     return ckpt, table, record
