@@ -57,8 +57,8 @@ def test_the_study_select_stage_picks_the_best_worst_half(tmp_path, monkeypatch)
     (run / "checkpoints").mkdir(parents=True)
     scores = {1000: (3500.0, 900.0), 2000: (2500.0, 2000.0), 3000: (3600.0, 1500.0)}
     for f in scores:
-        (run / "checkpoints" / f"frames_{f:08d}.pt").write_bytes(b"")
-    (run / "checkpoint.pt").write_bytes(b"")
+        (run / "checkpoints" / f"frames_{f:08d}.pt").write_bytes(str(f).encode())
+    (run / "checkpoint.pt").write_bytes(b"3001")  # another file (frames 3001)
 
     def fake(path, seed, episodes, overrides, pairs):
         name = Path(path).name
@@ -95,8 +95,8 @@ def test_a_run_with_no_eligible_checkpoint_keeps_its_scored_table(tmp_path, monk
 
     run = tmp_path / "run"
     (run / "checkpoints").mkdir(parents=True)
-    (run / "checkpoints" / "frames_00001000.pt").write_bytes(b"")
-    (run / "checkpoint.pt").write_bytes(b"")
+    (run / "checkpoints" / "frames_00001000.pt").write_bytes(b"1000")
+    (run / "checkpoint.pt").write_bytes(b"2000")
 
     def fake(path, seed, episodes, overrides, pairs):
         f = 1000 if Path(path).name.startswith("frames_") else 2000
@@ -108,3 +108,21 @@ def test_a_run_with_no_eligible_checkpoint_keeps_its_scored_table(tmp_path, monk
     kept = pd.read_csv(tmp_path / "out" / "selection.csv")  # minutes of scoring not lost
     assert kept.frames.tolist() == [1000, 2000] and kept.R_C1.tolist() == [2800.0, 2800.0]
     assert not (tmp_path / "out" / "selected.json").exists()
+
+
+def test_the_final_checkpoint_copy_is_scored_once(tmp_path, monkeypatch):
+    run = tmp_path / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    for f in (1000, 2000):
+        (run / "checkpoints" / f"frames_{f:08d}.pt").write_bytes(str(f).encode())
+    (run / "checkpoint.pt").write_bytes(b"2000")  # train's copy of the last kept checkpoint
+    scored = []
+
+    def fake(path, seed, episodes, overrides, pairs):
+        scored.append(Path(path).name)
+        f = int(Path(path).name[7:15])
+        return {"checkpoint": str(path), "frames": f, "R_C1": 3500.0, "score": float(f)}
+
+    monkeypatch.setattr(sh, "score_halves", fake)
+    assert select(run, tmp_path / "out", "halves")["frames"] == 2000
+    assert scored == ["frames_00001000.pt", "frames_00002000.pt"]

@@ -27,12 +27,13 @@ def select(run_dir: Path, out: Path, rule: str, min_r_c1: float | None = None) -
     else:
         from epistrap.ship import MIN_R_C1, choose, find_candidates, score_candidates
 
+        candidates = _distinct(find_candidates(run_dir))
         if rule == "halves":
             from epistrap.select_halves import score_candidates_halves
 
-            table = score_candidates_halves(find_candidates(run_dir))
+            table = score_candidates_halves(candidates)
         else:
-            table = score_candidates(find_candidates(run_dir), progress=False)
+            table = score_candidates(candidates, progress=False)
         out.mkdir(parents=True, exist_ok=True)
         atomic_write_csv(table, out / "selection.csv")  # kept when no candidate is eligible
         bar = MIN_R_C1 if min_r_c1 is None else float(min_r_c1)
@@ -43,6 +44,17 @@ def select(run_dir: Path, out: Path, rule: str, min_r_c1: float | None = None) -
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "selected.json", json.dumps(chosen, indent=2) + "\n")
     return chosen
+
+
+def _distinct(checkpoints: list[Path]) -> list[Path]:
+    """The files once each by content: ``checkpoint.pt`` is a copy of the last kept
+    ``frames_*.pt`` and would be scored twice (half a minute each under ``halves``)."""
+    from epistrap.paths import file_sha1
+
+    seen: dict[str, Path] = {}
+    for p in checkpoints:
+        seen.setdefault(file_sha1(p), p)
+    return list(seen.values())
 
 
 def _bar(text: str) -> float:
