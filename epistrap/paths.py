@@ -37,6 +37,9 @@ AGENTS = {
     "belief_rma": "walker2d_belief_rma",  # RMA's two phases: true θ, then the belief (#21)
     # RMA from scratch, feature weights zero at the start, then the belief (#21, seventh design)
     "belief_rma_zero": "walker2d_belief_rma_zero",
+    # a gait formed under the gear drop, masks and delays, widened with its own actions as
+    # anchors, the checkpoint with the best worst single half (#36, select: halves)
+    "robust_gait": "walker2d_robust_gait",
 }
 DEFAULT_AGENT = "nominal"
 REFERENCE_AGENT = AGENTS[DEFAULT_AGENT]

@@ -14,7 +14,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 FAMILIES = ("nominal", "robust_single", "robust_joint", "adaptive", "belief_finetune",
-            "belief_rma_zero")  # fmt: skip
+            "belief_rma_zero", "robust_gait")  # fmt: skip
 LEFT_OUT = ("train_log.csv", "train_episodes.csv.gz", "selection.csv", "/.hydra/")
 
 

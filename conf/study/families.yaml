@@ -6,7 +6,7 @@
 defaults: [schema, _self_]
 name: families
 shipped: [nominal@*, robust_single@*, robust_joint@*, adaptive@*, belief_finetune@*,
-          belief_rma_zero@*]
+          belief_rma_zero@*, robust_gait@*]
 checkpoints:  # adaptive's passive comparator (docs/adaptive.md), one training seed
   passive_lstm@0: benchmarks/results/memories/lstm_robust_single/checkpoint.pt
 sweeps:
@@ -16,11 +16,11 @@ sweeps:
   - name: dis
     overrides: [sweep=paper, regime=adaptive, kappa=dual_ensemble, episodes=4, seed=0,
                 "+observation=mask1,mask3,mask6"]
-    agents: [adaptive]
+    agents: [adaptive, robust_gait]
     label_suffix: .dis
     analysis: families
   - name: nodis4
     overrides: [sweep=paper, episodes=4, seed=0, "+observation=mask1,mask3,mask6"]
-    agents: [adaptive]
+    agents: [adaptive, robust_gait]
     label_suffix: .nodis4
     analysis: families

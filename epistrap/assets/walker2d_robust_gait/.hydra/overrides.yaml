@@ -1,0 +1,16 @@
+- experiment=distil_gear
+- randomize=paper_hard_heavy
+- agent.num_envs=32
+- agent.distil.expert=/work/runs/ckpt/gear_sensing.pt
+- agent.distil.coeff=3.0
+- agent.distil.after_steps=10
+- agent.distil.other_expert=/work/runs/ckpt/gear_sensing.pt
+- agent.distil.other_coeff=1.0
+- agent.distil.other_on=sensing
+- agent.total_frames=20000000
+- agent.checkpoint_interval=500000
+- agent.keep_checkpoints=true
+- progress=false
+- seed=0
+- experiment.name=sensing_anchor_heavy
+- resume=/work/runs/sensing_anchor_heavy_s0/checkpoint.pt

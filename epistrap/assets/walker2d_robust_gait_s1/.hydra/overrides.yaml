@@ -1,0 +1,15 @@
+- experiment=distil_gear
+- randomize=paper_hard_heavy
+- agent.num_envs=32
+- agent.distil.expert=/work/runs/study_gait_family/train/gait_s1/checkpoint.pt
+- agent.distil.coeff=3.0
+- agent.distil.after_steps=10
+- agent.distil.other_expert=/work/runs/study_gait_family/train/gait_s1/checkpoint.pt
+- agent.distil.other_coeff=1.0
+- agent.distil.other_on=sensing
+- agent.total_frames=16000000
+- agent.checkpoint_interval=500000
+- seed=1
+- progress=false
+- agent.keep_checkpoints=true
+- resume=/work/runs/study_gait_family/train/gait_s1/checkpoint.pt
