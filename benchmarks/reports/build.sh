@@ -15,3 +15,4 @@ epistrap report $R/seeds/dis_paired_mj42 --max-width 560 --out $D/dis_paired.htm
 epistrap report $R/paper_sweep --max-width 560 --out $D/paper_sweep_nominal.html
 epistrap report $R/mild_sweep --max-width 560 --out $D/mild_sweep_nominal.html
 epistrap report $R/agents_sweep --max-width 560 --out $D/agents_sweep.html
+epistrap report $R/seeds/families_gait_mj42 --max-width 560 --out $D/families_gait.html

@@ -1,7 +1,8 @@
 # The README's families table and thesis rows: every shipped training seed of each reference
 # family on the paper grid (120 configurations, 8 paired episodes), analysed together (seed
 # aggregates, probabilities of improvement), beside adaptive's run-time half (DIS, 18
-# configurations, 4 episodes) and the same checkpoints without it on those configurations.
+# configurations, 4 episodes) and the same checkpoints without it on those configurations — for
+# adaptive and robust_gait (#36).
 #   epistrap study families --dir outputs/study/families      (was benchmarks/seeds/family_sweeps.sh)
 defaults: [schema, _self_]
 name: families
