@@ -108,11 +108,8 @@ def check_seed(family: str, seed: int | None, name: str, trained_seed) -> None:
 def read_selected(selected: Path, default_bar: float) -> tuple[Path, pd.DataFrame | None, dict]:
     """A study select stage's pick (``DIR/selected.json``, :mod:`epistrap.study.select`): the
     checkpoint, its scored table (``DIR/selection.csv``; None for ``last``) and the selection
-    record summary.json keeps (the rule, its R_C1 bar, where it came from)."""
-    import json
-
-    import pandas as pd
-
+    record summary.json keeps (the rule, its R_C1 bar — ``default_bar`` for a selected.json from
+    before the recipes' own bar — and where it came from)."""
     path = Path(selected).expanduser() / "selected.json"
     try:
         chosen = json.loads(path.read_text())
