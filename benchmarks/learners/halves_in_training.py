@@ -63,9 +63,12 @@ def plot(rows: pd.DataFrame, path: Path, min_episodes: int) -> None:
     cols, nrows = 3, -(-len(halves) // 3)
     fig, axes = plt.subplots(nrows, cols, figsize=(12, 2.6 * nrows), sharex=True, sharey=True,
                              squeeze=False)  # fmt: skip
+    # one colour per run in every panel: a run missing from a half must not shift the others'
+    runs = list(dict.fromkeys(rows.run))
+    colour = {run: f"C{i % 10}" for i, run in enumerate(runs)}
     for ax, half in zip(axes.flat, halves, strict=False):  # the grid may have spare panels
         for run, r in rows[rows.half == half].groupby("run", sort=False):
-            ax.plot(r.window / 1e6, 100 * r.full_share, marker=".", label=run)
+            ax.plot(r.window / 1e6, 100 * r.full_share, marker=".", label=run, color=colour[run])
         ax.set_title(half, fontsize=9)
         ax.grid(alpha=0.3)
     for ax in axes.flat[len(halves) :]:
@@ -74,7 +77,8 @@ def plot(rows: pd.DataFrame, path: Path, min_episodes: int) -> None:
         ax.set_xlabel("frames (M)")
     for ax in axes[:, 0]:
         ax.set_ylabel("episodes without a fall (%)")
-    axes.flat[0].legend(fontsize=8)
+    handles = [plt.Line2D([], [], color=colour[r], marker=".", label=r) for r in runs]
+    fig.legend(handles=handles, loc="lower right", fontsize=8, ncols=2)  # every run, once
     fig.tight_layout()
     fig.savefig(path, dpi=110)
 
