@@ -126,3 +126,13 @@ def test_the_final_checkpoint_copy_is_scored_once(tmp_path, monkeypatch):
     monkeypatch.setattr(sh, "score_halves", fake)
     assert select(run, tmp_path / "out", "halves")["frames"] == 2000
     assert scored == ["frames_00001000.pt", "frames_00002000.pt"]
+
+
+def test_a_bar_that_is_not_a_number_is_a_one_line_error(tmp_path, capsys):
+    from epistrap.study.select import main
+
+    with pytest.raises(SystemExit) as e:
+        main([str(tmp_path), str(tmp_path / "out"), "halves", "lots"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert e.value.code == 2 and err == ["epistrap: error: select: min_r_c1='lots' is not a number"]
+    assert not (tmp_path / "out").exists()
