@@ -42,6 +42,7 @@ from epistrap.ship_checks import (  # noqa: F401  (re-exported)
     candidate_pool,
     check_run_dir,
     check_seed,
+    distinct_files,
     find_candidates,
     read_selected,
     resolve_target,
@@ -177,7 +178,7 @@ def check_candidates(checkpoints: Sequence[Path], overrides: Sequence[str] = ())
     from epistrap.policy.checkpoint import load_checkpoint
 
     env_cfg, obs_dim = _expected_env(overrides)
-    seen, out = set(), {}
+    out = {}
     for p in checkpoints:
         ckpt = load_checkpoint(p)
         cfg = ckpt.get("config") or {}
@@ -195,11 +196,8 @@ def check_candidates(checkpoints: Sequence[Path], overrides: Sequence[str] = ())
                 f"checkpoint {str(p)!r} has obs dim {int(ckpt['obs_dim']) - prev}; "
                 f"{env_cfg.gym_id} has obs dim {obs_dim}"
             )
-        digest = paths.file_sha1(p)
-        if digest not in seen:
-            seen.add(digest)
-            out[Path(p)] = ckpt
-    return out
+        out.setdefault(Path(p), ckpt)
+    return {p: out[p] for p in distinct_files(list(out))}
 
 
 # ------------------------------------------------------------------------------ shipping
@@ -329,12 +327,12 @@ def ship(
     run_dir = Path(run_dir).expanduser()
     family, seed, aid = resolve_target(name, seed_of_family)
     check_run_dir(run_dir)
-    chosen = None
+    table, selection = None, None
     if selected is not None:  # a study chose it: ship that file with its table and record
         if select or candidates or checkpoint is not None or average_last:
             raise EpistrapError("--selected ships a study's pick; it does not go with "
                                 "--select/--candidates/--checkpoint/--average-last")  # fmt: skip
-        checkpoint, *chosen = read_selected(Path(selected), MIN_R_C1)
+        checkpoint, table, selection = read_selected(Path(selected), MIN_R_C1)
     pool = candidate_pool(run_dir, select, candidates, checkpoint)
     if average_last:  # the average joins the candidates (--select) or is what ships
         avg = write_average(run_dir, average_last)
@@ -343,7 +341,7 @@ def ship(
     for ckpt in ckpts.values():
         check_seed(family, seed, name, (ckpt.get("config") or {}).get("seed"))
     dest = paths.agent_dir(aid)
-    table, pick = (chosen[0] if chosen else None), next(iter(ckpts))
+    pick = next(iter(ckpts))
     if select or candidates or dry_run:
         table = score_candidates(list(ckpts), validation_seed, episodes, overrides, progress)
         if select or candidates:
@@ -355,8 +353,7 @@ def ship(
     if dry_run:
         echo(f"dry run: would ship {pick} (frames {frames}) as {aid} -> {dest}")
         return result
-    selection = chosen[1] if chosen else None
-    if table is not None and not chosen:
+    if table is not None and selected is None:
         selection = _selection_record(validation_seed, episodes, min_r_c1, len(ckpts))
     opts = {"overrides": list(overrides), "selection": selection}
     dest.parent.mkdir(parents=True, exist_ok=True)

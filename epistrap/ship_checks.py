@@ -24,6 +24,15 @@ def find_candidates(run_dir: Path) -> list[Path]:
     return [*found, last] if last.is_file() else found
 
 
+def distinct_files(checkpoints: list[Path]) -> list[Path]:
+    """The files once each by content, first occurrence kept: ``checkpoint.pt`` is a copy of
+    the last kept ``frames_*.pt`` and would be scored twice."""
+    seen: dict[str, Path] = {}
+    for p in checkpoints:
+        seen.setdefault(paths.file_sha1(p), Path(p))
+    return list(seen.values())
+
+
 def write_average(run_dir: Path, k: int) -> Path:
     """``RUN_DIR/checkpoints/average_last<K>_<frames>.pt``: the weight average of the last ``k``
     kept checkpoints (:func:`epistrap.policy.checkpoint.average_checkpoints`), written

@@ -25,9 +25,16 @@ def select(run_dir: Path, out: Path, rule: str, min_r_c1: float | None = None) -
     if rule == "last":
         chosen = {"checkpoint": str(last.resolve()), "rule": "last"}
     else:
-        from epistrap.ship import MIN_R_C1, choose, find_candidates, score_candidates
+        from epistrap.ship import (
+            MIN_R_C1,
+            choose,
+            distinct_files,
+            find_candidates,
+            score_candidates,
+        )
 
-        candidates = _distinct(find_candidates(run_dir))
+        # checkpoint.pt, a copy of the last kept one, scored once (half a minute under halves)
+        candidates = distinct_files(find_candidates(run_dir))
         if rule == "halves":
             from epistrap.select_halves import score_candidates_halves
 
@@ -44,17 +51,6 @@ def select(run_dir: Path, out: Path, rule: str, min_r_c1: float | None = None) -
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "selected.json", json.dumps(chosen, indent=2) + "\n")
     return chosen
-
-
-def _distinct(checkpoints: list[Path]) -> list[Path]:
-    """The files once each by content: ``checkpoint.pt`` is a copy of the last kept
-    ``frames_*.pt`` and would be scored twice (half a minute each under ``halves``)."""
-    from epistrap.paths import file_sha1
-
-    seen: dict[str, Path] = {}
-    for p in checkpoints:
-        seen.setdefault(file_sha1(p), p)
-    return list(seen.values())
 
 
 def _bar(text: str) -> float:
